@@ -51,10 +51,6 @@ def atsp_tour_of(nb: NoonBean, gtsp_tour) -> np.ndarray:
     return np.array(out)
 
 
-def atsp_cost(nb: NoonBean, tour: np.ndarray) -> int:
-    return int(nb.matrix[tour, np.roll(tour, -1)].sum())
-
-
 def rotations_equal(a, b) -> bool:
     a, b = list(a), list(b)
     return len(a) == len(b) and any(a[i:] + a[:i] == b for i in range(len(a)))
@@ -76,7 +72,7 @@ def test_structured_atsp_tour_maps_back_to_its_gtsp_tour_and_cost(seed, n, m, sy
         assert rotations_equal(nb.decode(np.roll(atsp, shift)), tour)
     w = nb.scaling.weights(inst.costs)
     gtsp_int = int(w[tour, np.roll(tour, -1)].sum())
-    assert atsp_cost(nb, atsp) == nb.offset + gtsp_int
+    assert nb.atsp_cost(atsp) == nb.offset + gtsp_int
     assert gtsp_int / nb.scaling.scale == pytest.approx(inst.tour_cost(tour),
                                                         abs=inst.m * nb.scaling.arc_error + 1e-9)
     if integral:
@@ -93,9 +89,10 @@ def test_a_hand_built_atsp_tour_maps_back():
     assert list(nb.decode(atsp)) == [3, 4, 2]
     # leaving cluster {0,3} from 0 (= pred of 3) costs d(3, 4) + M, and so on
     big = nb.scaling.bound
-    assert atsp_cost(nb, atsp) == 3 * big + costs[3, 4] + costs[4, 2] + costs[2, 3]
+    assert nb.atsp_cost(atsp) == 3 * big + costs[3, 4] + costs[4, 2] + costs[2, 3]
     with pytest.raises(BrokenTransformedTour, match="cluster 0"):
         nb.decode(np.array([0, 1, 4, 3, 5, 2]))  # enters {0,3} twice
+    assert list(nb.first_entries(np.array([0, 1, 4, 3, 5, 2]))) == [0, 1, 2]
 
 
 @settings(max_examples=30, deadline=None)
@@ -112,7 +109,7 @@ def test_every_unstructured_atsp_tour_costs_more_than_every_structured_one(seed,
             structured = rotations_equal(atsp_tour_of(nb, g), atsp)
         except BrokenTransformedTour:
             structured = False
-        assert (atsp_cost(nb, atsp) < bound) == structured
+        assert (nb.atsp_cost(atsp) < bound) == structured
 
 
 def test_scaling_keeps_lkh_integers_in_range():
@@ -191,13 +188,137 @@ def test_same_seed_gives_the_same_tour_and_other_seeds_may_differ():
     assert a.metadata["lkh_params"]["SEED"] == 6
 
 
-def test_a_time_limit_marks_the_run_and_never_returns_an_invalid_tour():
+def test_a_run_whose_ascent_overruns_its_limit_is_a_timeout_with_a_valid_tour():
     inst = random_instance(2, n=30, m=8, symmetric=True)
     sol = LKHSolver().solve(inst, Budget(time_limit=1e-9), 0)
     assert sol.status is Status.TIMEOUT
-    if sol.tour is not None:
-        inst.validate(sol.tour)
-    assert float(sol.metadata["lkh_params"]["TIME_LIMIT"]) == pytest.approx(1e-3)
+    inst.validate(sol.tour)
+    assert sol.metadata["lkh_calls"] == 1 and sol.metadata["overran"]
+
+
+def test_a_timed_run_that_has_time_enough_does_all_its_trials_in_several_calls():
+    inst = random_instance(3, n=30, m=8, symmetric=True)
+    sol = LKHSolver(preset="fast").solve(inst, Budget(time_limit=60), 0)
+    assert sol.status is Status.OK
+    md = sol.metadata
+    assert md["lkh_trials"] == md["lkh_params"]["MAX_TRIALS"] == 50 and md["lkh_runs"] == 1
+    assert md["lkh_calls"] >= 3 and not md["overran"]  # the ascent, a probe, the rest
+
+
+def test_a_timed_run_uses_lkhs_own_ascent_unless_the_user_sets_one():
+    inst = random_instance(3, n=12, m=4, symmetric=True)
+    timed = LKHSolver().solve(inst, Budget(time_limit=60), 0).metadata["lkh_params"]
+    untimed = LKHSolver().solve(inst, Budget(work_limit=5), 0).metadata["lkh_params"]
+    assert "INITIAL_PERIOD" not in timed and "ASCENT_CANDIDATES" not in timed
+    assert untimed["INITIAL_PERIOD"] == 1000 and untimed["ASCENT_CANDIDATES"] == 500
+    user = LKHSolver(initial_period=77).solve(inst, Budget(time_limit=60), 0)
+    assert user.metadata["lkh_params"]["INITIAL_PERIOD"] == 77
+
+
+# --- the deadline driver ---------------------------------------------------------------------
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+class ScriptedLKH:
+    """A backend on a fake clock: the first call (the ascent) costs ``ascent_s``, each trial
+    ``trial_s``; call k returns the rotation by k (so ``tour[0] == k``)."""
+
+    name = "scripted"
+
+    def __init__(self, clock: FakeClock, ascent_s: float, trial_s: float, dimension: int,
+                 kill_at: float | None = None) -> None:
+        self.clock, self.ascent_s, self.trial_s = clock, ascent_s, trial_s
+        self.dimension, self.kill_at, self.calls = dimension, kill_at, []
+
+    def isolated(self):
+        from contextlib import nullcontext
+        return nullcontext(self)
+
+    def run(self, params, problem, dimension, wall_limit):
+        self.calls.append(dict(params, wall_limit=wall_limit))
+        cost = (self.ascent_s if len(self.calls) == 1 else 0.0) + self.trial_s * params["MAX_TRIALS"]
+        if wall_limit is not None and cost > wall_limit:  # killed at its limit
+            self.clock.now += wall_limit
+            return None
+        self.clock.now += cost
+        k = len(self.calls)
+        return [(v + k) % dimension for v in range(dimension)]
+
+
+def scripted_cost(tour) -> int:
+    return (tour[0] * 7919) % 13  # no order in the calls' costs
+
+
+def scripted_run(runs, max_trials, ascent_s, trial_s, deadline, dimension=1000):
+    from solvers.lkh.deadline import DeadlineRun
+    clock = FakeClock()
+    lkh = ScriptedLKH(clock, ascent_s, trial_s, dimension)
+    run = DeadlineRun(lkh, {"RUNS": runs, "MAX_TRIALS": max_trials}, "problem", dimension,
+                      cost=scripted_cost, seed=7, clock=clock)
+    return run, run.solve(deadline), lkh, clock
+
+
+def test_the_driver_stops_before_the_deadline_and_continues_runs_from_their_best_tour():
+    run, tour, lkh, clock = scripted_run(runs=1, max_trials=10_000, ascent_s=0.3, trial_s=0.01,
+                                         deadline=1.0)
+    calls = lkh.calls
+    assert calls[0]["MAX_TRIALS"] == 1 and calls[0]["wall_limit"] is None  # the ascent
+    assert "INITIAL_TOUR_FILE" not in calls[0]
+    assert all("INITIAL_TOUR_FILE" in c for c in calls[1:])
+    assert all(c["PI_FILE"] == calls[0]["PI_FILE"] and c["RUNS"] == 1 for c in calls)
+    assert len({c["SEED"] for c in calls}) == len(calls)  # a fresh seed per call
+    trials = [c["MAX_TRIALS"] for c in calls]
+    assert all(b <= 2 * a for a, b in zip(trials, trials[1:]))  # a slow start
+    assert max(trials) < 1.0 / 0.01 / 2  # never more than half the time left
+    assert clock.now <= 1.0 and 1.0 - clock.now < 0.01 + 1e-9  # less than a trial left
+    assert run.stats["lkh_trials"] == sum(c["MAX_TRIALS"] for c in calls)
+    assert not run.stats["overran"] and tour is not None
+
+
+def test_the_driver_starts_a_new_run_after_max_trials_and_keeps_the_best():
+    run, tour, lkh, clock = scripted_run(runs=3, max_trials=4, ascent_s=0.1, trial_s=0.01,
+                                         deadline=100.0)
+    assert run.stats["lkh_runs"] == 3 and run.stats["lkh_trials"] == 12
+    firsts = [i for i, c in enumerate(lkh.calls) if "INITIAL_TOUR_FILE" not in c]
+    assert len(firsts) == 3  # each run starts from LKH's own initial tour
+    assert scripted_cost(tour) == min(scripted_cost([k]) for k in range(1, len(lkh.calls) + 1))
+
+
+def test_an_ascent_past_the_deadline_still_gives_its_tour():
+    run, tour, lkh, clock = scripted_run(runs=1, max_trials=100, ascent_s=5.0, trial_s=0.01,
+                                         deadline=1.0)
+    assert tour is not None and run.stats["overran"] and len(lkh.calls) == 1
+
+
+def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them(tmp_path):
+    from solvers.lkh.backends import ElkaiProcess
+    from solvers.lkh.lkh_text import tour_text
+    w = np.random.default_rng(1).integers(1, 100, (12, 12))
+    w = w + w.T
+    np.fill_diagonal(w, 0)
+    text = problem_text(w, symmetric=True)
+    (tmp_path / "t.tour").write_text(tour_text(list(range(12))))
+    with pytest.raises(ValueError, match="INITIAL_TOUR_FILE"):
+        ElkaiBackend().run({"INITIAL_TOUR_FILE": tmp_path / "t.tour"}, text, 12, None)
+    child = ElkaiProcess()
+    try:
+        tour = child.run({"RUNS": 1, "MAX_TRIALS": 5, "INITIAL_TOUR_FILE": tmp_path / "t.tour"},
+                         text, 12, None)
+        assert sorted(tour) == list(range(12))
+        assert child.run({"RUNS": 1, "MAX_TRIALS": 5}, text, 12, 0.0) is None  # killed
+        assert child.proc is None
+        assert sorted(child.run({"RUNS": 1, "MAX_TRIALS": 5}, text, 12, None)) == list(range(12))
+    finally:
+        child.close()
+    # the parent's LKH never saw the tour file: a 10-node problem solves cleanly
+    small = problem_text(w[:10, :10], symmetric=True)
+    assert sorted(ElkaiBackend().run({"RUNS": 1, "MAX_TRIALS": 5}, small, 10, None)) == list(range(10))
 
 
 # --- parameters ------------------------------------------------------------------------------

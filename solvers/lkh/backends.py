@@ -3,20 +3,26 @@ own LKH executable through the parameter/problem/tour files of its command line.
 
 Both take a parameter mapping without PROBLEM_FILE (the backend adds its own) and a TSPLIB
 problem text, and return the tour as 0-based nodes, or None when LKH produced no tour (its
-time limit ran out before the first trial).  LKH measures TIME_LIMIT in CPU seconds of its
+time limit ran out before the first trial, or the call was killed at its wall-clock limit).
+LKH measures TIME_LIMIT in CPU seconds of its
 process, not wall-clock seconds (measured: TIME_LIMIT = 2 in a process starved of CPU took
 2.5 s of CPU and 18 s of wall time).
 """
 from __future__ import annotations
 
 import os
+import pickle
+import select
 import shutil
 import subprocess
+import sys
 import tempfile
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import Mapping, Protocol
+from typing import ContextManager, Iterator, Mapping, Protocol
 
 from gtspbench.errors import ConfigError
+from solvers.lkh import elkai_child
 from solvers.lkh.lkh_text import parameter_text, read_tour_section
 
 ENV_EXECUTABLE = "LKH_EXECUTABLE"
@@ -27,26 +33,29 @@ class LKHBackend(Protocol):
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
-        """Solve ``problem`` (``dimension`` nodes); None if LKH found no tour in time."""
+        """Solve ``problem`` (``dimension`` nodes); None if LKH found no tour in time.
+
+        A backend that can stop a call kills it after ``wall_limit`` seconds (None: no
+        limit) and returns None; the in-process one cannot, and relies on TIME_LIMIT.
+        """
+
+    def isolated(self) -> ContextManager["LKHBackend"]:
+        """A backend for a run of calls that may use INITIAL_TOUR_FILE and be killed."""
 
 
-def _tiny_problem(dimension: int) -> str:
-    """A complete graph LKH solves in its ascent, of a size other than ``dimension``."""
-    k = 3 if dimension != 3 else 4
-    rows = "\n".join(" ".join("0" if i == j else "1" for j in range(k)) for i in range(k))
-    return (f"TYPE : TSP\nDIMENSION : {k}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
-            f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{rows}\nEOF\n")
+def _timed(params: Mapping[str, object]) -> bool:
+    return "TIME_LIMIT" in params or "TOTAL_TIME_LIMIT" in params
 
 
 class ElkaiBackend:
     """LKH-3.0.8 inside this process via ``elkai._elkai.solve_problem(params, problem)``.
 
     elkai needs ``PROBLEM_FILE = :stdin:`` as a placeholder and returns the best tour as
-    1-based nodes, starting at node 1, in the tour's direction.  It returns the tour it
-    recorded last, which is the previous problem's when LKH records none (the time limit
-    ran out before the first trial); solving a tiny problem first makes that case visible as
-    a tour of the wrong length.  elkai holds the GIL while LKH runs and cannot be
-    interrupted, so a wall-clock limit is only approximated by LKH's CPU-time limit.
+    1-based nodes, starting at node 1, in the tour's direction (see
+    :func:`solvers.lkh.elkai_child.solve` for how a missing tour is detected).  It holds the
+    GIL while LKH runs and cannot be interrupted, so a wall-clock limit is only approximated
+    by LKH's CPU-time TIME_LIMIT; and its LKH keeps INITIAL_TOUR_FILE for every later call,
+    so calls that need one, or a wall-clock limit, go to :meth:`isolated`.
     """
 
     name = "elkai"
@@ -60,14 +69,70 @@ class ElkaiBackend:
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
-        self._solve("PROBLEM_FILE = :stdin:\n", _tiny_problem(dimension))
+        if "INITIAL_TOUR_FILE" in params:
+            raise ValueError("in-process elkai would keep INITIAL_TOUR_FILE for every later "
+                             "call: use ElkaiBackend.isolated()")
         try:
-            tour = self._solve(parameter_text({"PROBLEM_FILE": ":stdin:", **params}), problem)
+            tour = elkai_child.solve(self._solve, parameter_text(
+                {"PROBLEM_FILE": ":stdin:", **params}), problem, dimension, _timed(params))
         except TypeError as exc:  # elkai reports LKH's own errors (eprintf) as TypeError
             raise RuntimeError(f"LKH: {exc}") from exc
-        if len(tour) != dimension:
+        return None if tour is None else [v - 1 for v in tour]
+
+    @contextmanager
+    def isolated(self) -> Iterator["ElkaiProcess"]:
+        child = ElkaiProcess()
+        try:
+            yield child
+        finally:
+            child.close()
+
+
+class ElkaiProcess:
+    """elkai in a child process (:mod:`solvers.lkh.elkai_child`), started on the first call:
+    a call is killed at its wall-clock limit, and the LKH state dies with the child."""
+
+    name = "elkai"
+
+    def __init__(self) -> None:
+        self.proc: subprocess.Popen | None = None
+        self._problem: str | None = None
+
+    def _start(self) -> subprocess.Popen:
+        self._problem = None
+        return subprocess.Popen([sys.executable, elkai_child.__file__],
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+
+    def run(self, params: Mapping[str, object], problem: str, dimension: int,
+            wall_limit: float | None) -> list[int] | None:
+        if self.proc is None:
+            self.proc = self._start()
+        text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
+        send = None if problem is self._problem else problem
+        pickle.dump((text, send, dimension, _timed(params)), self.proc.stdin)
+        self.proc.stdin.flush()
+        self._problem = problem
+        ready, _, _ = select.select([self.proc.stdout], [], [], wall_limit)
+        if not ready:  # past its limit: kill it, and start afresh on the next call
+            self.close()
             return None
-        return [v - 1 for v in tour]
+        try:
+            kind, value = pickle.load(self.proc.stdout)
+        except EOFError:
+            code = self.proc.wait()
+            self.proc = None
+            raise RuntimeError(f"elkai's child process died (exit code {code})") from None
+        if kind == "error":
+            raise RuntimeError(value)
+        return None if value is None else [v - 1 for v in value]
+
+    def close(self) -> None:
+        if self.proc is not None:
+            self.proc.kill()
+            self.proc.wait()
+            self.proc.stdin.close()
+            self.proc.stdout.close()
+            self.proc = None
 
 
 def find_executable(path: str | None = None) -> str | None:
@@ -85,13 +150,12 @@ class ExecutableBackend:
     transformed problem; GLKH's own program, which reads GTSP files, is not driven this way.
 
     The problem, parameter and tour files live in a temporary directory.  A wall-clock limit
-    kills the process some slack after it (LKH's own TIME_LIMIT is CPU time); LKH writes
-    TOUR_FILE after each run that improves, so a killed process leaves the best tour of its
-    finished runs, or none.
+    kills the process (LKH's own TIME_LIMIT is CPU time); LKH writes TOUR_FILE after each run
+    that improves, so a killed process leaves the best tour of its finished runs, or none.
+    Every call is a process of its own, so nothing carries over from one to the next.
     """
 
     name = "executable"
-    grace_s = 5.0
 
     def __init__(self, executable: str | None = None) -> None:
         found = find_executable(executable)
@@ -108,11 +172,10 @@ class ExecutableBackend:
             all_params = {"PROBLEM_FILE": d / "problem.tsp", **params,
                           "TOUR_FILE": d / "best.tour"}
             (d / "run.par").write_text(parameter_text(all_params))
-            timeout = None if wall_limit is None else wall_limit + max(self.grace_s, wall_limit)
             try:
                 proc = subprocess.run([self.executable, str(d / "run.par")], cwd=d,
                                       stdin=subprocess.DEVNULL, capture_output=True,
-                                      text=True, timeout=timeout)
+                                      text=True, timeout=wall_limit)
             except subprocess.TimeoutExpired:
                 proc = None
             if proc is not None and proc.returncode != 0:
@@ -128,6 +191,9 @@ class ExecutableBackend:
                 if proc is None:  # killed while writing it
                     return None
                 raise
+
+    def isolated(self) -> ContextManager["ExecutableBackend"]:
+        return nullcontext(self)
 
 
 def make_backend(name: str, executable: str | None = None) -> LKHBackend:

@@ -20,6 +20,12 @@ def parameter_text(params: Mapping[str, object]) -> str:
     return "".join(f"{key} = {value}\n" for key, value in params.items())
 
 
+def tour_text(nodes: list[int] | np.ndarray) -> str:
+    """A TSPLIB ``TOUR`` file of 0-based ``nodes`` (written 1-based), e.g. LKH's INITIAL_TOUR_FILE."""
+    body = "\n".join(str(int(v) + 1) for v in nodes)
+    return f"TYPE : TOUR\nDIMENSION : {len(nodes)}\nTOUR_SECTION\n{body}\n-1\nEOF\n"
+
+
 def read_tour_section(text: str, dimension: int) -> list[int]:
     """The 0-based node order of a TSPLIB tour file's TOUR_SECTION (ended by -1 or EOF)."""
     lines = iter(text.splitlines())

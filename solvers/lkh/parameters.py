@@ -11,6 +11,14 @@ preset fits every size: trials are cheap on small instances, and 12brazil58 need
 than 2n = 116 (stuck at +0.41% in 2 of 3 seeds at 116 trials, at the optimum in 6 of 6 at
 500).
 
+Under a time limit the ascent is LKH's own (ASCENT_CANDIDATES = 50, INITIAL_PERIOD =
+DIMENSION / 2) unless the user sets it: GLKH's costs 5 to 10 times more (1.0 s against
+0.11 s at n = 200), time the trials then lack.  At 0.05 s per cluster on instances 0-5
+(``benchmarks/lkh_families.py --families n150-m30,n200-m40,small --instances 0-5
+--time-per-cluster 0.05 [--ascent glkh]``), mean gap to the best stored cost with LKH's
+ascent and with GLKH's: n150-m30 0.21% and 0.50%, n200-m40 1.68% and 2.71%, small 0.04%
+and 0.00%.
+
 The harness owns SEED (harness seed + 1: LKH reads 0 as "seed from the clock"), the time
 limits (from the budget) and the file names; a work limit sets RUNS x MAX_TRIALS.
 """
@@ -21,7 +29,8 @@ from typing import Any, Mapping
 
 from gtspbench.errors import ConfigError
 
-_GLKH = {"ASCENT_CANDIDATES": 500, "INITIAL_PERIOD": 1000, "PRECISION": 10, "MAX_CANDIDATES": 10}
+GLKH_ASCENT = {"ASCENT_CANDIDATES": 500, "INITIAL_PERIOD": 1000}
+_GLKH = {**GLKH_ASCENT, "PRECISION": 10, "MAX_CANDIDATES": 10}
 PRESETS: dict[str, dict[str, float]] = {
     "fast": {**_GLKH, "RUNS": 1, "trials_per_vertex": 0.25, "min_trials": 50},
     "default": {**_GLKH, "RUNS": 1, "trials_per_vertex": 2, "min_trials": 500},
@@ -83,6 +92,11 @@ def sized_parameters(params: Mapping[str, Any], n: int) -> dict[str, Any]:
         per_vertex, floor = out.pop("trials_per_vertex"), out.pop("min_trials")
         out["MAX_TRIALS"] = max(floor, math.ceil(per_vertex * n))
     return out
+
+
+def timed_parameters(params: Mapping[str, Any], user: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters for a time-limited run: LKH's own ascent unless ``user`` set one."""
+    return {k: v for k, v in params.items() if k not in GLKH_ASCENT or k in user}
 
 
 def apply_work_limit(params: dict[str, Any], work_limit: int | None) -> dict[str, Any]:

@@ -15,12 +15,15 @@ Options (keyword arguments, or ``lkh:key=value`` on the command line):
 
 Budget: the work limit is the number of LKH trials of the main run, RUNS x MAX_TRIALS
 (RUNS = min(RUNS, work limit), MAX_TRIALS = work limit // RUNS); each post-optimisation
-call runs one run of MAX_TRIALS trials.  The time limit becomes LKH's TIME_LIMIT (and
-TOTAL_TIME_LIMIT for several runs) for the remaining time.  LKH checks it between trials, in
-CPU seconds of the process, and TIME_LIMIT starts after LKH's ascent (its preprocessing,
-which cannot be interrupted; not passing TOTAL_TIME_LIMIT for one run guarantees a first
-trial and so a tour).  On a contended machine the wall time can therefore exceed the limit;
-such a run is marked ``timeout``.
+call runs one run of MAX_TRIALS trials.  Without a time limit the main run is one LKH call,
+deterministic per seed.  LKH's own TIME_LIMIT is CPU time, checked only after its ascent, so
+a time limit is met on the wall clock by :mod:`solvers.lkh.deadline`, which runs the trials
+in short calls and stops before the next trial would overrun; a timed run uses LKH's own,
+cheaper ascent (:mod:`solvers.lkh.parameters`), which cannot be interrupted (0.1-0.2 s for
+200 vertices, 0.6 s for 442).  A run whose ascent and first trial alone end past its limit
+is marked ``timeout`` (with its tour); if the deadline cut LKH off before its tour kept each
+cluster together, the tour is read from the clusters' first entries (metadata
+``repaired``).
 
 Precision: LKH works on integers, and elkai's LKH reads them exactly only below 2^24.  Any m
 arcs must cost less than ``M = 2^23 - 1`` (:mod:`solvers.lkh.transform`), so integral costs
@@ -44,6 +47,7 @@ from gtspbench.instance import Instance
 from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.kernels import cluster_optimise
 from solvers.lkh.backends import make_backend
+from solvers.lkh.deadline import DeadlineRun
 from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.parameters import (
     USER_KEYWORDS,
@@ -51,10 +55,11 @@ from solvers.lkh.parameters import (
     lkh_seed,
     preset_parameters,
     sized_parameters,
+    timed_parameters,
     user_parameters,
 )
 from solvers.lkh.post_optimise import PostOptimiser
-from solvers.lkh.transform import NoonBean
+from solvers.lkh.transform import BrokenTransformedTour, NoonBean
 
 _OPTIONS = {"preset", "params", "backend", "executable"}
 
@@ -77,7 +82,8 @@ class LKHSolver(Solver):
                 raise ConfigError(f"lkh: unknown option {key!r}; options are {sorted(_OPTIONS)} "
                                   "and LKH parameters")
             raw[key] = value
-        self.params = preset_parameters(options.get("preset", "default"), user_parameters(raw))
+        self.user_params = user_parameters(raw)
+        self.params = preset_parameters(options.get("preset", "default"), self.user_params)
         self.backend = make_backend(options.get("backend", "elkai"), options.get("executable"))
 
     def warm_up(self) -> None:
@@ -101,26 +107,39 @@ class LKHSolver(Solver):
 
         nb = NoonBean.build(instance, int(self.params["PRECISION"]))
         sized = sized_parameters(self.params, instance.n)
+        if budget.time_limit is not None:
+            sized = timed_parameters(sized, self.user_params)
         params = {**apply_work_limit(sized, budget.work_limit),
                   "PRECISION": nb.scaling.precision, "SEED": lkh_seed(seed)}
-        left = time_left()
-        if left is not None:
-            params["TIME_LIMIT"] = f"{max(left, 1e-3):.3f}"
-            if int(params["RUNS"]) > 1:
-                params["TOTAL_TIME_LIMIT"] = params["TIME_LIMIT"]
-        atsp = self.backend.run(params, problem_text(nb.matrix, symmetric=False), instance.n, left)
-        lkh_s = time.perf_counter() - start
+        problem = problem_text(nb.matrix, symmetric=False)
         metadata: dict[str, Any] = {"backend": self.backend.name, "lkh_params": params,
-                                    "lkh_s": lkh_s, **nb.scaling.metadata()}
+                                    **nb.scaling.metadata()}
+        if budget.time_limit is None:
+            atsp = self.backend.run(params, problem, instance.n, None)
+        else:
+            driver = DeadlineRun(self.backend, params, problem, instance.n,
+                                 cost=nb.atsp_cost, seed=seed)
+            atsp = driver.solve(start + budget.time_limit)
+            metadata.update(driver.stats)
+        lkh_s = time.perf_counter() - start
+        metadata["lkh_s"] = lkh_s
         if atsp is None:
             return SolverOutput(None, Status.TIMEOUT, metadata=metadata,
                                 message="LKH recorded no tour before its time limit")
-        tour = nb.decode(np.asarray(atsp))
+        try:
+            tour = nb.decode(np.asarray(atsp))
+        except BrokenTransformedTour as exc:
+            if budget.time_limit is None:
+                raise
+            # cut off at its deadline before its tour kept the clusters together
+            tour = nb.first_entries(atsp)
+            metadata["repaired"] = f"{exc}; read as the clusters' first entries"
         metadata["lkh_cost"] = instance.tour_cost(tour)
         post = PostOptimiser(instance, self.backend, int(params["MAX_TRIALS"]),
                              nb.scaling.precision, lkh_seed(seed), time_left)
         tour = post.run(tour)
         metadata.update(post.stats, post_s=time.perf_counter() - start - lkh_s)
-        left = time_left()
-        status = Status.TIMEOUT if left is not None and left <= 0 else Status.OK
+        # Stopping at the deadline is how a timed run ends; "timeout" is a run whose ascent
+        # and first trial alone took longer than its limit.
+        status = Status.TIMEOUT if metadata.get("overran") else Status.OK
         return SolverOutput(tour, status, metadata=metadata)

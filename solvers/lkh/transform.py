@@ -63,6 +63,19 @@ class NoonBean:
         """What every structured tour pays on top of its GTSP cost: ``m * M``."""
         return int(self.cluster_of.max() + 1) * self.scaling.bound
 
+    def atsp_cost(self, atsp_tour: list[int] | np.ndarray) -> int:
+        """The transformed problem's (integer) cost of a closed ATSP tour."""
+        tour = np.asarray(atsp_tour, dtype=np.int64)
+        return int(self.matrix[tour, np.roll(tour, -1)].sum())
+
+    def first_entries(self, atsp_tour: list[int] | np.ndarray) -> np.ndarray:
+        """A GTSP tour from any ATSP tour: each cluster's vertex of first entry, in order."""
+        tour = np.asarray(atsp_tour, dtype=np.int64)
+        cl = self.cluster_of[tour]
+        entries = tour[cl != np.roll(cl, 1)] if np.any(cl != cl[0]) else tour[:1]
+        _, first = np.unique(self.cluster_of[entries], return_index=True)
+        return entries[np.sort(first)]
+
     def decode(self, atsp_tour: np.ndarray) -> np.ndarray:
         """The GTSP tour of an ATSP tour: the vertex through which each cluster is entered.
 
