@@ -29,6 +29,7 @@ import os
 
 import pandas as pd
 
+from gtspbench.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.collections import GTSPLIB, parse_selection
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.paths import default_store, results_dir
@@ -36,13 +37,13 @@ from gtspbench.reports import latest_configuration
 from gtspbench.references import references
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
-from memetic_gtsplib import BEST_KNOWN, HIT_RTOL, benchmark_files
+from memetic_gtsplib import HIT_RTOL, benchmark_files
 
 SOLVER = "alns"
 
 
 def file_stem(name: str, stems: list[str]) -> str | None:
-    """The file stem (a key of BEST_KNOWN) of a stored instance name: older runs carry the
+    """The file stem (a key of GTSPLIB_BEST_KNOWN) of a stored instance name: older runs carry the
     file's NAME field (40kroA200, 113pa561.tsp), newer ones the stem (40kroa200)."""
     key = name.lower().removesuffix(".tsp")
     return next((s for s in stems if s.lower() == key), None)
@@ -61,7 +62,7 @@ def per_run_table(store: Store, spec: SolverSpec, seeds: list[int],
     refs = refs.dropna(subset="instance").groupby(["family", "instance"]).agg(
         ref=("ref", "min"), ref_solver=("ref_solver", "first"))
     mine = mine.join(refs[["ref", "ref_solver"]], on=["family", "instance"])
-    mine["bks"] = mine["instance"].map(BEST_KNOWN).astype(float)
+    mine["bks"] = mine["instance"].map(GTSPLIB_BEST_KNOWN).astype(float)
     for ref in ("bks", "ref"):
         mine[f"gap_{ref}"] = 100.0 * (mine["cost"] - mine[ref]) / mine[ref]
         mine[f"hit_{ref}"] = mine["cost"] <= mine[ref] * (1 + HIT_RTOL)

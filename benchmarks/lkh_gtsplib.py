@@ -26,6 +26,7 @@ import os
 
 import pandas as pd
 
+from gtspbench.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.collections import GTSPLIB, gtsplib_files, parse_selection
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.paths import default_store, results_dir
@@ -33,10 +34,6 @@ from gtspbench.references import references
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
-BEST_KNOWN = {  # GLNS's spreadsheet, as published with glns-cpp; keyed by file name
-    "31pr152": 51576, "32u159": 22664, "35si175": 5564, "36brg180": 4420, "39rat195": 854,
-    "40d198": 10557, "40kroa200": 13406, "40krob200": 13111,
-}
 HIT_RTOL = 1e-9
 MAX_VERTICES = 200
 
@@ -50,7 +47,7 @@ def per_run_table(store: Store, spec: SolverSpec, config_hash: str, seeds: list[
                 & runs["seed"].isin(seeds) & runs["instance"].isin(names)].copy()
     mine = mine.join(refs[["ref", "ref_solver", "certified"]], on=["family", "instance"])
     mine["file"] = mine["instance"].map(names)
-    mine["bks"] = mine["file"].map(BEST_KNOWN).astype(float)
+    mine["bks"] = mine["file"].map(GTSPLIB_BEST_KNOWN).astype(float)
     for ref in ("bks", "ref"):
         mine[f"gap_{ref}"] = 100.0 * (mine["cost"] - mine[ref]) / mine[ref]
         mine[f"hit_{ref}"] = mine["cost"] <= mine[ref] * (1 + HIT_RTOL)

@@ -29,6 +29,7 @@ import re
 
 import pandas as pd
 
+from gtspbench.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.collections import GTSPLIB, gtsplib_files, parse_selection
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.paths import default_store, results_dir
@@ -36,19 +37,6 @@ from gtspbench.references import references
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
-BEST_KNOWN = {
-    "31pr152": 51576, "32u159": 22664, "35ftv170": 1205, "35si175": 5564, "36brg180": 4420,
-    "39rat195": 854, "40d198": 10557, "40kroa200": 13406, "40krob200": 13111,
-    "41gr202": 23301, "45ts225": 68340, "45tsp225": 1612, "46gr229": 71972,
-    "46pr226": 64007, "53gil262": 1013, "53pr264": 29549, "56a280": 1079, "60pr299": 22615,
-    "64lin318": 20765, "65rbg323": 471, "72rbg358": 693, "80rd400": 6361, "81rbg403": 1170,
-    "84fl417": 9651, "87gr431": 101946, "88pr439": 60099, "89pcb442": 21657,
-    "89rbg443": 632, "99d493": 20023, "107ali535": 128639, "107att532": 13464,
-    "107si535": 13502, "113pa561": 1038, "115rat575": 2388, "115u574": 16689,
-    "131p654": 27428, "132d657": 22498, "134gr666": 163028, "145u724": 17272,
-    "157rat783": 3262, "200dsj1000": 9187884, "201pr1002": 114311, "207si1032": 22306,
-    "212u1060": 106007, "217vm1084": 130704,
-}
 OUTSIDE_GLNS_SET = ("49usa1097", "200C1k.0", "200E1k.0")
 SOLVER = "memetic"
 HIT_RTOL = 1e-9
@@ -60,7 +48,7 @@ def benchmark_files() -> list:
                 if 31 <= int(re.match(r"\d+", p.stem).group()) <= 217]
     assert len(matching) == 48, f"{len(matching)} files match the 31..217 / 1,100 rule"
     files = [p for p in matching if p.stem not in OUTSIDE_GLNS_SET]
-    assert sorted(p.stem for p in files) == sorted(BEST_KNOWN), "not GLNS's 45 instances"
+    assert sorted(p.stem for p in files) == sorted(GTSPLIB_BEST_KNOWN), "not GLNS's 45 instances"
     return files
 
 
@@ -144,7 +132,7 @@ def main() -> None:
         files = [p for p in files if p.stem in wanted]
     instances = [read_gtsplib(p) for p in files]
     # the NAME inside a file may differ from its file name (40kroA200, 113pa561.tsp)
-    bks = {inst.name: float(BEST_KNOWN[p.stem]) for inst, p in zip(instances, files)}
+    bks = {inst.name: float(GTSPLIB_BEST_KNOWN[p.stem]) for inst, p in zip(instances, files)}
     with Store(args.store) as store:
         if not args.report_only:
             run_sweep(Sweep(instances, [SolverSpec(SOLVER)], seeds), store)

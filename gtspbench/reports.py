@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from gtspbench.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.environment import environment_notes
 from gtspbench.families import GROUP_SIZE, GROUPING, SCALE
 from gtspbench.references import TOUR_STATUSES, references, with_gaps
@@ -251,8 +252,9 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def gtsplib_table(runs: pd.DataFrame, refs: pd.DataFrame) -> pd.DataFrame:
-    """One row per GTSPLIB instance: reference, certified, bound, and per solver cost/gap/time
-    (means over seeds)."""
+    """One row per GTSPLIB instance: reference, certified, bound, the published best known
+    (:mod:`gtspbench.best_known`, where there is one), and per solver cost/gap/time (means
+    over seeds)."""
     sub = runs[runs["family"] == "gtsplib"]
     if sub.empty:
         return pd.DataFrame()
@@ -263,12 +265,28 @@ def gtsplib_table(runs: pd.DataFrame, refs: pd.DataFrame) -> pd.DataFrame:
     base["ref"] = r["ref"]
     base["certified"] = r["certified"]
     base["lower_bound"] = r["lower_bound"]
+    base["best_known"] = base.index.map(GTSPLIB_BEST_KNOWN).astype(float)
     for label in dict.fromkeys(sub.sort_values("id")["row"]):
         g = ok[ok["row"] == label].groupby("instance")
         base[f"{label}|cost"] = g["cost"].mean()
         base[f"{label}|gap"] = g["gap"].mean()
         base[f"{label}|time"] = sub[sub["row"] == label].groupby("instance")["cpu_s"].mean()
     return base.sort_values(["n", "m"])
+
+
+def _best_known_note(table: pd.DataFrame) -> str:
+    """How the references compare with the published best-known costs."""
+    known = table[table["best_known"].notna()]
+    below = known[known["ref"] < known["best_known"] - 1e-9]
+    above = known[known["ref"] > known["best_known"] + 1e-9]
+    text = (f"Best known: GLNS's published best-known cost (gtspbench.best_known), for "
+            f"{len(known)} of {len(table)} instances; the reference equals it on "
+            f"{len(known) - len(below) - len(above)}")
+    if len(above):
+        text += f", is above it on {len(above)} ({', '.join(above.index)})"
+    if len(below):
+        text += f", and BELOW it on {len(below)} ({', '.join(below.index)}): check these tours"
+    return text + "."
 
 
 def _write_all(base: Path, table: pd.DataFrame, md: str, tex: str) -> list[Path]:
@@ -311,19 +329,21 @@ def write_extra_tables(store: Store, out_dir: Path, sweep=None) -> list[Path]:
     gl = gtsplib_table(runs, refs)
     if not gl.empty:
         solvers = list(dict.fromkeys(c.split("|")[0] for c in gl.columns if "|" in c))
-        head = ["instance", "n", "m", "ref", "certified"] + [f"{s} {k}" for s in solvers for k in ("cost", "gap %", "time s")]
+        head = (["instance", "n", "m", "ref", "certified", "best known"]
+                + [f"{s} {k}" for s in solvers for k in ("cost", "gap %", "time s")])
         md = ["**GTSPLIB instances.**", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        tex = ["\\begin{longtable}{l r r r c " + "r r r " * len(solvers) + "}", "  \\toprule",
+        tex = ["\\begin{longtable}{l r r r c r " + "r r r " * len(solvers) + "}", "  \\toprule",
                "  " + " & ".join(h.replace("%", "\\%") for h in head) + " \\\\", "  \\midrule"]
         for inst, row in gl.iterrows():
             vals = [inst, str(int(row["n"])), str(int(row["m"])), _fmt(row["ref"], 0 if float(row["ref"]).is_integer() else 3),
-                    "yes" if bool(row["certified"]) else "no"]
+                    "yes" if bool(row["certified"]) else "no", _fmt(row["best_known"], 0)]
             for s in solvers:
                 vals += [_fmt(row[f"{s}|cost"], 0), _fmt(row[f"{s}|gap"], 2), _fmt(row[f"{s}|time"], 2)]
             md.append("| " + " | ".join(vals) + " |")
             tex.append("  " + " & ".join(vals) + " \\\\")
         tex += ["  \\bottomrule", "\\end{longtable}"]
-        notes = budget_notes(runs[runs["family"] == "gtsplib"]) + machine_notes(runs[runs["family"] == "gtsplib"])
+        notes = [_best_known_note(gl)] + budget_notes(runs[runs["family"] == "gtsplib"]) \
+            + machine_notes(runs[runs["family"] == "gtsplib"])
         written += _write_all(out_dir / "gtsplib", gl, "\n".join(md + [""] + [f"- {n}" for n in notes]) + "\n",
                               "\n".join(tex + ["% " + n for n in notes]) + "\n")
     return written

@@ -93,3 +93,20 @@ def test_a_solver_without_runs_on_a_family_is_an_incomplete_row(store, tmp_path)
     md = (tmp_path / "tables" / "table1_scale.md").read_text()
     assert "| exact | **15.000** |" in md and "| - | - |" in md
     assert files
+
+
+def test_gtsplib_table_sets_the_published_best_known_beside_the_reference(tmp_path):
+    from gtspbench.reports import write_extra_tables
+    with Store(tmp_path / "gtsplib.sqlite") as s:
+        s.add(record("fast", "40kroa200", 13406.0, 1.0, family="gtsplib"))   # = best known
+        s.add(record("fast", "31pr152", 51000.0, 1.0, family="gtsplib"))     # below it
+        s.add(record("fast", "11eil51", 174.0, 1.0, family="gtsplib"))       # none published
+        write_extra_tables(s, tmp_path / "out")
+    table = pd.read_csv(tmp_path / "out" / "gtsplib.csv", index_col=0)
+    assert table.loc["40kroa200", "best_known"] == 13406
+    assert table.loc["31pr152", "best_known"] == 51576
+    assert np.isnan(table.loc["11eil51", "best_known"])
+    md = (tmp_path / "out" / "gtsplib.md").read_text()
+    assert "| best known |" in md
+    assert "for 2 of 3 instances; the reference equals it on 1" in md
+    assert "BELOW it on 1 (31pr152)" in md
