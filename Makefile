@@ -18,6 +18,7 @@ bench: $(STAMP)
 	$(BIN)/gtspbench report --config bench
 	$(BIN)/gtspbench claims --config bench
 	$(BIN)/gtspbench figures
+	$(BIN)/gtspbench export
 
 ## a small version of the sweep that finishes in a few minutes
 bench-quick: $(STAMP)

@@ -62,6 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
     figs.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     figs.add_argument("--out", default=None, help="output directory (default results/figures)")
 
+    exp = sub.add_parser("export", help="write every stored run to a gzipped CSV (results/runs.csv.gz)")
+    exp.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
+    exp.add_argument("--out", default=None, help="output file (default results/runs.csv.gz)")
+
     reg = sub.add_parser("regress", help="rerun the deterministic CI sweep and compare with the baseline")
     reg.add_argument("--update", action="store_true", help="rewrite results/baseline/regress.csv")
     reg.add_argument("--config", help="YAML sweep (default: the embedded regress config)")
@@ -264,7 +268,20 @@ def _cmd_solvers(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _cmd_run, "report": _cmd_report, "claims": _cmd_claims,
+def _cmd_export(args) -> int:
+    from gtspbench.paths import results_dir
+    from gtspbench.store import Store
+
+    out = Path(args.out) if args.out else results_dir() / "runs.csv.gz"
+    with Store(_existing_store(args.store)) as store:
+        runs = store.runs()
+    # mtime 0: the same runs give the same bytes, so git sees only real changes
+    runs.to_csv(out, index=False, compression={"method": "gzip", "mtime": 0})
+    print(f"{len(runs)} runs -> {out}")
+    return 0
+
+
+COMMANDS = {"run": _cmd_run, "export": _cmd_export, "report": _cmd_report, "claims": _cmd_claims,
             "figures": _cmd_figures, "regress": _cmd_regress, "datasets": _cmd_datasets,
             "solve": _cmd_solve, "solvers": _cmd_solvers}
 

@@ -46,3 +46,19 @@ def test_run_then_report(tmp_path, capsys):
     assert main(["report", "--store", str(store), "--out", str(tmp_path / "t")]) == 0
     assert (tmp_path / "t" / "table1_scale.md").exists() and (tmp_path / "t" / "table3_group_size.tex").exists()
     assert not (tmp_path / "t" / "table2_grouping.md").exists()
+
+
+def test_export_writes_every_run_and_the_same_bytes_twice(tmp_path, capsys):
+    import pandas as pd
+    store = tmp_path / "s.sqlite"
+    assert main(["run", "--family", "n20-m4", "--instances", "0-2", "--solvers", "insertion",
+                 "--store", str(store), "--no-progress"]) == 0
+    out = tmp_path / "runs.csv.gz"
+    assert main(["export", "--store", str(store), "--out", str(out)]) == 0
+    first = out.read_bytes()
+    assert main(["export", "--store", str(store), "--out", str(out)]) == 0
+    assert "3 runs ->" in capsys.readouterr().out
+    runs = pd.read_csv(out)
+    assert len(runs) == 3 and {"instance", "solver", "cost", "tour", "config_hash"} <= set(runs)
+    assert out.read_bytes() == first
+    assert main(["export", "--store", str(tmp_path / "missing.sqlite")]) == 2

@@ -412,6 +412,14 @@ def test_executable_backend_speaks_lkh_files_and_matches_elkai(fake_lkh):
     assert via_files.tour == in_process.tour
 
 
+def test_a_timed_run_through_the_executable_continues_from_tour_files(fake_lkh):
+    inst = random_instance(9, n=25, m=7, symmetric=True)
+    sol = LKHSolver(backend="executable", executable=fake_lkh, preset="fast").solve(
+        inst, Budget(time_limit=600), 1)
+    assert sol.status is Status.OK, sol.message
+    assert sol.metadata["lkh_calls"] >= 3 and sol.metadata["lkh_trials"] == 50
+
+
 def test_a_failing_executable_is_a_failed_run(tmp_path):
     path = tmp_path / "LKH"
     path.write_text("#!/bin/sh\necho '*** Unknown keyword: X' >&2\nexit 3\n")
