@@ -188,21 +188,18 @@ def test_same_seed_gives_the_same_tour_and_other_seeds_may_differ():
     assert a.metadata["lkh_params"]["SEED"] == 6
 
 
-def test_a_run_whose_ascent_overruns_its_limit_is_a_timeout_with_a_valid_tour():
+def test_a_run_with_no_tour_by_its_deadline_is_a_timeout_without_one():
     inst = random_instance(2, n=30, m=8, symmetric=True)
     sol = LKHSolver().solve(inst, Budget(time_limit=1e-9), 0)
-    assert sol.status is Status.TIMEOUT
-    inst.validate(sol.tour)
-    assert sol.metadata["lkh_calls"] == 1 and sol.metadata["overran"]
+    assert sol.status is Status.TIMEOUT and sol.tour is None
+    assert sol.metadata["stopped_at_deadline"] and "no tour" in sol.message
 
 
-def test_a_timed_run_that_has_time_enough_does_all_its_trials_in_several_calls():
+def test_a_timed_run_that_has_time_enough_does_all_its_trials():
     inst = random_instance(3, n=30, m=8, symmetric=True)
-    sol = LKHSolver(preset="fast").solve(inst, Budget(time_limit=60), 0)
+    sol = LKHSolver(preset="fast").solve(inst, Budget(time_limit=600), 0)
     assert sol.status is Status.OK
-    md = sol.metadata
-    assert md["lkh_trials"] == md["lkh_params"]["MAX_TRIALS"] == 50 and md["lkh_runs"] == 1
-    assert md["lkh_calls"] >= 3 and not md["overran"]  # the ascent, a probe, the rest
+    assert not sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] >= 1
 
 
 def test_a_timed_run_uses_lkhs_own_ascent_unless_the_user_sets_one():
@@ -215,85 +212,14 @@ def test_a_timed_run_uses_lkhs_own_ascent_unless_the_user_sets_one():
     assert user.metadata["lkh_params"]["INITIAL_PERIOD"] == 77
 
 
-# --- the deadline driver ---------------------------------------------------------------------
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-class ScriptedLKH:
-    """A backend on a fake clock: the first call (the ascent) costs ``ascent_s``, each trial
-    ``trial_s``; call k returns the rotation by k (so ``tour[0] == k``)."""
-
-    name = "scripted"
-
-    def __init__(self, clock: FakeClock, ascent_s: float, trial_s: float, dimension: int,
-                 kill_at: float | None = None) -> None:
-        self.clock, self.ascent_s, self.trial_s = clock, ascent_s, trial_s
-        self.dimension, self.kill_at, self.calls = dimension, kill_at, []
-
-    def isolated(self):
-        from contextlib import nullcontext
-        return nullcontext(self)
-
-    def run(self, params, problem, dimension, wall_limit):
-        self.calls.append(dict(params, wall_limit=wall_limit))
-        cost = (self.ascent_s if len(self.calls) == 1 else 0.0) + self.trial_s * params["MAX_TRIALS"]
-        if wall_limit is not None and cost > wall_limit:  # killed at its limit
-            self.clock.now += wall_limit
-            return None
-        self.clock.now += cost
-        k = len(self.calls)
-        return [(v + k) % dimension for v in range(dimension)]
-
-
-def scripted_cost(tour) -> int:
-    return (tour[0] * 7919) % 13  # no order in the calls' costs
-
-
-def scripted_run(runs, max_trials, ascent_s, trial_s, deadline, dimension=1000):
-    from solvers.lkh.deadline import DeadlineRun
-    clock = FakeClock()
-    lkh = ScriptedLKH(clock, ascent_s, trial_s, dimension)
-    run = DeadlineRun(lkh, {"RUNS": runs, "MAX_TRIALS": max_trials}, "problem", dimension,
-                      cost=scripted_cost, seed=7, clock=clock)
-    return run, run.solve(deadline), lkh, clock
-
-
-def test_the_driver_stops_before_the_deadline_and_continues_runs_from_their_best_tour():
-    run, tour, lkh, clock = scripted_run(runs=1, max_trials=10_000, ascent_s=0.3, trial_s=0.01,
-                                         deadline=1.0)
-    calls = lkh.calls
-    assert calls[0]["MAX_TRIALS"] == 1 and calls[0]["wall_limit"] is None  # the ascent
-    assert "INITIAL_TOUR_FILE" not in calls[0]
-    assert all("INITIAL_TOUR_FILE" in c for c in calls[1:])
-    assert all(c["PI_FILE"] == calls[0]["PI_FILE"] and c["RUNS"] == 1 for c in calls)
-    assert len({c["SEED"] for c in calls}) == len(calls)  # a fresh seed per call
-    trials = [c["MAX_TRIALS"] for c in calls]
-    assert all(b <= 2 * a for a, b in zip(trials, trials[1:]))  # a slow start
-    assert max(trials) < 1.0 / 0.01 / 2  # never more than half the time left
-    assert clock.now <= 1.0 and 1.0 - clock.now < 0.01 + 1e-9  # less than a trial left
-    assert run.stats["lkh_trials"] == sum(c["MAX_TRIALS"] for c in calls)
-    assert not run.stats["overran"] and tour is not None
-
-
-def test_the_driver_starts_a_new_run_after_max_trials_and_keeps_the_best():
-    run, tour, lkh, clock = scripted_run(runs=3, max_trials=4, ascent_s=0.1, trial_s=0.01,
-                                         deadline=100.0)
-    assert run.stats["lkh_runs"] == 3 and run.stats["lkh_trials"] == 12
-    firsts = [i for i, c in enumerate(lkh.calls) if "INITIAL_TOUR_FILE" not in c]
-    assert len(firsts) == 3  # each run starts from LKH's own initial tour
-    assert scripted_cost(tour) == min(scripted_cost([k]) for k in range(1, len(lkh.calls) + 1))
-
-
-def test_an_ascent_past_the_deadline_still_gives_its_tour():
-    run, tour, lkh, clock = scripted_run(runs=1, max_trials=100, ascent_s=5.0, trial_s=0.01,
-                                         deadline=1.0)
-    assert tour is not None and run.stats["overran"] and len(lkh.calls) == 1
+def test_the_best_complete_tour_file_is_the_answer(tmp_path):
+    from solvers.lkh.deadline import best_written_tour
+    from solvers.lkh.lkh_text import tour_text
+    assert best_written_tour(tmp_path, 4) is None
+    (tmp_path / "best.90.tour").write_text(tour_text([0, 1, 2, 3]))
+    (tmp_path / "best.80.tour").write_text(tour_text([3, 2, 1, 0]))
+    (tmp_path / "best.70.tour").write_text(tour_text([0, 2, 1, 3])[:40])  # cut by the kill
+    assert best_written_tour(tmp_path, 4) == [3, 2, 1, 0]
 
 
 def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them(tmp_path):
@@ -412,12 +338,38 @@ def test_executable_backend_speaks_lkh_files_and_matches_elkai(fake_lkh):
     assert via_files.tour == in_process.tour
 
 
-def test_a_timed_run_through_the_executable_continues_from_tour_files(fake_lkh):
+def test_a_timed_run_through_the_executable_writes_its_improvements(fake_lkh):
     inst = random_instance(9, n=25, m=7, symmetric=True)
     sol = LKHSolver(backend="executable", executable=fake_lkh, preset="fast").solve(
         inst, Budget(time_limit=600), 1)
     assert sol.status is Status.OK, sol.message
-    assert sol.metadata["lkh_calls"] >= 3 and sol.metadata["lkh_trials"] == 50
+    assert not sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] >= 1
+
+
+HANGING_LKH = """\
+#!{python}
+# An "LKH executable" that writes two improving tours (the second cut short) and hangs.
+import sys, time
+params = dict(map(str.strip, l.split("=", 1)) for l in open(sys.argv[1]) if "=" in l)
+out = params["OUTPUT_TOUR_FILE"]
+n = int(open(params["PROBLEM_FILE"]).read().split("DIMENSION :")[1].split()[0])
+tour = "TYPE : TOUR\\nDIMENSION : %d\\nTOUR_SECTION\\n%s\\n-1\\nEOF\\n"
+open(out.replace("$", "900"), "w").write(tour % (n, "\\n".join(map(str, range(1, n + 1)))))
+open(out.replace("$", "800"), "w").write((tour % (n, "\\n".join(map(str, range(n, 0, -1)))))[:30])
+time.sleep(600)
+"""
+
+
+def test_a_run_killed_at_its_deadline_keeps_the_best_tour_it_wrote(tmp_path):
+    path = tmp_path / "LKH"
+    path.write_text(HANGING_LKH.format(python=sys.executable))
+    path.chmod(path.stat().st_mode | stat.S_IEXEC)
+    inst = random_instance(4, n=12, m=4, symmetric=True)
+    sol = LKHSolver(backend="executable", executable=str(path)).solve(
+        inst, Budget(time_limit=3), 0)
+    assert sol.status is Status.OK, sol.message
+    assert sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] == 2
+    inst.validate(sol.tour)
 
 
 def test_a_failing_executable_is_a_failed_run(tmp_path):

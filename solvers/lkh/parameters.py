@@ -16,7 +16,7 @@ DIMENSION / 2) unless the user sets it: GLKH's costs 5 to 10 times more (1.0 s a
 0.11 s at n = 200), time the trials then lack.  At 0.05 s per cluster on instances 0-5
 (``benchmarks/lkh_families.py --families n150-m30,n200-m40,small --instances 0-5
 --time-per-cluster 0.05 [--ascent glkh]``), mean gap to the best stored cost with LKH's
-ascent and with GLKH's: n150-m30 0.21% and 0.50%, n200-m40 1.68% and 2.71%, small 0.04%
+ascent and with GLKH's: n150-m30 0.00% and 0.34%, n200-m40 1.62% and 1.93%, small 0.00%
 and 0.00%.
 
 The harness owns SEED (harness seed + 1: LKH reads 0 as "seed from the clock"), the time

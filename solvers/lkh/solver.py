@@ -15,15 +15,14 @@ Options (keyword arguments, or ``lkh:key=value`` on the command line):
 
 Budget: the work limit is the number of LKH trials of the main run, RUNS x MAX_TRIALS
 (RUNS = min(RUNS, work limit), MAX_TRIALS = work limit // RUNS); each post-optimisation
-call runs one run of MAX_TRIALS trials.  Without a time limit the main run is one LKH call,
-deterministic per seed.  LKH's own TIME_LIMIT is CPU time, checked only after its ascent, so
-a time limit is met on the wall clock by :mod:`solvers.lkh.deadline`, which runs the trials
-in short calls and stops before the next trial would overrun; a timed run uses LKH's own,
-cheaper ascent (:mod:`solvers.lkh.parameters`), which cannot be interrupted (0.1-0.2 s for
-200 vertices, 0.6 s for 442).  A run whose ascent and first trial alone end past its limit
-is marked ``timeout`` (with its tour); if the deadline cut LKH off before its tour kept each
-cluster together, the tour is read from the clusters' first entries (metadata
-``repaired``).
+call runs one run of MAX_TRIALS trials.  The main run is one LKH call, deterministic per
+seed without a time limit.  LKH's own TIME_LIMIT is CPU time, checked only after its ascent,
+so a time limit is met on the wall clock by :mod:`solvers.lkh.deadline`: the same call in a
+child process, killed at the deadline, its best tour read from the files LKH writes at each
+improvement.  A timed run uses LKH's own, cheaper ascent (:mod:`solvers.lkh.parameters`).
+A run with no tour by its deadline (its ascent and first trial did not fit) is a
+``timeout`` without a tour; if the deadline cut LKH off before its tour kept each cluster
+together, the tour is read from the clusters' first entries (metadata ``repaired``).
 
 Precision: LKH works on integers, and elkai's LKH reads them exactly only below 2^24.  Any m
 arcs must cost less than ``M = 2^23 - 1`` (:mod:`solvers.lkh.transform`), so integral costs
@@ -117,9 +116,8 @@ class LKHSolver(Solver):
         if budget.time_limit is None:
             atsp = self.backend.run(params, problem, instance.n, None)
         else:
-            driver = DeadlineRun(self.backend, params, problem, instance.n,
-                                 cost=nb.atsp_cost, seed=seed)
-            atsp = driver.solve(start + budget.time_limit)
+            driver = DeadlineRun(self.backend, params, problem, instance.n)
+            atsp = driver.solve(time_left())
             metadata.update(driver.stats)
         lkh_s = time.perf_counter() - start
         metadata["lkh_s"] = lkh_s
@@ -139,7 +137,4 @@ class LKHSolver(Solver):
                              nb.scaling.precision, lkh_seed(seed), time_left)
         tour = post.run(tour)
         metadata.update(post.stats, post_s=time.perf_counter() - start - lkh_s)
-        # Stopping at the deadline is how a timed run ends; "timeout" is a run whose ascent
-        # and first trial alone took longer than its limit.
-        status = Status.TIMEOUT if metadata.get("overran") else Status.OK
-        return SolverOutput(tour, status, metadata=metadata)
+        return SolverOutput(tour, Status.OK, metadata=metadata)
