@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import ContextManager, Iterator, Mapping, Protocol
@@ -105,6 +106,8 @@ class ElkaiProcess:
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
+        # the limit counts from here: starting the child and sending the problem take time too
+        deadline = None if wall_limit is None else time.monotonic() + wall_limit
         if self.proc is None:
             self.proc = self._start()
         text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
@@ -112,7 +115,8 @@ class ElkaiProcess:
         pickle.dump((text, send, dimension, _timed(params)), self.proc.stdin)
         self.proc.stdin.flush()
         self._problem = problem
-        ready, _, _ = select.select([self.proc.stdout], [], [], wall_limit)
+        left = None if deadline is None else max(0.0, deadline - time.monotonic())
+        ready, _, _ = select.select([self.proc.stdout], [], [], left)
         if not ready:  # past its limit: kill it, and start afresh on the next call
             self.close()
             return None
