@@ -11,8 +11,15 @@ from gtspbench.paths import gtsplib_dir
 FILES = sorted(gtsplib_dir().glob("*.gtsp"))
 
 
-def test_all_103_shared_files_are_present(gtsplib_path):
-    assert len(list(gtsplib_path.glob("*.gtsp"))) == 103
+def test_all_103_shared_files_are_present(shared_gtsplib):
+    assert len(list(shared_gtsplib.glob("*.gtsp"))) == 103
+
+
+def test_the_test_copies_are_the_shared_files(gtsplib_path, shared_gtsplib):
+    copies = sorted(gtsplib_path.glob("*.gtsp"))
+    assert copies
+    for copy in copies:
+        assert copy.read_bytes() == (shared_gtsplib / copy.name).read_bytes(), copy.name
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])

@@ -8,7 +8,6 @@ from numba import njit
 from gtspbench.errors import ConfigError
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
-from gtspbench.paths import gtsplib_dir
 from solvers.base import Budget, Status
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt
 from solvers.memetic import MemeticSolver
@@ -137,9 +136,9 @@ def test_improve_reaches_a_local_optimum_of_every_move(inst, seed):
     assert cluster_optimise(inst.cluster_of[tour], inst.costs, ptr, verts)[1] >= cost - 1e-9
 
 
-def test_two_opt_on_asymmetric_costs_would_be_wrong():
+def test_two_opt_on_asymmetric_costs_would_be_wrong(gtsplib_path):
     """Why 2-opt is kept to symmetric costs: reversing a stretch changes its arcs' costs."""
-    inst = read_gtsplib(gtsplib_dir() / "10ftv47.gtsp")
+    inst = read_gtsplib(gtsplib_path / "10ftv47.gtsp")
     assert not inst.is_symmetric
     ptr, verts = inst.cluster_csr
     tour = cheapest_insertion_tour(0, inst.costs, inst.cluster_of, ptr, verts)
@@ -186,15 +185,15 @@ def test_finds_the_optimum_of_small_instances(symmetric, seed):
     assert sol.cost == pytest.approx(optimum(inst))
 
 
-def test_finds_the_optimum_of_asymmetric_gtsplib_10ftv47():
-    inst = read_gtsplib(gtsplib_dir() / "10ftv47.gtsp")
+def test_finds_the_optimum_of_asymmetric_gtsplib_10ftv47(gtsplib_path):
+    inst = read_gtsplib(gtsplib_path / "10ftv47.gtsp")
     sol = get("memetic").solve(inst, Budget(work_limit=30), 0)
     assert sol.status is Status.OK
     assert sol.cost == pytest.approx(optimum(inst))
 
 
-def test_deterministic_with_a_seed_and_a_work_limit():
-    inst = read_gtsplib(gtsplib_dir() / "20kroA100.gtsp")
+def test_deterministic_with_a_seed_and_a_work_limit(gtsplib_path):
+    inst = read_gtsplib(gtsplib_path / "20kroA100.gtsp")
     a = MemeticSolver().solve(inst, Budget(work_limit=3), 7)
     b = MemeticSolver().solve(inst, Budget(work_limit=3), 7)
     assert a.tour == b.tour and a.cost == b.cost
