@@ -97,24 +97,17 @@ class ElkaiProcess:
 
     def __init__(self) -> None:
         self.proc: subprocess.Popen | None = None
-        self._problem: str | None = None
-
-    def _start(self) -> subprocess.Popen:
-        self._problem = None
-        return subprocess.Popen([sys.executable, elkai_child.__file__],
-                                stdin=subprocess.PIPE, stdout=subprocess.PIPE)
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
         # the limit counts from here: starting the child and sending the problem take time too
         deadline = None if wall_limit is None else time.monotonic() + wall_limit
         if self.proc is None:
-            self.proc = self._start()
+            self.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
+                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
-        send = None if problem is self._problem else problem
-        pickle.dump((text, send, dimension, _timed(params)), self.proc.stdin)
+        pickle.dump((text, problem, dimension, _timed(params)), self.proc.stdin)
         self.proc.stdin.flush()
-        self._problem = problem
         left = None if deadline is None else max(0.0, deadline - time.monotonic())
         ready, _, _ = select.select([self.proc.stdout], [], [], left)
         if not ready:  # past its limit: kill it, and start afresh on the next call

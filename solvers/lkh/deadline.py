@@ -21,13 +21,14 @@ from solvers.lkh.backends import LKHBackend
 from solvers.lkh.lkh_text import read_tour_section
 
 OUTPUT_TOUR_PATTERN = "best.$.tour"  # LKH replaces $ with the tour's cost
+_WRITTEN = OUTPUT_TOUR_PATTERN.replace("$", "*")
 
 
 def best_written_tour(directory: Path, dimension: int) -> list[int] | None:
     """The cheapest complete tour among LKH's ``best.<cost>.tour`` files, or None.
 
     The newest file may have been cut short by the kill; such a file is skipped."""
-    files = sorted(directory.glob(OUTPUT_TOUR_PATTERN.replace("$", "*")),
+    files = sorted(directory.glob(_WRITTEN),
                    key=lambda p: int(p.name.split(".")[1]))
     for path in files:
         try:
@@ -55,5 +56,5 @@ class DeadlineRun:
             params = {**self.params, "OUTPUT_TOUR_FILE": d / OUTPUT_TOUR_PATTERN}
             tour = lkh.run(params, self.problem, self.dimension, max(seconds, 0.0))
             self.stats["stopped_at_deadline"] = tour is None
-            self.stats["improvements_written"] = len(list(d.glob("best.*.tour")))
+            self.stats["improvements_written"] = len(list(d.glob(_WRITTEN)))
             return tour if tour is not None else best_written_tour(d, self.dimension)

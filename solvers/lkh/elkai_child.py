@@ -7,8 +7,8 @@ tour could not solve anything else cleanly; and a call inside the harness's proc
 be stopped, while a child can be killed at a wall-clock deadline.
 
 Protocol, over the pipe that was this process's stdout (LKH's own messages go to stderr):
-the parent writes pickled ``(parameter_text, problem_text | None, dimension, timed)``
-requests (None: the previous problem again) and reads pickled ``("tour", [1-based nodes])`` or ``("error",
+the parent writes pickled ``(parameter_text, problem_text, dimension, timed)`` requests and
+reads pickled ``("tour", [1-based nodes])`` or ``("error",
 message)`` replies, one per request, until it closes stdin.
 """
 from __future__ import annotations
@@ -45,14 +45,11 @@ def solve(solve_problem, params: str, problem: str, dimension: int,
 def serve(requests, replies) -> None:
     from elkai import _elkai
 
-    problem, dimension = "", 0
     while True:
         try:
-            params, new_problem, new_dimension, timed = pickle.load(requests)
+            params, problem, dimension, timed = pickle.load(requests)
         except EOFError:
             return
-        if new_problem is not None:
-            problem, dimension = new_problem, new_dimension
         try:
             reply = ("tour", solve(_elkai.solve_problem, params, problem, dimension, timed))
         except TypeError as exc:

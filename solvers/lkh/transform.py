@@ -68,11 +68,15 @@ class NoonBean:
         tour = np.asarray(atsp_tour, dtype=np.int64)
         return int(self.matrix[tour, np.roll(tour, -1)].sum())
 
+    def _entries(self, tour: np.ndarray) -> np.ndarray:
+        """The vertices through which the tour enters a cluster, in tour order."""
+        cl = self.cluster_of[tour]
+        starts = np.flatnonzero(cl != np.roll(cl, 1))
+        return tour[starts] if starts.size else tour[:1].copy()  # one cluster: no boundary
+
     def first_entries(self, atsp_tour: list[int] | np.ndarray) -> np.ndarray:
         """A GTSP tour from any ATSP tour: each cluster's vertex of first entry, in order."""
-        tour = np.asarray(atsp_tour, dtype=np.int64)
-        cl = self.cluster_of[tour]
-        entries = tour[cl != np.roll(cl, 1)] if np.any(cl != cl[0]) else tour[:1]
+        entries = self._entries(np.asarray(atsp_tour, dtype=np.int64))
         _, first = np.unique(self.cluster_of[entries], return_index=True)
         return entries[np.sort(first)]
 
@@ -81,12 +85,7 @@ class NoonBean:
 
         Raises :class:`BrokenTransformedTour` if a cluster is entered more than once.
         """
-        tour = np.asarray(atsp_tour, dtype=np.int64)
-        cl = self.cluster_of[tour]
-        starts = np.flatnonzero(cl != np.roll(cl, 1))
-        if starts.size == 0:  # one cluster
-            return tour[:1].copy()
-        entries = tour[starts]
+        entries = self._entries(np.asarray(atsp_tour, dtype=np.int64))
         counts = np.bincount(self.cluster_of[entries], minlength=int(self.cluster_of.max()) + 1)
         if np.any(counts != 1):
             c = int(np.flatnonzero(counts != 1)[0])
