@@ -66,6 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     exp.add_argument("--out", default=None, help="output file (default results/runs.csv.gz)")
 
+    imp = sub.add_parser("import", help="add the runs of exports (runs.csv.gz) to a store")
+    imp.add_argument("files", nargs="*", help="exports to import (default results/runs.csv.gz)")
+    imp.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
+
     reg = sub.add_parser("regress", help="rerun the deterministic CI sweep and compare with the baseline")
     reg.add_argument("--update", action="store_true", help="rewrite results/baseline/regress.csv")
     reg.add_argument("--config", help="YAML sweep (default: the embedded regress config)")
@@ -281,7 +285,24 @@ def _cmd_export(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _cmd_run, "export": _cmd_export, "report": _cmd_report, "claims": _cmd_claims,
+def _cmd_import(args) -> int:
+    import pandas as pd
+
+    from gtspbench.paths import default_store, results_dir
+    from gtspbench.store import Store
+
+    files = [Path(f) for f in args.files] or [results_dir() / "runs.csv.gz"]
+    with Store(Path(args.store) if args.store else default_store()) as store:
+        for path in files:
+            try:
+                runs = pd.read_csv(path, low_memory=False)
+            except (OSError, ValueError) as exc:
+                raise GtspbenchError(f"{path}: cannot read an export: {exc}") from None
+            print(f"{path}: {store.import_runs(runs)} of {len(runs)} runs new")
+    return 0
+
+
+COMMANDS = {"run": _cmd_run, "export": _cmd_export, "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
             "figures": _cmd_figures, "regress": _cmd_regress, "datasets": _cmd_datasets,
             "solve": _cmd_solve, "solvers": _cmd_solvers}
 

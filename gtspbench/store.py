@@ -175,6 +175,25 @@ class Store:
              json.dumps(rec.environment, sort_keys=True, default=str), rec.backend, rec.worker))
         return cur.rowcount == 1
 
+    def import_runs(self, runs: pd.DataFrame) -> int:
+        """Insert the rows of an export (``gtspbench export``), oldest first, keeping their
+        ``created_at``; rows whose identity is stored already are skipped.  Returns how many
+        were new.  Merging exports of several stores is importing each of them."""
+        columns = [c for c in runs.columns if c != "id"]
+        ordered = runs.sort_values(["created_at", "id"] if "id" in runs else ["created_at"])
+        rows = ordered[columns].astype(object).where(ordered[columns].notna(), None)
+        before = self._conn.total_changes
+        self._conn.execute("BEGIN")
+        try:
+            self._conn.executemany(
+                f"INSERT OR IGNORE INTO runs ({', '.join(columns)}) "
+                f"VALUES ({', '.join('?' * len(columns))})", rows.itertuples(index=False))
+            self._conn.execute("COMMIT")
+        except BaseException:
+            self._conn.execute("ROLLBACK")
+            raise
+        return self._conn.total_changes - before
+
     def keys(self) -> set[RunKey]:
         """Identities of every stored run."""
         rows = self._conn.execute(f"SELECT {', '.join(KEY_COLUMNS)} FROM runs").fetchall()
