@@ -21,8 +21,8 @@ import pandas as pd
 
 from gtspbench.families import FAMILIES
 from gtspbench.paths import default_store, results_dir
-from gtspbench.reports import latest_configuration
 from gtspbench.references import references, with_gaps
+from gtspbench.reports import latest_configuration
 from gtspbench.runner import SolverSpec
 from gtspbench.store import Store
 

@@ -28,16 +28,16 @@ import json
 import os
 
 import pandas as pd
+from memetic_gtsplib import HIT_RTOL, benchmark_files
 
 from gtspbench.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.collections import GTSPLIB, parse_selection
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.paths import default_store, results_dir
-from gtspbench.reports import latest_configuration
 from gtspbench.references import references
+from gtspbench.reports import latest_configuration
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
-from memetic_gtsplib import HIT_RTOL, benchmark_files
 
 SOLVER = "alns"
 

@@ -27,8 +27,8 @@ from gtspbench.families import FAMILIES
 from gtspbench.paths import default_store, results_dir
 from gtspbench.references import references
 from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
-from solvers.lkh.parameters import GLKH_ASCENT
 from gtspbench.store import Store
+from solvers.lkh.parameters import GLKH_ASCENT
 
 HIT_RTOL = 1e-9
 

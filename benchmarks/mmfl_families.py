@@ -18,7 +18,7 @@ import pandas as pd
 import torch
 
 from gtspbench.families import FAMILIES, generate
-from solvers.registry import get
+from gtspbench.registry import get
 
 
 def references(store: Path) -> pd.DataFrame | None:

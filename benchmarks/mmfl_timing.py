@@ -16,8 +16,8 @@ import pandas as pd
 import torch
 
 from gtspbench.families import generate
-from solvers.base import Budget
-from solvers.registry import get
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget
 
 
 def main() -> int:

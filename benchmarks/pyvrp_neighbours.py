@@ -19,8 +19,8 @@ import pandas as pd
 from gtspbench.collections import load_collection
 from gtspbench.instance import Instance
 from gtspbench.references import references
+from gtspbench.solver_api import Budget
 from gtspbench.store import Store
-from solvers.base import Budget
 from solvers.pyvrp_groups import PYVRP_DEFAULT_NEIGHBOURS, PyVRPSolver
 
 COLLECTIONS = (("n200-m40", "0-4"), ("n150-m30", "0-4"), ("small", "0-4"),

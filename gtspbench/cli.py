@@ -239,7 +239,7 @@ def _cmd_datasets(args) -> int:
 def _cmd_solve(args) -> int:
     from gtspbench.gtsplib import read_gtsplib
     from gtspbench.runner import SolverSpec
-    from solvers.base import Budget
+    from gtspbench.solver_api import Budget
 
     instance = read_gtsplib(args.file)
     spec = SolverSpec.parse(args.solver)
@@ -256,19 +256,18 @@ def _cmd_solve(args) -> int:
 
 
 def _cmd_solvers(args) -> int:
-    from solvers import registry
+    from gtspbench import registry
 
     for name, why in registry.available().items():
         if why is not None:
-            print(f"{name:15s} unavailable: {why}")
+            print(f"{name:15s} missing: {why.partition(': ')[2] or why}")
             continue
         cls = registry.solver_class(name)
         caps = cls.capabilities
-        flags = [f"asymmetric={'yes' if caps.asymmetric else 'no'}",
-                 f"needs_coordinates={'yes' if caps.needs_coordinates else 'no'}",
-                 f"needs_depot={'yes' if caps.needs_depot else 'no'}",
-                 f"deterministic={'yes' if caps.deterministic else 'no'}"]
-        print(f"{name:15s} v{cls.version}  " + "  ".join(flags))
+        flags = [f"{flag}={'yes' if getattr(caps, flag) else 'no'}"
+                 for flag in ("asymmetric", "needs_coordinates", "needs_depot", "deterministic",
+                              "time_limited")]
+        print(f"{name:15s} available  v{cls.version}  " + "  ".join(flags))
     return 0
 
 

@@ -10,6 +10,7 @@ Unknown keys, duplicate keys and bad values are errors that name the file and li
 """
 from __future__ import annotations
 
+import sys
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,12 +18,12 @@ from typing import Any, Iterator
 
 import yaml
 
+from gtspbench import registry
 from gtspbench.collections import GTSPLIB, expand_families, load_collection
-from gtspbench.families import FAMILIES
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError
+from gtspbench.families import FAMILIES
 from gtspbench.paths import default_store
 from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
-from solvers import registry
 
 CONFIG_KEYS = {"families", "instances", "gtsplib", "solvers", "solver_budgets", "seeds", "budget",
                "workers", "store"}
@@ -126,7 +127,7 @@ def _budget(value: Any) -> BudgetSpec:
 def _solver(item: Any) -> list[SolverSpec]:
     """One entry of ``solvers``: a name or spec string, ``available``, or a mapping."""
     if item == "available":
-        return [SolverSpec(n) for n, why in registry.available().items() if why is None]
+        return available_solvers()
     if isinstance(item, str):
         spec = SolverSpec.parse(item)
     elif isinstance(item, dict) and "name" in item and set(item) <= {"name", "options", "label", "budget"}:
@@ -139,8 +140,24 @@ def _solver(item: Any) -> list[SolverSpec]:
     else:
         raise ConfigError(f"bad solver entry {item!r}; expected a name or a mapping "
                           "with name, options, label, budget")
-    spec.solver_class()  # unknown / unavailable solvers fail here, with the reason
+    spec.build()  # unknown / unavailable solvers and bad options fail here, with the reason
     return [spec]
+
+
+def available_solvers() -> list[SolverSpec]:
+    """``available``: every registered solver that loads and needs no option; a notice on
+    stderr names each one left out because its optional dependency is missing."""
+    specs = []
+    for name, why in registry.available().items():
+        if why is not None:
+            print(f"gtspbench: notice: skipping {why}", file=sys.stderr)
+            continue
+        try:
+            SolverSpec(name).build()
+        except ConfigError:  # needs options (the command solver): not a default row
+            continue
+        specs.append(SolverSpec(name))
+    return specs
 
 
 def _items(value: Any, key: str) -> list[tuple[str, Any]]:
@@ -174,7 +191,7 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                     if fam not in [f for f, _ in families]:
                         families.append((fam, loc))
         instances = []
-        for fam, loc in families:
+        for fam, _ in families:
             if fam == GTSPLIB:
                 with _at(where("gtsplib")):
                     filt = dict(data.get("gtsplib") or {})
@@ -212,6 +229,8 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         solver_budgets = {}
         for name, value in overrides.items():
             with _at(where(f"solver_budgets.{name}")):
+                if name not in registry.names() and name not in {s.name for s in solvers}:
+                    raise ConfigError(f"solver_budgets: unknown solver {name!r}")
                 solver_budgets[name] = _budget(value)
         solvers = [SolverSpec(s.name, s.options, s.label, solver_budgets[s.name])
                    if s.name in solver_budgets and s.budget is None else s for s in solvers]

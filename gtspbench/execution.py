@@ -45,7 +45,7 @@ from gtspbench.environment import environment_info
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.machine import machine_info
-from solvers.base import Budget, Solution, Solver, Status
+from gtspbench.solver_api import Budget, Solution, Solver, Status
 
 _HEADER = struct.Struct(">Q")
 _TAIL_BYTES = 400

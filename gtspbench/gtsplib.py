@@ -298,10 +298,10 @@ def parse_gtsplib(text: str, path: str = "<string>") -> Instance:
                           depot_line)
     if depots and not 1 <= depots[0] <= n:
         raise lines.error(f"depot {depots[0]} is not in 1..{n}", depot_line)
-    if depots and len(sets[int(cluster_of[depots[0] - 1]) + 1]) != 1:
-        raise lines.error(f"depot {depots[0]} must be alone in its set; set "
-                          f"{int(cluster_of[depots[0] - 1]) + 1} has {len(sets[int(cluster_of[depots[0] - 1]) + 1])} vertices",
-                          depot_line)
+    depot_set = int(cluster_of[depots[0] - 1]) + 1 if depots else None
+    if depots and len(sets[depot_set]) != 1:
+        raise lines.error(f"depot {depots[0]} must be alone in its set; set {depot_set} has "
+                          f"{len(sets[depot_set])} vertices", depot_line)
     name = header.get("NAME", "").split()[0] if header.get("NAME", "").split() else Path(path).stem
     try:
         return Instance(name=name, cluster_of=cluster_of, costs=costs, coords=coords,

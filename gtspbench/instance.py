@@ -110,7 +110,7 @@ class Instance:
         try:
             arr = np.asarray(tour, dtype=np.int64).reshape(-1)
         except (TypeError, ValueError) as exc:
-            raise InvalidTourError(f"{self.name}: tour is not a sequence of vertex indices ({exc})")
+            raise InvalidTourError(f"{self.name}: tour is not a sequence of vertex indices ({exc})") from None
         bad = arr[(arr < 0) | (arr >= self.n)]
         if bad.size:
             raise InvalidTourError(f"{self.name}: vertex {int(bad[0])} is not in 0..{self.n - 1}")

@@ -335,7 +335,8 @@ def write_extra_tables(store: Store, out_dir: Path, sweep=None) -> list[Path]:
         tex = ["\\begin{longtable}{l r r r c r " + "r r r " * len(solvers) + "}", "  \\toprule",
                "  " + " & ".join(h.replace("%", "\\%") for h in head) + " \\\\", "  \\midrule"]
         for inst, row in gl.iterrows():
-            vals = [inst, str(int(row["n"])), str(int(row["m"])), _fmt(row["ref"], 0 if float(row["ref"]).is_integer() else 3),
+            ref_digits = 0 if float(row["ref"]).is_integer() else 3
+            vals = [inst, str(int(row["n"])), str(int(row["m"])), _fmt(row["ref"], ref_digits),
                     "yes" if bool(row["certified"]) else "no", _fmt(row["best_known"], 0)]
             for s in solvers:
                 vals += [_fmt(row[f"{s}|cost"], 0), _fmt(row[f"{s}|gap"], 2), _fmt(row[f"{s}|time"], 2)]

@@ -1,7 +1,7 @@
 """Sweeps: instances x solvers x seeds x budgets, each run validated and stored at once.
 
 The runner never trusts a solver: every solve runs in an isolated worker process
-(:mod:`gtspbench.execution`) under a hard wall-clock limit, :meth:`solvers.base.Solver.solve`
+(:mod:`gtspbench.execution`) under a hard wall-clock limit, :meth:`gtspbench.solver_api.Solver.solve`
 validates each tour and recomputes its cost, and each row is committed as it arrives, so an
 interrupted sweep loses at most the runs in progress and a rerun skips everything stored.
 """
@@ -15,12 +15,12 @@ from typing import Any, Iterator
 
 from tqdm import tqdm
 
+from gtspbench import registry
 from gtspbench.errors import ConfigError
 from gtspbench.execution import Isolation, Outcome, Task, make_backend
 from gtspbench.instance import Instance
+from gtspbench.solver_api import Budget, Solver
 from gtspbench.store import RunRecord, Store
-from solvers import registry
-from solvers.base import Budget, Solver
 
 
 def _parse_value(text: str) -> Any:
@@ -42,8 +42,11 @@ class SolverSpec:
 
     @classmethod
     def parse(cls, text: str) -> "SolverSpec":
-        """``"lkh"`` or ``"lkh:preset=best:runs=3"``."""
+        """``"lkh"``, ``"lkh:preset=best:runs=3"`` or ``"mypkg.fast:FastGTSP:beam=8"``."""
         name, *opts = text.strip().split(":")
+        if (opts and "=" not in opts[0] and name not in registry.names()
+                and registry.is_class_spec(f"{name}:{opts[0]}")):
+            name = f"{name}:{opts.pop(0)}"
         options = []
         for opt in opts:
             key, eq, value = opt.partition("=")
@@ -63,9 +66,14 @@ class SolverSpec:
     def solver_class(self) -> type[Solver]:
         return registry.solver_class(self.name)
 
+    def build(self) -> Solver:
+        """The configured solver; raises :class:`ConfigError` for an unknown name or a bad
+        option, which is why every sweep builds its solvers before it starts."""
+        return self.solver_class()(**self.options_dict)
+
     def config_hash(self) -> str:
-        cls = self.solver_class()
-        blob = json.dumps([self.name, cls.version, cls.code_fingerprint(), self.options_dict],
+        solver = self.build()
+        blob = json.dumps([self.name, solver.version, solver.fingerprint(), self.options_dict],
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
@@ -113,10 +121,19 @@ class Sweep:
     seeds: list[int] = field(default_factory=lambda: [0])
     budgets: list[BudgetSpec] = field(default_factory=lambda: [BudgetSpec()])
 
+    def budgets_of(self, spec: SolverSpec) -> list[BudgetSpec]:
+        """The budgets ``spec`` runs under: its own, else the sweep's; a solver that takes no
+        time limit (its capabilities say so) runs once, without one."""
+        budgets = [spec.budget] if spec.budget else self.budgets
+        if spec.solver_class().capabilities.time_limited:
+            return budgets
+        untimed = [BudgetSpec(work_limit=b.work_limit) for b in budgets]
+        return list(dict.fromkeys(untimed))
+
     def tasks(self) -> Iterator[tuple[SolverSpec, Instance, int, BudgetSpec]]:
         """Solver-major order, so each worker warms a solver up once and keeps it."""
         for spec in self.solvers:
-            for budget in ([spec.budget] if spec.budget else self.budgets):
+            for budget in self.budgets_of(spec):
                 for inst in self.instances:
                     for seed in self.seeds:
                         yield spec, inst, seed, budget
@@ -160,7 +177,7 @@ def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = Tru
     """
     executor = make_backend(backend, workers, scheduler, isolation)
     for spec in sweep.solvers:
-        spec.solver_class()  # fail fast on unknown or unavailable solvers
+        spec.build()  # fail fast on unknown or unavailable solvers and bad options
     stored = store.keys()
     # once per sweep: the code fingerprint reads files, and must not change mid-sweep
     hashes = {id(spec): spec.config_hash() for spec in sweep.solvers}

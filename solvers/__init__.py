@@ -1,2 +1,2 @@
-"""GTSP solvers behind one interface (:class:`solvers.base.Solver`), found by name in
-:mod:`solvers.registry`."""
+"""GTSP solvers behind one interface (:class:`gtspbench.solver_api.Solver`), found by name in
+:mod:`gtspbench.registry`."""

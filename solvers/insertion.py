@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from gtspbench.instance import Instance
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise
 
 

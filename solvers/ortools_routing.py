@@ -27,7 +27,7 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.costs import integer_costs, rounding_error_bound
 
 # GUIDED_LOCAL_SEARCH never stops on its own: the time limit used when the budget gives none.
@@ -68,13 +68,12 @@ class ORToolsSolver(Solver):
     name = "ortools"
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
+    option_types = {"first_solution_strategy": str, "metaheuristic": str,
+                    "use_extended_swap_active": (bool, str), "cost_scale": float,
+                    "default_time_limit": float}
 
     def _settings(self) -> dict[str, Any]:
         opts = dict(self.options)
-        unknown = set(opts) - {"first_solution_strategy", "metaheuristic",
-                               "use_extended_swap_active", "cost_scale", "default_time_limit"}
-        if unknown:
-            raise ConfigError(f"ortools: unknown option(s) {', '.join(sorted(unknown))}")
         scale = opts.get("cost_scale")
         return {
             "first_solution_strategy": str(opts.get("first_solution_strategy", "PATH_CHEAPEST_ARC")).upper(),

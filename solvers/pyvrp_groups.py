@@ -41,7 +41,7 @@ from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCrit
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.costs import integer_costs
 
 # Float matrices: the largest power of ten that keeps the longest arc at most this many units.
@@ -125,6 +125,7 @@ class PyVRPSolver(Solver):
     name = "pyvrp"
     version = "2"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
+    option_types = {"default_iterations": int, "num_neighbours": int}
 
     def warm_up(self) -> None:
         from gtspbench.families import generate
@@ -132,9 +133,6 @@ class PyVRPSolver(Solver):
         self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
-        unknown = set(self.options) - {"default_iterations", "num_neighbours"}
-        if unknown:
-            raise ConfigError(f"pyvrp: unknown option(s) {', '.join(sorted(unknown))}")
         started = time.perf_counter()
         if instance.depot is not None:
             depots = [int(instance.depot)]

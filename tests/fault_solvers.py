@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gtspbench import registry
 from gtspbench.instance import Instance
-from solvers import registry
-from solvers.base import Budget, Capabilities, Solver, SolverOutput
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
 
 _WARM_UPS = 0
 
@@ -55,6 +55,7 @@ class Slow(FirstVertex):
     """FirstVertex after ``delay`` seconds (option; default 0.03): makes a sweep last."""
 
     name = "fault-slow"
+    option_types = {"delay": float}
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         time.sleep(float(self.options.get("delay", 0.03)))
@@ -147,6 +148,7 @@ class KillsDaskWorker(FirstVertex):
     parent is the sweep itself).  Elsewhere it is FirstVertex."""
 
     name = "fault-kills-dask-worker"
+    option_types = {"on": str}
 
     def _solve(self, instance, budget, seed):
         if instance.name == self.options.get("on"):

@@ -4,20 +4,21 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gtspbench.instance import Instance
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget, Status
 from solvers.alns import ALNSSolver
-from solvers.alns.insertion import cheapest_insertion, randpdf_insertion, random_insertion_tour
+from solvers.alns.insertion import cheapest_insertion, random_insertion_tour, randpdf_insertion
 from solvers.alns.localopt import moveopt_random, opt_cycle, reopt
 from solvers.alns.modes import parameters
 from solvers.alns.removal import DISTANCE, SEGMENT, WORST, apply_removal
 from solvers.alns.search import SearchState
 from solvers.alns.selection import kth_smallest, pdf_select, seed_rng
 from solvers.alns.weights import INSERTION_POWERS, NOISES, REMOVAL_POWERS
-from solvers.base import Budget, Status
-from solvers.kernels import best_cluster_insertion, cluster_optimise, insert_at, tour_length
-from solvers.registry import get
+from solvers.kernels import best_cluster_insertion, cluster_optimise, insert_at
 
 
 def random_instance(seed: int, n: int, m: int, symmetric: bool, integral: bool = True) -> Instance:

@@ -3,10 +3,10 @@ store, rows say which worker and CPU ran them, and a solver crash does not take 
 import json
 import logging
 
+import fault_solvers  # noqa: F401 - registers the test solvers used by name below
 import pandas as pd
 import pytest
 
-import fault_solvers  # noqa: F401 - registers the test solvers used by name below
 from gtspbench.cli import main
 from gtspbench.collections import load_collection
 from gtspbench.reports import machine_notes

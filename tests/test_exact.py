@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from gtspbench.families import generate
 from gtspbench.instance import Instance
 from gtspbench.references import references
+from gtspbench.solver_api import Budget, Status
 from gtspbench.store import RunRecord, Store
-from solvers.base import Budget, Status
 from solvers.exact import ExactSolver
 from solvers.exact.maxflow import separate_cluster_pairs
 from solvers.insertion import InsertionSolver

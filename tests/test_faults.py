@@ -8,8 +8,8 @@ from fault_solvers import FirstVertex, Hang
 from gtspbench.collections import load_collection
 from gtspbench.execution import Isolation, Task, WorkerProcess
 from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
+from gtspbench.solver_api import Budget
 from gtspbench.store import Store
-from solvers.base import Budget
 
 # fault solver -> (status, fragment of the stored reason)
 FAULTS = {

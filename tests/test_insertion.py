@@ -5,9 +5,9 @@ import pytest
 
 from gtspbench.families import FAMILIES, generate
 from gtspbench.gtsplib import read_gtsplib
-from solvers.base import Budget, Status
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cluster_optimise
-from solvers.registry import get
 
 
 @pytest.mark.parametrize("family", FAMILIES)

@@ -2,11 +2,11 @@
 import itertools
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gtspbench.instance import Instance
-from solvers.kernels import (cheapest_insertion_tour, cluster_optimise, move_opt,
-                             tour_length)
+from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt, tour_length
 
 
 def random_instance(seed: int, n: int, m: int, symmetric: bool) -> Instance:

@@ -6,12 +6,14 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gtspbench.errors import ConfigError
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
-from solvers.base import Budget, Status
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cluster_optimise
 from solvers.lkh import LKHSolver
 from solvers.lkh.backends import ElkaiBackend, find_executable
@@ -19,7 +21,6 @@ from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.parameters import apply_work_limit, preset_parameters, sized_parameters
 from solvers.lkh.scaling import INT_MAX, big_m, choose_scaling
 from solvers.lkh.transform import BrokenTransformedTour, NoonBean
-from solvers.registry import get
 
 
 def random_instance(seed: int, n: int, m: int, symmetric: bool, integral: bool = False) -> Instance:

@@ -2,23 +2,31 @@
 on instances small enough for an exact dynamic programme."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numba import njit
 
 from gtspbench.errors import ConfigError
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
-from solvers.base import Budget, Status
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt
 from solvers.memetic import MemeticSolver
 from solvers.memetic.crossover import ordered_crossover
-from solvers.memetic.local_search import (NEAR_CLUSTERS, improve, insertion_move,
-                                          near_clusters, neighbour_search, or_opt_move,
-                                          swap_move, two_opt_move)
+from solvers.memetic.local_search import (
+    NEAR_CLUSTERS,
+    improve,
+    insertion_move,
+    near_clusters,
+    neighbour_search,
+    or_opt_move,
+    swap_move,
+    two_opt_move,
+)
 from solvers.memetic.mutation import reinsert_segment
 from solvers.memetic.population import add_unique, random_tour
 from solvers.memetic.search import seed_numba
-from solvers.registry import get
 
 
 def random_instance(seed: int, n: int, m: int, symmetric: bool) -> Instance:

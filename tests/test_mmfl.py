@@ -13,14 +13,12 @@ torch = pytest.importorskip("torch")
 
 from gtspbench.families import FAMILIES, generate  # noqa: E402
 from gtspbench.instance import Instance  # noqa: E402
-from solvers.base import Budget, Status  # noqa: E402
+from gtspbench.solver_api import Budget, Status  # noqa: E402
 from solvers.mmfl import MMFLNoFusionSolver, MMFLSolver, POMOSolver  # noqa: E402
-from solvers.mmfl.checkpoints import (COMMITTED_DIR, committed_models, load_resume,  # noqa: E402
-                                      load_weights, save_weights)
+from solvers.mmfl.checkpoints import COMMITTED_DIR, committed_models, load_resume, load_weights, save_weights  # noqa: E402
 from solvers.mmfl.image import ars_side, build_images  # noqa: E402
 from solvers.mmfl.model import VARIANTS, MMFLModel, ModelConfig  # noqa: E402
-from solvers.mmfl.problem import (dihedral, instances_batch, model_coords,  # noqa: E402
-                                  random_scale_batch)
+from solvers.mmfl.problem import dihedral, instances_batch, model_coords, random_scale_batch  # noqa: E402
 from solvers.mmfl.rollout import construct  # noqa: E402
 from solvers.mmfl.train import main as train_main  # noqa: E402
 from solvers.mmfl.train import reinforce_loss  # noqa: E402

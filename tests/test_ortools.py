@@ -7,11 +7,11 @@ import pytest
 from gtspbench.distances import cost_matrix
 from gtspbench.families import generate
 from gtspbench.instance import Instance
-from solvers.base import Budget, Status
-from solvers.kernels import cluster_optimise
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget, Status
 from solvers.costs import integer_costs
+from solvers.kernels import cluster_optimise
 from solvers.ortools_routing import MAX_SCALED_ARC, ORToolsSolver
-from solvers.registry import get
 
 WORK = Budget(work_limit=300)
 

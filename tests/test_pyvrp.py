@@ -3,14 +3,15 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gtspbench.families import generate
 from gtspbench.instance import Instance
-from solvers.base import Budget, Status
+from gtspbench.registry import get
+from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cluster_optimise
 from solvers.pyvrp_groups import PyVRPSolver, pyvrp_costs
-from solvers.registry import get
 
 
 def brute_force_optimum(inst: Instance) -> float:
@@ -81,7 +82,7 @@ def test_no_depot_reaches_the_brute_force_optimum(seed, symmetric):
 def test_asymmetric_costs_are_used_in_their_direction():
     """One cheap directed cycle; every other arc, its reverse included, is expensive."""
     rng = np.random.default_rng(7)
-    n, m = 10, 5
+    n = 10
     labels = np.concatenate([[0], 1 + rng.permutation(np.concatenate([np.arange(4), rng.integers(0, 4, 5)]))])
     costs = 50.0 + rng.random((n, n))
     cycle = [0] + [int(np.flatnonzero(labels == c)[0]) for c in (3, 1, 4, 2)]

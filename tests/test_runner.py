@@ -1,4 +1,3 @@
-import os
 import signal
 import subprocess
 import sys
@@ -9,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from gtspbench.collections import load_collection
+from gtspbench.errors import ConfigError
 from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
@@ -20,7 +20,7 @@ SWEEP_SCRIPT = textwrap.dedent("""
     from gtspbench.collections import load_collection
     from gtspbench.runner import SolverSpec, Sweep, run_sweep
     from gtspbench.store import Store
-    from solvers import registry
+    from gtspbench import registry
     from solvers.insertion import InsertionSolver
 
     @registry.register
@@ -78,10 +78,19 @@ def test_time_per_cluster_resolves_per_instance():
 
 
 def test_solver_specs_carry_options():
-    spec = SolverSpec.parse("insertion:foo=3:bar=fast")
-    assert spec.name == "insertion" and spec.options_dict == {"foo": 3, "bar": "fast"}
-    assert spec.label == "insertion:foo=3:bar=fast"
-    assert spec.config_hash() != SolverSpec.parse("insertion").config_hash()
+    spec = SolverSpec.parse("pyvrp:num_neighbours=3:default_iterations=50")
+    assert spec.name == "pyvrp" and spec.options_dict == {"num_neighbours": 3, "default_iterations": 50}
+    assert spec.label == "pyvrp:num_neighbours=3:default_iterations=50"
+    assert spec.config_hash() != SolverSpec.parse("pyvrp").config_hash()
+
+
+def test_unknown_or_mistyped_options_fail_when_the_solver_is_built():
+    with pytest.raises(ConfigError, match="unknown option 'foo'"):
+        SolverSpec.parse("insertion:foo=3").build()
+    with pytest.raises(ConfigError, match="num_neighbours='many' must be int"):
+        SolverSpec.parse("pyvrp:num_neighbours=many").build()
+    with pytest.raises(ConfigError, match="control character"):
+        SolverSpec("lkh", (("max_candidates", "5\nOUTPUT_TOUR_FILE = /tmp/x_$.tour"),)).build()
 
 
 def test_pool_of_workers_gives_the_serial_results(tmp_path):

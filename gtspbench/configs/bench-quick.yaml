@@ -7,7 +7,3 @@ budget: {time_per_cluster: 0.05}
 workers: 1
 solver_budgets:
   exact: {time_limit: 30}
-  # the neural solvers make one inference pass (greedy, x8 augmentation): no time budget applies
-  mmfl: {}
-  mmfl-nofusion: {}
-  pomo: {}

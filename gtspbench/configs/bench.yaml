@@ -9,7 +9,3 @@ budget: {time_per_cluster: 0.05}
 workers: 1
 solver_budgets:
   exact: {time_limit: 60}
-  # the neural solvers make one inference pass (greedy, x8 augmentation): no time budget applies
-  mmfl: {}
-  mmfl-nofusion: {}
-  pomo: {}

@@ -18,9 +18,9 @@ from solvers.alns.acceptance import accept, schedule
 from solvers.alns.insertion import (
     CHEAPEST,
     cheapest_insertion,
-    randpdf_insertion,
     random_insertion_tour,
     random_tour,
+    randpdf_insertion,
     set_vertex_distances,
     shuffle_clusters,
 )

@@ -8,12 +8,15 @@ Time limit: ``Budget.time_limit``, else GLNS's ``max_time`` of the mode.
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.alns.modes import parameters
 from solvers.alns.search import run_search
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
 
 
 class ALNSSolver(Solver):
@@ -22,6 +25,15 @@ class ALNSSolver(Solver):
     name = "alns"
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
+    option_types = None  # ``mode`` and the fields of Parameters, checked by ``parameters``
+
+    def __init__(self, **options: Any):
+        super().__init__(**options)
+        rest = dict(options)
+        try:
+            parameters(rest.pop("mode", "default"), 20, **rest)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"alns: {exc}") from None
 
     def warm_up(self) -> None:
         from gtspbench.families import generate

@@ -15,10 +15,11 @@ import time
 
 from gtspbench.instance import Instance
 from gtspbench.paths import default_store
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
 from solvers.exact.small import enumerate_small
 from solvers.exact.upper_bound import initial_tour
+
 
 class ExactSolver(Solver):
     """Options: ``initial_tour`` (a tour to start from), ``store`` (SQLite store whose best
@@ -31,6 +32,8 @@ class ExactSolver(Solver):
     name = "exact"
     version = "1"
     capabilities = Capabilities(asymmetric=False, deterministic=True)
+    option_types = {"initial_tour": (list, str, type(None)), "store": (str, type(None)),
+                    "heuristic_starts": int}
 
     def warm_up(self) -> None:
         from gtspbench.families import generate

@@ -43,7 +43,7 @@ import numpy as np
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.kernels import cluster_optimise
 from solvers.lkh.backends import make_backend
 from solvers.lkh.deadline import DeadlineRun
@@ -70,6 +70,8 @@ class LKHSolver(Solver):
     version = "1"
     capabilities = Capabilities(asymmetric=True, needs_coordinates=False, needs_depot=False,
                                 deterministic=True)
+
+    option_types = None  # its own options and any LKH parameter, checked below
 
     def __init__(self, **options: Any):
         super().__init__(**options)

@@ -16,11 +16,8 @@ implementation's (see :mod:`solvers.memetic.local_search`).
 """
 from __future__ import annotations
 
-from typing import Any
-
-from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from solvers.base import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.memetic.search import memetic_search
 
 __all__ = ["MemeticSolver"]
@@ -33,10 +30,6 @@ class MemeticSolver(Solver):
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
 
-    def __init__(self, **options: Any):
-        if options:
-            raise ConfigError(f"memetic takes no options (got {', '.join(sorted(options))})")
-        super().__init__(**options)
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel, symmetric and asymmetric."""

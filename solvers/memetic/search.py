@@ -203,9 +203,9 @@ def _evolve(pb: _Problem, clock: _Clock, max_generations: int | None) -> SearchR
         size = min(r, parent_size)
         tours[:size], values[:size] = parents[:size], parent_values[:size]
         size, made, expired = fill(tours, values, size, [
-            (lambda k: bred_children(parents, parent_size, k, True, *args),
+            (lambda k, p=parents, ps=parent_size: bred_children(p, ps, k, True, *args),
              CROSSOVERS_PER_ELITE * r),
-            (lambda k: bred_children(parents, parent_size, k, False, *args),
+            (lambda k, p=parents, ps=parent_size: bred_children(p, ps, k, False, *args),
              MUTATIONS_PER_ELITE * r)])
         children += made
         sort_by_cost(tours, values, size)

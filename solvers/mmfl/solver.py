@@ -25,8 +25,16 @@ import numpy as np
 import torch
 
 from gtspbench.instance import Instance
-from solvers.base import (Budget, Capabilities, Solution, Solver, SolverOutput, Status,
-                          _cpu_seconds, checked_solution)
+from gtspbench.solver_api import (
+    Budget,
+    Capabilities,
+    Solution,
+    Solver,
+    SolverOutput,
+    Status,
+    _cpu_seconds,
+    checked_solution,
+)
 from solvers.mmfl.checkpoints import COMMITTED_DIR, committed_models, load_weights, read_card
 from solvers.mmfl.problem import instances_batch
 from solvers.mmfl.rollout import construct
@@ -36,7 +44,9 @@ class _PolicySolver(Solver):
     variant: ClassVar[str]
     version = "1"
     capabilities = Capabilities(asymmetric=False, needs_coordinates=True, needs_depot=False,
-                                deterministic=True)
+                                deterministic=True, time_limited=False)
+    option_types = {"device": str, "checkpoints": str, "batch_size": int, "mode": str,
+                    "samples": int, "augment": int, "starts": (int, str, type(None))}
 
     def __init__(self, **options):
         super().__init__(**options)

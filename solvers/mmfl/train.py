@@ -10,7 +10,8 @@ written every ``--save-every`` seconds, at each epoch end and at the stop) and `
 (epoch, instances seen, train loss, train length, validation length, lr, wall seconds).
 Re-running the same command resumes where it stopped; ``--time-budget`` stops a session after so
 many seconds of this invocation.  ``--init-from`` starts a new run from another size's committed
-weights (a curriculum; the paper trains each size from scratch), recorded in the card.  On a CPU with a fixed seed the run is deterministic.
+weights (a curriculum; the paper trains each size from scratch), recorded in the card.  On a CPU
+with a fixed seed the run is deterministic.
 ``--export`` writes the committed weights, JSON card and training log of a run and exits.
 """
 from __future__ import annotations
@@ -25,9 +26,17 @@ from pathlib import Path
 
 import torch
 
-from solvers.mmfl.checkpoints import (COMMITTED_DIR, checkpoint_name, hardware, load_resume,
-                                      load_weights, read_card, save_resume, save_weights,
-                                      write_card)
+from solvers.mmfl.checkpoints import (
+    COMMITTED_DIR,
+    checkpoint_name,
+    hardware,
+    load_resume,
+    load_weights,
+    read_card,
+    save_resume,
+    save_weights,
+    write_card,
+)
 from solvers.mmfl.model import VARIANTS, MMFLModel, ModelConfig, parameter_count
 from solvers.mmfl.problem import random_scale_batch
 from solvers.mmfl.rollout import construct
@@ -41,7 +50,7 @@ def parse_size(text: str) -> tuple[int, int]:
         n, m = text.split("-")
         return int(n.lstrip("n")), int(m.lstrip("m"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"size {text!r}: expected nN-mM, e.g. n100-m20")
+        raise argparse.ArgumentTypeError(f"size {text!r}: expected nN-mM, e.g. n100-m20") from None
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,23 +3,23 @@
 A subclass implements :meth:`Solver._solve` and returns a :class:`SolverOutput` with its tour;
 :meth:`Solver.solve` times it (wall and CPU), turns exceptions into ``failed`` rows, and
 validates the tour and recomputes its cost with the core's :class:`~gtspbench.instance.Instance`,
-so that no solver's own cost claim reaches the store.
+so that no solver's own cost claim reaches the store.  The built-in solvers live in the
+``solvers`` package; the core finds every solver through :mod:`gtspbench.registry` only.
 """
 from __future__ import annotations
 
-import functools
-import hashlib
-import inspect
+import math
 import os
+import re
 import time
 import traceback
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from enum import Enum
-from pathlib import Path
-from typing import Any, ClassVar, Sequence
+from typing import Any, ClassVar, Mapping, Sequence, Union
 
-from gtspbench.errors import InvalidTourError
+from gtspbench.errors import ConfigError, InvalidTourError
+from gtspbench.fingerprint import code_fingerprint
 from gtspbench.instance import Instance
 
 
@@ -85,6 +85,8 @@ class Capabilities:
     needs_coordinates: bool = False  # needs 2-D coordinates (neural solvers)
     needs_depot: bool = False        # needs a depot vertex in a cluster of its own
     deterministic: bool = True       # same seed and work limit give the same tour on a CPU
+    time_limited: bool = True        # honours Budget.time_limit (False: one fixed pass; a sweep
+                                     # runs it once, with the time limit left out of its budget)
 
 
 @dataclass
@@ -119,55 +121,76 @@ class Solution:
         }
 
 
-_SOLVERS_DIR = Path(__file__).resolve().parent
-
-
-@functools.lru_cache(maxsize=None)
-def _files_digest(paths: tuple[Path, ...]) -> str:
-    digest = hashlib.sha256()
-    for path in paths:
-        try:
-            name = path.relative_to(_SOLVERS_DIR.parent).as_posix()
-        except ValueError:  # a plug-in solver outside the repository
-            name = path.name
-        digest.update(name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:12]
-
-
-def code_fingerprint(cls: type) -> str:
-    """See :meth:`Solver.code_fingerprint`."""
-    try:
-        module = Path(inspect.getfile(cls)).resolve()
-    except (TypeError, OSError):  # defined interactively: no file to hash
-        module = None
-    files: list[Path] = []
-    if module is not None and module.exists():
-        in_package = module.parent != _SOLVERS_DIR and (module.parent / "__init__.py").exists()
-        root = module.parent if in_package else module
-        if root.is_dir():
-            files = [p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts]
-        else:
-            files = [module]
-    files += sorted((_SOLVERS_DIR / "kernels").glob("*.py")) + [_SOLVERS_DIR / "base.py"]
-    return _files_digest(tuple(sorted(set(files))))
-
-
 def _cpu_seconds() -> float:
     """CPU time of this process, its threads and its finished children (LKH executables)."""
     t = os.times()
     return t.user + t.system + t.children_user + t.children_system
 
 
+OptionValue = Union[str, int, float, bool, None, list, dict]
+_CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def check_option_value(solver: str, key: str, value: Any) -> None:
+    """Option values are plain data (text, numbers, booleans, lists and mappings of them) and
+    text holds no control characters, so no value can smuggle a line into a solver's parameter
+    file or a command line."""
+    if isinstance(value, str):
+        if _CONTROL_CHARACTERS.search(value):
+            raise ConfigError(f"{solver}: option {key}={value!r} holds a control character")
+    elif isinstance(value, float):
+        if not math.isfinite(value):
+            raise ConfigError(f"{solver}: option {key}={value!r} is not a finite number")
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            check_option_value(solver, key, item)
+    elif isinstance(value, dict):
+        for k, item in value.items():
+            check_option_value(solver, key, str(k))
+            check_option_value(solver, f"{key}.{k}", item)
+    elif not (value is None or isinstance(value, (bool, int))):
+        raise ConfigError(f"{solver}: option {key} must be text, a number or a boolean, "
+                          f"not {type(value).__name__}")
+
+
+def check_option_type(solver: str, key: str, value: Any,
+                      types: Mapping[str, type | tuple[type, ...]]) -> None:
+    """``value`` of option ``key`` has one of the types that ``types`` gives it."""
+    if key not in types:
+        known = ", ".join(sorted(types)) or "none"
+        raise ConfigError(f"{solver}: unknown option {key!r}; options: {known}")
+    allowed = types[key] if isinstance(types[key], tuple) else (types[key],)
+    if float in allowed:
+        allowed = allowed + (int,)
+    if isinstance(value, bool) and bool not in allowed:
+        allowed = ()
+    if not isinstance(value, allowed):
+        names = " or ".join(t.__name__ for t in allowed if t is not int or float not in allowed)
+        raise ConfigError(f"{solver}: option {key}={value!r} must be {names or 'not a boolean'}")
+
+
 class Solver(ABC):
     """Base class of every solver.  Subclasses set ``name``, ``version``, ``capabilities`` and
-    implement :meth:`_solve`; options are keyword arguments of the constructor."""
+    implement :meth:`_solve`; options are keyword arguments of the constructor.
+
+    ``option_types`` maps each option a solver takes to the type(s) its value may have (``float``
+    admits integers); None: the subclass checks its options itself in its constructor.  The
+    constructor must reject a bad option with a :class:`ConfigError` and stay cheap: the
+    harness builds every solver of a sweep before the sweep starts, so a bad spec is one line
+    at parse time, never a stored failure.
+    """
 
     name: ClassVar[str]
     version: ClassVar[str] = "1"
     capabilities: ClassVar[Capabilities] = Capabilities()
+    option_types: ClassVar[Mapping[str, type | tuple[type, ...]] | None] = {}
 
     def __init__(self, **options: Any):
+        for key, value in options.items():
+            check_option_value(self.name, key, value)
+        if self.option_types is not None:
+            for key, value in options.items():
+                check_option_type(self.name, key, value, self.option_types)
         self.options = options
 
     def unsupported_reason(self, instance: Instance) -> str | None:
@@ -181,15 +204,19 @@ class Solver(ABC):
             return "needs a depot"
         return None
 
-    def warm_up(self) -> None:
+    def warm_up(self) -> None:  # noqa: B027 - optional hook, not abstract
         """Compile kernels / load models before any timed solve.  Default: nothing."""
 
     @classmethod
     def code_fingerprint(cls) -> str:
-        """Hash of the files that decide this solver's behaviour: its module (its whole package
-        when it lives in one, data such as model weights included), the shared kernels and this
-        base (conservative: also for solvers that do not use the kernels).  Part of a run's identity, so results of changed code are never reused."""
+        """Hash of the files that decide this solver's behaviour (:mod:`gtspbench.fingerprint`):
+        part of a run's identity, so results of changed code are never reused."""
         return code_fingerprint(cls)
+
+    def fingerprint(self) -> str:
+        """The code fingerprint of this configured solver; a solver whose behaviour lives in
+        files outside Python (an external program) adds their hash."""
+        return self.code_fingerprint()
 
     @abstractmethod
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:

@@ -1,0 +1,142 @@
+"""``command``: any executable, in any language, as a solver.
+
+The option ``run`` is a command line with placeholders: ``{instance}`` (a GTSPLIB file the
+harness writes), ``{tour}`` (where the program writes its tour: a TSPLIB ``TOUR_SECTION``, or
+one vertex id per line; 1-based ids as in GTSPLIB), ``{time_limit}`` (seconds) and ``{seed}``.
+The line is split like a shell would (``shlex``) but never run by one, so no placeholder value
+can inject anything.  The program runs in its own process group, dies with its worker, and
+is killed, group and all, at ``time_limit * (1 + tolerance) + startup`` (options, default
+5% and 0.1 s): it then records ``timeout`` without a tour, because the harness cannot read a
+best-so-far tour out of a killed process.  Without a time limit, ``{time_limit}`` is
+``default_time_limit`` (default 10 s).  Its tour is validated like any other solver's; a
+missing or malformed tour file is a ``failed`` run that says what was wrong.
+
+Identity: the command line is an option (part of the run's configuration), and when the
+program is a file its contents are hashed into the fingerprint, so a rebuilt binary never
+reuses old results.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shlex
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from gtspbench.child_process import run_child
+from gtspbench.errors import ConfigError
+from gtspbench.gtsplib import write_gtsplib
+from gtspbench.instance import Instance
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+
+PLACEHOLDERS = ("instance", "tour", "time_limit", "seed")
+_PLACEHOLDER = re.compile(r"\{(\w*)\}")
+
+
+class TourFileError(ValueError):
+    """The program's tour file is missing or does not hold a tour."""
+
+
+def read_tour_file(path: Path, n: int) -> list[int]:
+    """0-based vertices from a TSPLIB TOUR_SECTION or a file of one 1-based id per line."""
+    try:
+        lines = path.read_text(errors="replace").splitlines()
+    except FileNotFoundError:
+        raise TourFileError("the program wrote no tour file") from None
+    if any(line.strip().upper().startswith("TOUR_SECTION") for line in lines):
+        start = next(i for i, line in enumerate(lines) if line.strip().upper().startswith("TOUR_SECTION"))
+        body = list(enumerate(lines[start + 1:], start + 2))
+    else:
+        body = list(enumerate(lines, 1))
+    tour: list[int] = []
+    for lineno, line in body:
+        for token in line.split():
+            if token == "-1" or token.upper() == "EOF":
+                return _checked(tour, n, path)
+            try:
+                vertex = int(token)
+            except ValueError:
+                raise TourFileError(f"{path.name} line {lineno}: {token!r} is not a vertex id") from None
+            if not 1 <= vertex <= n:
+                raise TourFileError(f"{path.name} line {lineno}: vertex {vertex} is not in 1..{n}")
+            tour.append(vertex - 1)
+    return _checked(tour, n, path)
+
+
+def _checked(tour: list[int], n: int, path: Path) -> list[int]:
+    if not tour:
+        raise TourFileError(f"{path.name} holds no vertex")
+    return tour
+
+
+class CommandSolver(Solver):
+    """An external program run once per solve; see the module docstring."""
+
+    name = "command"
+    version = "1"
+    capabilities = Capabilities(asymmetric=True, deterministic=False)
+    option_types = {"run": str, "default_time_limit": float, "tolerance": float, "startup": float}
+
+    def __init__(self, **options: Any):
+        super().__init__(**options)
+        if "run" not in options:
+            raise ConfigError("command: give the command line as option run (e.g. "
+                              "run=\"./my_solver {instance} {tour} {time_limit}\")")
+        try:
+            self.argv = shlex.split(options["run"])
+        except ValueError as exc:
+            raise ConfigError(f"command: run={options['run']!r}: {exc}") from None
+        if not self.argv:
+            raise ConfigError("command: run is empty")
+        for token in self.argv:
+            for found in _PLACEHOLDER.findall(token):
+                if found not in PLACEHOLDERS:
+                    raise ConfigError(f"command: unknown placeholder {{{found}}}; "
+                                      f"use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}")
+        if not any("{tour}" in token for token in self.argv):
+            raise ConfigError("command: run must name {tour}, where the program writes its tour")
+        for key in ("default_time_limit", "tolerance", "startup"):
+            if key in options and not float(options[key]) >= 0:
+                raise ConfigError(f"command: {key} must be a non-negative number")
+
+    def executable(self) -> Path | None:
+        """The program's file, when the command names one (a path, or a name on PATH)."""
+        program = self.argv[0]
+        found = program if os.sep in program else shutil.which(program)
+        return Path(found).resolve() if found and Path(found).is_file() else None
+
+    def fingerprint(self) -> str:
+        exe = self.executable()
+        digest = hashlib.sha256(self.code_fingerprint().encode())
+        if exe is not None:
+            digest.update(exe.read_bytes())
+        return digest.hexdigest()[:12]
+
+    def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
+        limit = budget.time_limit
+        if limit is None:
+            limit = float(self.options.get("default_time_limit", 10.0))
+        kill_after = (limit * (1 + float(self.options.get("tolerance", 0.05)))
+                      + float(self.options.get("startup", 0.1)))
+        with tempfile.TemporaryDirectory(prefix="gtspbench-command-") as folder:
+            instance_file = Path(folder) / f"{instance.name or 'instance'}.gtsp"
+            tour_file = Path(folder) / "solution.tour"
+            write_gtsplib(instance, instance_file)
+            values = {"instance": str(instance_file), "tour": str(tour_file),
+                      "time_limit": f"{limit:g}", "seed": str(seed)}
+            argv = [_PLACEHOLDER.sub(lambda m: values[m.group(1)], token) for token in self.argv]
+            result = run_child(argv, timeout=kill_after, cwd=folder)
+            meta = {"argv0": self.argv[0], "exit": result.returncode,
+                    "killed_after_s": round(kill_after, 6)}
+            if result.timed_out:
+                return SolverOutput(None, Status.TIMEOUT, metadata=meta,
+                                    message=f"killed at {kill_after:.3g} s (limit {limit:g} s)")
+            if result.returncode != 0:
+                tail = " | ".join(result.stderr.strip().splitlines()[-3:])
+                raise RuntimeError(f"{self.argv[0]} exited with status {result.returncode}"
+                                   + (f": {tail}" if tail else ""))
+            tour = read_tour_file(tour_file, instance.n)
+        return SolverOutput(tour, Status.OK, metadata=meta)
