@@ -1,6 +1,7 @@
 """The ``memetic`` solver on the 13 families x 30 instances at 1 s per 20 clusters.
 
-Printed next to alns and lkh at the same budget.  Runs go through the harness runner into the shared store (resumable), the same sweep as
+Printed next to alns and lkh at the same budget.  Runs go through the harness runner into the
+shared store (resumable), the same sweep as
 
     nice gtspbench run --family all --solvers memetic --time-per-cluster 0.05
 

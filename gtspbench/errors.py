@@ -25,3 +25,12 @@ class InvalidTourError(GtspbenchError):
 
 class ConfigError(GtspbenchError):
     """A sweep configuration or CLI argument that cannot be honoured."""
+
+
+class MissingDependencyError(ConfigError):
+    """A solver's optional library is not installed; the message names the extra."""
+
+    def __init__(self, solver: str, module: str, extra: str | None):
+        self.solver, self.module, self.extra = solver, module, extra
+        hint = f"pip install 'gtspbench[{extra}]'" if extra else f"install {module}"
+        super().__init__(f"solver {solver!r} is missing {module}: {hint}")

@@ -20,7 +20,7 @@ import re
 import sys
 from typing import Any
 
-from gtspbench.errors import ConfigError
+from gtspbench.errors import ConfigError, MissingDependencyError
 from gtspbench.solver_api import Solver
 
 GROUP = "gtspbench.solvers"
@@ -62,11 +62,15 @@ def is_class_spec(name: str) -> bool:
     return bool(_CLASS_SPEC.match(name))
 
 
+def missing_dependency(solver: str, module: str) -> MissingDependencyError:
+    """The error for a solver whose library ``module`` is not installed, naming its extra."""
+    return MissingDependencyError(solver, module, _extras_by_module().get(module.lower()))
+
+
 def _unavailable(name: str, exc: ImportError) -> ConfigError:
     missing = (getattr(exc, "name", None) or "").partition(".")[0]
-    extra = _extras_by_module().get(missing.lower())
-    if extra:
-        return ConfigError(f"solver {name!r} is missing {missing}: pip install 'gtspbench[{extra}]'")
+    if missing:
+        return missing_dependency(name, missing)
     return ConfigError(f"solver {name!r} is not available: {exc}")
 
 
@@ -77,8 +81,9 @@ def _import_class(name: str, target: str) -> type[Solver]:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        if getattr(exc, "name", None) == module_name and name == target:
-            raise ConfigError(f"solver {name!r}: no module {module_name!r}") from None
+        missing = getattr(exc, "name", None) or ""
+        if name == target and (module_name + ".").startswith(missing + "."):
+            raise ConfigError(f"solver {name!r}: no module {missing!r}") from None
         raise _unavailable(name, exc) from exc
     cls = getattr(module, class_name, None)
     if not (isinstance(cls, type) and issubclass(cls, Solver)):
@@ -110,12 +115,24 @@ def names() -> list[str]:
 
 
 def available() -> dict[str, str | None]:
-    """name -> None if the solver can be loaded, else the reason it cannot."""
+    """name -> None if the solver can be used, else the reason it cannot.  Each solver is
+    built once without options (constructors are cheap), so a library that is imported only
+    when needed is found missing too; one that needs options (``command``) is available."""
     status: dict[str, str | None] = {}
     for name in names():
         try:
-            solver_class(name)
+            solver_class(name)()
             status[name] = None
-        except ConfigError as exc:
+        except MissingDependencyError as exc:
             status[name] = str(exc)
+        except ConfigError as exc:
+            status[name] = None if _loads(name) else str(exc)
     return status
+
+
+def _loads(name: str) -> bool:
+    try:
+        solver_class(name)
+    except ConfigError:
+        return False
+    return True

@@ -11,8 +11,10 @@ best-so-far tour out of a killed process.  Without a time limit, ``{time_limit}`
 ``default_time_limit`` (default 10 s).  Its tour is validated like any other solver's; a
 missing or malformed tour file is a ``failed`` run that says what was wrong.
 
-Identity: the command line is an option (part of the run's configuration), and when the
-program is a file its contents are hashed into the fingerprint, so a rebuilt binary never
+The program runs in the sweep's working directory, so relative paths in ``run`` work.
+Identity: the command line is an option (part of the run's configuration), and every file it
+names (the program, found on PATH when it is a bare name, and a script given to an
+interpreter) is hashed into the fingerprint, so a rebuilt binary or an edited script never
 reuses old results.
 """
 from __future__ import annotations
@@ -102,17 +104,18 @@ class CommandSolver(Solver):
             if key in options and not float(options[key]) >= 0:
                 raise ConfigError(f"command: {key} must be a non-negative number")
 
-    def executable(self) -> Path | None:
-        """The program's file, when the command names one (a path, or a name on PATH)."""
+    def named_files(self) -> list[Path]:
+        """The files the command line names: the program (a path, or a name on PATH) and any
+        other token that is an existing file (a script, a parameter file)."""
         program = self.argv[0]
         found = program if os.sep in program else shutil.which(program)
-        return Path(found).resolve() if found and Path(found).is_file() else None
+        candidates = [found] + [t for t in self.argv[1:] if not _PLACEHOLDER.search(t)]
+        return [Path(c).resolve() for c in candidates if c and Path(c).is_file()]
 
     def fingerprint(self) -> str:
-        exe = self.executable()
         digest = hashlib.sha256(self.code_fingerprint().encode())
-        if exe is not None:
-            digest.update(exe.read_bytes())
+        for path in self.named_files():
+            digest.update(path.read_bytes())
         return digest.hexdigest()[:12]
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
@@ -128,7 +131,7 @@ class CommandSolver(Solver):
             values = {"instance": str(instance_file), "tour": str(tour_file),
                       "time_limit": f"{limit:g}", "seed": str(seed)}
             argv = [_PLACEHOLDER.sub(lambda m: values[m.group(1)], token) for token in self.argv]
-            result = run_child(argv, timeout=kill_after, cwd=folder)
+            result = run_child(argv, timeout=kill_after)
             meta = {"argv0": self.argv[0], "exit": result.returncode,
                     "killed_after_s": round(kill_after, 6)}
             if result.timed_out:

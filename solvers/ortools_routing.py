@@ -72,6 +72,10 @@ class ORToolsSolver(Solver):
                     "use_extended_swap_active": (bool, str), "cost_scale": float,
                     "default_time_limit": float}
 
+    def __init__(self, **options: Any):
+        super().__init__(**options)
+        self._search_parameters(self._settings(), None, None)  # bad names fail at build time
+
     def _settings(self) -> dict[str, Any]:
         opts = dict(self.options)
         scale = opts.get("cost_scale")

@@ -4,12 +4,36 @@
 name, so the suite runs in any clone.  ``shared_gtsplib`` is the full shared set beside the
 repository (``../shared/gtsplib`` or $GTSPBENCH_GTSPLIB); tests of the whole set skip where
 it is absent, and where it is present the copies are checked against it.
+
+Test modules of solvers behind an optional extra are not collected where the extra is not
+installed (the core-only CI job); the header says which were left out.
 """
+import importlib.util
 from pathlib import Path
 
 import pytest
 
 from gtspbench.paths import gtsplib_dir
+
+# test module -> (the extra it needs, a module that extra installs)
+EXTRA_TESTS = {
+    "test_lkh.py": ("lkh", "elkai"),
+    "test_ortools.py": ("ortools", "ortools"),
+    "test_pyvrp.py": ("pyvrp", "pyvrp"),
+    "test_exact.py": ("exact", "highspy"),
+    "test_mmfl.py": ("mmfl", "torch"),
+    "test_dask.py": ("dask", "distributed"),
+}
+MISSING_EXTRAS = {name: extra for name, (extra, module) in EXTRA_TESTS.items()
+                  if importlib.util.find_spec(module) is None}
+collect_ignore = list(MISSING_EXTRAS)
+
+
+def pytest_report_header(config):
+    if MISSING_EXTRAS:
+        left = ", ".join(f"{name} (gtspbench[{extra}])" for name, extra in MISSING_EXTRAS.items())
+        return f"extras not installed, left out: {left}"
+    return None
 
 TEST_GTSPLIB = Path(__file__).parent / "data" / "gtsplib"
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from gtspbench.distances import cost_matrix
+from gtspbench.errors import ConfigError
 from gtspbench.families import generate
 from gtspbench.instance import Instance
 from gtspbench.registry import get
@@ -132,9 +133,10 @@ def test_options_are_recorded_and_checked():
     assert sol.metadata["use_extended_swap_active"] is False
     assert sol.metadata["metaheuristic"] == "TABU_SEARCH"
     assert sol.metadata["first_solution_strategy"] == "SAVINGS"
-    bad = ORToolsSolver(metaheuristic="NO_SUCH_THING").solve(inst, WORK)
-    assert bad.status is Status.FAILED and "metaheuristic" in bad.message
-    assert ORToolsSolver(colour="red").solve(inst, WORK).status is Status.FAILED
+    with pytest.raises(ConfigError, match="metaheuristic"):
+        ORToolsSolver(metaheuristic="NO_SUCH_THING")
+    with pytest.raises(ConfigError, match="unknown option 'colour'"):
+        ORToolsSolver(colour="red")
 
 
 def test_default_time_limit_applies_when_the_budget_has_none():

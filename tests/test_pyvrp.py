@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gtspbench.errors import ConfigError
 from gtspbench.families import generate
 from gtspbench.instance import Instance
 from gtspbench.registry import get
@@ -147,6 +148,6 @@ def test_integer_costs_exact_when_integral_and_scaled_otherwise():
     assert np.abs(scaled / scale - floats).max() <= 0.5 / scale
 
 
-def test_unknown_option_is_a_failure_not_a_silent_default():
-    sol = PyVRPSolver(iterations=5).solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
-    assert sol.status is Status.FAILED and "unknown option" in sol.message
+def test_unknown_option_is_refused_not_a_silent_default():
+    with pytest.raises(ConfigError, match="unknown option 'iterations'"):
+        PyVRPSolver(iterations=5)

@@ -78,19 +78,19 @@ def test_time_per_cluster_resolves_per_instance():
 
 
 def test_solver_specs_carry_options():
-    spec = SolverSpec.parse("pyvrp:num_neighbours=3:default_iterations=50")
-    assert spec.name == "pyvrp" and spec.options_dict == {"num_neighbours": 3, "default_iterations": 50}
-    assert spec.label == "pyvrp:num_neighbours=3:default_iterations=50"
-    assert spec.config_hash() != SolverSpec.parse("pyvrp").config_hash()
+    spec = SolverSpec.parse("alns:mode=fast:num_iterations=30")
+    assert spec.name == "alns" and spec.options_dict == {"mode": "fast", "num_iterations": 30}
+    assert spec.label == "alns:mode=fast:num_iterations=30"
+    assert spec.config_hash() != SolverSpec.parse("alns").config_hash()
 
 
 def test_unknown_or_mistyped_options_fail_when_the_solver_is_built():
     with pytest.raises(ConfigError, match="unknown option 'foo'"):
         SolverSpec.parse("insertion:foo=3").build()
-    with pytest.raises(ConfigError, match="num_neighbours='many' must be int"):
-        SolverSpec.parse("pyvrp:num_neighbours=many").build()
+    with pytest.raises(ConfigError, match="alns: unknown mode 'quick'"):
+        SolverSpec.parse("alns:mode=quick").build()
     with pytest.raises(ConfigError, match="control character"):
-        SolverSpec("lkh", (("max_candidates", "5\nOUTPUT_TOUR_FILE = /tmp/x_$.tour"),)).build()
+        SolverSpec("insertion", (("note", "5\nOUTPUT_TOUR_FILE = /tmp/x_$.tour"),)).build()
 
 
 def test_pool_of_workers_gives_the_serial_results(tmp_path):

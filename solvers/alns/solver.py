@@ -8,6 +8,7 @@ Time limit: ``Budget.time_limit``, else GLNS's ``max_time`` of the mode.
 """
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
-from solvers.alns.modes import parameters
+from solvers.alns.modes import Parameters, parameters
 from solvers.alns.search import run_search
 
 
@@ -25,14 +26,16 @@ class ALNSSolver(Solver):
     name = "alns"
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
-    option_types = None  # ``mode`` and the fields of Parameters, checked by ``parameters``
+    # ``mode`` and any field of Parameters by name, typed as the field
+    option_types = {f.name: {"str": str, "int": int, "float": float, "bool": bool}[f.type]
+                    for f in fields(Parameters)}
 
     def __init__(self, **options: Any):
         super().__init__(**options)
         rest = dict(options)
         try:
             parameters(rest.pop("mode", "default"), 20, **rest)
-        except (TypeError, ValueError) as exc:
+        except ValueError as exc:
             raise ConfigError(f"alns: {exc}") from None
 
     def warm_up(self) -> None:

@@ -10,6 +10,7 @@ process, not wall-clock seconds (measured: TIME_LIMIT = 2 in a process starved o
 """
 from __future__ import annotations
 
+import importlib.util
 import os
 import pickle
 import select
@@ -22,6 +23,7 @@ from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import ContextManager, Iterator, Mapping, Protocol
 
+from gtspbench import registry
 from gtspbench.errors import ConfigError
 from solvers.lkh import elkai_child
 from solvers.lkh.lkh_text import parameter_text, read_tour_section
@@ -197,6 +199,8 @@ def make_backend(name: str, executable: str | None = None) -> LKHBackend:
     if name == "elkai":
         if executable is not None:
             raise ConfigError("lkh: executable= needs backend='executable'")
+        if importlib.util.find_spec("elkai") is None:  # imported by the child process only
+            raise registry.missing_dependency("lkh", "elkai")
         return ElkaiBackend()
     if name == "executable":
         return ExecutableBackend(executable)
