@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from gtspbench import registry
 from gtspbench.errors import GtspbenchError
 
 EXIT_USAGE = 2
@@ -308,13 +309,13 @@ COMMANDS = {"run": _cmd_run, "export": _cmd_export, "import": _cmd_import, "repo
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] == ["train"]:  # the MMFL trainer owns its arguments
+    if argv[:1] and argv[0] in registry.command_names():  # a solver package's own command
         try:
-            from solvers.mmfl.train import main as train_main
-        except ModuleNotFoundError as exc:
-            print(f"gtspbench: error: training needs the mmfl solver: {exc}", file=sys.stderr)
+            command = registry.command(argv[0])
+        except GtspbenchError as exc:
+            print(f"gtspbench: error: {exc}", file=sys.stderr)
             return EXIT_USAGE
-        return train_main(argv[1:])
+        return command(argv[1:])  # it owns its arguments (`gtspbench train --help`)
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)

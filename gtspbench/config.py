@@ -150,7 +150,7 @@ def available_solvers() -> list[SolverSpec]:
     specs = []
     for name, why in registry.available().items():
         if why is not None:
-            print(f"gtspbench: notice: skipping {why}", file=sys.stderr)
+            print(f"gtspbench: notice: {why}; left out of `available`", file=sys.stderr)
             continue
         try:
             SolverSpec(name).build()

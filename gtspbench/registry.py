@@ -18,12 +18,13 @@ import importlib.metadata
 import os
 import re
 import sys
-from typing import Any
+from typing import Any, Callable
 
 from gtspbench.errors import ConfigError, MissingDependencyError
 from gtspbench.solver_api import Solver
 
 GROUP = "gtspbench.solvers"
+COMMAND_GROUP = "gtspbench.commands"  # subcommands a solver package brings (the MMFL trainer)
 DISTRIBUTION = "gtspbench"
 _CLASS_SPEC = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 
@@ -102,6 +103,20 @@ def solver_class(name: str) -> type[Solver]:
         return _import_class(name, name)
     raise ConfigError(f"unknown solver {name!r}; known: {', '.join(names())} "
                       "(or module.path:ClassName)")
+
+
+def command_names() -> list[str]:
+    """Subcommands declared by installed packages (``gtspbench train``)."""
+    return [ep.name for ep in importlib.metadata.entry_points(group=COMMAND_GROUP)]
+
+
+def command(name: str) -> Callable[[list[str]], int]:
+    """The ``main(argv) -> exit status`` of the subcommand ``name``."""
+    (entry,) = [ep for ep in importlib.metadata.entry_points(group=COMMAND_GROUP) if ep.name == name]
+    try:
+        return entry.load()
+    except ImportError as exc:
+        raise _unavailable(f"gtspbench {name}", exc) from exc
 
 
 def get(name: str, **options: Any) -> Solver:

@@ -114,3 +114,23 @@ def test_an_installed_entry_point_adds_a_solver_name(tmp_path, monkeypatch):
         monkeypatch.undo()
         registry._entry_points.cache_clear()
     assert "toy" not in registry.names()
+
+
+def test_available_skips_a_solver_whose_extra_is_missing_with_a_notice(capsys, monkeypatch):
+    from gtspbench.config import available_solvers
+    from gtspbench.solver_api import Solver
+
+    class NeedsALibrary(Solver):
+        name = "needs-a-library"
+
+        def __init__(self, **options):
+            raise registry.missing_dependency(self.name, "torch")
+
+        def _solve(self, instance, budget, seed):  # pragma: no cover - never built
+            raise AssertionError
+
+    monkeypatch.setitem(registry._registered, NeedsALibrary.name, NeedsALibrary)
+    names = [spec.name for spec in available_solvers()]
+    assert "needs-a-library" not in names and "insertion" in names and "command" not in names
+    notice = capsys.readouterr().err
+    assert "solver 'needs-a-library' is missing torch: pip install 'gtspbench[mmfl]'; left out" in notice
