@@ -151,6 +151,7 @@ def _sweep_of(config: str):
 
 
 def _cmd_report(args) -> int:
+    from gtspbench.paired import write_paired_tables
     from gtspbench.paths import results_dir
     from gtspbench.reports import write_extra_tables, write_tables
     from gtspbench.store import Store
@@ -159,6 +160,7 @@ def _cmd_report(args) -> int:
     sweep = _sweep_of(args.config) if args.config else None
     with Store(_existing_store(args.store)) as store:
         files = write_tables(store, out, args.gap, sweep) + write_extra_tables(store, out, sweep)
+        files += write_paired_tables(store.runs(), out, sweep)
     for f in files:
         print(f)
     return 0
