@@ -275,7 +275,8 @@ def _ablation_notes() -> list[str]:
             f"and its w/o Image Encoder column differ in Obj in {int(diff['obj_differs'].sum())} of "
             f"{len(diff)} families, in Gap in {int(diff['gap_differs'].sum())}, in Obj or Gap in "
             f"{len(differs)} (POMO Obj/Gap vs w/o Image Encoder Obj/Gap: {listed}), and in Time in "
-            f"{int(diff['time_differs'].sum())}; both are judged against the same `pomo` runs.", ""]
+            f"{int(diff['time_differs'].sum())}; both are judged against the same `pomo` runs. The ablation's "
+            "paper Gap is to the MMFL Obj of the same row (the paper's); ours is to the reference, as above.", ""]
 
 
 def _inconsistency_notes() -> list[str]:
