@@ -12,8 +12,12 @@ import importlib.util
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from gtspbench.paths import gtsplib_dir
+
+settings.register_profile("deterministic", derandomize=True, database=None)
+settings.load_profile("deterministic")     # the same examples on every run and machine
 
 # test module -> (the extra it needs, a module that extra installs)
 EXTRA_TESTS = {

@@ -144,6 +144,38 @@ def test_improve_reaches_a_local_optimum_of_every_move(inst, seed):
     assert cluster_optimise(inst.cluster_of[tour], inst.costs, ptr, verts)[1] >= cost - 1e-9
 
 
+def full_pass_gain(inst: Instance, tour: np.ndarray, near: np.ndarray) -> float:
+    """What the neighbour-list moves still gain with every cluster examined afresh."""
+    ptr, verts = inst.cluster_csr
+    dirty = np.ones(inst.m, dtype=np.bool_)
+    return neighbour_search(tour, positions(inst, tour), inst.costs, inst.cluster_of, ptr,
+                            verts, near, inst.is_symmetric, dirty)
+
+
+def test_improve_re_examines_clusters_whose_near_cluster_changed():
+    """Found by hypothesis: a vertex change at cluster 3 opened an or-opt move at clusters 0
+    and 4 (inserting a stretch next to 3), which were clean and not at the changed arcs."""
+    inst = random_instance(8, 14, 8, True)
+    ptr, verts = inst.cluster_csr
+    near = near_clusters(inst.costs, inst.cluster_of, inst.m, NEAR_CLUSTERS)
+    tour = start_tour(inst, 8)
+    improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, inst.is_symmetric)
+    assert full_pass_gain(inst, tour, near) == 0.0
+
+
+def test_improve_reaches_a_local_optimum_on_many_seeded_instances():
+    rng = np.random.default_rng(2026)
+    for seed in range(300):
+        m, extra = int(rng.integers(3, 11)), int(rng.integers(0, 9))
+        inst = random_instance(seed, m + extra, m, symmetric=seed % 2 == 0)
+        ptr, verts = inst.cluster_csr
+        k = int(rng.integers(1, NEAR_CLUSTERS + 1))
+        near = near_clusters(inst.costs, inst.cluster_of, inst.m, k)
+        tour = start_tour(inst, seed)
+        improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, inst.is_symmetric)
+        assert full_pass_gain(inst, tour, near) == 0.0, (seed, m, extra, k)
+
+
 def test_two_opt_on_asymmetric_costs_would_be_wrong(gtsplib_path):
     """Why 2-opt is kept to symmetric costs: reversing a stretch changes its arcs' costs."""
     inst = read_gtsplib(gtsplib_path / "10ftv47.gtsp")

@@ -16,9 +16,15 @@ Every child is improved until no move improves it.  The moves:
 
 Speed comes from two classic devices: each cluster's partners are its ``near`` clusters (the
 closest ones by their closest pair of vertices), and "don't-look bits": a cluster is examined
-again only after an arc at it changed.  A move is applied only when it lowers the cost by
-more than ``IMPROVEMENT_EPS``, so the search ends.  Tours are int64 arrays of m vertices, one
-per cluster, read as a cycle; ``pos[c]`` is the position of cluster c.
+again only after its neighbourhood changed.  The moves at cluster c read the arcs at c and the
+arcs at c's near clusters (2-opt partners, swap partners, insertion places; or-opt stretches
+are tried from both ends, each end with its own near clusters, so a stretch's moves are those
+of its end clusters).  So each move marks the clusters at the arcs it changed
+(``changed``), and ``neighbour_search`` re-examines those clusters and every cluster that
+has one of them among its near clusters: when no cluster is dirty, no move improves.  A move
+is applied only when it lowers the cost by more than ``IMPROVEMENT_EPS``, so the search
+ends.  Tours are int64 arrays of m vertices, one per cluster, read as a cycle; ``pos[c]`` is
+the position of cluster c.
 """
 from __future__ import annotations
 
@@ -55,11 +61,33 @@ def near_clusters(costs: np.ndarray, cluster_of: np.ndarray, m: int, k: int) -> 
 
 
 @njit(cache=True)
-def _mark(dirty: np.ndarray, cluster_of: np.ndarray, a: int, b: int, c: int, d: int) -> None:
-    dirty[cluster_of[a]] = True
-    dirty[cluster_of[b]] = True
-    dirty[cluster_of[c]] = True
-    dirty[cluster_of[d]] = True
+def near_of(near: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The reverse of ``near`` as CSR (ptr, clusters): the clusters that have cluster x among
+    their near clusters are ``clusters[ptr[x]:ptr[x + 1]]``."""
+    m = near.shape[0]
+    ptr = np.zeros(m + 1, dtype=np.int64)
+    for c in range(m):
+        for t in range(near.shape[1]):
+            ptr[near[c, t] + 1] += 1
+    for x in range(m):
+        ptr[x + 1] += ptr[x]
+    fill = ptr[:-1].copy()
+    clusters = np.empty(ptr[m], dtype=np.int64)
+    for c in range(m):
+        for t in range(near.shape[1]):
+            x = near[c, t]
+            clusters[fill[x]] = c
+            fill[x] += 1
+    return ptr, clusters
+
+
+@njit(cache=True)
+def _mark(changed: np.ndarray, cluster_of: np.ndarray, a: int, b: int, c: int, d: int) -> None:
+    """Mark the clusters of the vertices at an arc a move changed."""
+    changed[cluster_of[a]] = True
+    changed[cluster_of[b]] = True
+    changed[cluster_of[c]] = True
+    changed[cluster_of[d]] = True
 
 
 @njit(cache=True)
@@ -86,7 +114,7 @@ def _reverse_path(tour: np.ndarray, pos: np.ndarray, cluster_of: np.ndarray, p: 
 
 @njit(cache=True)
 def two_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-                 cluster_of: np.ndarray, near: np.ndarray, dirty: np.ndarray) -> float:
+                 cluster_of: np.ndarray, near: np.ndarray, changed: np.ndarray) -> float:
     """The first improving 2-opt exchange between an arc at cluster ``c`` and an arc at one of
     its near clusters (symmetric costs only); applies it and returns the gain, or 0."""
     m = tour.shape[0]
@@ -103,13 +131,13 @@ def two_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
         delta = costs[a, b] + costs[an, bn] - costs[a, an] - costs[b, bn]
         if delta < -IMPROVEMENT_EPS:
             _reverse_path(tour, pos, cluster_of, (i + 1) % m, j)
-            _mark(dirty, cluster_of, a, an, b, bn)
+            _mark(changed, cluster_of, a, an, b, bn)
             return -delta
         # (ap, a), (bp, b) -> (ap, bp), (a, b): reverse a..bp
         delta = costs[ap, bp] + costs[a, b] - costs[ap, a] - costs[bp, b]
         if delta < -IMPROVEMENT_EPS:
             _reverse_path(tour, pos, cluster_of, i, (j - 1) % m)
-            _mark(dirty, cluster_of, ap, a, bp, b)
+            _mark(changed, cluster_of, ap, a, bp, b)
             return -delta
     return 0.0
 
@@ -143,7 +171,7 @@ def _move_segment(tour: np.ndarray, i: int, seg_len: int, k: int, reverse: bool,
 @njit(cache=True)
 def _segment_insertion(i0: int, seg_len: int, tour: np.ndarray, pos: np.ndarray,
                        costs: np.ndarray, cluster_of: np.ndarray, near: np.ndarray,
-                       symmetric: bool, dirty: np.ndarray, buf: np.ndarray) -> float:
+                       symmetric: bool, changed: np.ndarray, buf: np.ndarray) -> float:
     """Move the stretch at positions i0..i0+seg_len-1 to the first improving arc next to a
     near cluster of one of its ends; returns the gain, or 0."""
     m = tour.shape[0]
@@ -174,15 +202,15 @@ def _segment_insertion(i0: int, seg_len: int, tour: np.ndarray, pos: np.ndarray,
                 if add < gain - IMPROVEMENT_EPS:
                     _move_segment(tour, i0, seg_len, k, not forward, buf)
                     _set_positions(tour, pos, cluster_of)
-                    _mark(dirty, cluster_of, p, s0, s1, nx)
-                    _mark(dirty, cluster_of, x, y, x, y)
+                    _mark(changed, cluster_of, p, s0, s1, nx)
+                    _mark(changed, cluster_of, x, y, x, y)
                     return gain - add
     return 0.0
 
 
 @njit(cache=True)
 def or_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-                cluster_of: np.ndarray, near: np.ndarray, symmetric: bool, dirty: np.ndarray,
+                cluster_of: np.ndarray, near: np.ndarray, symmetric: bool, changed: np.ndarray,
                 buf: np.ndarray) -> float:
     """The first improving move of a stretch of 2..OR_OPT_MAX_LEN clusters that starts or
     ends at cluster ``c``; applies it and returns the gain, or 0."""
@@ -190,11 +218,11 @@ def or_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
     i = pos[c]
     for seg_len in range(2, min(OR_OPT_MAX_LEN, m - 2) + 1):
         g = _segment_insertion(i, seg_len, tour, pos, costs, cluster_of, near, symmetric,
-                               dirty, buf)
+                               changed, buf)
         if g > 0.0:
             return g
         g = _segment_insertion((i - seg_len + 1) % m, seg_len, tour, pos, costs, cluster_of,
-                               near, symmetric, dirty, buf)
+                               near, symmetric, changed, buf)
         if g > 0.0:
             return g
     return 0.0
@@ -238,7 +266,7 @@ def _best_pair(p: int, nx: int, first: int, second: int, costs: np.ndarray, ptr:
 @njit(cache=True)
 def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
               cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray, near: np.ndarray,
-              dirty: np.ndarray) -> float:
+              changed: np.ndarray) -> float:
     """The first improving exchange of cluster ``c`` with a near cluster, each with its best
     vertex for its new neighbours; applies it and returns the gain, or 0."""
     m = tour.shape[0]
@@ -255,7 +283,7 @@ def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
             if new < old - IMPROVEMENT_EPS:
                 tour[f], tour[s] = nb, na
                 pos[cluster_of[nb]], pos[cluster_of[na]] = f, s
-                _mark(dirty, cluster_of, p, nb, na, nx)
+                _mark(changed, cluster_of, p, nb, na, nx)
                 return old - new
             continue
         pa, a, na = tour[(i - 1) % m], tour[i], tour[(i + 1) % m]
@@ -268,8 +296,8 @@ def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
         if db + da < old - IMPROVEMENT_EPS:
             tour[i], tour[j] = vb, va
             pos[cluster_of[vb]], pos[cluster_of[va]] = i, j
-            _mark(dirty, cluster_of, pa, vb, na, na)
-            _mark(dirty, cluster_of, pb, va, nb, nb)
+            _mark(changed, cluster_of, pa, vb, na, na)
+            _mark(changed, cluster_of, pb, va, nb, nb)
             return old - db - da
     return 0.0
 
@@ -277,7 +305,7 @@ def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 @njit(cache=True)
 def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
                    cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                   near: np.ndarray, dirty: np.ndarray) -> float:
+                   near: np.ndarray, changed: np.ndarray) -> float:
     """Take cluster ``c`` out and put its best vertex at the best arc next to one of its near
     clusters, or back in its own place; applies it if that improves and returns the gain."""
     m = tour.shape[0]
@@ -317,8 +345,8 @@ def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
                 tour[q] = tour[q - 1]
             tour[best_k + 1] = best_v
         _set_positions(tour, pos, cluster_of)
-    _mark(dirty, cluster_of, ap, an, x, y)
-    dirty[c] = True
+    _mark(changed, cluster_of, ap, an, x, y)
+    changed[c] = True
     return saving - best_add
 
 
@@ -327,9 +355,12 @@ def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
                      cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
                      near: np.ndarray, symmetric: bool, dirty: np.ndarray) -> float:
     """Apply the neighbour-list moves at dirty clusters until none is dirty; a cluster whose
-    moves all fail is cleaned.  Returns the total gain."""
+    moves all fail is cleaned.  After a move, the clusters at the arcs it changed and those
+    that have one of them as a near cluster are dirty again.  Returns the total gain."""
     m = tour.shape[0]
     buf = np.empty(m, dtype=np.int64)
+    changed = np.zeros(m, dtype=np.bool_)
+    rev_ptr, rev = near_of(near)
     total = 0.0
     busy = True
     while busy:
@@ -341,14 +372,22 @@ def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
             dirty[c] = False
             g = 0.0
             if symmetric:
-                g = two_opt_move(c, tour, pos, costs, cluster_of, near, dirty)
+                g = two_opt_move(c, tour, pos, costs, cluster_of, near, changed)
             if g == 0.0:
-                g = or_opt_move(c, tour, pos, costs, cluster_of, near, symmetric, dirty, buf)
+                g = or_opt_move(c, tour, pos, costs, cluster_of, near, symmetric, changed, buf)
             if g == 0.0:
-                g = swap_move(c, tour, pos, costs, cluster_of, ptr, verts, near, dirty)
+                g = swap_move(c, tour, pos, costs, cluster_of, ptr, verts, near, changed)
             if g == 0.0:
-                g = insertion_move(c, tour, pos, costs, cluster_of, ptr, verts, near, dirty)
+                g = insertion_move(c, tour, pos, costs, cluster_of, ptr, verts, near, changed)
+            if g == 0.0:
+                continue
             total += g
+            for x in range(m):
+                if changed[x]:
+                    changed[x] = False
+                    dirty[x] = True
+                    for r in range(rev_ptr[x], rev_ptr[x + 1]):
+                        dirty[rev[r]] = True
     return total
 
 
