@@ -61,7 +61,7 @@ def near_clusters(costs: np.ndarray, cluster_of: np.ndarray, m: int, k: int) -> 
 
 
 @njit(cache=True)
-def near_of(near: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def reverse_near(near: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The reverse of ``near`` as CSR (ptr, clusters): the clusters that have cluster x among
     their near clusters are ``clusters[ptr[x]:ptr[x + 1]]``."""
     m = near.shape[0]
@@ -360,7 +360,7 @@ def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
     m = tour.shape[0]
     buf = np.empty(m, dtype=np.int64)
     changed = np.zeros(m, dtype=np.bool_)
-    rev_ptr, rev = near_of(near)
+    rev_ptr, rev = reverse_near(near)
     total = 0.0
     busy = True
     while busy:
