@@ -123,7 +123,15 @@ def _cmd_run(args) -> int:
         summary = run_sweep(cfg.sweep, store, cfg.workers, progress=not args.no_progress,
                             backend=args.backend, scheduler=args.scheduler)
     status = ", ".join(f"{k} {v}" for k, v in sorted(summary.by_status.items())) or "nothing new"
-    print(f"{summary.done} runs ({status}); {summary.skipped} already stored; store {cfg.store}")
+    elsewhere = (f"; {summary.stored_elsewhere} stored meanwhile by another sweep"
+                 if summary.stored_elsewhere else "")
+    print(f"{summary.done} runs ({status}); {summary.skipped} already stored{elsewhere}; "
+          f"store {cfg.store}")
+    if summary.by_status.get("harness"):
+        print(f"gtspbench: {summary.by_status['harness']} runs could not be run by the harness "
+              "(stored as 'harness', not as the solver's failure; rerun to retry them)",
+              file=sys.stderr)
+        return 1
     if summary.lost:
         print(f"gtspbench: {len(summary.lost)} runs lost by the cluster, not stored (rerun to "
               f"retry them); first: {summary.lost[0]}", file=sys.stderr)

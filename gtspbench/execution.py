@@ -226,8 +226,13 @@ class _WorkerDied(Exception):
     """The child could not take or finish a task; the message says why."""
 
 
-class _TaskUnsendable(Exception):
-    """The task itself cannot be pickled: a failed run, not a worker fault."""
+class _HarnessFault(Exception):
+    """The harness could not hand the task to a worker (it cannot be pickled, the worker did
+    not start or died before taking it): never the solver's fault, so the run is tried again
+    and, if it still fails, recorded as ``harness``, which a rerun of the sweep retries."""
+
+
+HARNESS_TRIES = 3
 
 
 _GONE = ("gone",)  # what _receive returns when the child closed its pipe (it died)
@@ -292,7 +297,7 @@ class WorkerProcess:
             _, returncode, tail = self._stop(kill=True)
             why = (f"did not start within {self.isolation.startup_limit_s:g} s" if msg is None
                    else _death_reason(returncode) + " while starting")
-            raise _WorkerDied(f"worker process {why}" + (f"; last output: {tail}" if tail else ""))
+            raise _HarnessFault(f"worker process {why}" + (f"; last output: {tail}" if tail else ""))
         _, self.machine, self.environment = msg
 
     def _receive(self, timeout: float) -> Any:
@@ -368,22 +373,29 @@ class WorkerProcess:
                        f"{self.label} {self.machine.get('host', '?')} pid {pid}")
 
     def run(self, task: Task) -> Outcome:
-        """Solve ``task`` in the child; a crash or overrun is a ``killed`` outcome, not an error."""
+        """Solve ``task`` in the child; a crash or overrun is a ``killed`` outcome, not an
+        error; a task the harness could not hand over is retried, then a ``harness`` one."""
         with self._lock:
-            if self.closed:
-                return self._outcome(message="the sweep was stopped")
-            try:
-                return self._run(task)
-            except _WorkerDied as exc:
-                return self._outcome(message=str(exc))
-            except _TaskUnsendable as exc:
-                return self._outcome(Status.FAILED, str(exc))
+            problem = ""
+            for attempt in range(HARNESS_TRIES):
+                if self.closed:
+                    return self._outcome(message="the sweep was stopped")
+                try:
+                    return self._run(task)
+                except _WorkerDied as exc:
+                    return self._outcome(message=str(exc))
+                except _HarnessFault as exc:
+                    problem = str(exc)
+                    time.sleep(0.05 * (attempt + 1))
+            return self._outcome(Status.HARNESS, f"{problem} ({HARNESS_TRIES} tries; not the "
+                                 "solver's fault: a rerun of the sweep retries it)")
 
     def _send(self, task: Task) -> None:
         try:
             data = _frame(task)
         except Exception as exc:  # noqa: BLE001 - e.g. an option that cannot be pickled
-            raise _TaskUnsendable(f"the task cannot be sent to a worker: {exc}") from None
+            raise _HarnessFault(f"the task cannot be sent to a worker: "
+                                f"{type(exc).__name__}: {exc}") from None
         for attempt in range(2):  # a child that died while idle is replaced once
             if not self.alive:
                 if self.proc is not None and self._from >= 0:
@@ -396,7 +408,7 @@ class WorkerProcess:
             except OSError:
                 _, returncode, _ = self._stop(kill=True)
                 if attempt:
-                    raise _WorkerDied(f"{_death_reason(returncode)} before taking the task") from None
+                    raise _HarnessFault(f"{_death_reason(returncode)} before taking the task") from None
 
     def _run(self, task: Task) -> Outcome:
         self._send(task)

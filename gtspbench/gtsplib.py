@@ -121,8 +121,9 @@ def _weight_count(n: int, fmt: str) -> int:
     return n * (n - 1) // 2
 
 
-def parse_gtsplib(text: str, path: str = "<string>") -> Instance:
-    """Parse GTSPLIB text; ``path`` is only used in error messages and the instance's source."""
+def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None) -> Instance:
+    """Parse GTSPLIB text; ``path`` is only used in error messages and the instance's source.
+    ``name`` replaces the NAME field as the instance's name (NAME is kept in ``source``)."""
     lines = _Lines(text, str(path))
     header: dict[str, str] = {}
     header_line: dict[str, int] = {}
@@ -302,9 +303,11 @@ def parse_gtsplib(text: str, path: str = "<string>") -> Instance:
     if depots and len(sets[depot_set]) != 1:
         raise lines.error(f"depot {depots[0]} must be alone in its set; set {depot_set} has "
                           f"{len(sets[depot_set])} vertices", depot_line)
-    name = header.get("NAME", "").split()[0] if header.get("NAME", "").split() else Path(path).stem
+    header_name = header.get("NAME", "").split()[0] if header.get("NAME", "").split() else Path(path).stem
+    if name is not None:
+        source["header_name"] = header_name
     try:
-        return Instance(name=name, cluster_of=cluster_of, costs=costs, coords=coords,
+        return Instance(name=header_name if name is None else name, cluster_of=cluster_of, costs=costs, coords=coords,
                         depot=depots[0] - 1 if depots else None, edge_weight_type=ewt,
                         source=source)
     except InvalidInstanceError as exc:
@@ -325,10 +328,7 @@ def read_gtsplib(path: str | Path) -> Instance:
     except UnicodeDecodeError as exc:
         raise FormatError(str(path), data[:exc.start].count(b"\n") + 1,
                           f"not UTF-8 text: byte 0x{data[exc.start]:02x}") from None
-    inst = parse_gtsplib(text, str(path))
-    inst.source["header_name"] = inst.name
-    inst.name = path.stem
-    return inst
+    return parse_gtsplib(text, str(path), name=path.stem)
 
 
 def _fmt(x: float) -> str:

@@ -2,11 +2,15 @@
 
 Every tour that gtspbench records goes through :meth:`Instance.validate` and
 :meth:`Instance.tour_cost`, so a solver's own cost claim is never trusted.
+
+An Instance is immutable once built: its derived fields (clusters, sizes, symmetry) are
+computed in the constructor and its arrays are read-only, because the sweep pickles
+instances in pool threads while the main thread reads them (a cache filled lazily during a
+pickle once broke it: "dictionary changed size during iteration").
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any, Sequence
 
 import numpy as np
@@ -14,7 +18,7 @@ import numpy as np
 from gtspbench.errors import InvalidInstanceError, InvalidTourError
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, frozen=True)
 class Instance:
     """A GTSP instance.
 
@@ -32,10 +36,20 @@ class Instance:
     depot: int | None = None
     edge_weight_type: str = "EXPLICIT"
     source: dict[str, Any] = field(default_factory=dict)
+    # derived in __post_init__ (never lazily: see the module docstring)
+    m: int = field(init=False, repr=False)
+    cluster_sizes: np.ndarray = field(init=False, repr=False)
+    cluster_csr: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
+    clusters: list[np.ndarray] = field(init=False, repr=False)
+    is_symmetric: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self.cluster_of = np.ascontiguousarray(self.cluster_of, dtype=np.int64)
-        self.costs = np.ascontiguousarray(self.costs, dtype=np.float64)
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        # copies: the caller's arrays stay the caller's, ours become read-only
+        put("cluster_of", np.array(self.cluster_of, dtype=np.int64, order="C"))
+        put("costs", np.array(self.costs, dtype=np.float64, order="C"))
         n = self.cluster_of.shape[0]
         if n == 0:
             raise InvalidInstanceError(f"{self.name}: no vertices")
@@ -57,44 +71,29 @@ class Instance:
             raise InvalidInstanceError(
                 f"{self.name}: cluster {int(np.argmin(sizes))} is empty")
         if self.coords is not None:
-            self.coords = np.ascontiguousarray(self.coords, dtype=np.float64)
+            put("coords", np.array(self.coords, dtype=np.float64, order="C"))
             if self.coords.shape != (n, 2):
                 raise InvalidInstanceError(f"{self.name}: coords must have shape ({n}, 2)")
         if self.depot is not None and sizes[self.cluster_of[self.depot]] != 1:
             raise InvalidInstanceError(f"{self.name}: depot {self.depot} is not alone in its cluster")
+        order = np.argsort(self.cluster_of, kind="stable").astype(np.int64)
+        ptr = np.zeros(m + 1, dtype=np.int64)
+        ptr[1:] = np.cumsum(sizes)
+        put("m", m)
+        put("cluster_sizes", sizes)
+        put("cluster_csr", (ptr, order))
+        put("clusters", [order[ptr[c]:ptr[c + 1]] for c in range(m)])
+        put("is_symmetric", bool(np.array_equal(self.costs, self.costs.T)))
+        put("source", dict(self.source))
+        for arr in (self.cluster_of, self.costs, self.coords, sizes, ptr, order):
+            if arr is not None:
+                arr.setflags(write=False)
 
     # --- structure -------------------------------------------------------------------------
     @property
     def n(self) -> int:
         """Number of vertices (the depot included)."""
         return int(self.cluster_of.shape[0])
-
-    @cached_property
-    def m(self) -> int:
-        """Number of clusters (the depot's cluster included)."""
-        return int(self.cluster_of.max()) + 1
-
-    @cached_property
-    def cluster_sizes(self) -> np.ndarray:
-        return np.bincount(self.cluster_of, minlength=self.m)
-
-    @cached_property
-    def clusters(self) -> list[np.ndarray]:
-        """The vertices of each cluster, ascending."""
-        ptr, verts = self.cluster_csr
-        return [verts[ptr[c]:ptr[c + 1]] for c in range(self.m)]
-
-    @cached_property
-    def cluster_csr(self) -> tuple[np.ndarray, np.ndarray]:
-        """(ptr, vertices): cluster c holds vertices[ptr[c]:ptr[c+1]]; the kernels' format."""
-        order = np.argsort(self.cluster_of, kind="stable").astype(np.int64)
-        ptr = np.zeros(self.m + 1, dtype=np.int64)
-        ptr[1:] = np.cumsum(self.cluster_sizes)
-        return ptr, order
-
-    @cached_property
-    def is_symmetric(self) -> bool:
-        return bool(np.array_equal(self.costs, self.costs.T))
 
     @property
     def family(self) -> str:

@@ -159,6 +159,7 @@ class SweepSummary:
     skipped: int = 0
     by_status: dict[str, int] = field(default_factory=dict)
     lost: list[str] = field(default_factory=list)  # runs a cluster lost (not stored: rerun)
+    stored_elsewhere: int = 0  # runs another sweep stored first (same store, at the same time)
 
     def count(self, status: str) -> None:
         self.done += 1
@@ -199,10 +200,12 @@ def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = Tru
                 summary.lost.append(f"{spec.label} {inst.name} seed {seed}: {lost}")
                 status = "lost"
             else:
-                store.add(_record(spec, hashes[id(spec)], inst, seed, bspec, budget, outcome,
-                                  executor.name))
-                summary.count(outcome.solution.status.value)
                 status = outcome.solution.status.value
+                if store.add(_record(spec, hashes[id(spec)], inst, seed, bspec, budget, outcome,
+                                     executor.name)):
+                    summary.count(status)
+                else:  # a concurrent sweep stored this identity first: its row, not ours
+                    summary.stored_elsewhere += 1
             bar.set_postfix_str(f"{spec.label} {inst.name} {status}", refresh=False)
             bar.update()
     finally:

@@ -33,6 +33,7 @@ class Status(str, Enum):
     FAILED = "failed"            # the solver raised or returned an invalid tour
     UNSUPPORTED = "unsupported"  # the solver cannot take this kind of instance
     KILLED = "killed"            # the harness killed the worker (hard limit, crash, memory)
+    HARNESS = "harness"          # the harness could not run it (not the solver's fault): a rerun retries it
 
     @property
     def has_tour(self) -> bool:

@@ -21,7 +21,7 @@ config_hash     TEXT    hash of solver name, version and options
 tour            TEXT    JSON list of vertex indices (0-based), validated; NULL without tour
 cost            REAL    tour cost recomputed by the core; NULL without tour
 lower_bound     REAL    a proven lower bound, when the solver gives one
-status          TEXT    ok, optimal, feasible, timeout, failed, unsupported, killed
+status          TEXT    ok, optimal, feasible, timeout, failed, unsupported, killed, harness
 message         TEXT    why a run failed, or a note
 wall_s, cpu_s   REAL    wall-clock and CPU seconds of the solve (warm-up excluded)
 metadata        TEXT    JSON of solver metadata
@@ -35,7 +35,9 @@ worker          TEXT    which worker process ran it (backend, host, pid)
 =============== ======= ==============================================================
 
 A run is identified by (family, instance, solver, seed, budget, config_hash); a sweep skips
-identities already stored, which is what makes it resumable.  Each run is its own committed
+identities already stored, which is what makes it resumable; a ``harness`` row (the harness,
+not the solver, could not run it) does not count as stored: a rerun retries it and its new
+row replaces the old.  Each run is its own committed
 transaction in WAL mode, so a process killed at any moment leaves whole rows only.  Columns
 after ``created_at`` were added later: opening an older store adds them (NULL in old rows).
 """
@@ -86,6 +88,7 @@ CREATE INDEX IF NOT EXISTS runs_instance ON runs (family, instance);
 """
 
 KEY_COLUMNS = ("family", "instance", "solver", "seed", "budget", "config_hash")
+RETRIED_STATUS = "harness"  # rows a rerun retries (and replaces)
 # columns added after the first schema: (name, type); older stores get them on opening
 ADDED_COLUMNS = (("environment", "TEXT"), ("backend", "TEXT"), ("worker", "TEXT"))
 RunKey = tuple  # (family, instance, solver, seed, budget, config_hash)
@@ -126,6 +129,21 @@ class RunRecord:
         return tuple(getattr(self, c) for c in KEY_COLUMNS)
 
 
+_ROW_COLUMNS = ("family", "instance", "n", "m", "solver", "solver_name", "solver_version",
+                "options", "seed", "budget", "time_limit", "work_limit", "config_hash", "tour",
+                "cost", "lower_bound", "status", "message", "wall_s", "cpu_s", "metadata",
+                "machine", "created_at", "environment", "backend", "worker")
+
+
+def _insert_sql(columns) -> str:
+    """Insert a row unless its identity is stored; a stored ``harness`` row is replaced."""
+    columns = list(columns)
+    updates = ", ".join(f"{c} = excluded.{c}" for c in columns if c not in KEY_COLUMNS)
+    return (f"INSERT INTO runs ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))}) "
+            f"ON CONFLICT ({', '.join(KEY_COLUMNS)}) DO UPDATE SET {updates} "
+            f"WHERE runs.status = '{RETRIED_STATUS}'")
+
+
 class Store:
     """A results database; safe for several processes writing at once (WAL, busy timeout)."""
 
@@ -158,13 +176,10 @@ class Store:
         self.close()
 
     def add(self, rec: RunRecord) -> bool:
-        """Insert one run in its own transaction; False if its identity was already stored."""
+        """Insert one run in its own transaction; False if its identity was already stored
+        (a stored ``harness`` row is replaced instead)."""
         cur = self._conn.execute(
-            "INSERT OR IGNORE INTO runs (family, instance, n, m, solver, solver_name, "
-            "solver_version, options, seed, budget, time_limit, work_limit, config_hash, tour, "
-            "cost, lower_bound, status, message, wall_s, cpu_s, metadata, machine, created_at, "
-            "environment, backend, worker) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            _insert_sql(_ROW_COLUMNS),
             (rec.family, rec.instance, rec.n, rec.m, rec.solver, rec.solver_name,
              rec.solver_version, json.dumps(rec.options, sort_keys=True), rec.seed, rec.budget,
              rec.time_limit, rec.work_limit, rec.config_hash,
@@ -185,9 +200,7 @@ class Store:
         before = self._conn.total_changes
         self._conn.execute("BEGIN")
         try:
-            self._conn.executemany(
-                f"INSERT OR IGNORE INTO runs ({', '.join(columns)}) "
-                f"VALUES ({', '.join('?' * len(columns))})", rows.itertuples(index=False))
+            self._conn.executemany(_insert_sql(columns), rows.itertuples(index=False))
             self._conn.execute("COMMIT")
         except BaseException:
             self._conn.execute("ROLLBACK")
@@ -195,8 +208,9 @@ class Store:
         return self._conn.total_changes - before
 
     def keys(self) -> set[RunKey]:
-        """Identities of every stored run."""
-        rows = self._conn.execute(f"SELECT {', '.join(KEY_COLUMNS)} FROM runs").fetchall()
+        """Identities of every stored run a sweep skips (all but ``harness`` rows)."""
+        rows = self._conn.execute(f"SELECT {', '.join(KEY_COLUMNS)} FROM runs WHERE status != ?",
+                                  (RETRIED_STATUS,)).fetchall()
         return {tuple(r) for r in rows}
 
     def runs(self, families: Iterable[str] | None = None,

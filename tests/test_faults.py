@@ -136,12 +136,71 @@ def test_a_solver_the_worker_cannot_import_is_a_failed_run(tmp_path, monkeypatch
         worker.close()
 
 
-def test_a_task_that_cannot_be_pickled_is_a_failed_run():
+def test_a_task_that_cannot_be_pickled_is_a_harness_run_not_a_solver_failure():
     worker = WorkerProcess(Isolation())
     inst = load_collection("n20-m4", "0")[0]
     try:
         out = worker.run(Task(0, FirstVertex, (("lock", threading.Lock()),), inst, 0, Budget()))
     finally:
         worker.close()
-    assert out.solution.status.value == "failed"
+    assert out.solution.status.value == "harness"
     assert "the task cannot be sent to a worker" in out.solution.message
+    assert "3 tries" in out.solution.message
+
+
+def test_a_harness_row_is_retried_by_a_rerun_and_replaced(tmp_path, monkeypatch):
+    """Defect 1 of issue 21: a harness fault once stored a `failed` row a rerun skipped."""
+    from gtspbench import execution
+
+    real_frame, calls = execution._frame, []
+
+    def flaky_frame(obj):
+        if isinstance(obj, Task):
+            calls.append(obj.seed)
+            if len(calls) <= execution.HARNESS_TRIES:  # every try of the first task fails
+                raise RuntimeError("dictionary changed size during iteration")
+        return real_frame(obj)
+
+    monkeypatch.setattr(execution, "_frame", flaky_frame)
+    sweep = Sweep(load_collection("n20-m4", "0"), [SolverSpec("insertion")], seeds=[0, 1])
+    with Store(tmp_path / "s.sqlite") as store:
+        first = run_sweep(sweep, store, progress=False)
+        assert first.by_status == {"harness": 1, "ok": 1}
+        assert len(store.keys()) == 1  # the harness row is not "already stored"
+        second = run_sweep(sweep, store, progress=False)
+        assert (second.skipped, second.by_status) == (1, {"ok": 1})
+        runs = store.runs()
+    assert sorted(runs["status"]) == ["ok", "ok"] and len(runs) == 2
+
+
+def test_a_transient_harness_fault_is_retried_within_the_run(monkeypatch):
+    from gtspbench import execution
+
+    real_frame, fails = execution._frame, [1]
+
+    def once(obj):
+        if isinstance(obj, Task) and fails:
+            fails.pop()
+            raise RuntimeError("dictionary changed size during iteration")
+        return real_frame(obj)
+
+    monkeypatch.setattr(execution, "_frame", once)
+    worker = WorkerProcess(Isolation())
+    try:
+        out = worker.run(Task(0, FirstVertex, (), load_collection("n20-m4", "0")[0], 0, Budget()))
+    finally:
+        worker.close()
+    assert out.solution.status.value == "ok"
+
+
+def test_gtsplib_seeds_in_parallel_slots_are_all_solved(tmp_path, gtsplib_path, monkeypatch):
+    """The issue's probe: one GTSPLIB file, four seeds, several slots pickling the same
+    instance while the sweep reads it; no run may be a harness fault or a failure."""
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "20kroA100.gtsp").write_bytes(
+        (gtsplib_path / "20kroA100.gtsp").read_bytes())
+    monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(tmp_path / "lib"))
+    sweep = Sweep(load_collection("gtsplib"), [SolverSpec("insertion")], seeds=[0, 1, 2, 3])
+    with Store(tmp_path / "s.sqlite") as store:
+        summary = run_sweep(sweep, store, workers=2, progress=False)
+    assert summary.by_status == {"ok": 4}

@@ -59,3 +59,24 @@ def test_asymmetry_is_detected():
     assert not inst.is_symmetric
     assert inst.tour_cost([0, 1, 2]) == 1 + 1 + 2
     assert inst.tour_cost([0, 2, 1]) == 2 + 1 + 3
+
+
+def test_an_instance_is_immutable_and_reading_it_changes_no_state():
+    """Issue 21, defect 1: a cache filled while a pool thread pickled the instance broke the
+    pickle ("dictionary changed size during iteration")."""
+    import dataclasses
+    import pickle
+
+    from gtspbench.families import generate
+
+    inst = generate("n20-m4", 0)
+    before = pickle.dumps(inst)
+    state = dict(vars(inst))
+    for name in ("n", "m", "cluster_sizes", "cluster_csr", "clusters", "is_symmetric", "family"):
+        getattr(inst, name)
+    assert vars(inst).keys() == state.keys() and pickle.dumps(inst) == before
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        inst.name = "other"
+    for arr in (inst.costs, inst.cluster_of, inst.cluster_sizes, *inst.cluster_csr):
+        with pytest.raises(ValueError):
+            arr[0] = 1
