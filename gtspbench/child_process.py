@@ -20,13 +20,16 @@ from typing import Sequence
 PR_SET_PDEATHSIG = 1
 
 
-def die_with_parent() -> None:
-    """In a freshly forked child: be killed when the parent goes (Linux; elsewhere nothing)."""
+def die_with_parent(parent_pid: int | None = None) -> None:
+    """In a freshly forked child: be killed when the parent goes (Linux; elsewhere nothing).
+    With ``parent_pid``, exit at once if the parent died before the request took effect."""
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
         except (OSError, AttributeError):
             pass
+    if parent_pid is not None and os.getppid() != parent_pid:
+        os._exit(1)
 
 
 def kill_group(process: subprocess.Popen) -> None:
@@ -57,9 +60,11 @@ def run_child(argv: Sequence[str], timeout: float | None, cwd: str | Path | None
               stdin: str | None = None) -> ChildResult:
     """Run ``argv`` in its own process group; kill the group after ``timeout`` seconds."""
     start = time.perf_counter()
+    parent = os.getpid()
     process = subprocess.Popen(list(argv), cwd=cwd, stdin=subprocess.PIPE if stdin else
                                subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True, preexec_fn=die_with_parent)
+                               text=True, start_new_session=True,
+                               preexec_fn=lambda: die_with_parent(parent))
     try:
         out, err = process.communicate(stdin, timeout=timeout)
         return ChildResult(process.returncode, out, err, time.perf_counter() - start)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -11,6 +12,14 @@ from gtspbench import registry
 from gtspbench.errors import GtspbenchError
 
 EXIT_USAGE = 2
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM: unwound like Ctrl-C, so the sweep stops its workers and their children."""
+
+
+def _terminate(signum, frame):
+    raise _Terminated()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -327,14 +336,20 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_USAGE
         return command(argv[1:])  # it owns its arguments (`gtspbench train --help`)
     args = build_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)  # unwind: workers and temp files go
     try:
         return COMMANDS[args.command](args)
     except GtspbenchError as exc:
         print(f"gtspbench: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except _Terminated:
+        print("gtspbench: terminated; stored runs are kept, rerun to resume", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("gtspbench: interrupted; stored runs are kept, rerun to resume", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -45,6 +45,7 @@ from gtspbench.environment import environment_info
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.machine import machine_info
+from gtspbench.scratch import remove_orphaned_scratch, remove_scratch_of
 from gtspbench.solver_api import Budget, Solution, Solver, Status
 
 _HEADER = struct.Struct(">Q")
@@ -330,6 +331,7 @@ class WorkerProcess:
         except ChildProcessError:  # reaped elsewhere (Popen.poll)
             returncode = self.proc.wait()
         self._close_fds()
+        remove_scratch_of(pid)  # a killed worker could not remove its solver's temp files
         return cpu, returncode, tail
 
     def _log_tail(self) -> str:
@@ -450,6 +452,7 @@ class LocalBackend:
 
     def run(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, Outcome | None, str]]:
         """(task, outcome, "") as each task finishes; the order of completion, not of tasks."""
+        remove_orphaned_scratch()  # left by a sweep that was killed (SIGKILL) with its workers
         local = threading.local()
         made: list[WorkerProcess] = []
         lock = threading.Lock()

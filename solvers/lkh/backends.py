@@ -17,14 +17,14 @@ import select
 import shutil
 import subprocess
 import sys
-import tempfile
 import time
 from contextlib import contextmanager, nullcontext
-from pathlib import Path
 from typing import ContextManager, Iterator, Mapping, Protocol
 
 from gtspbench import registry
+from gtspbench.child_process import die_with_parent, kill_group, run_child
 from gtspbench.errors import ConfigError
+from gtspbench.scratch import scratch_dir
 from solvers.lkh import elkai_child
 from solvers.lkh.lkh_text import parameter_text, read_tour_section
 
@@ -93,7 +93,11 @@ class ElkaiBackend:
 
 class ElkaiProcess:
     """elkai in a child process (:mod:`solvers.lkh.elkai_child`), started on the first call:
-    a call is killed at its wall-clock limit, and the LKH state dies with the child."""
+    a call is killed at its wall-clock limit, and the LKH state dies with the child.
+
+    The child runs in a process group of its own and is SIGKILLed by Linux when the worker
+    that started it dies (PR_SET_PDEATHSIG): a worker killed at its hard limit, or a sweep
+    killed by any signal, leaves no LKH running.  Every way out of a run kills the group."""
 
     name = "elkai"
 
@@ -104,34 +108,42 @@ class ElkaiProcess:
             wall_limit: float | None) -> list[int] | None:
         # the limit counts from here: starting the child and sending the problem take time too
         deadline = None if wall_limit is None else time.monotonic() + wall_limit
-        if self.proc is None:
-            self.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
-                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
-        pickle.dump((text, problem, dimension, _timed(params)), self.proc.stdin)
-        self.proc.stdin.flush()
-        left = None if deadline is None else max(0.0, deadline - time.monotonic())
-        ready, _, _ = select.select([self.proc.stdout], [], [], left)
-        if not ready:  # past its limit: kill it, and start afresh on the next call
-            self.close()
-            return None
+        if self.proc is None:
+            parent = os.getpid()
+            self.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
+                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         start_new_session=True,
+                                         preexec_fn=lambda: die_with_parent(parent))
         try:
+            pickle.dump((text, problem, dimension, _timed(params)), self.proc.stdin)
+            self.proc.stdin.flush()
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            ready, _, _ = select.select([self.proc.stdout], [], [], left)
+            if not ready:  # past its limit: kill it, and start afresh on the next call
+                self.close()
+                return None
             kind, value = pickle.load(self.proc.stdout)
-        except EOFError:
+        except (EOFError, BrokenPipeError):
             code = self.proc.wait()
-            self.proc = None
+            self.close()
             raise RuntimeError(f"elkai's child process died (exit code {code})") from None
+        except BaseException:  # interrupted (KeyboardInterrupt, SystemExit): no LKH left behind
+            self.close()
+            raise
         if kind == "error":
             raise RuntimeError(value)
         return None if value is None else [v - 1 for v in value]
 
     def close(self) -> None:
         if self.proc is not None:
-            self.proc.kill()
-            self.proc.wait()
-            self.proc.stdin.close()
-            self.proc.stdout.close()
-            self.proc = None
+            proc, self.proc = self.proc, None
+            kill_group(proc)
+            for pipe in (proc.stdin, proc.stdout):
+                try:
+                    pipe.close()
+                except OSError:
+                    pass
 
 
 def find_executable(path: str | None = None) -> str | None:
@@ -148,8 +160,9 @@ class ExecutableBackend:
     """A user's LKH executable (LKH-2 or LKH-3) run as ``LKH PARAMETER_FILE`` on the same
     transformed problem; GLKH's own program, which reads GTSP files, is not driven this way.
 
-    The problem, parameter and tour files live in a temporary directory.  A wall-clock limit
-    kills the process (LKH's own TIME_LIMIT is CPU time); LKH writes TOUR_FILE after each run
+    The problem, parameter and tour files live in a scratch folder of this process
+    (:mod:`gtspbench.scratch`).  A wall-clock limit kills the process group (LKH's own
+    TIME_LIMIT is CPU time), and LKH dies with its worker; LKH writes TOUR_FILE after each run
     that improves, so a killed process leaves the best tour of its finished runs, or none.
     Every call is a process of its own, so nothing carries over from one to the next.
     """
@@ -165,17 +178,13 @@ class ExecutableBackend:
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
-        with tempfile.TemporaryDirectory(prefix="gtspbench-lkh-") as tmp:
-            d = Path(tmp)
+        with scratch_dir("lkh") as d:
             (d / "problem.tsp").write_text(problem)
             all_params = {"PROBLEM_FILE": d / "problem.tsp", **params,
                           "TOUR_FILE": d / "best.tour"}
             (d / "run.par").write_text(parameter_text(all_params))
-            try:
-                proc = subprocess.run([self.executable, str(d / "run.par")], cwd=d,
-                                      stdin=subprocess.DEVNULL, capture_output=True,
-                                      text=True, timeout=wall_limit)
-            except subprocess.TimeoutExpired:
+            proc = run_child([self.executable, str(d / "run.par")], wall_limit, cwd=d)
+            if proc.timed_out:
                 proc = None
             if proc is not None and proc.returncode != 0:
                 tail = (proc.stdout + proc.stderr).strip().splitlines()[-3:]

@@ -12,11 +12,11 @@ no tour.
 """
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from gtspbench.scratch import scratch_dir
 from solvers.lkh.backends import LKHBackend
 from solvers.lkh.lkh_text import read_tour_section
 
@@ -50,9 +50,7 @@ class DeadlineRun:
 
     def solve(self, seconds: float) -> list[int] | None:
         """The best tour LKH found within ``seconds`` of wall-clock time, or None."""
-        with tempfile.TemporaryDirectory(prefix="gtspbench-lkh-") as tmp, \
-                self.backend.isolated() as lkh:
-            d = Path(tmp)
+        with scratch_dir("lkh") as d, self.backend.isolated() as lkh:
             params = {**self.params, "OUTPUT_TOUR_FILE": d / OUTPUT_TOUR_PATTERN}
             tour = lkh.run(params, self.problem, self.dimension, max(seconds, 0.0))
             self.stats["stopped_at_deadline"] = tour is None
