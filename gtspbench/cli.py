@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import signal
+import sqlite3
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from gtspbench import registry
@@ -28,10 +32,40 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
+MAX_SECONDS = 1e6  # = gtspbench.runner.MAX_SECONDS (not imported: the parser loads fast)
+MAX_COUNT = 2**63 - 1  # SQLite's INTEGER range
+MAX_WORKERS = 1024
+
+
+def _seconds(text: str) -> float:
+    """A time limit: positive, finite, at most MAX_SECONDS (checked when the line is parsed)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not 0 < value <= MAX_SECONDS:  # NaN fails this too
+        raise argparse.ArgumentTypeError(f"{text!r}: seconds must be > 0 and <= {MAX_SECONDS:g}")
+    return value
+
+
+def _integer(low: int, high: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{text!r} must lie in {low}..{high}")
+        return value
+    parse.__name__ = "integer"
+    return parse
+
+
 def _add_budget_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--time-limit", type=float, help="wall-clock seconds per solve")
-    p.add_argument("--time-per-cluster", type=float, help="seconds per cluster (e.g. 0.05 = 1 s per 20 clusters)")
-    p.add_argument("--work-limit", type=int, help="deterministic work limit in the solver's unit")
+    p.add_argument("--time-limit", type=_seconds, help="wall-clock seconds per solve")
+    p.add_argument("--time-per-cluster", type=_seconds, help="seconds per cluster (e.g. 0.05 = 1 s per 20 clusters)")
+    p.add_argument("--work-limit", type=_integer(1, MAX_COUNT),
+                   help="deterministic work limit in the solver's unit")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,14 +79,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--solvers", help="comma-separated solver specs, e.g. mmfl,lkh:preset=best")
     run.add_argument("--seeds", help="comma-separated seeds (default 0)")
     _add_budget_args(run)
-    run.add_argument("--workers", type=int, help="processes (default 1: the timing-faithful setting)")
+    run.add_argument("--workers", type=_integer(1, MAX_WORKERS), help="processes (default 1: the timing-faithful setting)")
     run.add_argument("--backend", choices=["local", "dask"], default="local",
                      help="local worker processes (default) or a Dask cluster")
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="Dask scheduler address (default with --backend dask: a LocalCluster of --workers processes)")
     run.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    run.add_argument("--max-vertices", type=int, help="GTSPLIB: at most this many vertices")
-    run.add_argument("--min-vertices", type=int, help="GTSPLIB: at least this many vertices")
+    run.add_argument("--max-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at most this many vertices")
+    run.add_argument("--min-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at least this many vertices")
     run.add_argument("--symmetric-only", action="store_true", help="GTSPLIB: skip AGTSP files")
     run.add_argument("--no-progress", action="store_true")
 
@@ -90,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
     solve = sub.add_parser("solve", help="solve one GTSPLIB file")
     solve.add_argument("file")
     solve.add_argument("--solver", required=True, help="solver spec, e.g. lkh or lkh:preset=fast")
-    solve.add_argument("--seed", type=int, default=0)
+    solve.add_argument("--seed", type=_integer(0, MAX_COUNT), default=0)
     _add_budget_args(solve)
     solve.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -125,6 +159,8 @@ def _cmd_run(args) -> int:
         gfilter["min_vertices"] = args.min_vertices
     if args.symmetric_only:
         gfilter["symmetric"] = True
+    if args.instances is not None and "gtsplib" in (args.family or []):
+        gfilter["instances"] = args.instances  # GTSPLIB's selection is its own key
     if gfilter:
         data["gtsplib"] = gfilter
     cfg = build_config(data)
@@ -175,7 +211,7 @@ def _cmd_report(args) -> int:
 
     out = Path(args.out) if args.out else results_dir() / "tables"
     sweep = _sweep_of(args.config) if args.config else None
-    with Store(_existing_store(args.store)) as store:
+    with Store(_existing_store(args.store), readonly=True) as store:
         files = write_tables(store, out, args.gap, sweep) + write_extra_tables(store, out, sweep)
         files += write_paired_tables(store.runs(), out, sweep)
     for f in files:
@@ -189,7 +225,7 @@ def _cmd_claims(args) -> int:
     from gtspbench.store import Store
 
     sweep = _sweep_of(args.config) if args.config else None
-    with Store(_existing_store(args.store)) as store:
+    with Store(_existing_store(args.store), readonly=True) as store:
         print(write_claims(store.runs(), Path(args.out) if args.out else results_dir() / "CLAIMS.md", sweep))
     return 0
 
@@ -199,7 +235,7 @@ def _cmd_figures(args) -> int:
     from gtspbench.paths import results_dir
     from gtspbench.store import Store
 
-    with Store(_existing_store(args.store)) as store:
+    with Store(_existing_store(args.store), readonly=True) as store:
         for f in write_figures(store, Path(args.out) if args.out else results_dir() / "figures"):
             print(f)
     return 0
@@ -257,22 +293,62 @@ def _cmd_datasets(args) -> int:
 
 
 def _cmd_solve(args) -> int:
+    """One solve, in the same isolated worker and under the same hard limit as a sweep's."""
+    from gtspbench.execution import LocalBackend, Task
     from gtspbench.gtsplib import read_gtsplib
-    from gtspbench.runner import SolverSpec
-    from gtspbench.solver_api import Budget
+    from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
 
-    instance = read_gtsplib(args.file)
-    spec = SolverSpec.parse(args.solver)
-    solver = spec.solver_class()(**spec.options_dict)
-    solver.warm_up()
-    sol = solver.solve(instance, Budget(args.time_limit, args.work_limit), args.seed)
-    if args.json:
-        print(json.dumps({"instance": instance.name, "solver": spec.label, **sol.to_dict()}, default=str))
-    else:
-        cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
-        print(f"{instance.name} {spec.label}: {sol.status.value} cost {cost} "
-              f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}".rstrip())
+    with _stdout_kept_for_json(args.json) as stdout:
+        instance = read_gtsplib(args.file)
+        spec = SolverSpec.parse(args.solver)
+        spec.build()  # unknown solver, bad option: one line, before a worker starts
+        sweep = Sweep([instance], [spec], [args.seed], [BudgetSpec(
+            args.time_limit, args.time_per_cluster, args.work_limit)])
+        spec, instance, seed, bspec = next(sweep.tasks())
+        task = Task(0, spec.solver_class(), spec.options, instance, seed, bspec.resolve(instance))
+        ((_, outcome, _),) = list(LocalBackend(1).run([task]))
+        sol = outcome.solution
+        if args.json:
+            doc = {"instance": instance.name, "solver": spec.label, "budget": bspec.label,
+                   **sol.to_dict(), "worker": outcome.worker}
+            stdout.write(json.dumps(_json_safe(doc), default=str, allow_nan=False) + "\n")
+        else:
+            cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
+            stdout.write(f"{instance.name} {spec.label}: {sol.status.value} cost {cost} "
+                         f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}".rstrip()
+                         + "\n")
     return 0 if sol.status.has_tour else 1
+
+
+def _json_safe(value):
+    """NaN and infinities as null: JSON has no such numbers."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+@contextmanager
+def _stdout_kept_for_json(json_mode: bool):
+    """With ``--json``, whatever a library prints (even from C, at the file-descriptor level)
+    goes to stderr; the yielded stream is the real stdout, for the one JSON document."""
+    if not json_mode:
+        yield sys.stdout
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        with open(os.dup(saved), "w", closefd=True) as real:
+            yield real
+            real.flush()
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _cmd_solvers(args) -> int:
@@ -296,7 +372,7 @@ def _cmd_export(args) -> int:
     from gtspbench.store import Store
 
     out = Path(args.out) if args.out else results_dir() / "runs.csv.gz"
-    with Store(_existing_store(args.store)) as store:
+    with Store(_existing_store(args.store), readonly=True) as store:
         runs = store.runs()
     # mtime 0: the same runs give the same bytes, so git sees only real changes
     runs.to_csv(out, index=False, compression={"method": "gzip", "mtime": 0})
@@ -341,6 +417,13 @@ def main(argv: list[str] | None = None) -> int:
         return COMMANDS[args.command](args)
     except GtspbenchError as exc:
         print(f"gtspbench: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:  # e.g. `gtspbench solvers | head -1`
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        print("gtspbench: error: standard output was closed (broken pipe)", file=sys.stderr)
+        return EXIT_USAGE
+    except sqlite3.Error as exc:  # a store damaged while it was being read
+        print(f"gtspbench: error: the store: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except _Terminated:
         print("gtspbench: terminated; stored runs are kept, rerun to resume", file=sys.stderr)

@@ -5,7 +5,7 @@ import re
 from pathlib import Path
 
 from gtspbench import datasets
-from gtspbench.errors import ConfigError
+from gtspbench.errors import ConfigError, FormatError
 from gtspbench.families import FAMILIES
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
@@ -39,7 +39,14 @@ def gtsplib_files(max_vertices: int | None = None, min_vertices: int | None = No
         raise ConfigError(f"{root}: GTSPLIB directory not found (set GTSPBENCH_GTSPLIB)")
     entries = []
     for path in root.glob("*.gtsp"):
-        head = path.read_text()[:2000]
+        if not path.is_file():  # a folder, a FIFO (reading it would hang), a broken link
+            raise ConfigError(f"{path}: not a regular file (the GTSPLIB folder {root} must "
+                              "hold only GTSPLIB files under *.gtsp names)")
+        try:
+            with path.open("rb") as fh:
+                head = fh.read(2000).decode("utf-8", errors="replace")
+        except OSError as exc:
+            raise FormatError(str(path), None, f"cannot read: {exc.strerror}") from None
         dim = re.search(r"DIMENSION\s*:?\s*(\d+)", head)
         n = int(dim.group(1)) if dim else 0
         asym = re.search(r"^TYPE\s*:?\s*AGTSP", head, re.M) is not None

@@ -23,7 +23,9 @@ from gtspbench.collections import GTSPLIB, expand_families, load_collection
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError
 from gtspbench.families import FAMILIES
 from gtspbench.paths import default_store
-from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
+from gtspbench.runner import MAX_COUNT, BudgetSpec, SolverSpec, Sweep
+
+MAX_WORKERS = 1024
 
 CONFIG_KEYS = {"families", "instances", "gtsplib", "solvers", "solver_budgets", "seeds", "budget",
                "workers", "store"}
@@ -53,13 +55,58 @@ class RunConfig:
     store: Path
 
 
-def load_yaml(path: str | Path) -> dict[str, Any]:
-    path = Path(path)
+MAX_CONFIG_BYTES = 1 << 20  # a sweep file is a page of settings, not data
+MAX_YAML_NODES = 100_000  # nodes after alias expansion ("billion laughs" stop here)
+
+
+def _read_text(path: Path) -> str:
+    """The file as UTF-8 text, or a FormatError naming the line of the first bad byte."""
     try:
-        text = path.read_text()
+        if not path.is_file():
+            raise FormatError(str(path), None, "not a regular file" if path.exists()
+                              else "no such file")
+        with path.open("rb") as fh:
+            data = fh.read(MAX_CONFIG_BYTES + 1)
     except OSError as exc:
         raise FormatError(str(path), None, f"cannot read: {exc.strerror}") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise FormatError(str(path), None, f"larger than {MAX_CONFIG_BYTES >> 10} KiB: not a sweep file")
     try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise FormatError(str(path), data[:exc.start].count(b"\n") + 1,
+                          f"not UTF-8 text: byte 0x{data[exc.start]:02x} (a binary file?)") from None
+
+
+def _check_expansion(text: str, path: Path) -> None:
+    """Refuse YAML whose aliases expand to more than MAX_YAML_NODES nodes: SafeLoader shares
+    aliased objects, but everything that walks the settings would expand them."""
+    root = yaml.compose(text, Loader=yaml.SafeLoader)
+    sizes: dict[int, int] = {}
+
+    def size(node) -> int:
+        key = id(node)
+        if key not in sizes:
+            sizes[key] = 0  # a recursive alias counts once (SafeLoader builds it as a cycle)
+            children = (node.value if isinstance(node, yaml.SequenceNode) else
+                        [n for pair in node.value for n in pair]
+                        if isinstance(node, yaml.MappingNode) else [])
+            sizes[key] = min(1 + sum(size(c) for c in children), MAX_YAML_NODES + 1)
+        return sizes[key]
+
+    if root is not None and size(root) > MAX_YAML_NODES:
+        pairs = root.value if isinstance(root, yaml.MappingNode) else []
+        line = next((k.start_mark.line + 1 for k, v in pairs if size(v) > MAX_YAML_NODES // 2),
+                    None)
+        raise FormatError(str(path), line, f"aliases expand to more than {MAX_YAML_NODES} "
+                          "values: not a sweep file")
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    text = _read_text(path)
+    try:
+        _check_expansion(text, path)
         data = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
@@ -70,6 +117,8 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
                           f"character {chr(exc.character)!r} is not allowed in YAML") from None
     except yaml.YAMLError as exc:
         raise FormatError(str(path), None, " ".join(str(exc).split())) from None
+    except RecursionError:
+        raise FormatError(str(path), None, "nested too deeply: not a sweep file") from None
     if not isinstance(data, dict):
         raise FormatError(str(path), 1, "expected a mapping of sweep settings")
     lines = _key_lines(text)
@@ -119,7 +168,7 @@ def _budget(value: Any) -> BudgetSpec:
         raise ConfigError(f"a budget is a mapping of {', '.join(sorted(BUDGET_KEYS))}")
     try:
         values = {k: (int(v) if k == "work_limit" else float(v)) for k, v in value.items()}
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ConfigError(f"budget values must be numbers, got {value}") from None
     return BudgetSpec(**values)
 
@@ -203,12 +252,19 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                 with _at(where("instances")):
                     sel = data.get("instances")
                     instances += load_collection(fam, None if sel is None else str(sel))
+        with _at(where("families")):
+            if not instances:
+                raise ConfigError("no instances selected (check families, instances and the "
+                                  "gtsplib filters)")
         seeds = []
         for loc, item in _items(data.get("seeds", [0]), "seeds"):
             with _at(where(loc)):
-                if isinstance(item, bool) or not str(item).lstrip("-").isdigit():
-                    raise ConfigError(f"seeds must be integers, got {item!r}")
+                if isinstance(item, bool) or not str(item).isdigit() or int(item) > MAX_COUNT:
+                    raise ConfigError(f"seeds must be integers in 0..{MAX_COUNT}, got {item!r}")
                 seeds.append(int(item))
+        with _at(where("seeds")):
+            if not seeds:
+                raise ConfigError("seeds: the list is empty")
         budgets = []
         raw = data.get("budget") or {}
         for loc, item in (_items(raw, "budget") if isinstance(raw, list) else [("budget", raw)]):
@@ -222,6 +278,9 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         for loc, item in _items(raw, "solvers"):
             with _at(where(loc)):
                 solvers += _solver(item)
+        with _at(where("solvers")):
+            if not solvers:
+                raise ConfigError("solvers: the list is empty")
         overrides = data.get("solver_budgets") or {}
         with _at(where("solver_budgets")):
             if not isinstance(overrides, dict):
@@ -236,8 +295,9 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                    if s.name in solver_budgets and s.budget is None else s for s in solvers]
         with _at(where("workers")):
             workers = data.get("workers", 1)
-            if isinstance(workers, bool) or not str(workers).isdigit() or int(workers) < 1:
-                raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
+            if (isinstance(workers, bool) or not str(workers).isdigit()
+                    or not 1 <= int(workers) <= MAX_WORKERS):
+                raise ConfigError(f"workers must be an integer in 1..{MAX_WORKERS}, got {workers!r}")
             workers = int(workers)
     except _Located:
         raise

@@ -49,6 +49,7 @@ from gtspbench.scratch import remove_orphaned_scratch, remove_scratch_of
 from gtspbench.solver_api import Budget, Solution, Solver, Status
 
 _HEADER = struct.Struct(">Q")
+_MAX_WAIT_S = 1e8  # select() overflows near 9.2e9 s; no limit is meant to be longer
 _TAIL_BYTES = 400
 
 
@@ -73,7 +74,7 @@ class Isolation:
     def hard_limit(self, budget: Budget) -> float:
         if budget.time_limit is None:
             return self.default_limit_s
-        return budget.time_limit * self.factor + self.margin_s
+        return min(budget.time_limit * self.factor + self.margin_s, _MAX_WAIT_S)
 
     def describe_limit(self, budget: Budget) -> str:
         if budget.time_limit is None:

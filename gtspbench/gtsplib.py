@@ -24,6 +24,7 @@ _SECTIONS = {"NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "GTSP_SET_SECTION",
              "DISPLAY_DATA_SECTION", "DEPOT_SECTION"}
 _FORMATS = {"FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW", "LOWER_DIAG_ROW",
             "UPPER_COL", "LOWER_COL", "UPPER_DIAG_COL", "LOWER_DIAG_COL"}
+MAX_VERTICES = 20_000  # a 20,000-vertex float64 cost matrix takes 3.2 GB; GTSPLIB's largest has 1,084
 _PROVENANCE = re.compile(r"gtspbench family=(\S+) index=(\d+) seed=(\d+)")
 
 
@@ -248,6 +249,10 @@ def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None) ->
             number = _integer(word, lines.pos, lines, key)
             if number < 1:
                 raise lines.error(f"{key} must be a positive integer, got {number}")
+            if number > MAX_VERTICES:
+                raise lines.error(f"{key} {number} exceeds gtspbench's cap of {MAX_VERTICES} "
+                                  f"vertices (a cost matrix of {MAX_VERTICES} vertices takes "
+                                  f"{8 * MAX_VERTICES**2 / 1e9:.1f} GB)")
             header[key] = str(number)
         elif key == "TYPE":
             if word.upper() not in ("GTSP", "AGTSP"):
@@ -286,6 +291,13 @@ def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None) ->
             i, j = sorted((int(v) for v in bad[0]), key=lambda v: -np.abs(coords[v]).max())
             raise lines.error(f"{ewt} distance between nodes {i + 1} and {j + 1} is not finite "
                               f"(coordinates of node {i + 1} too large?)", int(coord_lines[i]))
+    if header.get("TYPE") == "GTSP" and weights is not None and ewt == "EXPLICIT":
+        asym = np.argwhere(weights != weights.T)
+        if asym.size:
+            i, j = (int(v) for v in asym[0])
+            raise lines.error(f"TYPE GTSP is symmetric but the matrix is not: weight {i + 1}->{j + 1} "
+                              f"is {weights[i, j]:g}, {j + 1}->{i + 1} is {weights[j, i]:g} "
+                              "(use TYPE : AGTSP)", header_line["TYPE"])
     cluster_of = np.empty(n, dtype=np.int64)
     for sid, members in sets.items():
         cluster_of[np.array(members) - 1] = sid - 1

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
@@ -78,6 +77,10 @@ class SolverSpec:
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
 
+MAX_SECONDS = 1e6  # about 11.6 days: any longer limit is a typo (and overflows timers)
+MAX_COUNT = 2**63 - 1  # SQLite's INTEGER: a work limit or a seed must fit in a row
+
+
 @dataclass(frozen=True)
 class BudgetSpec:
     """A budget rule: a fixed time limit, or seconds per cluster, and/or a work limit."""
@@ -89,9 +92,15 @@ class BudgetSpec:
     def __post_init__(self) -> None:
         if self.time_limit is not None and self.time_per_cluster is not None:
             raise ConfigError("give either a time limit or a time per cluster, not both")
-        for value in (self.time_limit, self.time_per_cluster, self.work_limit):
-            if value is not None and not (0 < value < math.inf):
-                raise ConfigError(f"budget values must be positive and finite, got {value}")
+        for value in (self.time_limit, self.time_per_cluster):
+            if value is not None and not (0 < value <= MAX_SECONDS):
+                raise ConfigError(f"time limits must be positive seconds up to {MAX_SECONDS:g}, "
+                                  f"got {value}")
+        if self.work_limit is not None and (isinstance(self.work_limit, bool) or not
+                                            isinstance(self.work_limit, int) or
+                                            not 0 < self.work_limit <= MAX_COUNT):
+            raise ConfigError(f"a work limit must be an integer in 1..{MAX_COUNT}, "
+                              f"got {self.work_limit}")
 
     @property
     def label(self) -> str:

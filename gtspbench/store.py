@@ -44,14 +44,24 @@ after ``created_at`` were added later: opening an older store adds them (NULL in
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
+from urllib.parse import quote
+
+from gtspbench.errors import GtspbenchError
 
 if TYPE_CHECKING:
     import pandas as pd
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+class StoreError(GtspbenchError):
+    """A store path that cannot be used: names the path and why, in one line."""
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -145,16 +155,98 @@ def _insert_sql(columns) -> str:
 
 
 class Store:
-    """A results database; safe for several processes writing at once (WAL, busy timeout)."""
+    """A results database; safe for several processes writing at once (WAL, busy timeout).
 
-    def __init__(self, path: str | Path):
+    ``readonly`` opens an existing store for reading only (reports): it works in a folder
+    the user cannot write to.  Any path that is not a usable store -- a directory, a folder
+    that cannot be created or written, an empty, corrupt or foreign file -- raises
+    :class:`StoreError`, before anything is written."""
+
+    def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._conn = sqlite3.connect(self.path, timeout=120, isolation_level=None)
-        self._conn.execute("PRAGMA journal_mode=WAL")
-        self._conn.execute("PRAGMA synchronous=NORMAL")
-        self._conn.executescript(SCHEMA)
-        self._add_missing_columns()
+        self.readonly = readonly
+        self._check_path()
+        try:
+            self._conn = self._connect()
+        except sqlite3.Error as exc:
+            raise StoreError(f"{self.path}: cannot open the store: {exc}"
+                             + self._hint()) from None
+        try:
+            self._check_contents()
+            if not readonly:
+                self._conn.execute("PRAGMA journal_mode=WAL")
+                self._conn.execute("PRAGMA synchronous=NORMAL")
+                self._conn.executescript(SCHEMA)
+                self._add_missing_columns()
+        except sqlite3.Error as exc:
+            self._conn.close()
+            raise StoreError(f"{self.path}: not a usable gtspbench store: {exc}"
+                             + self._hint()) from None
+        except StoreError:
+            self._conn.close()
+            raise
+
+    def _hint(self) -> str:
+        if not self.readonly and not os.access(self.path.parent, os.W_OK):
+            return f" (the folder {self.path.parent} is not writable)"
+        return ""
+
+    def _check_path(self) -> None:
+        p = self.path
+        if p.is_dir():
+            raise StoreError(f"{p}: is a directory; give the store's file name, e.g. {p / 'gtspbench.sqlite'}")
+        if p.exists():
+            if not p.is_file():
+                raise StoreError(f"{p}: not a regular file")
+            try:
+                with p.open("rb") as fh:
+                    head = fh.read(len(_SQLITE_MAGIC))
+            except OSError as exc:
+                raise StoreError(f"{p}: cannot read: {exc.strerror}") from None
+            if not head:
+                raise StoreError(f"{p}: empty file (0 bytes), not a gtspbench store; delete it "
+                                 "to start a new store there")
+            if head != _SQLITE_MAGIC:
+                raise StoreError(f"{p}: not an SQLite database (a gtspbench store is one)")
+        elif self.readonly:
+            raise StoreError(f"{p}: no such store; run `gtspbench run` first")
+        else:
+            try:
+                p.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise StoreError(f"{p}: cannot create its folder {p.parent}: "
+                                 f"{exc.strerror}") from None
+
+    def _connect(self) -> sqlite3.Connection:
+        if not self.readonly:
+            return sqlite3.connect(self.path, timeout=120, isolation_level=None)
+        uri = f"file:{quote(str(self.path.resolve()))}?mode=ro"
+        conn = sqlite3.connect(uri, uri=True, timeout=120, isolation_level=None)
+        try:
+            conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            return conn
+        except sqlite3.OperationalError:  # WAL in a read-only folder: no -shm to create
+            conn.close()
+            return sqlite3.connect(uri + "&immutable=1", uri=True, isolation_level=None)
+
+    def _check_contents(self) -> None:
+        """A store file must be intact and hold gtspbench's ``runs`` table (or nothing yet)."""
+        check = self._conn.execute("PRAGMA quick_check").fetchone()
+        if check is None or check[0] != "ok":
+            raise StoreError(f"{self.path}: the database is damaged ({check[0] if check else '?'})")
+        tables = [r[0] for r in self._conn.execute(
+            "SELECT name FROM sqlite_master WHERE type = 'table'")]
+        if "runs" not in tables:
+            if tables or self.readonly:
+                raise StoreError(f"{self.path}: not a gtspbench store (no runs table"
+                                 + (f"; tables: {', '.join(sorted(tables)[:5])}" if tables else "")
+                                 + ")")
+            return
+        present = {row[1] for row in self._conn.execute("PRAGMA table_info(runs)")}
+        missing = [c for c in _ROW_COLUMNS[:23] if c not in present]  # those before created_at
+        if missing:
+            raise StoreError(f"{self.path}: not a gtspbench store (its runs table lacks "
+                             f"{', '.join(missing[:5])})")
 
     def _add_missing_columns(self) -> None:
         present = {row[1] for row in self._conn.execute("PRAGMA table_info(runs)")}

@@ -17,7 +17,7 @@ from numba import njit
 
 from gtspbench.errors import InvalidTourError
 from gtspbench.instance import Instance
-from gtspbench.store import Store
+from gtspbench.store import Store, StoreError
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt
 
 
@@ -156,9 +156,9 @@ def stored_tour(instance: Instance, store_path: str | None) -> tuple[np.ndarray,
     if store_path is None or not os.path.exists(store_path):
         return None
     try:
-        with Store(store_path) as store:
+        with Store(store_path, readonly=True) as store:
             found = store.best_tour(instance.name)
-    except (sqlite3.Error, ValueError):  # a store being written by others, or an older one
+    except (sqlite3.Error, ValueError, StoreError):  # being written by others, older, foreign
         return None
     if found is None:
         return None

@@ -16,7 +16,11 @@ def problem_text(matrix: np.ndarray, symmetric: bool, name: str = "gtspbench") -
 
 
 def parameter_text(params: Mapping[str, object]) -> str:
-    """``KEY = value`` lines, in the given order."""
+    """``KEY = value`` lines, in the given order; a key or value that could end its line (or
+    begin another) is refused, whatever checked it before."""
+    for key, value in params.items():
+        if not str(key).isidentifier() or any(ch in str(value) for ch in "\r\n\0"):
+            raise ValueError(f"LKH parameter {key!r} = {str(value)[:40]!r}: a line break or NUL")
     return "".join(f"{key} = {value}\n" for key, value in params.items())
 
 

@@ -25,6 +25,7 @@ limits (from the budget) and the file names; a work limit sets RUNS x MAX_TRIALS
 from __future__ import annotations
 
 import math
+import re
 from typing import Any, Mapping
 
 from gtspbench.errors import ConfigError
@@ -54,6 +55,56 @@ INITIAL_TOUR_FILE INPUT_TOUR_FILE MERGE_TOUR_FILE CANDIDATE_FILE OPTIMUM STOP_AT
 """.split())
 
 
+# A value that reaches LKH's parameter text is a number or a few plain words: nothing in it
+# can end its line or start another keyword (issue 21: a newline in an option once wrote
+# "OUTPUT_TOUR_FILE = /anywhere" into the parameters).
+_WORD = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
+_MAX_INT = 2**31 - 1  # LKH reads its integers as C ints
+# what each keyword's value starts with: an integer (words may follow: "5 SPECIAL"), YES/NO
+_LEADING_INTEGER = frozenset("""
+ASCENT_CANDIDATES BACKBONE_TRIALS EXTRA_CANDIDATES INITIAL_PERIOD INITIAL_STEP_SIZE KICK_TYPE
+KICKS MAX_BREADTH MAX_CANDIDATES MAX_SWAPS MAX_TRIALS MOVE_TYPE NONSEQUENTIAL_MOVE_TYPE
+PATCHING_A PATCHING_C POPULATION_SIZE PRECISION RUNS SUBSEQUENT_MOVE_TYPE
+""".split())
+_YES_NO = frozenset("BACKTRACKING GAIN23 GAIN_CRITERION RESTRICTED_SEARCH SUBGRADIENT "
+                    "SUBSEQUENT_PATCHING".split())
+
+
+def plain_value(key: str, value: Any) -> str:
+    """``value`` as LKH parameter text: a finite number, YES/NO for a bool, or at most three
+    plain words (``5 SPECIAL``, ``ALPHA``); anything else is refused."""
+    if isinstance(value, bool):
+        return "YES" if value else "NO"
+    if isinstance(value, int):
+        if key in _YES_NO:
+            raise ConfigError(f"lkh: {key} = {value} must be YES or NO")
+        if not 0 <= value <= _MAX_INT:
+            raise ConfigError(f"lkh: {key} = {value} is outside 0..{_MAX_INT}")
+        return str(value)
+    if isinstance(value, float):
+        if key in _LEADING_INTEGER | _YES_NO:
+            raise ConfigError(f"lkh: {key} = {value!r} must be an integer" if key in
+                              _LEADING_INTEGER else f"lkh: {key} = {value!r} must be YES or NO")
+        if not math.isfinite(value) or value < 0:
+            raise ConfigError(f"lkh: {key} = {value!r} must be a finite number >= 0")
+        return repr(value)
+    words = value.split(" ") if isinstance(value, str) else []
+    if not 1 <= len(words) <= 3 or not all(_WORD.fullmatch(w) for w in words):
+        raise ConfigError(f"lkh: {key} = {_shown(value)} is not a plain LKH value (a number, "
+                          "YES/NO or up to three words of letters, digits, '_', '.', '+', '-')")
+    if key in _LEADING_INTEGER and not (words[0].isdigit() and int(words[0]) <= _MAX_INT):
+        raise ConfigError(f"lkh: {key} = {_shown(value)} must start with an integer")
+    if key in _YES_NO and value.upper() not in ("YES", "NO"):
+        raise ConfigError(f"lkh: {key} = {_shown(value)} must be YES or NO")
+    if key == "EXCESS":
+        try:
+            if not 0 <= float(value) < math.inf:
+                raise ValueError
+        except ValueError:
+            raise ConfigError(f"lkh: EXCESS = {_shown(value)} must be a number >= 0") from None
+    return value
+
+
 def lkh_seed(seed: int) -> int:
     """LKH's SEED for a harness seed: positive (0 would mean the clock) and a C int."""
     return seed % (2**31 - 2) + 1
@@ -67,10 +118,16 @@ def user_parameters(params: Mapping[str, Any] | None) -> dict[str, Any]:
         if k in HARNESS_KEYWORDS:
             raise ConfigError(f"lkh: parameter {k} is set by the harness (seed, budget, files)")
         if k not in USER_KEYWORDS:
-            raise ConfigError(f"lkh: unknown LKH parameter {k!r}; "
+            raise ConfigError(f"lkh: unknown LKH parameter {_shown(k)}; "
                               f"known: {', '.join(sorted(USER_KEYWORDS))}")
-        out[k] = value
+        text = plain_value(k, value)
+        out[k] = text if isinstance(value, bool) else value
     return out
+
+
+def _shown(text: str, limit: int = 40) -> str:
+    text = repr(text)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def preset_parameters(preset: str, overrides: Mapping[str, Any]) -> dict[str, Any]:
