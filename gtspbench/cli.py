@@ -79,7 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--solvers", help="comma-separated solver specs, e.g. mmfl,lkh:preset=best")
     run.add_argument("--seeds", help="comma-separated seeds (default 0)")
     _add_budget_args(run)
-    run.add_argument("--workers", type=_integer(1, MAX_WORKERS), help="processes (default 1: the timing-faithful setting)")
+    run.add_argument("--workers", type=_integer(1, MAX_WORKERS),
+                     help="processes (default 1: the timing-faithful setting)")
     run.add_argument("--backend", choices=["local", "dask"], default="local",
                      help="local worker processes (default) or a Dask cluster")
     run.add_argument("--scheduler", metavar="ADDRESS",

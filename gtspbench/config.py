@@ -10,6 +10,7 @@ Unknown keys, duplicate keys and bad values are errors that name the file and li
 """
 from __future__ import annotations
 
+import math
 import sys
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -118,7 +119,7 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     except yaml.YAMLError as exc:
         raise FormatError(str(path), None, " ".join(str(exc).split())) from None
     except RecursionError:
-        raise FormatError(str(path), None, "nested too deeply: not a sweep file") from None
+        raise FormatError(str(path), 1, "nested too deeply: not a sweep file") from None
     if not isinstance(data, dict):
         raise FormatError(str(path), 1, "expected a mapping of sweep settings")
     lines = _key_lines(text)
@@ -167,10 +168,22 @@ def _budget(value: Any) -> BudgetSpec:
     if not isinstance(value, dict) or not set(value) <= BUDGET_KEYS:
         raise ConfigError(f"a budget is a mapping of {', '.join(sorted(BUDGET_KEYS))}")
     try:
-        values = {k: (int(v) if k == "work_limit" else float(v)) for k, v in value.items()}
+        values = {k: (_whole(v) if k == "work_limit" else float(v)) for k, v in value.items()}
     except (TypeError, ValueError, OverflowError):
         raise ConfigError(f"budget values must be numbers, got {value}") from None
     return BudgetSpec(**values)
+
+
+def _whole(value: Any) -> int:
+    """A count: an integer, or a float (``1e30``, ``.inf``) that is a finite whole number."""
+    if isinstance(value, bool):
+        raise TypeError
+    if isinstance(value, int):
+        return value
+    number = float(value)
+    if not math.isfinite(number) or number != int(number):
+        raise ConfigError(f"work_limit must be a whole number, got {value!r}")
+    return int(number)
 
 
 def _solver(item: Any) -> list[SolverSpec]:

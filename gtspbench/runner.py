@@ -94,13 +94,13 @@ class BudgetSpec:
             raise ConfigError("give either a time limit or a time per cluster, not both")
         for value in (self.time_limit, self.time_per_cluster):
             if value is not None and not (0 < value <= MAX_SECONDS):
-                raise ConfigError(f"time limits must be positive seconds up to {MAX_SECONDS:g}, "
-                                  f"got {value}")
+                raise ConfigError(f"budget values must be positive and finite, got {value} "
+                                  f"(a time limit: at most {MAX_SECONDS:g} s)")
         if self.work_limit is not None and (isinstance(self.work_limit, bool) or not
                                             isinstance(self.work_limit, int) or
                                             not 0 < self.work_limit <= MAX_COUNT):
-            raise ConfigError(f"a work limit must be an integer in 1..{MAX_COUNT}, "
-                              f"got {self.work_limit}")
+            raise ConfigError(f"budget values must be positive and finite, got {self.work_limit} "
+                              f"(a work limit: an integer in 1..{MAX_COUNT})")
 
     @property
     def label(self) -> str:

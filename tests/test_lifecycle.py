@@ -87,7 +87,7 @@ def test_a_killed_sweep_leaves_no_process_and_no_temp_folder(kind, sweep_env, tm
         except subprocess.TimeoutExpired:
             proc.kill()
             pytest.fail(f"{kind}: the sweep did not end")
-        assert _wait_for(lambda: not _marked(marker), 10), f"{kind}: left {_marked(marker)}"
+        assert _wait_for(lambda m=marker: not _marked(m), 10), f"{kind}: left {_marked(marker)}"
         if kind == "sweep-SIGKILL":  # nobody was left to clean: the next start does
             remove_orphaned_scratch(scratch)
         assert _folders(scratch) == [], f"{kind} (attempt {attempt}): temp folders left"

@@ -1,0 +1,2 @@
+families: []
+solvers: [insertion]

@@ -1,0 +1,251 @@
+"""Issue 21, defects 3 and 5 to 8, as a hostile user tries them: each probe ends in one line
+on stderr and exit status 2 (or, for the quiet-nonsense class, in the right answer)."""
+import json
+import os
+import shutil
+import sqlite3
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gtspbench.cli import main
+from gtspbench.runner import SolverSpec, Sweep, run_sweep
+from gtspbench.store import Store
+
+TESTS = Path(__file__).resolve().parent
+REPO = TESTS.parent
+RUN = ["run", "--family", "n20-m4", "--instances", "0", "--solvers", "insertion", "--no-progress"]
+
+
+def _cli(args, env=None, **kw) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]), **(env or {})}
+    return subprocess.run([sys.executable, "-m", "gtspbench.cli", *args], capture_output=True,
+                          text=True, cwd=REPO, env=env, timeout=300, **kw)
+
+
+def _status(argv) -> int:
+    """main()'s exit status; argparse's errors leave by SystemExit."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+def _one_line_exit_2(capsys, argv, *fragments) -> str:
+    assert _status(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("gtspbench: error: "), err
+    for fragment in fragments:
+        assert fragment in err, err
+    return err
+
+
+# --- unusable stores: a directory, a parent that is a file, read-only, empty, foreign ------
+
+def _store_probes(tmp: Path) -> dict[str, tuple[Path, str]]:
+    (tmp / "a-file").write_text("x")
+    (tmp / "zero.sqlite").write_bytes(b"")
+    (tmp / "text.sqlite").write_text("not a database\n")
+    (tmp / "noise.sqlite").write_bytes(os.urandom(8192))
+    (tmp / "header-only.sqlite").write_bytes(b"SQLite format 3\x00" + b"\x00" * 84)
+    foreign = sqlite3.connect(tmp / "foreign.sqlite")
+    foreign.execute("CREATE TABLE people (name TEXT)")
+    foreign.commit()
+    foreign.close()
+    other_runs = sqlite3.connect(tmp / "other-runs.sqlite")
+    other_runs.execute("CREATE TABLE runs (x INTEGER)")
+    other_runs.commit()
+    other_runs.close()
+    with Store(tmp / "good.sqlite"):
+        pass
+    data = bytearray((tmp / "good.sqlite").read_bytes())
+    data[100:4096] = os.urandom(3996)  # the schema page, overwritten
+    (tmp / "damaged.sqlite").write_bytes(bytes(data))
+    (tmp / "truncated.sqlite").write_bytes(bytes(data[:50]))
+    return {"directory": (tmp, "is a directory"),
+            "parent-is-a-file": (tmp / "a-file" / "s.sqlite", "cannot create its folder|no such store"),
+            "zero-bytes": (tmp / "zero.sqlite", "empty file (0 bytes)"),
+            "text": (tmp / "text.sqlite", "not an SQLite database"),
+            "noise": (tmp / "noise.sqlite", "not an SQLite database"),
+            "header-only": (tmp / "header-only.sqlite", "store"),
+            "foreign": (tmp / "foreign.sqlite", "not a gtspbench store (no runs table; tables: people)"),
+            "foreign-runs": (tmp / "other-runs.sqlite", "its runs table lacks family"),
+            "damaged": (tmp / "damaged.sqlite", "store"),
+            "truncated": (tmp / "truncated.sqlite", "malformed")}
+
+
+@pytest.mark.parametrize("command", ["run", "report", "export", "import"])
+def test_an_unusable_store_is_one_line_for_every_command(command, tmp_path, capsys):
+    for name, (store, fragment) in _store_probes(tmp_path).items():
+        before = store.read_bytes() if store.is_file() else None
+        argv = {"run": RUN + ["--store", str(store)],
+                "report": ["report", "--store", str(store), "--out", str(tmp_path / "t")],
+                "export": ["export", "--store", str(store), "--out", str(tmp_path / "e.csv.gz")],
+                "import": ["import", str(REPO / "results" / "runs.csv.gz"), "--store", str(store)],
+                }[command]
+        err = _one_line_exit_2(capsys, argv, str(store))
+        assert any(f in err for f in fragment.split("|")), (name, err)
+        assert (store.read_bytes() if store.is_file() else None) == before, name  # untouched
+
+
+def _read_only(folder: Path, argv: list[str]) -> subprocess.CompletedProcess:
+    """Run the CLI with ``folder`` read-only: chmod for a user, a read-only bind mount for root
+    (which chmod does not stop)."""
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        try:
+            return _cli(argv)
+        finally:
+            folder.chmod(0o755)
+    if shutil.which("unshare") is None:
+        pytest.skip("root without unshare: cannot make a read-only folder")
+    script = 'mount --bind "$0" "$0" && mount -o remount,ro,bind "$0" "$0" && exec "$@"'
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)])}
+    res = subprocess.run(["unshare", "-m", "sh", "-c", script, str(folder), sys.executable, "-m",
+                          "gtspbench.cli", *argv], capture_output=True, text=True, cwd=REPO,
+                         env=env, timeout=300)
+    if "mount:" in res.stderr or "unshare:" in res.stderr:
+        pytest.skip(f"cannot make a read-only folder here: {res.stderr.strip()}")
+    return res
+
+
+def test_a_read_only_folder_refuses_a_sweep_in_one_line_and_still_gives_reports(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    assert main(RUN + ["--store", str(folder / "s.sqlite")]) == 0
+    for argv in (RUN + ["--store", str(folder / "s.sqlite")],
+                 RUN + ["--store", str(folder / "new.sqlite")],
+                 RUN + ["--store", str(folder / "sub" / "new.sqlite")]):
+        res = _read_only(folder, argv)
+        assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+        assert "Traceback" not in res.stderr and str(folder) in res.stderr
+    res = _read_only(folder, ["report", "--store", str(folder / "s.sqlite"), "--out",
+                              str(tmp_path / "tables")])
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "tables" / "table1_scale.csv").exists()
+
+
+# --- numbers, option values, the GTSPLIB folder, pipes ------------------------------------
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--time-limit", "1e400"], "--time-limit"), (["--time-limit", "nan"], "--time-limit"),
+    (["--time-limit", "-1"], "--time-limit"), (["--time-limit", "0"], "--time-limit"),
+    (["--time-per-cluster", "inf"], "--time-per-cluster"),
+    (["--work-limit", "99999999999999999999"], "--work-limit"),
+    (["--work-limit", "0"], "--work-limit"), (["--workers", "10000000000"], "--workers"),
+    (["--seeds", "99999999999999999999"], "seeds must be integers"),
+    (["--seeds", ","], "seeds: the list is empty"), (["--solvers", ","], "solvers: the list is empty"),
+    (["--max-vertices", "1" + "0" * 30], "--max-vertices"),
+])
+def test_huge_or_empty_command_line_values_are_one_line(args, fragment, tmp_path, capsys):
+    argv = ["run", "--family", "n20-m4", "--instances", "0", "--no-progress",
+            "--store", str(tmp_path / "s.sqlite"), *args]
+    if "--solvers" not in args:
+        argv += ["--solvers", "insertion"]
+    assert _status(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err, err
+    assert not (tmp_path / "s.sqlite").exists()
+
+
+@pytest.mark.parametrize("args", [["--time-limit", "-1"], ["--time-limit", "nan"],
+                                  ["--seed", "-1"], ["--work-limit", "1e3"]])
+def test_solve_checks_its_limits_when_it_parses_them(args, gtsplib_path, capsys):
+    assert _status(["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver", "insertion",
+                    *args]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_the_issue_probe_an_lkh_option_cannot_write_files(gtsplib_path, tmp_path, capsys):
+    """Defect 3: a newline (or any non-plain text) in an LKH value never reaches LKH."""
+    target = tmp_path / "x_$.tour"
+    for spec in (f"lkh:max_candidates=5\nOUTPUT_TOUR_FILE = {target}",
+                 f"lkh:max_candidates=5 OUTPUT_TOUR_FILE = {target}",
+                 "lkh:runs=abc", "lkh:backtracking=maybe"):
+        _one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"),
+                                  "--solver", spec], "lkh")
+    assert list(tmp_path.iterdir()) == []
+    from solvers.lkh.lkh_text import parameter_text
+
+    with pytest.raises(ValueError):
+        parameter_text({"MAX_CANDIDATES": f"5\nOUTPUT_TOUR_FILE = {target}"})
+
+
+@pytest.mark.parametrize("kind", ["directory", "fifo", "broken-link"])
+def test_a_non_file_in_the_gtsplib_folder_is_one_line(kind, tmp_path, gtsplib_path, capsys,
+                                                      monkeypatch):
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    shutil.copy(gtsplib_path / "3burma14.gtsp", lib)
+    odd = lib / "odd.gtsp"
+    {"directory": odd.mkdir, "fifo": lambda: os.mkfifo(odd),
+     "broken-link": lambda: odd.symlink_to(tmp_path / "nowhere")}[kind]()
+    monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(lib))
+    _one_line_exit_2(capsys, ["run", "--family", "gtsplib", "--solvers", "insertion",
+                              "--store", str(tmp_path / "s.sqlite"), "--no-progress"],
+                     f"{odd}: not a regular file")
+
+
+def test_instances_select_gtsplib_files_on_the_command_line(tmp_path, gtsplib_path, capsys,
+                                                            monkeypatch):
+    """Defect 5: --instances was ignored for --family gtsplib."""
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    for name in ("3burma14", "4br17", "11berlin52"):
+        shutil.copy(gtsplib_path / f"{name}.gtsp", lib)
+    monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(lib))
+    for i, (selection, expected) in enumerate((("0", ["3burma14"]),
+                                               ("11berlin52,4br17", ["11berlin52", "4br17"]))):
+        store = tmp_path / f"s{i}.sqlite"
+        assert main(["run", "--family", "gtsplib", "--instances", selection, "--solvers",
+                     "insertion", "--store", str(store), "--no-progress"]) == 0
+        with Store(store) as s:
+            assert sorted(s.runs()["instance"]) == expected
+
+
+def test_a_broken_stdout_pipe_is_one_line(tmp_path):
+    read, write = os.pipe()
+    os.close(read)  # nobody reads: the first write breaks the pipe
+    res = subprocess.run([sys.executable, "-m", "gtspbench.cli", "solvers"], stdout=write,
+                         stderr=subprocess.PIPE, text=True, cwd=REPO, timeout=120,
+                         env={**os.environ, "PYTHONPATH": str(REPO)})
+    os.close(write)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.strip() == "gtspbench: error: standard output was closed (broken pipe)"
+
+
+# --- solve: the same worker and limits as run, one JSON document -------------------------
+
+def test_solve_json_is_one_document_whatever_the_solver_prints(gtsplib_path):
+    res = _cli(["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver", "noisy_solver:Noisy",
+                "--json", "--time-per-cluster", "0.5"])
+    assert res.returncode == 0, res.stderr
+    doc = json.loads(res.stdout)  # the whole of stdout is one document
+    assert doc["status"] == "ok" and doc["budget"] == "tpc=0.5s"
+    assert "fd-level noise from the constructor" in res.stderr
+    assert "worker" in doc and f"pid {os.getpid()}" not in doc["worker"]
+
+
+def test_solve_runs_in_an_isolated_worker(gtsplib_path):
+    res = _cli(["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver",
+                "fault_solvers:Segfault", "--json"])
+    doc = json.loads(res.stdout)
+    assert res.returncode == 1 and doc["status"] == "killed"
+    assert "SIGSEGV" in doc["message"]
+
+
+# --- quiet nonsense ----------------------------------------------------------------------
+
+def test_a_sweep_counts_only_the_rows_it_stored(tmp_path, monkeypatch):
+    """Two sweeps at once on one store: each reports only its own rows."""
+    from gtspbench.collections import load_collection
+
+    sweep = Sweep(load_collection("n20-m4", "0-1"), [SolverSpec("insertion")], seeds=[0, 1])
+    with Store(tmp_path / "s.sqlite") as store:
+        first = run_sweep(sweep, store, progress=False)
+        monkeypatch.setattr(Store, "keys", lambda self: set())  # started before the first ended
+        second = run_sweep(sweep, store, progress=False)
+        assert len(store.runs()) == 4
+    assert first.done == 4 and (second.done, second.stored_elsewhere) == (0, 4)
