@@ -15,6 +15,8 @@ for a while are deleted (the separator finds them again if they are ever violate
 """
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass
 
 import highspy
@@ -32,6 +34,29 @@ class LpPoint:
     reduced_costs: np.ndarray   # of active columns; NaN for inactive edges
     row_duals: np.ndarray
     row_values: np.ndarray
+
+
+_BANNER_SHOWN = False
+
+
+def _new_highs() -> highspy.Highs:
+    """A HiGHS instance.  The first one of a process prints HiGHS' banner to stdout from C++,
+    before any option can silence it, so that one is made with stdout (fd 1) on /dev/null:
+    a solver's output must never reach ``solve --json``'s document."""
+    global _BANNER_SHOWN
+    if _BANNER_SHOWN:
+        return highspy.Highs()
+    sys.stdout.flush()
+    saved, null = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        h = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(null)
+    _BANNER_SHOWN = True
+    return h
 
 
 def _check(status: highspy.HighsStatus, what: str) -> None:
@@ -64,7 +89,7 @@ class GtspModel:
         self.keys: set[bytes] = set()           # keys of the cuts in the model
         self.slack_age = np.zeros(0, dtype=np.int64)
         self._set_cache: dict[bool, tuple[np.ndarray, np.ndarray]] | None = None
-        h = highspy.Highs()
+        h = _new_highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
         self.h = h

@@ -127,7 +127,9 @@ def heuristic_tour(instance: Instance, starts: int = 4, kicks_per_cluster: int =
                    seed: int = 0, deadline: float | None = None) -> tuple[np.ndarray, float]:
     """Iterated local search (``kicks_per_cluster`` * m double-bridge kicks each) from
     cheapest-insertion tours grown from ``starts`` vertices; it stops early, with what it
-    has, at ``deadline`` (a time.perf_counter() value, checked every 100 kicks)."""
+    has, at ``deadline`` (a time.perf_counter() value).  Without a deadline the kicks run in
+    chunks of 100; with one, each chunk is sized to a quarter of the time left at the rate
+    of the last (a kick on 217vm1084 costs 35 ms: 100 of them overran a 1 s budget 4-fold)."""
     ptr, verts = instance.cluster_csr
     order = np.argsort(instance.cluster_sizes, kind="stable")
     candidates = np.concatenate([instance.clusters[c] for c in order])[:starts]
@@ -135,14 +137,18 @@ def heuristic_tour(instance: Instance, starts: int = 4, kicks_per_cluster: int =
     for i, s in enumerate(candidates):
         tour = cheapest_insertion_tour(int(s), instance.costs, instance.cluster_of, ptr, verts)
         left = kicks_per_cluster * instance.m
-        chunk = 0
+        chunk, step = 0, 100 if deadline is None else 1
         while True:
+            began = time.perf_counter()
             tour, cost = _iterated_local_search(tour, instance.costs, instance.cluster_of, ptr,
-                                                verts, min(left, 100), seed + 1000 * i + chunk)
+                                                verts, min(left, step), seed + 1000 * i + chunk)
             if cost < best_cost:
                 best_tour, best_cost = tour, cost
-            left -= 100
+            left -= step
             chunk += 1
+            if deadline is not None:
+                per_kick = (time.perf_counter() - began) / step
+                step = int(min(100, max(1, (deadline - time.perf_counter()) / 4 / max(per_kick, 1e-6))))
             if left <= 0 or (deadline is not None and time.perf_counter() > deadline):
                 break
         if deadline is not None and time.perf_counter() > deadline:
