@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +19,6 @@ from gtspbench.errors import FormatError, InvalidInstanceError
 from gtspbench.instance import Instance
 
 _HEADER = re.compile(r"^([A-Za-z_]+)\s*(?::\s*(.*?)|\s+(.*?))?\s*$")
-_KEYS = {"NAME", "TYPE", "COMMENT", "DIMENSION", "GTSP_SETS", "EDGE_WEIGHT_TYPE",
-         "EDGE_WEIGHT_FORMAT", "NODE_COORD_TYPE", "DISPLAY_DATA_TYPE"}
-_SECTIONS = {"NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "GTSP_SET_SECTION",
-             "DISPLAY_DATA_SECTION", "DEPOT_SECTION"}
 _FORMATS = {"FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW", "LOWER_DIAG_ROW",
             "UPPER_COL", "LOWER_COL", "UPPER_DIAG_COL", "LOWER_DIAG_COL"}
 MAX_VERTICES = 20_000  # a 20,000-vertex float64 cost matrix takes 3.2 GB; GTSPLIB's largest has 1,084
@@ -122,208 +119,308 @@ def _weight_count(n: int, fmt: str) -> int:
     return n * (n - 1) // 2
 
 
-def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None) -> Instance:
-    """Parse GTSPLIB text; ``path`` is only used in error messages and the instance's source.
-    ``name`` replaces the NAME field as the instance's name (NAME is kept in ``source``)."""
-    lines = _Lines(text, str(path))
-    header: dict[str, str] = {}
-    header_line: dict[str, int] = {}
-    comments: list[str] = []
-    coords = weights = None
-    sets: dict[int, list[int]] = {}
-    depots: list[int] = []
-    weight_line = depot_line = 0
+@dataclass
+class _Parse:
+    """What the reader has seen so far; each keyword and section handler fills its part."""
+
+    lines: _Lines
+    header: dict[str, str] = field(default_factory=dict)
+    header_line: dict[str, int] = field(default_factory=dict)
+    comments: list[str] = field(default_factory=list)
+    coords: np.ndarray | None = None
     coord_lines: np.ndarray | None = None  # the line of each vertex's coordinates
-    if not text.strip():
-        raise FormatError(str(path), 1, "the file is empty")
+    weights: np.ndarray | None = None
+    weight_line: int = 0
+    sets: dict[int, list[int]] = field(default_factory=dict)
+    depots: list[int] = field(default_factory=list)
+    depot_line: int = 0
 
-    def need(key: str) -> str:
-        if key not in header:
-            raise lines.error(f"{key} must be given before this section")
-        return header[key]
+    def need(self, key: str) -> str:
+        if key not in self.header:
+            raise self.lines.error(f"{key} must be given before this section")
+        return self.header[key]
 
-    def dimension() -> int:
-        return int(need("DIMENSION"))
+    def dimension(self) -> int:
+        return int(self.need("DIMENSION"))
 
+
+# --- keywords: KEY : value ------------------------------------------------------------------
+
+def _first_word(value: str) -> str:
+    return value.split()[0] if value.split() else ""
+
+
+def _count(p: _Parse, key: str, value: str) -> str:
+    number = _integer(_first_word(value), p.lines.pos, p.lines, key)
+    if number < 1:
+        raise p.lines.error(f"{key} must be a positive integer, got {number}")
+    if number > MAX_VERTICES:
+        raise p.lines.error(f"{key} {number} exceeds gtspbench's cap of {MAX_VERTICES} "
+                            f"vertices (a cost matrix of {MAX_VERTICES} vertices takes "
+                            f"{8 * MAX_VERTICES**2 / 1e9:.1f} GB)")
+    return str(number)
+
+
+def _one_of(choices: tuple[str, ...], problem: str):
+    """A keyword whose first word is one of ``choices`` (any case); ``problem`` formats the
+    error with ``key``, ``word`` and ``choices``."""
+    def handle(p: _Parse, key: str, value: str) -> str:
+        word = _first_word(value)
+        if word.upper() not in choices:
+            raise p.lines.error(problem.format(key=key, word=word, choices=", ".join(choices)))
+        return word.upper()
+    return handle
+
+
+def _text(p: _Parse, key: str, value: str) -> str:
+    return value
+
+
+KEYWORDS = {
+    "NAME": _text,
+    "TYPE": _one_of(("GTSP", "AGTSP"), "TYPE {word!r}: expected GTSP or AGTSP"),
+    "DIMENSION": _count,
+    "GTSP_SETS": _count,
+    "EDGE_WEIGHT_TYPE": _one_of(COORDINATE_TYPES + ("EXPLICIT",),
+                                "unknown EDGE_WEIGHT_TYPE {word!r}; expected one of {choices}"),
+    "EDGE_WEIGHT_FORMAT": _one_of(tuple(sorted(_FORMATS)) + ("FUNCTION",),
+                                  "unknown EDGE_WEIGHT_FORMAT {word!r}"),
+    "NODE_COORD_TYPE": _text,
+    "DISPLAY_DATA_TYPE": _text,
+}  # COMMENT may repeat: handled in _keyword
+
+
+def _keyword(p: _Parse, key: str, value: str) -> None:
+    if key == "COMMENT":
+        p.comments.append(value)
+        return
+    if key in p.header:
+        raise p.lines.error(f"duplicate {key} (first given on line {p.header_line[key]})")
+    p.header_line[key] = p.lines.pos
+    p.header[key] = KEYWORDS[key](p, key, value)
+
+
+# --- sections: a line with the section's name, then its data ----------------------------------
+
+def _node_list(p: _Parse, key: str) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """``id x y`` for each of the DIMENSION nodes: (0-based ids, coordinates, token lines)."""
+    n = p.dimension()
+    toks, where = p.lines.tokens(3 * n, key)
+    ids = [_integer(t, w, p.lines, f"{key} node id") for t, w in zip(toks[0::3], where[0::3])]
+    xy = np.array([[_number(toks[i], where[i], p.lines, f"{key} coordinate"),
+                    _number(toks[i + 1], where[i + 1], p.lines, f"{key} coordinate")]
+                   for i in range(1, 3 * n, 3)])
+    if sorted(ids) != list(range(1, n + 1)):
+        bad = next(i for i in ids if not 1 <= i <= n or ids.count(i) > 1)
+        raise p.lines.error(f"{key}: node ids must be 1..{n} once each; found {bad}",
+                            where[3 * ids.index(bad)])
+    return np.array(ids) - 1, xy, where
+
+
+def _node_coord_section(p: _Parse, key: str) -> None:
+    ids, xy, where = _node_list(p, key)
+    n = p.dimension()
+    p.coords = np.empty((n, 2))
+    p.coords[ids] = xy
+    p.coord_lines = np.empty(n, dtype=np.int64)
+    p.coord_lines[ids] = where[0::3]
+
+
+def _display_data_section(p: _Parse, key: str) -> None:
+    _node_list(p, key)  # checked and skipped: display positions are not costs
+
+
+def _edge_weight_section(p: _Parse, key: str) -> None:
+    n = p.dimension()
+    fmt = p.header.get("EDGE_WEIGHT_FORMAT", "FULL_MATRIX")
+    p.weight_line = p.lines.pos
+    toks, where = p.lines.tokens(_weight_count(n, fmt), key)
+    try:
+        values = np.array(toks, dtype=np.float64)
+    except ValueError:
+        values = np.array([_number(t, w, p.lines, "edge weight") for t, w in zip(toks, where)])
+    bad = np.flatnonzero(~np.isfinite(values) | (values < 0))
+    if bad.size:
+        i = int(bad[0])
+        raise p.lines.error(f"edge weight {toks[i]!r} must be a finite number >= 0", where[i])
+    p.weights = _matrix(values, n, fmt)
+
+
+def _set_tokens(p: _Parse, m: int) -> tuple[list[str], int]:
+    """The tokens of the next set (``id v1 v2 ... -1``, over one or more lines), and its line."""
+    s = p.lines.next_line()
+    if s is None or s == "EOF":
+        raise p.lines.error(f"file ends inside GTSP_SET_SECTION: expected {m} sets, found {len(p.sets)}")
+    toks = s.split()
+    start = p.lines.pos
+    if toks[0].upper().rstrip(":") in _SECTIONS | _KEYS:
+        raise p.lines.error(f"GTSP_SET_SECTION has {len(p.sets)} sets, expected {m}; "
+                            f"found {toks[0]!r}")
+    while toks[-1] != "-1":
+        more = p.lines.next_line()
+        if more is None or more == "EOF":
+            raise p.lines.error("set not terminated by -1", start)
+        toks.extend(more.split())
+    return toks, start
+
+
+def _gtsp_set_section(p: _Parse, key: str) -> None:
+    n, m = p.dimension(), int(p.need("GTSP_SETS"))
+    seen: dict[int, int] = {}
+    for _ in range(m):
+        toks, start = _set_tokens(p, m)
+        sid = _integer(toks[0], start, p.lines, "set id")
+        if not 1 <= sid <= m or sid in p.sets:
+            raise p.lines.error(f"set id {sid} must be in 1..{m} and appear once", start)
+        members = [_integer(t, p.lines.pos, p.lines, f"set {sid} vertex") for t in toks[1:-1]]
+        if not members:
+            raise p.lines.error(f"set {sid} is empty", start)
+        for v in members:
+            if not 1 <= v <= n:
+                raise p.lines.error(f"set {sid}: vertex {v} is not in 1..{n}", p.lines.pos)
+            if v in seen:
+                raise p.lines.error(f"vertex {v} is in set {seen[v]} and set {sid}", p.lines.pos)
+            seen[v] = sid
+        p.sets[sid] = members
+    if len(seen) < n:  # (never enumerate 1..n beyond the first gap)
+        first = next(v for v in range(1, n + 1) if v not in seen)
+        raise p.lines.error(f"vertex {first} is in no set ({n - len(seen)} of {n} "
+                            "vertices in none; do DIMENSION and GTSP_SETS match the sets?)")
+
+
+def _depot_section(p: _Parse, key: str) -> None:
+    p.depot_line = p.lines.pos
     while True:
-        s = lines.next_line()
+        s = p.lines.next_line()
         if s is None:
-            raise lines.error("file ends without EOF" if sets else "file ends before GTSP_SET_SECTION")
+            raise p.lines.error("DEPOT_SECTION not terminated by -1")
+        vals = [_integer(t, p.lines.pos, p.lines, "depot") for t in s.split()]
+        p.depots.extend(v for v in vals if v != -1)
+        if -1 in vals:
+            return
+
+
+SECTIONS = {
+    "NODE_COORD_SECTION": _node_coord_section,
+    "DISPLAY_DATA_SECTION": _display_data_section,
+    "EDGE_WEIGHT_SECTION": _edge_weight_section,
+    "GTSP_SET_SECTION": _gtsp_set_section,
+    "DEPOT_SECTION": _depot_section,
+}
+# the words that end a section's data or a set list early (a missing value, a missing -1)
+_KEYS = frozenset(KEYWORDS) | {"COMMENT"}
+_SECTIONS = frozenset(SECTIONS)
+
+
+# --- the file as a whole -------------------------------------------------------------------
+
+def _read_parts(p: _Parse) -> None:
+    """Every keyword and section up to EOF, each to its handler."""
+    while True:
+        s = p.lines.next_line()
+        if s is None:
+            raise p.lines.error("file ends without EOF" if p.sets else "file ends before GTSP_SET_SECTION")
         if s == "EOF":
-            break
+            return
         match = _HEADER.match(s)
         key = (match.group(1) if match else s.split()[0]).upper()
-        if key in _SECTIONS:
+        if key in SECTIONS:
             if match and (match.group(2) or match.group(3)):
-                raise lines.error(f"{key} takes no value on its line")
-            if key == "NODE_COORD_SECTION" or key == "DISPLAY_DATA_SECTION":
-                n = dimension()
-                toks, where = lines.tokens(3 * n, key)
-                ids = [_integer(t, w, lines, f"{key} node id") for t, w in zip(toks[0::3], where[0::3])]
-                xy = np.array([[_number(toks[i], where[i], lines, f"{key} coordinate"),
-                                _number(toks[i + 1], where[i + 1], lines, f"{key} coordinate")]
-                               for i in range(1, 3 * n, 3)])
-                if sorted(ids) != list(range(1, n + 1)):
-                    bad = next(i for i in ids if not 1 <= i <= n or ids.count(i) > 1)
-                    raise lines.error(f"{key}: node ids must be 1..{n} once each; found {bad}",
-                                      where[3 * ids.index(bad)])
-                if key == "NODE_COORD_SECTION":
-                    coords = np.empty((n, 2))
-                    coords[np.array(ids) - 1] = xy
-                    coord_lines = np.empty(n, dtype=np.int64)
-                    coord_lines[np.array(ids) - 1] = where[0::3]
-            elif key == "EDGE_WEIGHT_SECTION":
-                n = dimension()
-                fmt = header.get("EDGE_WEIGHT_FORMAT", "FULL_MATRIX")
-                weight_line = lines.pos
-                toks, where = lines.tokens(_weight_count(n, fmt), key)
-                try:
-                    values = np.array(toks, dtype=np.float64)
-                except ValueError:
-                    values = np.array([_number(t, w, lines, "edge weight") for t, w in zip(toks, where)])
-                bad = np.flatnonzero(~np.isfinite(values) | (values < 0))
-                if bad.size:
-                    i = int(bad[0])
-                    raise lines.error(f"edge weight {toks[i]!r} must be a finite number >= 0", where[i])
-                weights = _matrix(values, n, fmt)
-            elif key == "GTSP_SET_SECTION":
-                n = dimension()
-                m = int(need("GTSP_SETS"))
-                seen: dict[int, int] = {}
-                for _ in range(m):
-                    s = lines.next_line()
-                    if s is None or s == "EOF":
-                        raise lines.error(f"file ends inside GTSP_SET_SECTION: expected {m} sets, found {len(sets)}")
-                    toks = s.split()
-                    start = lines.pos
-                    if toks[0].upper().rstrip(":") in _SECTIONS | _KEYS:
-                        raise lines.error(f"GTSP_SET_SECTION has {len(sets)} sets, expected {m}; "
-                                          f"found {toks[0]!r}")
-                    while toks[-1] != "-1":
-                        more = lines.next_line()
-                        if more is None or more == "EOF":
-                            raise lines.error("set not terminated by -1", start)
-                        toks.extend(more.split())
-                    sid = _integer(toks[0], start, lines, "set id")
-                    if not 1 <= sid <= m or sid in sets:
-                        raise lines.error(f"set id {sid} must be in 1..{m} and appear once", start)
-                    members = [_integer(t, lines.pos, lines, f"set {sid} vertex") for t in toks[1:-1]]
-                    if not members:
-                        raise lines.error(f"set {sid} is empty", start)
-                    for v in members:
-                        if not 1 <= v <= n:
-                            raise lines.error(f"set {sid}: vertex {v} is not in 1..{n}", lines.pos)
-                        if v in seen:
-                            raise lines.error(f"vertex {v} is in set {seen[v]} and set {sid}", lines.pos)
-                        seen[v] = sid
-                    sets[sid] = members
-                if len(seen) < n:  # (DIMENSION may be huge: never enumerate 1..n)
-                    first = next(v for v in range(1, n + 1) if v not in seen)
-                    raise lines.error(f"vertex {first} is in no set ({n - len(seen)} of {n} "
-                                      "vertices in none; do DIMENSION and GTSP_SETS match the sets?)")
-            elif key == "DEPOT_SECTION":
-                depot_line = lines.pos
-                while True:
-                    s = lines.next_line()
-                    if s is None:
-                        raise lines.error("DEPOT_SECTION not terminated by -1")
-                    vals = [_integer(t, lines.pos, lines, "depot") for t in s.split()]
-                    depots.extend(v for v in vals if v != -1)
-                    if -1 in vals:
-                        break
-            continue
-        if not match or key not in _KEYS:
-            if _looks_numeric(s.split()[0]):
-                raise lines.error(f"unexpected data {_shorten(s)!r} outside a section: more values "
-                                  "than DIMENSION / GTSP_SETS announce?")
-            raise lines.error(f"unknown keyword {_shorten(s.split()[0])!r}; expected a TSPLIB/GTSPLIB keyword")
-        value = (match.group(2) if match.group(2) is not None else match.group(3)) or ""
-        if key == "COMMENT":
-            comments.append(value)
-            continue
-        if key in header:
-            raise lines.error(f"duplicate {key} (first given on line {header_line[key]})")
-        header_line[key] = lines.pos
-        word = value.split()[0] if value.split() else ""
-        if key in ("DIMENSION", "GTSP_SETS"):
-            number = _integer(word, lines.pos, lines, key)
-            if number < 1:
-                raise lines.error(f"{key} must be a positive integer, got {number}")
-            if number > MAX_VERTICES:
-                raise lines.error(f"{key} {number} exceeds gtspbench's cap of {MAX_VERTICES} "
-                                  f"vertices (a cost matrix of {MAX_VERTICES} vertices takes "
-                                  f"{8 * MAX_VERTICES**2 / 1e9:.1f} GB)")
-            header[key] = str(number)
-        elif key == "TYPE":
-            if word.upper() not in ("GTSP", "AGTSP"):
-                raise lines.error(f"TYPE {word!r}: expected GTSP or AGTSP")
-            header[key] = word.upper()
-        elif key == "EDGE_WEIGHT_TYPE":
-            if word.upper() not in COORDINATE_TYPES + ("EXPLICIT",):
-                raise lines.error(f"unknown EDGE_WEIGHT_TYPE {word!r}; expected one of "
-                                  f"{', '.join(COORDINATE_TYPES + ('EXPLICIT',))}")
-            header[key] = word.upper()
-        elif key == "EDGE_WEIGHT_FORMAT":
-            if word.upper() not in _FORMATS | {"FUNCTION"}:
-                raise lines.error(f"unknown EDGE_WEIGHT_FORMAT {word!r}")
-            header[key] = word.upper()
+                raise p.lines.error(f"{key} takes no value on its line")
+            SECTIONS[key](p, key)
+        elif match and key in _KEYS:
+            _keyword(p, key, (match.group(2) if match.group(2) is not None else match.group(3)) or "")
+        elif _looks_numeric(s.split()[0]):
+            raise p.lines.error(f"unexpected data {_shorten(s)!r} outside a section: more values "
+                                "than DIMENSION / GTSP_SETS announce?")
         else:
-            header[key] = value
+            raise p.lines.error(f"unknown keyword {_shorten(s.split()[0])!r}; expected a TSPLIB/GTSPLIB keyword")
 
-    for key in ("DIMENSION", "GTSP_SETS", "EDGE_WEIGHT_TYPE"):
-        if key not in header:
-            raise lines.error(f"missing {key}")
-    if not sets:
-        raise lines.error("missing GTSP_SET_SECTION")
-    n = int(header["DIMENSION"])
-    ewt = header["EDGE_WEIGHT_TYPE"]
+
+def _costs(p: _Parse) -> np.ndarray:
+    """The cost matrix: the EDGE_WEIGHT_SECTION, or distances of the coordinates."""
+    ewt = p.header["EDGE_WEIGHT_TYPE"]
     if ewt == "EXPLICIT":
-        if weights is None:
-            raise lines.error("EDGE_WEIGHT_TYPE EXPLICIT needs an EDGE_WEIGHT_SECTION")
-        costs = weights
-    else:
-        if coords is None:
-            raise lines.error(f"EDGE_WEIGHT_TYPE {ewt} needs a NODE_COORD_SECTION")
-        with np.errstate(all="ignore"):  # overflow is reported below, as a line of the file
-            costs = cost_matrix(coords, ewt)
-        bad = np.argwhere(~np.isfinite(costs))
-        if bad.size:
-            i, j = sorted((int(v) for v in bad[0]), key=lambda v: -np.abs(coords[v]).max())
-            raise lines.error(f"{ewt} distance between nodes {i + 1} and {j + 1} is not finite "
-                              f"(coordinates of node {i + 1} too large?)", int(coord_lines[i]))
-    if header.get("TYPE") == "GTSP" and weights is not None and ewt == "EXPLICIT":
-        asym = np.argwhere(weights != weights.T)
-        if asym.size:
-            i, j = (int(v) for v in asym[0])
-            raise lines.error(f"TYPE GTSP is symmetric but the matrix is not: weight {i + 1}->{j + 1} "
-                              f"is {weights[i, j]:g}, {j + 1}->{i + 1} is {weights[j, i]:g} "
-                              "(use TYPE : AGTSP)", header_line["TYPE"])
-    cluster_of = np.empty(n, dtype=np.int64)
-    for sid, members in sets.items():
-        cluster_of[np.array(members) - 1] = sid - 1
+        if p.weights is None:
+            raise p.lines.error("EDGE_WEIGHT_TYPE EXPLICIT needs an EDGE_WEIGHT_SECTION")
+        if p.header.get("TYPE") == "GTSP":
+            asym = np.argwhere(p.weights != p.weights.T)
+            if asym.size:
+                i, j = (int(v) for v in asym[0])
+                raise p.lines.error(
+                    f"TYPE GTSP is symmetric but the matrix is not: weight {i + 1}->{j + 1} is "
+                    f"{p.weights[i, j]:g}, {j + 1}->{i + 1} is {p.weights[j, i]:g} "
+                    "(use TYPE : AGTSP)", p.header_line["TYPE"])
+        return p.weights
+    if p.coords is None:
+        raise p.lines.error(f"EDGE_WEIGHT_TYPE {ewt} needs a NODE_COORD_SECTION")
+    with np.errstate(all="ignore"):  # overflow is reported below, as a line of the file
+        costs = cost_matrix(p.coords, ewt)
+    bad = np.argwhere(~np.isfinite(costs))
+    if bad.size:
+        i, j = sorted((int(v) for v in bad[0]), key=lambda v: -np.abs(p.coords[v]).max())
+        raise p.lines.error(f"{ewt} distance between nodes {i + 1} and {j + 1} is not finite "
+                            f"(coordinates of node {i + 1} too large?)", int(p.coord_lines[i]))
+    return costs
+
+
+def _depot(p: _Parse, cluster_of: np.ndarray) -> int | None:
+    """The 0-based depot, alone in its set, or None."""
+    if not p.depots:
+        return None
+    n = p.dimension()
+    if len(p.depots) > 1:
+        raise p.lines.error(f"DEPOT_SECTION lists {len(p.depots)} depots; gtspbench takes at most one",
+                            p.depot_line)
+    if not 1 <= p.depots[0] <= n:
+        raise p.lines.error(f"depot {p.depots[0]} is not in 1..{n}", p.depot_line)
+    depot_set = int(cluster_of[p.depots[0] - 1]) + 1
+    if len(p.sets[depot_set]) != 1:
+        raise p.lines.error(f"depot {p.depots[0]} must be alone in its set; set {depot_set} has "
+                            f"{len(p.sets[depot_set])} vertices", p.depot_line)
+    return p.depots[0] - 1
+
+
+def _source(p: _Parse, path: str) -> dict:
     source: dict = {"file": str(path)}
-    for c in comments:
+    for c in p.comments:
         prov = _PROVENANCE.search(c)
         if prov:
             source.update(family=prov.group(1), index=int(prov.group(2)), seed=int(prov.group(3)))
-    if len(depots) > 1:
-        raise lines.error(f"DEPOT_SECTION lists {len(depots)} depots; gtspbench takes at most one",
-                          depot_line)
-    if depots and not 1 <= depots[0] <= n:
-        raise lines.error(f"depot {depots[0]} is not in 1..{n}", depot_line)
-    depot_set = int(cluster_of[depots[0] - 1]) + 1 if depots else None
-    if depots and len(sets[depot_set]) != 1:
-        raise lines.error(f"depot {depots[0]} must be alone in its set; set {depot_set} has "
-                          f"{len(sets[depot_set])} vertices", depot_line)
-    header_name = header.get("NAME", "").split()[0] if header.get("NAME", "").split() else Path(path).stem
+    return source
+
+
+def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None) -> Instance:
+    """Parse GTSPLIB text; ``path`` is only used in error messages and the instance's source.
+    ``name`` replaces the NAME field as the instance's name (NAME is kept in ``source``).
+
+    Each keyword has a handler in :data:`KEYWORDS`, each section one in :data:`SECTIONS`; a
+    new check goes into its keyword's or section's handler, or into :func:`_costs`,
+    :func:`_depot` for checks across parts."""
+    if not text.strip():
+        raise FormatError(str(path), 1, "the file is empty")
+    p = _Parse(_Lines(text, str(path)))
+    _read_parts(p)
+    for key in ("DIMENSION", "GTSP_SETS", "EDGE_WEIGHT_TYPE"):
+        if key not in p.header:
+            raise p.lines.error(f"missing {key}")
+    if not p.sets:
+        raise p.lines.error("missing GTSP_SET_SECTION")
+    costs = _costs(p)
+    cluster_of = np.empty(p.dimension(), dtype=np.int64)
+    for sid, members in p.sets.items():
+        cluster_of[np.array(members) - 1] = sid - 1
+    source = _source(p, path)
+    depot = _depot(p, cluster_of)
+    header_name = _first_word(p.header.get("NAME", "")) or Path(path).stem
     if name is not None:
         source["header_name"] = header_name
     try:
-        return Instance(name=header_name if name is None else name, cluster_of=cluster_of, costs=costs, coords=coords,
-                        depot=depots[0] - 1 if depots else None, edge_weight_type=ewt,
-                        source=source)
+        return Instance(name=header_name if name is None else name, cluster_of=cluster_of,
+                        costs=costs, coords=p.coords, depot=depot,
+                        edge_weight_type=p.header["EDGE_WEIGHT_TYPE"], source=source)
     except InvalidInstanceError as exc:
-        raise FormatError(str(path), weight_line or None, str(exc)) from None
+        raise FormatError(str(path), p.weight_line or None, str(exc)) from None
 
 
 def read_gtsplib(path: str | Path) -> Instance:
