@@ -9,6 +9,7 @@ import os
 import signal
 import sqlite3
 import sys
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -413,7 +414,8 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_USAGE
         return command(argv[1:])  # it owns its arguments (`gtspbench train --help`)
     args = build_parser().parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate)  # unwind: workers and temp files go
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None  # unwind: workers go
     try:
         return COMMANDS[args.command](args)
     except GtspbenchError as exc:
@@ -433,7 +435,8 @@ def main(argv: list[str] | None = None) -> int:
         print("gtspbench: interrupted; stored runs are kept, rerun to resume", file=sys.stderr)
         return 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":
