@@ -118,10 +118,9 @@ def probes(tmp: Path) -> list[tuple[str, str, list[str], dict]]:
     for name in ("seeds-empty", "seeds-empty-string", "solvers-empty-string", "families-empty"):
         out.append(("empty solver/seed list", f"{name}.yaml", _config(name, tmp), {}))
     out.append(("YAML alias bomb", "alias-bomb.yaml", _config("alias-bomb", tmp), {}))
-    laughs = tmp / "laughs.yaml"
-    laughs.write_text("a: &a [x,x,x,x,x,x,x,x,x]\n" + "".join(
-        f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
-        + "solvers: *i\n")
+    laughs = tmp / "laughs.yaml"  # nine levels of nine, under a key the sweep reads
+    laughs.write_text("families: [n20-m4]\nsolvers:\n  - - &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"    - &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi")))
     out.append(("YAML alias bomb", "nine levels of nine",
                 ["run", "--config", str(laughs), "--store", str(tmp / "never.sqlite")], {}))
     return out

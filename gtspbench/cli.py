@@ -10,7 +10,7 @@ import signal
 import sqlite3
 import sys
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 
 from gtspbench import registry
@@ -300,7 +300,7 @@ def _cmd_solve(args) -> int:
     from gtspbench.gtsplib import read_gtsplib
     from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
 
-    with _stdout_kept_for_json(args.json) as stdout:
+    with _stdout_on_stderr(args.json):
         instance = read_gtsplib(args.file)
         spec = SolverSpec.parse(args.solver)
         spec.build()  # unknown solver, bad option: one line, before a worker starts
@@ -309,16 +309,15 @@ def _cmd_solve(args) -> int:
         spec, instance, seed, bspec = next(sweep.tasks())
         task = Task(0, spec.solver_class(), spec.options, instance, seed, bspec.resolve(instance))
         ((_, outcome, _),) = list(LocalBackend(1).run([task]))
-        sol = outcome.solution
-        if args.json:
-            doc = {"instance": instance.name, "solver": spec.label, "budget": bspec.label,
-                   **sol.to_dict(), "worker": outcome.worker}
-            stdout.write(json.dumps(_json_safe(doc), default=str, allow_nan=False) + "\n")
-        else:
-            cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
-            stdout.write(f"{instance.name} {spec.label}: {sol.status.value} cost {cost} "
-                         f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}".rstrip()
-                         + "\n")
+    sol = outcome.solution
+    if args.json:
+        doc = {"instance": instance.name, "solver": spec.label, "budget": bspec.label,
+               **sol.to_dict(), "worker": outcome.worker}
+        print(json.dumps(_json_safe(doc), default=str, allow_nan=False))
+    else:
+        cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
+        print(f"{instance.name} {spec.label}: {sol.status.value} cost {cost} "
+              f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}".rstrip())
     return 0 if sol.status.has_tour else 1
 
 
@@ -334,21 +333,20 @@ def _json_safe(value):
 
 
 @contextmanager
-def _stdout_kept_for_json(json_mode: bool):
-    """With ``--json``, whatever a library prints (even from C, at the file-descriptor level)
-    goes to stderr; the yielded stream is the real stdout, for the one JSON document."""
-    if not json_mode:
-        yield sys.stdout
+def _stdout_on_stderr(active: bool):
+    """With ``--json``, whatever is printed inside (by Python, or by a library's C code at the
+    file-descriptor level) goes to stderr, so stdout holds only the one JSON document."""
+    if not active:
+        yield
         return
     sys.stdout.flush()
     saved = os.dup(1)
     os.dup2(2, 1)
     try:
-        with open(os.dup(saved), "w", closefd=True) as real:
-            yield real
-            real.flush()
+        with redirect_stdout(sys.stderr):
+            yield
     finally:
-        sys.stdout.flush()
+        sys.stderr.flush()
         os.dup2(saved, 1)
         os.close(saved)
 
