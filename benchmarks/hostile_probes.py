@@ -52,7 +52,8 @@ def probes(tmp: Path) -> list[tuple[str, str, list[str], dict]]:
     """(class, probe, argv, environment)."""
     out = []
     for name, store in _stores(tmp).items():
-        out.append(("store path", f"run: {name}", RUN + ["--store", str(store)], {}))
+        if name != "zero":  # a sweep takes a 0-byte file as the new store another one just made
+            out.append(("store path", f"run: {name}", RUN + ["--store", str(store)], {}))
         out.append(("store path", f"report: {name}",
                     ["report", "--store", str(store), "--out", str(tmp / "t")], {}))
     for flag, value in (("--time-limit", "1e400"), ("--time-limit", "nan"), ("--time-limit", "-1"),

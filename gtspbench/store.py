@@ -203,10 +203,12 @@ class Store:
                     head = fh.read(len(_SQLITE_MAGIC))
             except OSError as exc:
                 raise StoreError(f"{p}: cannot read: {exc.strerror}") from None
-            if not head:
-                raise StoreError(f"{p}: empty file (0 bytes), not a gtspbench store; delete it "
-                                 "to start a new store there")
-            if head != _SQLITE_MAGIC:
+            if not head and self.readonly:
+                raise StoreError(f"{p}: empty file (0 bytes): no runs stored yet, not a store "
+                                 "to read")
+            # (written, a 0-byte file is a store another sweep has just created: SQLite
+            # writes nothing until its first table, so it is taken as a new store)
+            if head and head != _SQLITE_MAGIC:
                 raise StoreError(f"{p}: not an SQLite database (a gtspbench store is one)")
         elif self.readonly:
             raise StoreError(f"{p}: no such store; run `gtspbench run` first")

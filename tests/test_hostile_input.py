@@ -66,7 +66,6 @@ def _store_probes(tmp: Path) -> dict[str, tuple[Path, str]]:
     (tmp / "truncated.sqlite").write_bytes(bytes(data[:50]))
     return {"directory": (tmp, "is a directory"),
             "parent-is-a-file": (tmp / "a-file" / "s.sqlite", "cannot create its folder|no such store"),
-            "zero-bytes": (tmp / "zero.sqlite", "empty file (0 bytes)"),
             "text": (tmp / "text.sqlite", "not an SQLite database"),
             "noise": (tmp / "noise.sqlite", "not an SQLite database"),
             "header-only": (tmp / "header-only.sqlite", "store"),
@@ -88,6 +87,19 @@ def test_an_unusable_store_is_one_line_for_every_command(command, tmp_path, caps
         err = _one_line_exit_2(capsys, argv, str(store))
         assert any(f in err for f in fragment.split("|")), (name, err)
         assert (store.read_bytes() if store.is_file() else None) == before, name  # untouched
+
+
+def test_a_zero_byte_file_is_no_store_to_read_but_a_new_store_to_write(tmp_path, capsys):
+    """A sweep that created its store and has not written yet leaves 0 bytes (SQLite writes
+    nothing before its first table): a second sweep starting then must take it as new."""
+    store = tmp_path / "zero.sqlite"
+    store.write_bytes(b"")
+    _one_line_exit_2(capsys, ["report", "--store", str(store), "--out", str(tmp_path / "t")],
+                     "empty file (0 bytes)")
+    assert store.read_bytes() == b""
+    assert main(RUN + ["--store", str(store)]) == 0
+    with Store(store, readonly=True) as s:
+        assert len(s.runs()) == 1
 
 
 def _read_only(folder: Path, argv: list[str]) -> subprocess.CompletedProcess:
