@@ -15,10 +15,8 @@ $(STAMP): pyproject.toml
 ## the default sweep (13 families x 30 instances x every available solver), then the tables
 bench: $(STAMP)
 	$(BIN)/gtspbench run --config bench
-	$(BIN)/gtspbench report --config bench
-	$(BIN)/gtspbench claims --config bench
-	$(BIN)/gtspbench figures
 	$(BIN)/gtspbench export
+	$(BIN)/gtspbench rebuild
 
 ## a small version of the sweep that finishes in a few minutes
 bench-quick: $(STAMP)
@@ -35,8 +33,9 @@ regress: $(STAMP)
 regress-update: $(STAMP)
 	$(BIN)/gtspbench regress --update
 
+## every committed table, figure, CLAIMS.md and README section, from results/runs.csv.gz
 report: $(STAMP)
-	$(BIN)/gtspbench report
+	$(BIN)/gtspbench rebuild
 
 datasets: $(STAMP)
 	$(BIN)/gtspbench datasets build

@@ -18,7 +18,6 @@ import numpy as np
 import pandas as pd
 from scipy import stats as scipy_stats
 
-from gtspbench.paired import table_runs
 from gtspbench.paper import (
     PAPER_SOURCE,
     ablation_text_claims,
@@ -32,6 +31,7 @@ from gtspbench.paper import (
 )
 from gtspbench.paths import REPO_ROOT
 from gtspbench.references import TOUR_STATUSES, references, with_gaps
+from gtspbench.selection import current_runs
 from gtspbench.statistics import CONFIDENCE, Interval, format_interval, mean_interval
 
 NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
@@ -145,7 +145,7 @@ def model_cards(directory: Path = MODEL_CARDS) -> dict[str, dict]:
 
 
 def _model_note(model: str, cards: dict[str, dict], paper_instances: int) -> str:
-    if not model:
+    if not isinstance(model, str) or not model:  # NaN: a cell gtspbench did not measure
         return "-"
     notes = []
     for name in model.split(", "):
@@ -339,18 +339,25 @@ def _summary(cells: pd.DataFrame) -> list[str]:
     return lines
 
 
-def write_claims(runs: pd.DataFrame, path: Path, sweep=None) -> Path:
-    """Write CLAIMS.md; with ``sweep``, gtspbench's side uses only that sweep's runs (the
-    references and optima still use every stored tour)."""
+def claims_text(runs: pd.DataFrame, chosen: pd.DataFrame) -> str:
+    """CLAIMS.md: the paper's cells beside ``chosen`` (a study's current runs,
+    :mod:`gtspbench.studies`); the references and optima use every run of ``runs``."""
     tables, ablation = paper_tables(), paper_ablation()
     families = set(tables["family"])
     runs = runs[runs["family"].isin(families)]
     refs = references(runs)
-    chosen = with_gaps(table_runs(runs, sweep), refs)
+    chosen = chosen[chosen["family"].isin(families)].drop(columns=["ref", "certified", "gap"], errors="ignore")
+    chosen = with_gaps(chosen, refs)
     ours = measured(chosen)
     optimum = optimal_means(refs)
     n_paper, paper_instances = paper_test_instances(), paper_training_instances()
     cells = judge_cells(pd.concat([tables, ablation], ignore_index=True), ours, optimum, n_paper)
+    return render(cells, refs, optimum, chosen, n_paper, paper_instances, model_cards())
+
+
+def write_claims(runs: pd.DataFrame, path: Path, chosen: pd.DataFrame | None = None) -> Path:
+    """Write CLAIMS.md; ``chosen``: the runs gtspbench's side counts (default: the current runs
+    of every row, :func:`gtspbench.selection.current_runs`)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(render(cells, refs, optimum, chosen, n_paper, paper_instances, model_cards()))
+    path.write_text(claims_text(runs, current_runs(runs) if chosen is None else chosen))
     return path

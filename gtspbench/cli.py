@@ -92,21 +92,31 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--symmetric-only", action="store_true", help="GTSPLIB: skip AGTSP files")
     run.add_argument("--no-progress", action="store_true")
 
-    rep = sub.add_parser("report", help="write Tables 1-3 (CSV, LaTeX, Markdown) from the store")
+    rep = sub.add_parser("report", help="write a study's tables (CSV, LaTeX, Markdown) from the store")
     rep.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    rep.add_argument("--out", default=None, help="output directory (default results/tables)")
-    rep.add_argument("--config", help="only the runs of this sweep config (e.g. bench); default: every run")
+    rep.add_argument("--out", default=None, help="output directory (default results/tables/<study>)")
+    rep.add_argument("--config", help="the study: a sweep config or an embedded name (e.g. bench); "
+                                      "default: every stored row's current runs, into "
+                                      "results/scratch/tables (not committed)")
     rep.add_argument("--gap", choices=["reference", "paper"], default="reference",
                      help="gap to the best stored cost per instance, or the paper's gap to the best mean")
 
     claims = sub.add_parser("claims", help="write results/CLAIMS.md: the paper's cells beside ours")
     claims.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     claims.add_argument("--out", default=None, help="output file (default results/CLAIMS.md)")
-    claims.add_argument("--config", help="only the runs of this sweep config (e.g. bench)")
+    claims.add_argument("--config", default="bench", help="the study whose runs count (default bench)")
 
     figs = sub.add_parser("figures", help="route maps, performance profile, gap vs time, family figures")
     figs.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     figs.add_argument("--out", default=None, help="output directory (default results/figures)")
+
+    reb = sub.add_parser("rebuild", help="regenerate every committed table, figure, CLAIMS.md and "
+                                         "README section from results/runs.csv.gz")
+    reb.add_argument("--check", action="store_true",
+                     help="write nothing; exit 1 naming each committed file that differs")
+    reb.add_argument("--full", action="store_true",
+                     help="with --check: rebuild everything even when no input changed (CI)")
+    reb.add_argument("--runs", help="the run export (default results/runs.csv.gz)")
 
     exp = sub.add_parser("export", help="write every stored run to a gzipped CSV (results/runs.csv.gz)")
     exp.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
@@ -195,52 +205,83 @@ def _existing_store(arg: str | None) -> Path:
     return path
 
 
-def _sweep_of(config: str):
-    """The sweep a config file or embedded config name describes (for selecting its runs)."""
-    from gtspbench.config import build_config, embedded_config, load_yaml
+def _stored_runs(args):
+    from gtspbench.store import Store
 
-    path = Path(config)
-    data = load_yaml(path if path.exists() or path.suffix else embedded_config(config))
-    data["families"], data["instances"] = ["n20-m4"], "0"  # instances do not matter here
-    return build_config(data).sweep
+    with Store(_existing_store(args.store), readonly=True) as store:
+        return store.runs()
 
 
 def _cmd_report(args) -> int:
-    from gtspbench.paired import write_paired_tables
     from gtspbench.paths import results_dir
-    from gtspbench.reports import write_extra_tables, write_tables
-    from gtspbench.store import Store
+    from gtspbench.studies import load_study, write_report
 
-    out = Path(args.out) if args.out else results_dir() / "tables"
-    sweep = _sweep_of(args.config) if args.config else None
-    with Store(_existing_store(args.store), readonly=True) as store:
-        files = write_tables(store, out, args.gap, sweep) + write_extra_tables(store, out, sweep)
-        files += write_paired_tables(store.runs(), out, sweep)
-    for f in files:
+    study = load_study(args.config) if args.config else None
+    out = Path(args.out) if args.out else (results_dir() / "tables" / study.name if study
+                                           else results_dir() / "scratch" / "tables")
+    for f in write_report(_stored_runs(args), out, study, args.gap):
         print(f)
     return 0
 
 
 def _cmd_claims(args) -> int:
-    from gtspbench.claims import write_claims
+    from gtspbench.claims import claims_text
     from gtspbench.paths import results_dir
-    from gtspbench.store import Store
+    from gtspbench.studies import load_study, study_runs
 
-    sweep = _sweep_of(args.config) if args.config else None
-    with Store(_existing_store(args.store), readonly=True) as store:
-        print(write_claims(store.runs(), Path(args.out) if args.out else results_dir() / "CLAIMS.md", sweep))
+    runs = _stored_runs(args)
+    chosen, _ = study_runs(runs, load_study(args.config))
+    path = Path(args.out) if args.out else results_dir() / "CLAIMS.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(claims_text(runs, chosen))
+    print(path)
     return 0
 
 
 def _cmd_figures(args) -> int:
-    from gtspbench.figures import write_figures
+    from gtspbench import figures
     from gtspbench.paths import results_dir
-    from gtspbench.store import Store
+    from gtspbench.studies import load_study, study_runs
 
-    with Store(_existing_store(args.store), readonly=True) as store:
-        for f in write_figures(store, Path(args.out) if args.out else results_dir() / "figures"):
-            print(f)
+    out = Path(args.out) if args.out else results_dir() / "figures"
+    runs = _stored_runs(args)
+    bench, _ = study_runs(runs, load_study("bench"))
+    anytime, _ = study_runs(runs, load_study("anytime"))
+    figs = (figures.family_figures() + figures.route_maps(bench) + figures.performance_profile(bench)
+            + figures.gap_vs_time(anytime))
+    out.mkdir(parents=True, exist_ok=True)
+    for fig in figs:
+        (out / f"{fig.name}.json").write_text(fig.sidecar())
+        print(fig.draw(out / f"{fig.name}.png"))
     return 0
+
+
+def _cmd_rebuild(args) -> int:
+    from gtspbench import manifest
+    from gtspbench.paper import PAPER_SOURCE
+    from gtspbench.paths import REPO_ROOT, results_dir
+
+    runs = Path(args.runs) if args.runs else results_dir() / "runs.csv.gz"
+    problems = None
+    if args.check and not args.full:
+        problems = manifest.quick_check(REPO_ROOT, runs, PAPER_SOURCE)
+        how = "against the manifest (no input changed since the last rebuild)"
+    if problems is None:
+        from gtspbench import rebuild
+
+        built = rebuild.with_manifest(rebuild.build(rebuild.read_runs(runs)), REPO_ROOT, runs)
+        for why in built.skipped:
+            print(f"gtspbench: notice: skipped {why}", file=sys.stderr)
+        if not args.check:
+            print(f"{len(rebuild.write(built))} files written")
+            return 0
+        problems = rebuild.differences(built)
+        how = f"by rebuilding {len(built.artifacts)} artifacts"
+    for p in problems:
+        print(p)
+    print(f"checked {how}: {len(problems)} problems"
+          + ("; run `gtspbench rebuild` and commit the result" if problems else ""))
+    return 1 if problems else 0
 
 
 def _cmd_regress(args) -> int:
@@ -398,7 +439,7 @@ def _cmd_import(args) -> int:
 
 
 COMMANDS = {"run": _cmd_run, "export": _cmd_export, "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
-            "figures": _cmd_figures, "regress": _cmd_regress, "datasets": _cmd_datasets,
+            "figures": _cmd_figures, "rebuild": _cmd_rebuild, "regress": _cmd_regress, "datasets": _cmd_datasets,
             "solve": _cmd_solve, "solvers": _cmd_solvers}
 
 

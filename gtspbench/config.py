@@ -5,7 +5,8 @@ Keys: ``families`` (names, ``all``, ``gtsplib``), ``instances`` (``0-29``), ``gt
 ``name:key=value`` specs, mappings with ``name``/``options``/``label``/``budget``, or
 ``available`` for every loadable solver), ``seeds``, ``budget`` (``time_limit``,
 ``time_per_cluster``, ``work_limit``; or a list of such), ``solver_budgets`` (solver name ->
-budget, overriding ``budget`` for that solver, e.g. the exact solver), ``workers``, ``store``.
+budget, overriding ``budget`` for that solver, e.g. the exact solver), ``workers``, ``store``,
+``tables`` (the report's tables, keys of :data:`gtspbench.paper_layout.TABLES`; the sweep ignores it).
 Unknown keys, duplicate keys and bad values are errors that name the file and line.
 """
 from __future__ import annotations
@@ -29,7 +30,7 @@ from gtspbench.runner import MAX_COUNT, BudgetSpec, SolverSpec, Sweep
 MAX_WORKERS = 1024
 
 CONFIG_KEYS = {"families", "instances", "gtsplib", "solvers", "solver_budgets", "seeds", "budget",
-               "workers", "store"}
+               "workers", "store", "tables"}
 BUDGET_KEYS = {"time_limit", "time_per_cluster", "work_limit"}
 GTSPLIB_KEYS = {"max_vertices", "min_vertices", "symmetric", "instances"}
 

@@ -3,32 +3,20 @@
 Means alone rank solvers whose difference is noise; pairing on instances removes the instance
 spread from the comparison.  A row is bold only when no other row is significantly better than
 it (one-sided Wilcoxon signed-rank, p < ALPHA, on the instances both solved), so several rows
-may be bold.  Written as results/tables/paired_<family>.csv and .md by `gtspbench report`.
+may be bold.  Written as results/tables/<study>/paired_<family>.csv and .md by `gtspbench report`
+(the table ``paired`` of :data:`gtspbench.paper_layout.TABLES`).
 """
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from gtspbench.references import TOUR_STATUSES
-from gtspbench.reports import latest_configuration, row_labels
+from gtspbench.reports import row_labels
 from gtspbench.statistics import ALPHA, CONFIDENCE, compare_paired, format_interval, mean_interval
 
 COLUMNS = ["solver", "solved", "instances", "obj", "ci_low", "ci_high", "best", "won", "tied",
            "lost", "p_vs_best", "worse_than_best", "bold"]
-
-
-def table_runs(runs: pd.DataFrame, sweep=None) -> pd.DataFrame:
-    """The runs a table counts: each row's latest configuration and, with ``sweep``, only the
-    (solver label, budget) rows that sweep stores, untimed solvers under their untimed budget
-    (:meth:`gtspbench.runner.Sweep.budgets_of`; ``reports.select_sweep`` misses those, which
-    drops the neural rows).  To be replaced by issue 14's ``gtspbench.selection``."""
-    if sweep is not None:
-        pairs = {(spec.label, b.label) for spec in sweep.solvers for b in sweep.budgets_of(spec)}
-        runs = runs[[(s, b) in pairs for s, b in zip(runs["solver"], runs["budget"])]]
-    return latest_configuration(runs)
 
 
 def costs_by_row(runs: pd.DataFrame) -> pd.DataFrame:
@@ -87,18 +75,14 @@ def to_markdown(table: pd.DataFrame, family: str) -> str:
     return "\n".join(lines + [""] + [f"- {n}" for n in notes]) + "\n"
 
 
-def write_paired_tables(runs: pd.DataFrame, out_dir: Path, sweep=None) -> list[Path]:
-    """results/tables/paired_<family>.csv and .md for every family of the stored ``runs``: each
-    solver's latest configuration, only ``sweep``'s runs when given (as the tables)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    runs = table_runs(runs, sweep)
-    written = []
+def paired_files(runs: pd.DataFrame) -> dict[str, str]:
+    """``paired_<family>.csv`` and ``.md`` (file name -> text) for every family of ``runs``
+    (a study's current runs, :mod:`gtspbench.selection`)."""
+    files = {}
     for family in sorted(set(runs["family"])):
         table = paired_table(runs[runs["family"] == family])
         if table.empty:
             continue
-        base = out_dir / f"paired_{family}"
-        table.to_csv(base.with_suffix(".csv"), index=False)
-        base.with_suffix(".md").write_text(to_markdown(table, family))
-        written += [base.with_suffix(".csv"), base.with_suffix(".md")]
-    return written
+        files[f"paired_{family}.csv"] = table.to_csv(index=False)
+        files[f"paired_{family}.md"] = to_markdown(table, family)
+    return files

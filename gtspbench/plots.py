@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from gtspbench.families import FAMILIES, generate, rule_doc  # noqa: E402
+from gtspbench.families import rule_doc  # noqa: E402
 from gtspbench.instance import Instance  # noqa: E402
 
 
@@ -34,26 +34,20 @@ def _draw_clusters(ax, inst: Instance) -> None:
     ax.set_yticks([])
 
 
-def family_figure(family: str, out_dir: Path, indices: Sequence[int] = (0, 1, 2)) -> Path:
-    """Three instances of ``family`` coloured by cluster, with the generator's rule as title."""
-    fig, axes = plt.subplots(1, len(indices), figsize=(4 * len(indices), 4.4))
-    for ax, i in zip(np.atleast_1d(axes), indices):
-        inst = generate(family, i)
+def family_figure(family: str, instances: Sequence[Instance], path: Path) -> Path:
+    """Instances of ``family`` coloured by cluster, with the generator's rule as title."""
+    fig, axes = plt.subplots(1, len(instances), figsize=(4 * len(instances), 4.4))
+    for ax, inst in zip(np.atleast_1d(axes), instances):
         _draw_clusters(ax, inst)
         sizes = inst.cluster_sizes[1:]
         ax.set_title(f"{inst.name}: m={inst.m - 1}, sizes {sizes.min()}-{sizes.max()}", fontsize=9)
     rule = " ".join(rule_doc(family).split())
     fig.suptitle(textwrap.fill(rule, 150), fontsize=9)
     fig.tight_layout()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"family-{family}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-def all_family_figures(out_dir: Path) -> list[Path]:
-    return [family_figure(f, out_dir) for f in FAMILIES]
 
 
 def route_map(inst: Instance, tours: dict[str, Sequence[int]], path: Path) -> Path:

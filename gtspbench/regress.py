@@ -16,8 +16,8 @@ import pandas as pd
 
 from gtspbench.config import build_config, embedded_config, load_yaml
 from gtspbench.paths import results_dir
-from gtspbench.references import TOUR_STATUSES
 from gtspbench.runner import run_sweep
+from gtspbench.selection import with_tour
 from gtspbench.store import Store
 
 OBJ_RTOL = 0.005  # a cell may be at most 0.5% worse than its baseline
@@ -36,7 +36,7 @@ def regression_table(config: Path | None = None, progress: bool = False) -> pd.D
         with Store(cfg.store) as store:
             run_sweep(cfg.sweep, store, workers=1, progress=progress)
             runs = store.runs()
-    ok = runs[runs["status"].isin(TOUR_STATUSES) & runs["cost"].notna()]
+    ok = with_tour(runs)
     table = ok.groupby(["solver", "family"]).agg(obj=("cost", "mean"), solved=("instance", "nunique"))
     table["runs"] = runs.groupby(["solver", "family"]).size()
     return table.reindex(runs.groupby(["solver", "family"]).size().index).reset_index()

@@ -14,9 +14,9 @@ from pathlib import Path
 from fault_solvers import DURABILITY_RUNS
 
 from gtspbench.collections import load_collection
-from gtspbench.reports import write_tables
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import KEY_COLUMNS, Store
+from gtspbench.studies import write_report
 
 TESTS = Path(__file__).resolve().parent
 SWEEP = (f"import sys; sys.path.insert(0, {str(TESTS)!r}); "
@@ -149,7 +149,7 @@ def test_rows_record_versions_cpu_and_threads_and_every_table_prints_them(tmp_pa
     with Store(tmp_path / "s.sqlite") as store:
         run_sweep(sweep, store, progress=False)
         runs = store.runs()
-        files = write_tables(store, tmp_path / "tables")
+        files = write_report(runs, tmp_path / "tables")
     env = json.loads(runs["environment"][0])
     assert set(env["versions"]) == {"python", "numpy", "torch", "ortools", "elkai", "numba",
                                     "highspy", "pyvrp", "gtspbench"}
@@ -159,7 +159,7 @@ def test_rows_record_versions_cpu_and_threads_and_every_table_prints_them(tmp_pa
     machine = json.loads(runs["machine"][0])
     assert machine["cpu"] and machine["host"]
     assert runs["worker"][0].startswith(f"local {machine['host']} pid ")
-    tables = [f for f in files if f.suffix in (".md", ".tex")]
+    tables = [f for f in files if f.suffix in (".md", ".tex") and f.stem.startswith("table")]
     assert len(tables) == 4  # tables 1 and 3, Markdown and LaTeX
     for f in tables:
         text = f.read_text()

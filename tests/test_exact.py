@@ -194,6 +194,21 @@ def test_initial_tour_is_used_and_store_tour_is_read(tmp_path):
     assert stored.cost == pytest.approx(opt.cost)
 
 
+def test_no_warm_start_from_the_default_store_unless_asked(tmp_path, monkeypatch):
+    """The default store holds the optimum (which the store start would win ties with): the
+    default solver still starts from its own heuristic, so its run does not depend on it."""
+    monkeypatch.setenv("GTSPBENCH_RESULTS", str(tmp_path))
+    inst = generate("n50-m10", 2)
+    opt = solve(inst)
+    from gtspbench.paths import default_store
+    with Store(default_store()) as store:
+        store.add(_record(inst, "exact", opt))
+    plain = ExactSolver(heuristic_starts=1).solve(inst, Budget())
+    assert plain.metadata["start_source"] == "heuristic"
+    warm = ExactSolver(store=str(default_store()), heuristic_starts=1).solve(inst, Budget())
+    assert warm.metadata["start_source"] == "store"
+
+
 def _record(inst: Instance, solver: str, sol) -> RunRecord:
     return RunRecord(family=inst.family, instance=inst.name, n=inst.n, m=inst.m, solver=solver,
                      solver_name=solver, solver_version="1", options={}, seed=0,

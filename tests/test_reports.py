@@ -4,8 +4,18 @@ import pandas as pd
 import pytest
 
 from gtspbench.references import ReferenceConflictError, references, with_gaps
-from gtspbench.reports import GAP_PAPER, latest_configuration, summarise, write_tables
+from gtspbench.reports import GAP_PAPER, family_table
+from gtspbench.selection import current_runs
 from gtspbench.store import RunRecord, Store
+from gtspbench.studies import write_report
+
+
+def write_tables(store, out_dir):
+    return [f for f in write_report(store.runs(), out_dir) if f.stem.startswith("table")]
+
+
+def write_extra_tables(store, out_dir):
+    return write_report(store.runs(), out_dir)
 
 
 def record(solver, instance, cost, cpu, status="ok", family="n20-m4", seed=0, bound=None):
@@ -44,7 +54,7 @@ def test_a_cost_below_a_certified_optimum_is_a_bug(store):
 
 def test_summary_rows_columns_and_values(store):
     runs = with_gaps(store.runs(), references(store.runs()))
-    table = summarise(runs, ("n20-m4",))
+    table = family_table(runs, ("n20-m4",))
     assert list(table.index) == ["exact", "fast", "flaky"]
     assert list(table.columns.get_level_values(1)) == ["Obj", "Gap", "Time", "t/inst", "solved"]
     fast = table.loc["fast"]
@@ -54,7 +64,7 @@ def test_summary_rows_columns_and_values(store):
     assert fast[("n20-m4", "t/inst")] == pytest.approx(0.5)
     assert table.loc["flaky", ("n20-m4", "solved")] == "1/2"
     assert table.loc["flaky", ("n20-m4", "Obj")] == pytest.approx(12.0)
-    paper = summarise(runs, ("n20-m4",), gap=GAP_PAPER)
+    paper = family_table(runs, ("n20-m4",), gap=GAP_PAPER)
     # the best mean among rows that solved every instance: exact, 15.0 (flaky misses one)
     assert paper.loc["fast", ("n20-m4", "Gap")] == pytest.approx(100 * (15.5 - 15.0) / 15.0)
 
@@ -74,11 +84,23 @@ def test_written_tables(store, tmp_path):
     assert "12.000$^\\dagger$" in tex
 
 
+def test_a_new_configuration_on_one_family_keeps_the_rows_of_the_others(store):
+    """The trap: a newer configuration of a (solver, budget) on GTSPLIB must not hide that
+    row's runs on the generated families."""
+    newer = record("fast", "40kroa200", 13406.0, 0.5, family="gtsplib")
+    newer.config_hash = "new"
+    store.add(newer)
+    latest = current_runs(store.runs())
+    fast = latest[latest["solver"] == "fast"]
+    assert sorted(fast["config_hash"]) == ["h", "h", "new"]
+    assert set(fast[fast["family"] == "n20-m4"]["cost"]) == {11.0, 20.0}
+
+
 def test_tables_use_only_the_latest_configuration_of_a_solver(store):
     newer = record("fast", "n20-m4-000", 30.0, 0.5)
     newer.config_hash = "new"  # the same label and budget, changed code: it replaces the old rows
     store.add(newer)
-    latest = latest_configuration(store.runs())
+    latest = current_runs(store.runs())
     fast = latest[latest["solver"] == "fast"]
     assert list(fast["config_hash"]) == ["new"] and list(fast["cost"]) == [30.0]
     assert len(latest[latest["solver"] == "exact"]) == 2
@@ -96,17 +118,19 @@ def test_a_solver_without_runs_on_a_family_is_an_incomplete_row(store, tmp_path)
 
 
 def test_gtsplib_table_sets_the_published_best_known_beside_the_reference(tmp_path):
-    from gtspbench.reports import write_extra_tables
     with Store(tmp_path / "gtsplib.sqlite") as s:
         s.add(record("fast", "40kroa200", 13406.0, 1.0, family="gtsplib"))   # = best known
         s.add(record("fast", "31pr152", 51000.0, 1.0, family="gtsplib"))     # below it
         s.add(record("fast", "11eil51", 174.0, 1.0, family="gtsplib"))       # none published
+        s.add(record("fast", "200dsj1000", 9187884.0, 1.0, family="gtsplib"))
         write_extra_tables(s, tmp_path / "out")
+    text = (tmp_path / "out" / "gtsplib.csv").read_text()
+    assert ",9187884.0," in text  # full precision: never rounded to 9187880
     table = pd.read_csv(tmp_path / "out" / "gtsplib.csv", index_col=0)
     assert table.loc["40kroa200", "best_known"] == 13406
     assert table.loc["31pr152", "best_known"] == 51576
     assert np.isnan(table.loc["11eil51", "best_known"])
     md = (tmp_path / "out" / "gtsplib.md").read_text()
     assert "| best known |" in md
-    assert "for 2 of 3 instances; the reference equals it on 1" in md
+    assert "for 3 of 4 instances; the reference equals it on 2" in md
     assert "BELOW it on 1 (31pr152)" in md

@@ -10,3 +10,4 @@ budget:
   - {time_limit: 1}
   - {time_limit: 3}
   - {time_limit: 10}
+tables: [summary]

@@ -9,3 +9,5 @@ budget: {time_per_cluster: 0.05}
 workers: 1
 solver_budgets:
   exact: {time_limit: 60}
+# `exact` starts from its own heuristic (no warm start from the store: its option `store`).
+tables: [table1_scale, table2_grouping, table3_group_size, table4_ablation, summary, paired]

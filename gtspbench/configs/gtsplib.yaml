@@ -1,10 +1,13 @@
-# The GTSPLIB table: every shared instance with at most 200 vertices (symmetric and AGTSP),
-# every available solver at 1 s per 20 clusters; `exact` (symmetric only) at 60 s; the
-# neural solvers make one inference pass (their capabilities say they take no time limit).
+# The GTSPLIB study: every available solver on all 103 shared GTSPLIB files (symmetric and
+# AGTSP, 14 to 1,084 vertices) at 1 s per 20 clusters, the bench budget; `exact` (symmetric
+# only) at 60 s, from its own heuristic start (no warm start from the store); the neural solvers
+# make one inference pass (their capabilities say they take no time limit).
+# Cost of a full run: sum over files of m x 0.05 s = 267 s per time-limited solver, plus up to
+# 60 s per file for exact.
 families: [gtsplib]
-gtsplib: {max_vertices: 200}
 solvers: [available]
 seeds: [0]
 budget: {time_per_cluster: 0.05}
 solver_budgets:
   exact: {time_limit: 60}
+tables: [gtsplib, summary, paired]

@@ -14,7 +14,6 @@ import math
 import time
 
 from gtspbench.instance import Instance
-from gtspbench.paths import default_store
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
 from solvers.exact.small import enumerate_small
@@ -22,10 +21,10 @@ from solvers.exact.upper_bound import initial_tour
 
 
 class ExactSolver(Solver):
-    """Options: ``initial_tour`` (a tour to start from), ``store`` (SQLite store whose best
-    tour of the instance is a candidate start; default the shared store
-    :func:`gtspbench.paths.default_store`, None for none), ``heuristic_starts`` (4), and any
-    field of
+    """Options: ``initial_tour`` (a tour to start from), ``store`` (the path of a SQLite store
+    whose best tour of the instance is a candidate start: an explicit warm start, off by
+    default, because then the result and time depend on what that store holds, which is not
+    part of the run's identity), ``heuristic_starts`` (4), and any field of
     :class:`~solvers.exact.branch_and_cut.Settings` (``gap_tolerance``, ``min_violation``,
     ...) except the limits, which come from the budget."""
 
@@ -38,7 +37,7 @@ class ExactSolver(Solver):
     def warm_up(self) -> None:
         from gtspbench.families import generate
 
-        ExactSolver(store=None)._solve(generate("n20-m4", 0), Budget(), 0)
+        ExactSolver()._solve(generate("n20-m4", 0), Budget(), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         start = time.perf_counter()
@@ -51,7 +50,7 @@ class ExactSolver(Solver):
         # the local search may use a fifth of the time: a bound matters more than its polish
         ls_deadline = None if deadline is None else start + 0.2 * budget.time_limit
         tour, cost, source = initial_tour(instance, opts.get("initial_tour"),
-                                          opts.get("store", str(default_store())),
+                                          opts.get("store"),
                                           int(opts.get("heuristic_starts", 4)), ls_deadline)
         tuning = {k: v for k, v in opts.items() if k in Settings.__dataclass_fields__}
         settings = Settings(**tuning, max_nodes=budget.work_limit, deadline=deadline)

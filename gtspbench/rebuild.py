@@ -1,0 +1,206 @@
+"""Every committed artifact regenerated from ``results/runs.csv.gz`` alone: the study tables
+(``results/tables/<study>/``), ``results/CLAIMS.md``, the README's generated sections, the
+figures (PNG, with a JSON sidecar of the data each plots) and ``results/README.md``, which
+lists each artifact with the study and command that wrote it, the runs behind it, and the
+newest of those runs (its date and the code commit it recorded).
+
+`gtspbench rebuild --check` regenerates everything but the PNGs in memory and names each file
+that differs from the committed one (figures are compared through their sidecars, not pixels),
+and each file in a generated folder that nothing generates; when no input changed since the
+last rebuild (:mod:`gtspbench.manifest`), it checks the committed files against their recorded
+digests instead, in about a second.  Nothing here reads the clock or
+the working tree's commit, so the check passes until the runs or the code change.
+"""
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from gtspbench import figures, manifest
+from gtspbench.paper_layout import table_files
+from gtspbench.paths import REPO_ROOT, results_dir
+from gtspbench.references import references, with_gaps
+from gtspbench.studies import COMMITTED, load_study
+
+README_SECTIONS = {"table1": "results/tables/bench/table1_scale.md",  # marker -> generated file
+                   "gtsplib": "results/tables/gtsplib/summary.md"}
+CLAIMS_STUDY = "bench"
+ROUTES_STUDY = "bench"
+ANYTIME_STUDY = "anytime"
+
+
+@dataclass
+class Artifact:
+    path: str  # relative to the repository root
+    text: str
+    study: str
+    command: str
+    runs: pd.DataFrame | None = None  # the runs behind it (None: none, e.g. generator figures)
+    figure: figures.Figure | None = None  # a figure's sidecar: the PNG is drawn from this
+
+
+@dataclass
+class Rebuild:
+    artifacts: list[Artifact] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)  # what could not be built here, and why
+
+
+def read_runs(path: Path | None = None) -> pd.DataFrame:
+    """The run export as :meth:`gtspbench.store.Store.runs` returns the store."""
+    path = path or results_dir() / "runs.csv.gz"
+    return pd.read_csv(path, low_memory=False).sort_values("id", ignore_index=True)
+
+
+def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
+    """Every artifact's content (and, for figures, its drawing) from ``runs``; paths are
+    relative to ``root`` (whose README.md gets the generated sections)."""
+    out = Rebuild()
+    refs = references(runs)
+    gapped = with_gaps(runs, refs)
+    chosen = {}
+    for name in COMMITTED:
+        study = load_study(name)
+        sel = study.select(gapped)  # as studies.study_runs, with the references computed once
+        chosen[name] = sel
+        for fname, text in table_files(sel, refs, study.tables).items():
+            out.artifacts.append(Artifact(f"results/tables/{name}/{fname}", text, name,
+                                          f"gtspbench report --config {name}", sel))
+    out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
+    out.artifacts += _readme(out, root)
+    figs = ([(f, "generators") for f in figures.family_figures()]
+            + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
+            + [(f, ROUTES_STUDY) for f in figures.performance_profile(chosen[ROUTES_STUDY])]
+            + [(f, ANYTIME_STUDY) for f in figures.gap_vs_time(chosen[ANYTIME_STUDY])])
+    for fig, study in figs:
+        behind = None if study == "generators" else chosen[study]
+        out.artifacts.append(Artifact(f"results/figures/{fig.name}.json", fig.sidecar(),
+                                      study, "gtspbench figures", behind, fig))
+    out.artifacts.append(Artifact("results/README.md", provenance(out.artifacts, runs),
+                                  "all", "gtspbench rebuild", runs))
+    return out
+
+
+def with_manifest(built: Rebuild, root: Path, runs_path: Path, paper: Path | None = None) -> Rebuild:
+    """``built`` plus results/rebuild-manifest.json (the quick check's record)."""
+    from gtspbench.paper import PAPER_SOURCE
+
+    texts = {a.path: a.text for a in built.artifacts}
+    pngs = [a.path.removesuffix(".json") + ".png" for a in built.artifacts if a.figure is not None]
+    text = manifest.manifest_text(manifest.inputs_digest(root, runs_path, paper or PAPER_SOURCE), texts, pngs)
+    built.artifacts.append(Artifact(manifest.MANIFEST, text, "all", "gtspbench rebuild"))
+    return built
+
+
+def _claims(runs: pd.DataFrame, chosen: pd.DataFrame, out: Rebuild) -> list[Artifact]:
+    from gtspbench.claims import claims_text
+    from gtspbench.paper import PAPER_SOURCE
+
+    if not PAPER_SOURCE.exists():
+        out.skipped.append(f"results/CLAIMS.md: the paper's source {PAPER_SOURCE} is not here")
+        return []
+    return [Artifact("results/CLAIMS.md", claims_text(runs, chosen), CLAIMS_STUDY,
+                     f"gtspbench claims --config {CLAIMS_STUDY}", chosen)]
+
+
+def _readme(out: Rebuild, root: Path) -> list[Artifact]:
+    """README.md with each generated section replaced by its source artifact's text."""
+    readme = root / "README.md"
+    text = readme.read_text()
+    made = {a.path: a for a in out.artifacts}
+    runs, studies = [], []
+    for marker, source in README_SECTIONS.items():
+        start, end = f"<!-- {marker}:start -->", f"<!-- {marker}:end -->"
+        if source not in made or start not in text:
+            continue
+        section = f"{start}\n{made[source].text}\n{end}"
+        text = re.sub(re.escape(start) + ".*?" + re.escape(end), lambda _, s=section: s, text,
+                      flags=re.S)
+        runs.append(made[source].runs)
+        studies.append(made[source].study)
+    behind = pd.concat(runs).drop_duplicates("id") if runs else None
+    return [Artifact("README.md", text, ", ".join(dict.fromkeys(studies)) or "-",
+                     "gtspbench rebuild (generated sections)", behind)]
+
+
+def _newest(runs: pd.DataFrame | None) -> tuple[int, str, str]:
+    if runs is None or runs.empty:
+        return 0, "-", "-"
+    last = runs.sort_values(["created_at", "id"]).iloc[-1]
+    env = json.loads(last["environment"]) if isinstance(last["environment"], str) else {}
+    commit = (env.get("versions") or {}).get("gtspbench") or "not recorded"
+    return len(runs), str(last["created_at"]), commit
+
+
+def provenance(artifacts: list[Artifact], runs: pd.DataFrame) -> str:
+    """results/README.md: each artifact, who wrote it, from how many runs, how recent."""
+    lines = ["# Provenance of the committed results", "",
+             "Generated by `gtspbench rebuild` from `results/runs.csv.gz` "
+             f"({len(runs)} runs); `gtspbench rebuild --check` fails when a file below differs "
+             "from what the runs give. Nothing in `results/` is edited by hand.", "",
+             "Newest run: the most recent run behind the artifact (`created_at`) and the "
+             "gtspbench commit that run recorded. Figures: the PNG is drawn from the data in "
+             "its `.json` sidecar, which the check compares.", "",
+             "| artifact | study | command | runs | newest run | its commit |",
+             "|---|---|---|---|---|---|"]
+    for a in sorted(artifacts, key=lambda a: a.path):
+        n, date, commit = _newest(a.runs)
+        path = a.path if a.figure is None else a.path.removesuffix(".json") + ".png (+ .json)"
+        lines.append(f"| `{path}` | {a.study} | `{a.command}` | {n} | {date} | {commit} |")
+    return "\n".join(lines) + "\n"
+
+
+GENERATED_DIRS = manifest.GENERATED_DIRS
+
+
+def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
+    """One line per committed file that differs from its rebuild, is missing, or is in a
+    generated folder without being generated."""
+    problems = []
+    expected = set()
+    for a in built.artifacts:
+        expected.add(a.path)
+        if a.figure is not None:
+            expected.add(a.path.removesuffix(".json") + ".png")
+            if not (root / a.path).with_suffix(".png").exists():
+                problems.append(f"{a.path.removesuffix('.json')}.png: missing")
+        path = root / a.path
+        if not path.exists():
+            problems.append(f"{a.path}: missing")
+        elif path.read_text() != a.text:
+            problems.append(f"{a.path}: differs from its rebuild")
+    for folder in GENERATED_DIRS:
+        for path in sorted((root / folder).rglob("*")):
+            rel = str(path.relative_to(root))
+            if path.is_file() and rel not in expected:
+                problems.append(f"{rel}: not generated by any study (stale)")
+    return problems
+
+
+def write(built: Rebuild, root: Path = REPO_ROOT, draw: bool = True) -> list[Path]:
+    """Write every artifact that changed, draw each figure whose data changed or whose PNG is
+    missing (none if ``draw`` is False), and remove the stale files of the generated folders;
+    returns the files written."""
+    written = []
+    expected = set()
+    for a in built.artifacts:
+        path = root / a.path
+        unchanged = path.exists() and path.read_text() == a.text
+        expected.add(a.path)
+        if not unchanged:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(a.text)
+            written.append(path)
+        if a.figure is not None:
+            png = path.with_suffix(".png")
+            expected.add(str(png.relative_to(root)))
+            if draw and not (unchanged and png.exists()):  # a figure is redrawn when its data changes
+                written.append(a.figure.draw(png))
+    for folder in GENERATED_DIRS:
+        for path in sorted((root / folder).rglob("*")):
+            if path.is_file() and str(path.relative_to(root)) not in expected:
+                path.unlink()
+    return written
