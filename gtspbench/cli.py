@@ -277,6 +277,9 @@ def _cmd_rebuild(args) -> int:
             return 0
         problems = rebuild.differences(built)
         how = f"by rebuilding {len(built.artifacts)} artifacts"
+        if rebuild.manifest_is_stale(built):
+            print("gtspbench: notice: results/rebuild-manifest.json predates the inputs; "
+                  "`gtspbench rebuild` makes the next check quick", file=sys.stderr)
     for p in problems:
         print(p)
     print(f"checked {how}: {len(problems)} problems"

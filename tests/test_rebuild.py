@@ -112,3 +112,7 @@ def test_the_quick_check_uses_the_manifest_until_an_input_changes(runs, tmp_path
     readme = tmp_path / "README.md"  # prose outside the generated sections is an input
     readme.write_text(readme.read_text() + "more prose\n")
     assert manifest.quick_check(tmp_path, export, paper) is None
+    rebuilt = rebuild.with_manifest(rebuild.build(exported, tmp_path), tmp_path, export, paper)
+    table.write_text(next(a.text for a in rebuilt.artifacts if a.path == "results/tables/bench/summary.md"))
+    assert rebuild.differences(rebuilt, tmp_path) == []  # a stale manifest is no problem ...
+    assert rebuild.manifest_is_stale(rebuilt, tmp_path)  # ... only a reason to rebuild
