@@ -44,7 +44,7 @@ import cloudpickle
 from gtspbench.environment import environment_info
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.machine import machine_info
+from gtspbench.machine import machine_info, run_queue_wait
 from gtspbench.scratch import remove_orphaned_scratch, remove_scratch_of
 from gtspbench.solver_api import Budget, Solution, Solver, Status
 
@@ -209,10 +209,13 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             result = _failed(f"warm-up failed: {type(exc).__name__}: {_one_line(str(exc))}")
         else:
             _write(write_fd, _frame(("started", _cpu_now())))
+            waited = run_queue_wait()
             try:
                 result = solvers[key].solve(task.instance, task.budget, task.seed)
             except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt
                 result = _failed(f"{type(exc).__name__}: {_one_line(str(exc))}")
+            # time runnable but off a core (load, not the solver): reported beside wall_s
+            result.metadata["run_queue_wait_s"] = round(run_queue_wait() - waited, 6)
         try:
             reply = _frame(("done", result, environment_info()))
         except Exception as exc:  # noqa: BLE001 - unpicklable metadata
@@ -422,6 +425,7 @@ class WorkerProcess:
                    f"{self.isolation.warmup_limit_s:g} s" if msg is None
                    else f"{_death_reason(returncode)} during warm-up")
             raise _WorkerDied(why + (f"; last output: {tail}" if tail else ""))
+        started = None
         if msg[0] == "started":
             started, cpu_at_start = time.monotonic(), msg[1]
             msg = self._receive(self.isolation.hard_limit(task.budget))
@@ -437,6 +441,8 @@ class WorkerProcess:
                 why += f"; last output: {tail}" if tail else ""
                 return self._outcome(message=why, wall=wall, cpu=max(cpu - cpu_at_start, 0.0))
         _, solution, self.environment = msg
+        if started is not None:  # the solve as the parent saw it: IPC included
+            solution.metadata["harness_wall_s"] = round(time.monotonic() - started, 6)
         return self._outcome(solution=solution)
 
 

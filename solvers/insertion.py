@@ -12,12 +12,15 @@ import time
 import numpy as np
 
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
+from solvers.anytime import Incumbent
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise
 
 
 class InsertionSolver(Solver):
-    """Work limit: the number of start vertices tried (default: all of the smallest cluster)."""
+    """Work limit: the number of start vertices tried (default: all of the smallest cluster).
+    A time limit stops it before a start that would end past it; a tour finished after the limit does
+    not count (no tour by then: ``timeout``)."""
 
     name = "insertion"
     version = "1"
@@ -36,15 +39,15 @@ class InsertionSolver(Solver):
             starts = instance.clusters[int(np.argmin(instance.cluster_sizes))]
         if budget.work_limit is not None:
             starts = starts[: max(1, budget.work_limit)]
-        deadline = None if budget.time_limit is None else time.perf_counter() + budget.time_limit
-        best_tour, best_cost, tried = None, np.inf, 0
+        best = Incumbent(budget)
+        tried = 0
         for s in starts:
+            step = time.perf_counter()
             order = instance.cluster_of[cheapest_insertion_tour(int(s), instance.costs,
                                                                 instance.cluster_of, ptr, verts)]
             tour, cost = cluster_optimise(order, instance.costs, ptr, verts)
             tried += 1
-            if cost < best_cost:
-                best_tour, best_cost = tour, cost
-            if deadline is not None and time.perf_counter() > deadline:
+            best.offer(tour, cost)
+            if best.stop_before(time.perf_counter() - step):  # the next start would overrun
                 break
-        return SolverOutput(best_tour, Status.OK, metadata={"starts_tried": tried})
+        return best.output({"starts_tried": tried})

@@ -16,6 +16,14 @@ The model (see /work/shared/notes/solver-facts.md):
 Work limit: OR-Tools' ``solution_limit``, the number of solutions the search accepts (the first
 one included).  The routing solver has no seed, so with a work limit the tour is the same on
 every run and the seed is ignored; with a time limit it depends on the machine.
+
+Under a time limit the model build counts: OR-Tools gets what is left, less a margin for
+reading its tour back (``FINISH_MARGIN``), and a search that would not fit is not started.
+The first tour of a timed run is the shared cheapest insertion kernel's (a tour within a
+millisecond, and OR-Tools' starting assignment instead of its first-solution strategy);
+every new best OR-Tools accepts is recorded with its time (metadata ``trajectory``).  A timed
+run whose model build (predicted from the last build's time per n^2) would not fit returns
+its first tour.
 """
 from __future__ import annotations
 
@@ -28,12 +36,21 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from solvers.anytime import Incumbent
 from solvers.costs import integer_costs, rounding_error_bound
+from solvers.kernels import cheapest_insertion_tour
 
 # GUIDED_LOCAL_SEARCH never stops on its own: the time limit used when the budget gives none.
 DEFAULT_TIME_LIMIT_S = 10.0
 # Auto scale (solvers.costs): the longest arc becomes at most this many integer units.
 MAX_SCALED_ARC = 1e7
+# Seconds kept back from OR-Tools' own limit, for reading the tour and returning: a fraction
+# of what is left, at least FINISH_FLOOR_S.
+FINISH_MARGIN = 0.05
+FINISH_FLOOR_S = 0.0005
+# Seconds per n^2 that building the routing model took last (updated by every build; the
+# warm-up sets it): a timed run that could not build its model in time returns its first tour.
+_BUILD_RATE = [5e-7]
 
 
 def _enum_value(enum: Any, name: str, option: str) -> int:
@@ -75,6 +92,12 @@ class ORToolsSolver(Solver):
     def __init__(self, **options: Any):
         super().__init__(**options)
         self._search_parameters(self._settings(), None, None)  # bad names fail at build time
+
+    def warm_up(self) -> None:
+        from gtspbench.families import generate
+
+        self._solve(generate("n20-m4", 0), Budget(time_limit=0.05), 0)  # compiles the kernel
+        self._solve(generate("n100-m20", 0), Budget(time_limit=0.05), 0)  # sets _BUILD_RATE
 
     def _settings(self) -> dict[str, Any]:
         opts = dict(self.options)
@@ -122,6 +145,20 @@ class ORToolsSolver(Solver):
         if instance.m == 1:  # one cluster: a single vertex is the tour; nothing to route
             return SolverOutput([starts[0]], Status.OK, metadata=meta)
 
+        first = None
+        if budget.time_limit is not None:  # a first tour before the model is built
+            ptr, verts = instance.cluster_csr
+            first = cheapest_insertion_tour(starts[0], instance.costs, instance.cluster_of,
+                                            ptr, verts)
+            first_cost, first_at = instance.tour_cost(first), time.perf_counter()
+            predicted = _BUILD_RATE[0] * instance.n ** 2
+            if budget.time_limit - (first_at - started) < predicted:
+                best = Incumbent(budget, started)
+                best.offer(first, first_cost, at=first_at)
+                meta["routing_status"] = f"not started: the model build ({predicted:.4f} s " \
+                                         "predicted) would not fit"
+                return best.output(meta)
+        build_start = time.perf_counter()
         int_costs, scale = integer_costs(instance.costs, MAX_SCALED_ARC, settings["cost_scale"])
         meta.update(cost_scale=scale, max_rounding_error=rounding_error_bound(
             instance.costs, int_costs, scale, instance.m))
@@ -139,30 +176,63 @@ class ORToolsSolver(Solver):
         time_limit, solution_limit = budget.time_limit, budget.work_limit
         if time_limit is None and solution_limit is None:
             time_limit = settings["default_time_limit"]
+        best = Incumbent(Budget(time_limit), started)
+        initial = None
+        if first is not None:  # OR-Tools starts from the insertion tour
+            best.offer(first, first_cost, at=first_at)
+            routes = [[] for _ in starts]
+            routes[0] = [manager.NodeToIndex(int(v)) for v in first[1:]]
+            routing.CloseModelWithParameters(self._search_parameters(settings, None, None))
+            initial = routing.ReadAssignmentFromRoutes(routes, True)
         if time_limit is not None:  # the model build counts against the budget
-            time_limit = max(1e-3, time_limit - (time.perf_counter() - started))
+            left = best.left()
+            time_limit = left - max(FINISH_FLOOR_S, FINISH_MARGIN * left)
         meta.update(time_limit_s=time_limit, solution_limit=solution_limit)
+        _BUILD_RATE[0] = (time.perf_counter() - build_start) / instance.n ** 2
+        if time_limit is not None and time_limit < 1e-3:  # OR-Tools counts whole milliseconds
+            meta["routing_status"] = "not started: under 1 ms left"
+            return best.output(meta)
 
-        assignment = routing.SolveWithParameters(
-            self._search_parameters(settings, time_limit, solution_limit))
+        lowest = [None]  # OR-Tools' best objective so far (scaled)
+
+        def on_solution() -> None:
+            cost = routing.CostVar().Value()
+            if lowest[0] is None or cost < lowest[0]:
+                lowest[0] = cost
+                tour = self._read_tour(routing, manager, routing, len(starts), live=True)
+                best.offer(tour, instance.tour_cost(tour))
+
+        routing.AddAtSolutionCallback(on_solution)
+        params = self._search_parameters(settings, time_limit, solution_limit)
+        if initial is not None:
+            assignment = routing.SolveFromAssignmentWithParameters(initial, params)
+        else:
+            assignment = routing.SolveWithParameters(params)
         status_name = routing_enums_pb2.RoutingSearchStatus.Value.Name(routing.status())
         meta["routing_status"] = status_name
         if assignment is None:
+            if budget.time_limit is not None:
+                return best.output(meta, "" if best.tour else
+                                   f"OR-Tools found no solution ({status_name})")
             return SolverOutput(None, Status.FAILED, metadata=meta,
                                 message=f"OR-Tools found no solution ({status_name})")
         tour = self._read_tour(routing, manager, assignment, len(starts))
+        best.offer(tour, instance.tour_cost(tour))
         meta["objective_scaled"] = int(assignment.ObjectiveValue())
-        return SolverOutput(tour, Status.OK, metadata=meta)
+        return best.output(meta)
 
     @staticmethod
-    def _read_tour(routing: Any, manager: Any, assignment: Any, vehicles: int) -> list[int]:
-        """The vertices of the one non-empty route, its start (the depot) first."""
+    def _read_tour(routing: Any, manager: Any, assignment: Any, vehicles: int,
+                   live: bool = False) -> list[int]:
+        """The vertices of the one non-empty route, its start (the depot) first; ``live``:
+        read the search's current values (inside a solution callback)."""
         routes = []
         for vehicle in range(vehicles):
             index, route = routing.Start(vehicle), []
             while not routing.IsEnd(index):
                 route.append(manager.IndexToNode(index))
-                index = assignment.Value(routing.NextVar(index))
+                index = (routing.NextVar(index).Value() if live
+                         else assignment.Value(routing.NextVar(index)))
             if len(route) > 1:
                 routes.append(route)
         if len(routes) != 1:

@@ -23,8 +23,17 @@ scales float ones so that the longest arc gets about 1e8-1e9 units.  The arc mat
 given (row = from), so asymmetric costs are supported.
 
 Work limit: PyVRP iterations (:class:`pyvrp.stop.MaxIterations`) in total, split evenly over
-the runs, with PyVRP's seed: the same seed and work limit give the same tour.  A time limit is
-:class:`pyvrp.stop.MaxRuntime`; with both, the first one reached stops a run.
+the runs, with PyVRP's seed: the same seed and work limit give the same tour.
+
+Each run starts from the shared cheapest insertion kernel's tour through its depot
+(``initial_solution``), not from PyVRP's own start (a random solution improved by an exhaustive
+local search that ran outside PyVRP's MaxRuntime: 23 ms at a 2 ms limit on n100-m20).  That
+tour, cluster-optimised, is also the first answer, so a tour exists within a millisecond.
+A time limit is a deadline for the whole solve (model building included): the search stops
+before an iteration that would end past it (each iteration's length estimated from the one
+before), and a run whose set-up (model, neighbourhood; predicted from the last one's time per
+n^2) would not fit is skipped (metadata ``skipped_runs``).  Every new best tour is recorded
+with its time (:class:`solvers.anytime.Incumbent`).
 """
 from __future__ import annotations
 
@@ -34,15 +43,25 @@ from importlib.metadata import version
 from typing import Any
 
 import numpy as np
-from pyvrp import Model, ProblemData, Solution, SolveParams, solve
+from pyvrp import (
+    IteratedLocalSearchParams,
+    Model,
+    ProblemData,
+    Solution,
+    SolveParams,
+    solve,
+)
 from pyvrp.constants import MAX_VALUE
+from pyvrp.IteratedLocalSearch import IteratedLocalSearchCallbacks
 from pyvrp.search import NeighbourhoodParams
-from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion
+from pyvrp.stop import MaxIterations, MultipleCriteria, StoppingCriterion
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from solvers.anytime import Incumbent
 from solvers.costs import integer_costs
+from solvers.kernels import cheapest_insertion_tour, cluster_optimise
 
 # Float matrices: the largest power of ten that keeps the longest arc at most this many units.
 MAX_SCALED_ARC = 1e9
@@ -51,6 +70,9 @@ DEFAULT_ITERATIONS = 10_000
 # Granular neighbourhood: this many neighbours per vertex of a mean cluster (see num_neighbours).
 NEIGHBOURS_PER_CLUSTER_VERTEX = 30
 PYVRP_DEFAULT_NEIGHBOURS = 50
+# Seconds per n^2 that the model and neighbourhood took last (updated by every run; the
+# warm-up sets it): predicts whether a run's set-up fits what is left of a time limit.
+_SETUP_RATE = [1.5e-6]
 
 
 def num_neighbours(instance: Instance) -> int:
@@ -115,6 +137,49 @@ def read_tour(solution: Solution, depot: int, client_vertex: np.ndarray) -> list
     return [depot] + [int(client_vertex[a.idx]) for a in routes[0] if a.is_client()]
 
 
+class _Deadline:
+    """PyVRP stopping criterion: stop before an iteration that would end past ``deadline``
+    (the next iteration is taken to last as long as the longest of the last few)."""
+
+    def __init__(self, incumbent: Incumbent):
+        self.incumbent = incumbent
+        self.first: float | None = None  # when PyVRP first asked: its set-up ended
+        self.last: float | None = None
+        self.recent: list[float] = []
+
+    def __call__(self, best_cost: float) -> bool:
+        now = time.perf_counter()
+        if self.first is None:
+            self.first = now
+        if self.last is not None:
+            self.recent = [*self.recent[-4:], now - self.last]
+        self.last = now
+        return self.incumbent.stop_before(max(self.recent, default=0.0))
+
+
+class _OnBest(IteratedLocalSearchCallbacks):
+    """Offers each new best PyVRP solution to the incumbent, with the time it was found."""
+
+    def __init__(self, incumbent: Incumbent, instance: Instance, depot: int,
+                 client_vertex: np.ndarray):
+        self.incumbent, self.instance = incumbent, instance
+        self.depot, self.client_vertex = depot, client_vertex
+
+    def on_best(self, best: Solution) -> None:
+        if best.is_feasible() and best.is_complete():
+            tour = read_tour(best, self.depot, self.client_vertex)
+            self.incumbent.offer(tour, self.instance.tour_cost(tour))
+
+
+def initial_solution(instance: Instance, data: ProblemData, depot: int,
+                     client_vertex: np.ndarray) -> Solution:
+    """The cheapest insertion kernel's tour from ``depot`` as a PyVRP solution."""
+    ptr, verts = instance.cluster_csr
+    tour = cheapest_insertion_tour(depot, instance.costs, instance.cluster_of, ptr, verts)
+    client = {int(v): i for i, v in enumerate(client_vertex)}
+    return Solution(data, [[client[int(v)] for v in tour if int(v) != depot]])
+
+
 class PyVRPSolver(Solver):
     """PyVRP's iterated local search with one vehicle and one client group per cluster.
 
@@ -131,6 +196,7 @@ class PyVRPSolver(Solver):
         from gtspbench.families import generate
 
         self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
+        self._solve(generate("n100-m20", 0), Budget(time_limit=0.05), 0)  # sets _SETUP_RATE
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         started = time.perf_counter()
@@ -152,25 +218,43 @@ class PyVRPSolver(Solver):
         iterations = budget.work_limit
         if iterations is None and budget.time_limit is None:
             iterations = int(self.options.get("default_iterations", DEFAULT_ITERATIONS))
-        deadline = None if budget.time_limit is None else started + budget.time_limit
+        best = Incumbent(budget, started)
+        ptr, verts = instance.cluster_csr
+        first, first_cost = cluster_optimise(
+            instance.cluster_of[cheapest_insertion_tour(depots[0], instance.costs,
+                                                        instance.cluster_of, ptr, verts)],
+            instance.costs, ptr, verts)
+        best.offer(first, first_cost)
 
-        best_tour, best_cost, runs = None, np.inf, []
+        runs, skipped = [], 0
         for i, depot in enumerate(depots):
+            predicted = _SETUP_RATE[0] * instance.n ** 2
+            if best.stop_before(predicted):
+                skipped = len(depots) - i
+                break
             criteria: list[StoppingCriterion] = []
             if iterations is not None:  # even split, the remainder to the first runs
                 share = iterations // len(depots) + (i < iterations % len(depots))
                 criteria.append(MaxIterations(max(1, share)))
-            if deadline is not None:  # what is left, over the runs left: overruns are absorbed
-                left = (deadline - time.perf_counter()) / (len(depots) - i)
-                criteria.append(MaxRuntime(max(1e-3, left)))
+            setup = time.perf_counter()
             data, client_vertex = group_model(instance, depot, int_costs)
+            if best.deadline is not None:  # what is left, over the runs left
+                run_clock = Incumbent(Budget((best.left() or 0.0) / (len(depots) - i)))
+                run_clock.deadline = min(run_clock.deadline, best.deadline)
+                criteria.append(_Deadline(run_clock))
             stop = criteria[0] if len(criteria) == 1 else MultipleCriteria(criteria)
-            result = solve(data, stop, seed=seed, collect_stats=False, display=False, params=params)
+            init = initial_solution(instance, data, depot, client_vertex)
+            callbacks = _OnBest(best, instance, depot, client_vertex)
+            run_params = SolveParams(ils=IteratedLocalSearchParams(callbacks=callbacks),
+                                     neighbourhood=params.neighbourhood)
+            result = solve(data, stop, seed=seed, collect_stats=False, display=False,
+                           params=run_params, initial_solution=init)
+            first_check = getattr(criteria[-1], "first", None)  # the set-up ended there
+            if first_check is not None:
+                _SETUP_RATE[0] = (first_check - setup) / instance.n ** 2
             tour = read_tour(result.best, depot, client_vertex)
-            cost = instance.tour_cost(tour)
+            best.offer(tour, instance.tour_cost(tour))
             runs.append({"depot": depot, "iterations": result.num_iterations,
                          "runtime_s": result.runtime, "cost_scaled": int(result.best.distance())})
-            if cost < best_cost:
-                best_tour, best_cost = tour, cost
-        meta["runs"] = runs
-        return SolverOutput(best_tour, Status.OK, metadata=meta)
+        meta.update(runs=runs, skipped_runs=skipped)
+        return best.output(meta)

@@ -249,10 +249,14 @@ def test_every_mode_runs_to_its_own_stopping_rule(mode):
     assert sol.cost >= brute_force_optimum(inst) - 1e-9
 
 
-def test_a_zero_time_limit_still_returns_a_valid_tour():
+def test_a_zero_time_limit_is_a_timeout_without_a_tour():
+    """A tour built after the limit does not count (the first tour counts inside it)."""
     inst = random_instance(2, 80, 16, symmetric=True)
     sol = ALNSSolver().solve(inst, Budget(time_limit=0.0), 0)
-    assert sol.status is Status.OK and sol.metadata["stopped_by"] == "time_limit"
+    assert sol.status is Status.TIMEOUT and sol.tour is None
+    assert sol.metadata["stopped_by"] == "time_limit"
+    sol = ALNSSolver().solve(inst, Budget(time_limit=1.0), 0)
+    assert sol.status is Status.OK
     inst.validate(sol.tour)
 
 

@@ -193,7 +193,7 @@ def test_a_run_with_no_tour_by_its_deadline_is_a_timeout_without_one():
     inst = random_instance(2, n=30, m=8, symmetric=True)
     sol = LKHSolver().solve(inst, Budget(time_limit=1e-9), 0)
     assert sol.status is Status.TIMEOUT and sol.tour is None
-    assert sol.metadata["stopped_at_deadline"] and "no tour" in sol.message
+    assert "no tour" in sol.message
 
 
 def test_a_timed_run_that_has_time_enough_does_all_its_trials():

@@ -237,7 +237,10 @@ def test_deterministic_with_a_seed_and_a_work_limit(gtsplib_path):
     a = MemeticSolver().solve(inst, Budget(work_limit=3), 7)
     b = MemeticSolver().solve(inst, Budget(work_limit=3), 7)
     assert a.tour == b.tour and a.cost == b.cost
-    assert a.metadata == {**b.metadata, "best_time_s": a.metadata["best_time_s"]}
+    timed = ("best_time_s", "trajectory")  # clock readings differ run to run
+    assert {k: v for k, v in a.metadata.items() if k not in timed} == \
+        {k: v for k, v in b.metadata.items() if k not in timed}
+    assert [c for _, c in a.metadata["trajectory"]] == [c for _, c in b.metadata["trajectory"]]
     assert a.metadata["generations"] <= 3
 
 
@@ -253,7 +256,10 @@ def test_limits_and_stopping_rule():
     again = MemeticSolver().solve(inst, Budget(work_limit=budget), 0)
     assert again.metadata["generations"] == budget and again.metadata["restarts"] >= 1
     assert again.metadata["stopped_by"] == "work_limit" and again.cost <= sol.cost
-    sol = MemeticSolver().solve(inst, Budget(time_limit=1e-6), 0)
+    sol = MemeticSolver().solve(inst, Budget(time_limit=1e-6), 0)  # no tour by then
+    assert sol.status is Status.TIMEOUT and sol.tour is None
+    assert sol.metadata["stopped_by"] == "time_limit"
+    sol = MemeticSolver().solve(inst, Budget(time_limit=1.0), 0)
     assert sol.status is Status.OK and sol.metadata["stopped_by"] == "time_limit"
     inst.validate(sol.tour)
 

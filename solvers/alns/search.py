@@ -29,6 +29,7 @@ from solvers.alns.modes import Parameters
 from solvers.alns.removal import apply_removal
 from solvers.alns.selection import roulette, seed_rng
 from solvers.alns.weights import EARLY, LATE, MID, operator_table, record, update_weights
+from solvers.anytime import Incumbent
 from solvers.kernels import tour_length
 
 # integer state
@@ -246,23 +247,36 @@ class SearchState:
 
 
 def run_search(instance: Instance, params: Parameters, seed: int, time_limit: float,
-               work_limit: int | None = None) -> SearchResult:
+               work_limit: int | None = None, incumbent: Incumbent | None = None) -> SearchResult:
     """Run GLNS on ``instance`` (m >= 2) until its stopping rule, ``time_limit`` seconds or
     ``work_limit`` iterations, whichever comes first; returns the best tour found.  The clock
-    is read between numba calls of about ``BATCH_SECONDS`` each."""
+    is read between numba calls of about ``BATCH_SECONDS`` each (the first is one iteration,
+    and no batch is planned to take more than half the time left).  Each batch's best tour,
+    when it improves, is offered to ``incumbent`` (the improvement trajectory)."""
     deadline = time.perf_counter() + time_limit
     state = SearchState(instance, params, seed)
-    batch = 8
+    batch = 1
+    best = np.inf
     while True:
         n = batch if work_limit is None else max(min(batch, work_limit - state.iterations), 0)
         t0 = time.perf_counter()
         done = state.advance(n)
+        now = time.perf_counter()
+        if incumbent is not None:
+            cost = float(min(state.fst[BEST], state.fst[LOWEST]))
+            if cost < best:
+                best = cost
+                incumbent.offer(instance_tour(state), cost, at=now)
         if state.converged:
             return state.result("converged")
         if work_limit is not None and state.iterations >= work_limit:
             return state.result("work_limit")
-        now = time.perf_counter()
         if now >= deadline:
             return state.result("time_limit")
         per_iter = max((now - t0) / max(done, 1), 1e-7)
-        batch = int(min(max(min(BATCH_SECONDS, deadline - now) / per_iter, 1), 4 * batch))
+        batch = int(min(max(min(BATCH_SECONDS, (deadline - now) / 2) / per_iter, 1), 4 * batch))
+
+
+def instance_tour(state: SearchState) -> np.ndarray:
+    """The best tour of ``state`` so far."""
+    return state.tours[BEST_T if state.fst[BEST] < state.fst[LOWEST] else LOWEST_T]

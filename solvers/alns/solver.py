@@ -11,13 +11,12 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
-import numpy as np
-
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.alns.modes import Parameters, parameters
 from solvers.alns.search import run_search
+from solvers.anytime import Incumbent
 
 
 class ALNSSolver(Solver):
@@ -51,8 +50,10 @@ class ALNSSolver(Solver):
             return SolverOutput([int(instance.clusters[0][0])], Status.OK,
                                 metadata={"mode": mode, "iterations": 0})
         time_limit = params.max_time if budget.time_limit is None else budget.time_limit
-        result = run_search(instance, params, seed, time_limit, budget.work_limit)
-        return SolverOutput(np.asarray(result.tour), Status.OK, metadata={
+        incumbent = Incumbent(budget)
+        result = run_search(instance, params, seed, time_limit - incumbent.elapsed(),
+                            budget.work_limit, incumbent)
+        return incumbent.output({
             "mode": mode, "iterations": result.iterations,
             "cold_trials_started": result.cold_trials_started, "stopped_by": result.stopped_by,
         })

@@ -12,6 +12,7 @@ no tour.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -22,6 +23,17 @@ from solvers.lkh.lkh_text import read_tour_section
 
 OUTPUT_TOUR_PATTERN = "best.$.tour"  # LKH replaces $ with the tour's cost
 _WRITTEN = OUTPUT_TOUR_PATTERN.replace("$", "*")
+
+
+def written_tours(directory: Path, dimension: int) -> list[tuple[float, list[int]]]:
+    """Every complete tour LKH wrote, with the ``time.time()`` it was written, oldest first."""
+    out = []
+    for path in directory.glob(_WRITTEN):
+        try:
+            out.append((path.stat().st_mtime, read_tour_section(path.read_text(), dimension)))
+        except (ValueError, OSError):
+            continue
+    return sorted(out, key=lambda item: item[0])
 
 
 def best_written_tour(directory: Path, dimension: int) -> list[int] | None:
@@ -47,6 +59,9 @@ class DeadlineRun:
     problem: str
     dimension: int
     stats: dict[str, Any] = field(default_factory=dict)
+    # with ``keep_history``: (time.perf_counter() when written, tour) of every tour LKH wrote
+    keep_history: bool = False
+    history: list[tuple[float, list[int]]] = field(default_factory=list)
 
     def solve(self, seconds: float) -> list[int] | None:
         """The best tour LKH found within ``seconds`` of wall-clock time, or None."""
@@ -55,4 +70,7 @@ class DeadlineRun:
             tour = lkh.run(params, self.problem, self.dimension, max(seconds, 0.0))
             self.stats["stopped_at_deadline"] = tour is None
             self.stats["improvements_written"] = len(list(d.glob(_WRITTEN)))
+            if self.keep_history:
+                offset = time.perf_counter() - time.time()
+                self.history = [(at + offset, t) for at, t in written_tours(d, self.dimension)]
             return tour if tour is not None else best_written_tour(d, self.dimension)

@@ -20,9 +20,15 @@ seed without a time limit.  LKH's own TIME_LIMIT is CPU time, checked only after
 so a time limit is met on the wall clock by :mod:`solvers.lkh.deadline`: the same call in a
 child process, killed at the deadline, its best tour read from the files LKH writes at each
 improvement.  A timed run uses LKH's own, cheaper ascent (:mod:`solvers.lkh.parameters`).
-A run with no tour by its deadline (its ascent and first trial did not fit) is a
-``timeout`` without a tour; if the deadline cut LKH off before its tour kept each cluster
-together, the tour is read from the clusters' first entries (metadata ``repaired``).
+A timed run's first answer is the shared cheapest insertion kernel's tour, cluster-optimised
+(within a millisecond), until LKH improves on it; LKH's tour counts only if it was found by
+the deadline, so a run ends by its limit with the best tour at it (no tour at all only if even
+the insertion tour did not fit: ``timeout``).  The elkai child of the next timed solve is
+started at the end of each one and at warm-up (:class:`PrestartedElkai`), since starting
+Python and importing elkai takes about 0.1 s, more than a tight limit.  If the deadline cut
+LKH off before its tour kept each cluster together, the tour is read from the clusters' first
+entries (metadata ``repaired``).  Each new best tour is recorded with its time (metadata
+``trajectory``; LKH's own improvements inside the child are not seen one by one).
 
 Precision: LKH works on integers, and elkai's LKH reads them exactly only below 2^24.  Any m
 arcs must cost less than ``M = 2^23 - 1`` (:mod:`solvers.lkh.transform`), so integral costs
@@ -36,16 +42,22 @@ Licence: LKH (and so elkai) is free for academic and non-commercial use only.
 """
 from __future__ import annotations
 
+import fcntl
+import subprocess
+import sys
 import time
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, Iterator
 
 import numpy as np
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
-from solvers.kernels import cluster_optimise
-from solvers.lkh.backends import make_backend
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
+from solvers.anytime import Incumbent
+from solvers.kernels import cheapest_insertion_tour, cluster_optimise
+from solvers.lkh import elkai_child
+from solvers.lkh.backends import ElkaiBackend, ElkaiProcess, make_backend
 from solvers.lkh.deadline import DeadlineRun
 from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.parameters import (
@@ -61,6 +73,73 @@ from solvers.lkh.post_optimise import PostOptimiser
 from solvers.lkh.transform import BrokenTransformedTour, NoonBean
 
 _OPTIONS = {"preset", "params", "backend", "executable"}
+# Seconds kept back from LKH's deadline for killing it, reading its tour and decoding it: a
+# fraction of what is left, at least FINISH_FLOOR_S.
+FINISH_MARGIN = 0.03
+FINISH_FLOOR_S = 0.001
+# Seconds per n^2 that the transformation and its problem text took last (the warm-up sets
+# it); sending the text to the child takes about as long again (SETUP_FACTOR), so a timed run
+# whose set-up would not fit answers with its first tour.
+_SETUP_RATE = [3e-7]
+SETUP_FACTOR = 2.0
+# Seconds per n^2 from sending the problem to LKH's first written tour, the fastest seen with
+# a child started ahead (None: not yet seen): a timed run that cannot reach even that answers
+# with its insertion tour instead of waiting for nothing.
+_FIRST_TOUR_RATE: list[float | None] = [None]
+F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)
+PIPE_BYTES = 1 << 20  # Linux's default most (/proc/sys/fs/pipe-max-size): n = 360 fits
+
+
+class PrestartedElkai:
+    """The elkai backend for timed solves, with the child processes of the next solves started
+    ahead (Python's start and elkai's import, about 0.1 s, then fall outside the timed solve).
+
+    ``SPARES`` children wait: a solve takes the oldest, which has had at least the previous
+    solve's time to import elkai, and the next one is started at the end of each solve."""
+
+    name = "elkai"
+    SPARES = 2
+
+    def __init__(self, backend: ElkaiBackend):
+        self.backend = backend
+        self.spares: list[ElkaiProcess] = []
+        self.used_spare = False  # whether the last isolated() handed out a child started ahead
+
+    def run(self, *args: Any, **kwargs: Any) -> list[int] | None:
+        return self.backend.run(*args, **kwargs)
+
+    def prestart(self) -> None:
+        """Start children until ``SPARES`` are waiting (dead ones are dropped)."""
+        self.spares = [c for c in self.spares if c.proc is not None and c.proc.poll() is None]
+        while len(self.spares) < self.SPARES:
+            child = ElkaiProcess()
+            child.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+            try:  # a request (the problem text) must not block on a child still importing
+                fcntl.fcntl(child.proc.stdin.fileno(), F_SETPIPE_SZ, PIPE_BYTES)
+            except OSError:
+                pass
+            self.spares.append(child)
+
+    @contextmanager
+    def isolated(self) -> Iterator[ElkaiProcess]:
+        child = self.spares.pop(0) if self.spares else None
+        self.used_spare = child is not None and child.proc is not None \
+            and child.proc.poll() is None
+        if not self.used_spare:
+            child = ElkaiProcess()  # none ready (or it died): started on its first call
+        try:
+            yield child
+        finally:
+            child.close()
+
+
+def _gtsp_tour(nb: NoonBean, atsp: list[int]) -> np.ndarray:
+    """The GTSP tour of any ATSP tour LKH wrote (the clusters' first entries if broken)."""
+    try:
+        return nb.decode(np.asarray(atsp))
+    except BrokenTransformedTour:
+        return nb.first_entries(atsp)
 
 
 class LKHSolver(Solver):
@@ -86,57 +165,107 @@ class LKHSolver(Solver):
         self.user_params = user_parameters(raw)
         self.params = preset_parameters(options.get("preset", "default"), self.user_params)
         self.backend = make_backend(options.get("backend", "elkai"), options.get("executable"))
+        self.timed_backend = (PrestartedElkai(self.backend)
+                              if isinstance(self.backend, ElkaiBackend) else self.backend)
 
     def warm_up(self) -> None:
         from gtspbench.families import generate
 
         self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
+        self._solve(generate("n20-m4", 0), Budget(time_limit=0.2), 0)  # starts the spare child
+        time.sleep(0.3)  # let the spares import elkai
+        # sets _SETUP_RATE and _FIRST_TOUR_RATE
+        self._solve(generate("n100-m20", 0), Budget(time_limit=0.5), 0)
+
+    def _first_tour(self, instance: Instance, best: Incumbent) -> None:
+        """The insertion kernel's tour, cluster-optimised: the answer until LKH beats it."""
+        ptr, verts = instance.cluster_csr
+        start = (int(instance.depot) if instance.depot is not None
+                 else int(instance.clusters[int(np.argmin(instance.cluster_sizes))][0]))
+        order = instance.cluster_of[cheapest_insertion_tour(start, instance.costs,
+                                                            instance.cluster_of, ptr, verts)]
+        tour, cost = cluster_optimise(order, instance.costs, ptr, verts)
+        best.offer(tour, cost)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
-        start = time.perf_counter()
+        best = Incumbent(budget)
+        try:
+            return self._search(instance, budget, seed, best)
+        finally:
+            if budget.time_limit is not None and isinstance(self.timed_backend, PrestartedElkai):
+                self.timed_backend.prestart()  # the next timed solve's child
 
-        def time_left() -> float | None:
-            if budget.time_limit is None:
-                return None
-            return budget.time_limit - (time.perf_counter() - start)
-
+    def _search(self, instance: Instance, budget: Budget, seed: int,
+                best: Incumbent) -> SolverOutput:
         if instance.m <= 2:  # one cyclic order: cluster optimisation is exact
             ptr, verts = instance.cluster_csr
-            tour, _ = cluster_optimise(np.arange(instance.m), instance.costs, ptr, verts)
-            return SolverOutput(tour, Status.OK,
-                                metadata={"method": "cluster optimisation (m <= 2)"})
+            tour, cost = cluster_optimise(np.arange(instance.m), instance.costs, ptr, verts)
+            best.offer(tour, cost)
+            return best.output({"method": "cluster optimisation (m <= 2)"})
+        timed = budget.time_limit is not None
+        if timed:
+            self._first_tour(instance, best)
 
+        setup = time.perf_counter()
+        if timed:
+            predicted = SETUP_FACTOR * _SETUP_RATE[0] * instance.n ** 2
+            first_tour = 0.8 * (_FIRST_TOUR_RATE[0] or 0.0) * instance.n ** 2
+            if best.stop_before(predicted + first_tour):
+                return best.output({"method": "insertion only: LKH's set-up and first tour "
+                                    f"({predicted:.4f} + {first_tour:.4f} s predicted) "
+                                    "would not fit"})
         nb = NoonBean.build(instance, int(self.params["PRECISION"]))
         sized = sized_parameters(self.params, instance.n)
-        if budget.time_limit is not None:
+        if timed:
             sized = timed_parameters(sized, self.user_params)
         params = {**apply_work_limit(sized, budget.work_limit),
                   "PRECISION": nb.scaling.precision, "SEED": lkh_seed(seed)}
         problem = problem_text(nb.matrix, symmetric=False)
+        _SETUP_RATE[0] = (time.perf_counter() - setup) / instance.n ** 2
         metadata: dict[str, Any] = {"backend": self.backend.name, "lkh_params": params,
                                     **nb.scaling.metadata()}
-        if budget.time_limit is None:
+        if not timed:
             atsp = self.backend.run(params, problem, instance.n, None)
+            found_at = None
         else:
-            driver = DeadlineRun(self.backend, params, problem, instance.n)
-            atsp = driver.solve(time_left())
+            left = best.left()
+            driver = DeadlineRun(self.timed_backend, params, problem, instance.n,
+                                 keep_history=True)
+            sent = time.perf_counter()
+            atsp = driver.solve(left - max(FINISH_FLOOR_S, FINISH_MARGIN * left))
+            found_at = time.perf_counter()  # LKH's tour was written before this
             metadata.update(driver.stats)
-        lkh_s = time.perf_counter() - start
+            if driver.history and getattr(self.timed_backend, "used_spare", False):
+                rate = (driver.history[0][0] - sent) / instance.n ** 2  # LKH's first tour
+                _FIRST_TOUR_RATE[0] = min(rate, _FIRST_TOUR_RATE[0] or rate)
+            for at, written in driver.history:  # LKH's improvements, when it wrote them
+                gtsp = _gtsp_tour(nb, written)
+                best.offer(gtsp, instance.tour_cost(gtsp), at=min(at, found_at))
+        lkh_s = best.elapsed()
         metadata["lkh_s"] = lkh_s
         if atsp is None:
-            return SolverOutput(None, Status.TIMEOUT, metadata=metadata,
-                                message="LKH recorded no tour before its time limit")
+            return best.output(metadata, "" if best.tour else
+                               "LKH recorded no tour before its time limit")
         try:
             tour = nb.decode(np.asarray(atsp))
         except BrokenTransformedTour as exc:
-            if budget.time_limit is None:
+            if not timed:
                 raise
             # cut off at its deadline before its tour kept the clusters together
             tour = nb.first_entries(atsp)
             metadata["repaired"] = f"{exc}; read as the clusters' first entries"
+        if timed and best.tour is not None and instance.tour_cost(tour) >= best.cost:
+            tour = np.asarray(best.tour)  # post-optimise the best so far
         metadata["lkh_cost"] = instance.tour_cost(tour)
+        best.offer(tour, metadata["lkh_cost"], at=found_at)
+
+        def post_left() -> float | None:  # in-process LKH cannot be stopped: keep a reserve
+            left = best.left()
+            return None if left is None else left - max(0.01, 0.2 * budget.time_limit)
+
         post = PostOptimiser(instance, self.backend, int(params["MAX_TRIALS"]),
-                             nb.scaling.precision, lkh_seed(seed), time_left)
+                             nb.scaling.precision, lkh_seed(seed), post_left)
         tour = post.run(tour)
-        metadata.update(post.stats, post_s=time.perf_counter() - start - lkh_s)
-        return SolverOutput(tour, Status.OK, metadata=metadata)
+        best.offer(tour, instance.tour_cost(tour))
+        metadata.update(post.stats, post_s=best.elapsed() - lkh_s)
+        return best.output(metadata)

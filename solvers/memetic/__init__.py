@@ -17,7 +17,8 @@ implementation's (see :mod:`solvers.memetic.local_search`).
 from __future__ import annotations
 
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
+from solvers.anytime import Incumbent
 from solvers.memetic.search import memetic_search
 
 __all__ = ["MemeticSolver"]
@@ -42,8 +43,11 @@ class MemeticSolver(Solver):
         self._solve(asym, Budget(work_limit=2), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
-        result = memetic_search(instance, seed, budget.time_limit, budget.work_limit)
-        return SolverOutput(result.tour, Status.OK, metadata={
+        clock = Incumbent(budget)
+        result = memetic_search(instance, seed, clock, budget.work_limit)
+        if result is None:
+            return clock.output({"stopped_by": "time_limit", "children": 0})
+        return clock.output({
             "generations": result.generations,
             "restarts": result.restarts,
             "stopped_by": result.stopped_by,

@@ -1,7 +1,8 @@
 """The generation loop of Gutin and Karapetyan's memetic algorithm (Natural Computing 2010).
 
-- First generation: 2m (symmetric) or 4m (asymmetric) random tours, each improved by the local
-  search; duplicates dropped.
+- First generation: 2m (symmetric) or 4m (asymmetric) tours, each improved by the local
+  search; duplicates dropped.  The first population's first tour is the shared cheapest
+  insertion kernel's (so a tour exists within a millisecond), the rest are random.
 - Each next generation, with r = 10 + m/20 + g/5 at generation g: the r best tours of the last
   generation are copied (elitism), then 8r crossover children (first parent among the best
   third, second parent anywhere) and 2r mutants (parent index u^2 * 0.75 * size, biased to the
@@ -13,8 +14,10 @@
   :func:`memetic_search`).
 
 The random choices use numba's generator, seeded once from the run's seed, so a run with a
-generation limit and no time limit repeats exactly.  Children are bred in small batches so
-that the clock is read often; the batches do not change the random stream.
+generation limit and no time limit repeats exactly.  Children are bred in batches sized from
+the time per child so far (at most ``BATCH``), and no batch starts that would end past the
+time limit; the batches do not change the random stream.  The best tour of each batch is
+offered to the run's :class:`~solvers.anytime.Incumbent` (its improvement trajectory).
 """
 from __future__ import annotations
 
@@ -25,17 +28,20 @@ import numpy as np
 from numba import njit
 
 from gtspbench.instance import Instance
+from solvers.anytime import Incumbent
+from solvers.kernels import cheapest_insertion_tour
 from solvers.kernels.local_search import IMPROVEMENT_EPS
 from solvers.memetic.crossover import ordered_crossover
 from solvers.memetic.local_search import NEAR_CLUSTERS, improve, near_clusters
 from solvers.memetic.mutation import reinsert_segment
 from solvers.memetic.population import add_unique, random_tour, sort_by_cost
 
-BATCH = 16                     # children bred between two looks at the clock
+BATCH = 16                     # most children bred between two looks at the clock
 CROSSOVER_PARENT_SHARE = 0.33  # the first parent of a crossover is among the best third
 MUTATION_PARENT_SHARE = 0.75   # mutants come from the best three quarters, biased to the top
 CROSSOVERS_PER_ELITE = 8
 MUTATIONS_PER_ELITE = 2
+SAFETY = 1.5                   # a batch starts if 1.5 x its predicted time fits the time left
 
 
 @njit(cache=True)
@@ -117,18 +123,6 @@ class SearchResult:
     best_time_s: float         # seconds from the start until it was found
 
 
-class _Clock:
-    def __init__(self, time_limit: float | None):
-        self.start = time.perf_counter()
-        self.deadline = None if time_limit is None else self.start + time_limit
-
-    def expired(self) -> bool:
-        return self.deadline is not None and time.perf_counter() >= self.deadline
-
-    def elapsed(self) -> float:
-        return time.perf_counter() - self.start
-
-
 def clustered_labels(instance: Instance) -> tuple[np.ndarray, ...]:
     """The instance with its vertices renumbered cluster by cluster, so that the vertices of
     a cluster are neighbours in memory (the moves scan whole clusters): (label, costs,
@@ -154,23 +148,38 @@ class _Problem:
         return self.ptr.shape[0] - 1
 
 
-def _evolve(pb: _Problem, clock: _Clock, max_generations: int | None) -> SearchResult:
-    """One population, from its random first generation until GK's rule, the generation
-    limit or the clock stops it."""
+def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: np.ndarray,
+            constructed: np.ndarray | None) -> SearchResult | None:
+    """One population, from its first generation (``constructed``, if given, then random
+    tours) until GK's rule, the generation limit or the clock stops it; None if the clock
+    ran out before its first tour."""
     m, symmetric = pb.m, pb.symmetric
     args = (pb.costs, pb.cluster_of, pb.ptr, pb.verts, pb.near, symmetric)
 
     def new_generation(capacity: int) -> tuple[np.ndarray, np.ndarray]:
         return np.empty((capacity, m), dtype=np.int64), np.empty(capacity, dtype=np.float64)
 
+    per_child = [0.0, 1]  # seconds per improved child and size of the latest batch
+
     def fill(tours, values, size, batches) -> tuple[int, int, bool]:
-        """Add the children of ``batches`` (callables of a count) until the clock runs out."""
+        """Add the children of ``batches`` (callables of a count) until the clock runs out:
+        no batch starts that would end past the limit."""
         made = 0
         for breed, count in batches:
-            done = 0
+            done, per_child[1] = 0, 0  # a new kind of child: its first batch is one child
             while done < count:
-                k = min(BATCH, count - done)
+                k = min(BATCH, count - done, max(1, 2 * per_child[1]))
+                left = clock.left()
+                if left is not None and per_child[0] > 0:
+                    k = min(k, int(left / (SAFETY * per_child[0])))
+                    if k < 1:
+                        return size, made, True
+                t0 = time.perf_counter()
                 new_tours, new_values = breed(k)
+                now = time.perf_counter()
+                per_child[0], per_child[1] = (now - t0) / k, k
+                best = int(np.argmin(new_values))
+                clock.offer(label[new_tours[best]], new_values[best], at=now)
                 size = _add_all(tours, values, size, new_tours, new_values, pb.cluster_of,
                                 symmetric)
                 done += k
@@ -181,8 +190,17 @@ def _evolve(pb: _Problem, clock: _Clock, max_generations: int | None) -> SearchR
 
     tries = (2 if symmetric else 4) * m
     tours, values = new_generation(tries)
-    size, children, expired = fill(tours, values, 0,
-                                   [(lambda k: random_children(k, *args), tries)])
+    first = []
+    if constructed is not None:
+        def constructed_child(k: int) -> tuple[np.ndarray, np.ndarray]:
+            tour = constructed.copy()
+            return tour[None, :], np.array([improve(tour, *args)])
+        first.append((constructed_child, 1))
+        tries -= 1
+    first.append((lambda k: random_children(k, *args), tries))
+    size, children, expired = fill(tours, values, 0, first)
+    if size == 0:  # the clock ran out before the first child
+        return None
     sort_by_cost(tours, values, size)
     best_cost, best_tour = values[0], tours[0].copy()
     best_generation, best_time = 0, clock.elapsed()
@@ -222,25 +240,33 @@ def _evolve(pb: _Problem, clock: _Clock, max_generations: int | None) -> SearchR
                         best_generation, best_time)
 
 
-def memetic_search(instance: Instance, seed: int, time_limit: float | None = None,
-                   max_generations: int | None = None) -> SearchResult:
-    """Run GK's memetic algorithm on ``instance``; see the module docstring.
+def memetic_search(instance: Instance, seed: int, clock: Incumbent,
+                   max_generations: int | None = None) -> SearchResult | None:
+    """Run GK's memetic algorithm on ``instance``, offering its tours to ``clock`` (which
+    holds the answer: the best tour found by the time limit); see the module docstring.
 
     Without limits, GK's rule ends the run.  With a time or generation limit the budget is
     used in full: when GK's rule stops a population, a fresh one starts (the best tour of all
-    is returned), so a run at a fixed budget is not cut short by an early convergence."""
-    clock = _Clock(time_limit)
+    is returned), so a run at a fixed budget is not cut short by an early convergence.
+    None: the clock ran out before the first tour."""
     label, costs, cluster_of, ptr, verts = clustered_labels(instance)
     pb = _Problem(costs, cluster_of, ptr, verts,
                   near_clusters(costs, cluster_of, instance.m, NEAR_CLUSTERS),
                   instance.is_symmetric)
     seed_numba(int(seed) % (2 ** 32))
-    budgeted = time_limit is not None or max_generations is not None
+    start = 0 if instance.depot is None else int(np.flatnonzero(label == instance.depot)[0])
+    constructed = cheapest_insertion_tour(start, costs, cluster_of, ptr, verts)
+    budgeted = clock.deadline is not None or max_generations is not None
     best: SearchResult | None = None
     generations = children = restarts = 0
     while True:
         left = None if max_generations is None else max_generations - generations
-        run = _evolve(pb, clock, left)
+        run = _evolve(pb, clock, left, label, constructed if best is None else None)
+        if run is None:
+            if best is None:
+                return None
+            stopped_by = "time_limit"
+            break
         if best is None or run.cost < best.cost - IMPROVEMENT_EPS:
             best = run
             best.best_generation += generations
