@@ -7,9 +7,11 @@ waiting for a core (the kernel's /proc/thread-self/schedstat) is taken off each 
 time, and the median of repeated solves must meet the bound.
 """
 import statistics
+
 import pytest
 
 from gtspbench.families import generate
+from gtspbench.machine import run_queue_wait
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 
@@ -19,15 +21,6 @@ REPEATS = 5
 
 def bound(t: float) -> float:
     return t + max(0.001, 0.05 * t)
-
-
-def run_queue_wait() -> float:
-    """Seconds this thread has spent runnable but waiting for a core."""
-    try:
-        with open("/proc/thread-self/schedstat") as fh:
-            return int(fh.read().split()[1]) / 1e9
-    except (OSError, IndexError, ValueError):
-        return 0.0
 
 
 @pytest.fixture(scope="module")
