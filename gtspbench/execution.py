@@ -149,6 +149,11 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
+# metadata key of the worker's time.monotonic() at the start of a solve (CLOCK_MONOTONIC is
+# one clock for every process of the machine); the parent replaces it by harness_wall_s
+_SOLVE_STARTED = "_solve_started_monotonic"
+
+
 def _cpu_now() -> float:
     t = os.times()
     return t.user + t.system
@@ -209,13 +214,14 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             result = _failed(f"warm-up failed: {type(exc).__name__}: {_one_line(str(exc))}")
         else:
             _write(write_fd, _frame(("started", _cpu_now())))
-            waited = run_queue_wait()
+            waited, solve_started = run_queue_wait(), time.monotonic()
             try:
                 result = solvers[key].solve(task.instance, task.budget, task.seed)
             except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt
                 result = _failed(f"{type(exc).__name__}: {_one_line(str(exc))}")
             # time runnable but off a core (load, not the solver): reported beside wall_s
             result.metadata["run_queue_wait_s"] = round(run_queue_wait() - waited, 6)
+            result.metadata[_SOLVE_STARTED] = solve_started  # the parent turns it into harness_wall_s
         try:
             reply = _frame(("done", result, environment_info()))
         except Exception as exc:  # noqa: BLE001 - unpicklable metadata
@@ -425,7 +431,6 @@ class WorkerProcess:
                    f"{self.isolation.warmup_limit_s:g} s" if msg is None
                    else f"{_death_reason(returncode)} during warm-up")
             raise _WorkerDied(why + (f"; last output: {tail}" if tail else ""))
-        started = None
         if msg[0] == "started":
             started, cpu_at_start = time.monotonic(), msg[1]
             msg = self._receive(self.isolation.hard_limit(task.budget))
@@ -441,8 +446,9 @@ class WorkerProcess:
                 why += f"; last output: {tail}" if tail else ""
                 return self._outcome(message=why, wall=wall, cpu=max(cpu - cpu_at_start, 0.0))
         _, solution, self.environment = msg
-        if started is not None:  # the solve as the parent saw it: IPC included
-            solution.metadata["harness_wall_s"] = round(time.monotonic() - started, 6)
+        solve_started = solution.metadata.pop(_SOLVE_STARTED, None)
+        if solve_started is not None:  # from the solve's start to its result here (one clock)
+            solution.metadata["harness_wall_s"] = round(time.monotonic() - solve_started, 6)
         return self._outcome(solution=solution)
 
 
