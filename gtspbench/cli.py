@@ -130,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_budget_args(solve)
     solve.add_argument("--json", action="store_true", help="print one JSON object")
 
+    ttq = sub.add_parser("time-to-quality", help="gap against time from 2 ms to 10 s, the "
+                         "best solver at each limit, time to target, primal integral, the answer")
+    ttq.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
+    ttq.add_argument("--out", default=None, help="output directory (default results/time-to-quality)")
+    ttq.add_argument("--config", default="time-to-quality", help="the sweep whose runs to report")
     sub.add_parser("solvers", help="list the solvers and their capabilities")
     sub.add_parser("train", help="train an MMFL model (see `gtspbench train --help`)", add_help=False)
     return parser
@@ -239,6 +244,22 @@ def _cmd_figures(args) -> int:
 
     with Store(_existing_store(args.store), readonly=True) as store:
         for f in write_figures(store, Path(args.out) if args.out else results_dir() / "figures"):
+            print(f)
+    return 0
+
+
+def _cmd_time_to_quality(args) -> int:
+    from gtspbench.config import build_config, embedded_config, load_yaml
+    from gtspbench.paths import results_dir
+    from gtspbench.store import Store
+    from gtspbench.time_to_quality import write_report
+
+    path = Path(args.config)
+    sweep = build_config(load_yaml(path if path.exists() or path.suffix
+                                   else embedded_config(args.config))).sweep
+    out = Path(args.out) if args.out else results_dir() / "time-to-quality"
+    with Store(_existing_store(args.store)) as store:
+        for f in write_report(store, sweep, out):
             print(f)
     return 0
 
@@ -398,7 +419,8 @@ def _cmd_import(args) -> int:
 
 
 COMMANDS = {"run": _cmd_run, "export": _cmd_export, "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
-            "figures": _cmd_figures, "regress": _cmd_regress, "datasets": _cmd_datasets,
+            "figures": _cmd_figures, "time-to-quality": _cmd_time_to_quality,
+            "regress": _cmd_regress, "datasets": _cmd_datasets,
             "solve": _cmd_solve, "solvers": _cmd_solvers}
 
 

@@ -1,0 +1,319 @@
+"""Time to quality: every solver on one time axis, from the store (`gtspbench time-to-quality`).
+
+The question a robot planner asks: *under my latency budget, which solver gives the shortest
+tour?*  Each anytime solver ran once per wall-clock limit (it plans its search by the limit) and
+recorded its improvement trajectory (time and cost of every new best tour, metadata
+``trajectory``, :mod:`solvers.anytime`); each neural decode setting ran once, a point on the time
+axis at its measured wall time (everything from instance to tour, one instance at a time);
+``exact`` gives the time to proof.  Written to ``results/time-to-quality/``:
+
+- ``curve.csv``: per family, solver and limit: mean gap, tours, and (wall used / limit) median and
+  maximum, the harness's overhead beside it (``harness_wall_s - wall_s``: result pickling and IPC)
+  and the time the worker waited for a core (machine load, ``run_queue_wait_s``);
+- ``best_at_limit.md``: the best solver and its mean gap at each limit, per family (a neural
+  setting competes at a limit when its median time fits it);
+- ``time_to_target.csv``: per solver and family, the median over instances of the first time a
+  run reached 1 %, 0.1 % and the reference (over all its runs: the earliest trajectory point);
+- ``primal_integral.csv``: per solver, family and limit, the mean primal integral (Berthold's
+  primal gap p(t) = 1 before the first tour, then (c - ref) / max(c, ref), integrated over
+  [0, limit]; in seconds, and divided by the limit, as a mean primal gap in %);
+- ``machines.csv``: each machine's single-thread calibration (:mod:`gtspbench.machine`), so that
+  times can be normalised to the reference machine (``speed_score`` x seconds);
+- ``gap_vs_time_<family>.png`` (log x, one line per anytime solver, neural settings as marked
+  points, the paper's MMFL as a star at its GPU time per instance) and ``profile.png`` (a
+  performance profile over every instance and limit);
+- ``ANSWER.md``: generated sentences: at MMFL's own measured time per instance and at the paper's
+  ~4 ms, the best classical solver's gap per family beside our MMFL's and the paper's MMFL's.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from gtspbench.paper import paper_tables
+from gtspbench.references import TOUR_STATUSES, references, with_gaps
+from gtspbench.reports import latest_configuration
+from gtspbench.store import Store
+
+TARGETS = (1.0, 0.1, 0.0)  # gap targets in %; 0.0 = the reference itself
+NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
+MMFL_POINT = "mmfl:greedy-x8"   # the paper's inference setting: greedy, x8 augmentation
+PAPER_INSTANCES = 30            # the paper's Time is per dataset of 30 instances
+_REF_RTOL = 1e-9
+
+
+def _meta(text) -> dict:
+    try:
+        return json.loads(text) if isinstance(text, str) and text else {}
+    except json.JSONDecodeError:
+        return {}
+
+
+def study_runs(store: Store, sweep) -> pd.DataFrame:
+    """The sweep's runs (each solver's latest configuration) with gaps to the references of
+    the whole store, plus every stored ``exact`` run on the same instances (time to proof)."""
+    runs = store.runs()
+    if runs.empty:
+        return runs
+    refs = references(runs)
+    pairs = {(spec.label, b.label) for spec in sweep.solvers for b in sweep.budgets_of(spec)}
+    names = {(i.family, i.name) for i in sweep.instances}
+    on_instances = [(f, i) in names for f, i in zip(runs["family"], runs["instance"])]
+    chosen = [(s, b) in pairs for s, b in zip(runs["solver"], runs["budget"])]
+    exact = (runs["solver_name"] == "exact").to_numpy()
+    keep = np.asarray(on_instances) & (np.asarray(chosen) | exact)
+    out = with_gaps(latest_configuration(runs[keep]), refs)
+    meta = out["metadata"].map(_meta)
+    out["trajectory"] = meta.map(lambda m: m.get("trajectory"))
+    out["harness_wall_s"] = meta.map(lambda m: m.get("harness_wall_s", np.nan)).astype(float)
+    out["run_queue_wait_s"] = meta.map(lambda m: m.get("run_queue_wait_s", np.nan)).astype(float)
+    out["has_tour"] = out["status"].isin(TOUR_STATUSES) & out["cost"].notna()
+    out["kind"] = np.where(out["solver_name"].isin(NEURAL), "neural",
+                           np.where(out["solver_name"] == "exact", "exact", "anytime"))
+    return out
+
+
+def curve(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per family, solver and limit: mean gap over the runs with a tour, tours, wall / limit."""
+    timed = runs[(runs["kind"] == "anytime") & runs["time_limit"].notna()].copy()
+    timed["ratio"] = timed["wall_s"] / timed["time_limit"]
+    # the same, less the time the worker was runnable but off a core (machine load)
+    timed["net_ratio"] = (timed["wall_s"] - timed["run_queue_wait_s"].fillna(0.0)) / timed["time_limit"]
+    timed["overhead_ms"] = 1000 * (timed["harness_wall_s"] - timed["wall_s"])
+    rows = []
+    for (fam, solver, limit), g in timed.groupby(["family", "solver", "time_limit"]):
+        ok = g[g["has_tour"]]
+        rows.append({"family": fam, "solver": solver, "limit_s": limit, "runs": len(g),
+                     "tours": len(ok), "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
+                     "ratio_median": g["ratio"].median(), "ratio_max": g["ratio"].max(),
+                     "net_ratio_median": g["net_ratio"].median(),
+                     "net_ratio_max": g["net_ratio"].max(),
+                     "harness_overhead_ms_median": g["overhead_ms"].median(),
+                     "run_queue_wait_ms_median": 1000 * g["run_queue_wait_s"].median()})
+    return pd.DataFrame(rows, columns=["family", "solver", "limit_s", "runs", "tours", "mean_gap",
+                                       "ratio_median", "ratio_max", "net_ratio_median",
+                                       "net_ratio_max", "harness_overhead_ms_median",
+                                       "run_queue_wait_ms_median"])
+
+
+def points(runs: pd.DataFrame) -> pd.DataFrame:
+    """Neural decode settings: per family, the median wall time and the mean gap."""
+    neural = runs[runs["kind"] == "neural"]
+    rows = []
+    for (fam, solver), g in neural.groupby(["family", "solver"]):
+        ok = g[g["has_tour"]]
+        meta = _meta(g["metadata"].iloc[0])
+        rows.append({"family": fam, "solver": solver, "runs": len(g), "tours": len(ok),
+                     "wall_s_median": g["wall_s"].median(),
+                     "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
+                     "device": meta.get("device")})
+    return pd.DataFrame(rows, columns=["family", "solver", "runs", "tours", "wall_s_median",
+                                       "mean_gap", "device"])
+
+
+def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame) -> pd.DataFrame:
+    """Per family and limit: the solver with the lowest mean gap among those with a tour on
+    every instance (a neural setting competes where its median wall time fits the limit)."""
+    rows = []
+    for (fam, limit), g in cur.groupby(["family", "limit_s"]):
+        cand = g[g["tours"] == g["runs"]][["solver", "mean_gap"]]
+        fit = pts[(pts["family"] == fam) & (pts["wall_s_median"] <= limit)
+                  & (pts["tours"] == pts["runs"])]
+        cand = pd.concat([cand, fit[["solver", "mean_gap"]]])
+        if cand.empty:
+            rows.append({"family": fam, "limit_s": limit, "best": "(none with every tour)",
+                         "gap": np.nan})
+            continue
+        cand = cand.sort_values(["mean_gap", "solver"])
+        gap = float(cand["mean_gap"].iloc[0])
+        tied = cand[np.isclose(cand["mean_gap"], gap, rtol=1e-9, atol=1e-9)]["solver"]
+        rows.append({"family": fam, "limit_s": limit, "best": " = ".join(tied), "gap": gap})
+    return pd.DataFrame(rows)
+
+
+def _first_time(run: pd.Series, target: float) -> float:
+    """When ``run`` first reached a gap <= target (%): its trajectory, else its end."""
+    ref = run["ref"]
+    bar = ref * (1 + target / 100) * (1 + _REF_RTOL)
+    if isinstance(run["trajectory"], list) and run["trajectory"]:
+        for t, c in run["trajectory"]:
+            if c <= bar:
+                return float(t)
+        return np.inf
+    return float(run["wall_s"]) if run["has_tour"] and run["cost"] <= bar else np.inf
+
+
+def time_to_target(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per solver and family: the median over instances of the earliest time any of its runs
+    reached each target (inf: not reached on at least half the instances); for ``exact`` the
+    time to proof (its wall time on instances it proved optimal)."""
+    rows = []
+    for (fam, solver), g in runs.groupby(["family", "solver"]):
+        row = {"family": fam, "solver": solver, "instances": g["instance"].nunique()}
+        for target in TARGETS:
+            per = g.apply(lambda r, t=target: _first_time(r, t), axis=1)
+            row[f"t_{target:g}pct_s"] = per.groupby(g["instance"]).min().median()
+        if (g["solver_name"] == "exact").all():
+            proved = g[g["status"] == "optimal"].groupby("instance")["wall_s"].min()
+            row["time_to_proof_s"] = proved.reindex(g["instance"].unique()).fillna(np.inf).median()
+            row["proved"] = len(proved)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def primal_integral(trajectory, ref: float, limit: float) -> float:
+    """Berthold's primal integral over [0, limit] in seconds (p = 1 before the first tour)."""
+    area, t_prev, p_prev = 0.0, 0.0, 1.0
+    for t, c in (trajectory or []):
+        t = min(float(t), limit)
+        area += p_prev * (t - t_prev)
+        t_prev, p_prev = t, min(1.0, max(0.0, (c - ref) / max(c, ref)))
+    return area + p_prev * (limit - t_prev)
+
+
+def primal_integrals(runs: pd.DataFrame) -> pd.DataFrame:
+    timed = runs[(runs["kind"] == "anytime") & runs["time_limit"].notna()].copy()
+    timed["pi_s"] = [primal_integral(tr if has else None, ref, lim) for tr, has, ref, lim in
+                     zip(timed["trajectory"], timed["has_tour"], timed["ref"], timed["time_limit"])]
+    out = timed.groupby(["family", "solver", "time_limit"])["pi_s"].mean().reset_index()
+    out["mean_primal_gap_pct"] = 100 * out["pi_s"] / out["time_limit"]
+    return out.rename(columns={"time_limit": "limit_s", "pi_s": "primal_integral_s"})
+
+
+def machines(runs: pd.DataFrame) -> pd.DataFrame:
+    """Each machine's calibration (median over its runs): seconds and speed score."""
+    info = runs["machine"].map(_meta)
+    frame = pd.DataFrame({"host": info.map(lambda m: m.get("host")),
+                          "cpu": info.map(lambda m: m.get("cpu")),
+                          "calibration_s": pd.to_numeric(info.map(lambda m: m.get("calibration_s")),
+                                                         errors="coerce"),
+                          "speed_score": pd.to_numeric(info.map(lambda m: m.get("speed_score")),
+                                                       errors="coerce")})
+    return frame.groupby(["host", "cpu"], dropna=False).agg(
+        runs=("calibration_s", "size"), calibrated=("calibration_s", "count"),
+        calibration_s=("calibration_s", "median"), speed_score=("speed_score", "median")).reset_index()
+
+
+def paper_mmfl() -> pd.DataFrame:
+    """The paper's MMFL per family: its gap (to the best row of its table) and its time per
+    instance (its Time over 30 instances, RTX 4080 Laptop GPU)."""
+    try:
+        paper = paper_tables()
+    except (OSError, ValueError):
+        return pd.DataFrame(columns=["family", "paper_gap", "paper_s"])
+    mm = paper[paper["solver"] == "mmfl"]
+    return pd.DataFrame({"family": mm["family"], "paper_gap": mm["gap"],
+                         "paper_s": mm["time"] / PAPER_INSTANCES})
+
+
+def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> tuple[str, float, float] | None:
+    """The best anytime solver at the largest limit <= ``seconds`` (all instances toured)."""
+    g = cur[(cur["family"] == fam) & (cur["limit_s"] <= seconds * (1 + 1e-9))
+            & (cur["tours"] == cur["runs"])]
+    if g.empty:
+        return None
+    g = g[g["limit_s"] == g["limit_s"].max()].sort_values("mean_gap")
+    return g.iloc[0]["solver"], float(g.iloc[0]["limit_s"]), float(g.iloc[0]["mean_gap"])
+
+
+def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame) -> list[str]:
+    """Generated sentences, one paragraph per family."""
+    out = []
+    for fam in sorted(cur["family"].unique()):
+        ours = pts[(pts["family"] == fam) & (pts["solver"] == MMFL_POINT)]
+        pap = paper[paper["family"] == fam]
+        parts = []
+        if len(ours):
+            t, gap, device = (float(ours["wall_s_median"].iloc[0]), float(ours["mean_gap"].iloc[0]),
+                              ours["device"].iloc[0])
+            best = _best_classical(cur, fam, t)
+            parts.append(f"our MMFL ({MMFL_POINT}, {device}) takes {t * 1000:.0f} ms per instance "
+                         f"for a mean gap of {gap:.2f}%; at that budget"
+                         + (f" (limit {best[1] * 1000:g} ms) the best classical solver, {best[0]}, "
+                            f"reaches {best[2]:.2f}%" if best else ", no classical solver has a "
+                            "tour on every instance"))
+        if len(pap):
+            ps, pg = float(pap["paper_s"].iloc[0]), float(pap["paper_gap"].iloc[0])
+            best = _best_classical(cur, fam, ps)
+            parts.append(f"at the paper's {ps * 1000:.1f} ms per instance (its GPU time / 30) "
+                         + (f"the best classical solver here, {best[0]} at {best[1] * 1000:g} ms, "
+                            f"reaches {best[2]:.2f}%" if best else "no classical solver here has "
+                            "a tour on every instance")
+                         + f", beside the paper's MMFL gap of {pg:.2f}% (to the best row of its "
+                         "own table, not to a certified reference)")
+        if parts:
+            out.append(f"- **{fam}**: " + "; ".join(parts) + ".")
+    return out
+
+
+def _fmt_gap(x: float) -> str:
+    return "-" if pd.isna(x) else f"{x:.2f}"
+
+
+def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -> str:
+    if limits is not None:
+        best = best[best["limit_s"].round(6).isin([round(x, 6) for x in limits])]
+    cols = sorted(best["limit_s"].unique())
+    head = "| family | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |"
+    lines = [head, "|---" * (len(cols) + 1) + "|"]
+    for fam, g in best.groupby("family"):
+        cell = {r.limit_s: f"{r.best} {_fmt_gap(r.gap)}%" for r in g.itertuples()}
+        lines.append(f"| {fam} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
+    return "\n".join(lines)
+
+
+def ratio_table_markdown(cur: pd.DataFrame, net: bool = False) -> str:
+    """Per solver and limit over all families: median and maximum of wall used / limit
+    (``net``: less the run-queue wait)."""
+    prefix = "net_" if net else ""
+    agg = cur.groupby(["solver", "limit_s"]).agg(med=(f"{prefix}ratio_median", "median"),
+                                                 mx=(f"{prefix}ratio_max", "max")).reset_index()
+    cols = sorted(agg["limit_s"].unique())
+    lines = ["| solver | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |",
+             "|---" * (len(cols) + 1) + "|"]
+    for solver, g in agg.groupby("solver"):
+        cell = {r.limit_s: f"{r.med:.2f} / {r.mx:.2f}" for r in g.itertuples()}
+        lines.append(f"| {solver} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
+    return "\n".join(lines)
+
+
+def write_report(store: Store, sweep, out_dir: Path) -> list[Path]:
+    """Every table, figure and the generated answer; returns the files written."""
+    from gtspbench import time_to_quality_plots as plots
+
+    runs = study_runs(store, sweep)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if runs.empty:
+        return []
+    cur, pts = curve(runs), points(runs)
+    best = best_at_limit(cur, pts)
+    files = []
+    for name, frame in (("curve.csv", cur), ("points.csv", pts), ("best_at_limit.csv", best),
+                        ("time_to_target.csv", time_to_target(runs)),
+                        ("primal_integral.csv", primal_integrals(runs)),
+                        ("machines.csv", machines(runs))):
+        frame.to_csv(out_dir / name, index=False, float_format="%.6g")
+        files.append(out_dir / name)
+    paper = paper_mmfl()
+    text = ["# Time to quality (generated by `gtspbench time-to-quality`)", "",
+            f"{len(runs)} runs on {runs['instance'].nunique()} instances; gaps to the best stored "
+            "cost of each instance (certified where `exact` proved it).", "",
+            "## The answer", "", *answer(cur, pts, paper), "",
+            "## Best solver and mean gap at each limit", "", best_table_markdown(best), "",
+            "## Wall used / limit (median of the families' medians / maximum over runs)", "",
+            "Solver.solve's wall time in the worker over the limit; the bound is 1 + max(1 ms / t, "
+            "5%).  The harness's overhead (result pickling and IPC, `harness_wall_s - wall_s`) "
+            "is in curve.csv, beside it.", "", ratio_table_markdown(cur), "",
+            "The same, less the time the worker was runnable but waited for a core (machine "
+            "load, from the kernel's schedstat):", "", ratio_table_markdown(cur, net=True), ""]
+    (out_dir / "ANSWER.md").write_text("\n".join(text))
+    files.append(out_dir / "ANSWER.md")
+    for fam in sorted(cur["family"].unique()):
+        files.append(plots.gap_vs_time(cur[cur["family"] == fam], pts[pts["family"] == fam],
+                                       paper[paper["family"] == fam], fam,
+                                       out_dir / f"gap_vs_time_{fam}.png"))
+    files.append(plots.profile(runs, out_dir / "profile.png"))
+    return files

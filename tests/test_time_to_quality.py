@@ -1,0 +1,95 @@
+"""The time-to-quality report on a small hand-made store: values are known."""
+import pytest
+
+from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
+from gtspbench.store import RunRecord, Store
+from gtspbench.time_to_quality import (
+    best_at_limit,
+    curve,
+    points,
+    primal_integral,
+    study_runs,
+    time_to_target,
+    write_report,
+)
+
+INSTANCES = ["n20-m4-000", "n20-m4-001"]
+REF = 10.0
+
+
+def record(solver, instance, cost, limit, trajectory=None, status="ok", wall=None, options=None):
+    meta = {} if trajectory is None else {"trajectory": trajectory}
+    meta.update(harness_wall_s=(wall or limit or 0.1) + 0.001, run_queue_wait_s=0.0)
+    return RunRecord(family="n20-m4", instance=instance, n=21, m=5, solver=solver,
+                     solver_name=solver.split(":")[0], solver_version="1", options=options or {},
+                     seed=0, budget="default" if limit is None else f"t={limit:g}s",
+                     time_limit=limit, work_limit=None, config_hash="h",
+                     tour=None if cost is None else [0, 1, 2, 3, 4], cost=cost, lower_bound=None,
+                     status=status, message="", wall_s=wall if wall is not None else limit,
+                     cpu_s=0.0, metadata=meta,
+                     machine={"cpu": "TestCPU", "host": "h", "calibration_s": "0.006",
+                              "speed_score": "1.000"})
+
+
+@pytest.fixture
+def store(tmp_path):
+    with Store(tmp_path / "ttq.sqlite") as s:
+        for inst in INSTANCES:
+            s.add(record("exact", inst, REF, 60.0, status="optimal", wall=3.0))
+            # alns: 20% over at 0.1 s; at 1 s it finds 5% at 0.1 s and the reference at 0.4 s
+            s.add(record("alns", inst, 1.2 * REF, 0.1, [[0.05, 1.2 * REF]]))
+            s.add(record("alns", inst, REF, 1.0, [[0.1, 1.05 * REF], [0.4, REF]]))
+            # memetic: no tour at 0.1 s, 1% at 1 s
+            s.add(record("memetic", inst, None, 0.1, [], status="timeout"))
+            s.add(record("memetic", inst, 1.01 * REF, 1.0, [[0.5, 1.01 * REF]]))
+            s.add(record("mmfl", inst, 1.1 * REF, None, wall=0.05))
+        yield s
+
+
+@pytest.fixture
+def sweep():
+    from gtspbench.families import generate
+
+    return Sweep([generate("n20-m4", i) for i in range(2)],
+                 [SolverSpec("alns"), SolverSpec("memetic"), SolverSpec("mmfl")],
+                 budgets=[BudgetSpec(time_limit=0.1), BudgetSpec(time_limit=1.0)])
+
+
+def test_primal_integral_is_the_area_under_the_primal_gap():
+    # no tour for 0.5 s (p = 1), then a tour twice the reference (p = 1/2) until 1 s
+    assert primal_integral([[0.5, 2 * REF]], REF, 1.0) == pytest.approx(0.75)
+    assert primal_integral([], REF, 1.0) == pytest.approx(1.0)
+    assert primal_integral([[0.0, REF]], REF, 2.0) == pytest.approx(0.0)
+
+
+def test_curve_best_at_limit_and_time_to_target(store, sweep):
+    runs = study_runs(store, sweep)
+    assert set(runs["solver"]) == {"alns", "memetic", "mmfl", "exact"}
+    cur = curve(runs)
+    alns = cur[(cur["solver"] == "alns")].set_index("limit_s")
+    assert alns.loc[0.1, "mean_gap"] == pytest.approx(20.0)
+    assert alns.loc[1.0, "mean_gap"] == pytest.approx(0.0)
+    assert alns.loc[1.0, "ratio_median"] == pytest.approx(1.0)
+    memetic = cur[(cur["solver"] == "memetic")].set_index("limit_s")
+    assert memetic.loc[0.1, "tours"] == 0
+    pts = points(runs)
+    assert pts["wall_s_median"].tolist() == [pytest.approx(0.05)]
+    best = best_at_limit(cur, pts).set_index("limit_s")
+    # at 0.1 s memetic has no tour, mmfl (10%, 0.05 s) beats alns (20%)
+    assert best.loc[0.1, "best"] == "mmfl" and best.loc[0.1, "gap"] == pytest.approx(10.0)
+    assert best.loc[1.0, "best"] == "alns"
+    ttt = time_to_target(runs).set_index("solver")
+    assert ttt.loc["alns", "t_1pct_s"] == pytest.approx(0.4)
+    assert ttt.loc["alns", "t_0pct_s"] == pytest.approx(0.4)
+    assert ttt.loc["memetic", "t_1pct_s"] == pytest.approx(0.5)
+    assert ttt.loc["memetic", "t_0pct_s"] == float("inf")
+    assert ttt.loc["exact", "time_to_proof_s"] == pytest.approx(3.0)
+
+
+def test_the_report_writes_its_tables_figures_and_answer(store, sweep, tmp_path):
+    files = write_report(store, sweep, tmp_path / "out")
+    names = {f.name for f in files}
+    assert {"curve.csv", "best_at_limit.csv", "time_to_target.csv", "primal_integral.csv",
+            "machines.csv", "ANSWER.md", "gap_vs_time_n20-m4.png", "profile.png"} <= names
+    text = (tmp_path / "out" / "ANSWER.md").read_text()
+    assert "n20-m4" in text and "| n20-m4 |" in text
