@@ -311,6 +311,11 @@ def write_report(store: Store, sweep, out_dir: Path) -> list[Path]:
             "load, from the kernel's schedstat):", "", ratio_table_markdown(cur, net=True), ""]
     (out_dir / "ANSWER.md").write_text("\n".join(text))
     files.append(out_dir / "ANSWER.md")
+    readme = ["![gap against time, n100-m20](results/time-to-quality/gap_vs_time_n100-m20.png)", "",
+              *answer(cur, pts, paper), "",
+              best_table_markdown(best, [0.005, 0.02, 0.1, 1.0, 10.0]), ""]
+    (out_dir / "readme.md").write_text("\n".join(readme))  # spliced by benchmarks/update_readme.py
+    files.append(out_dir / "readme.md")
     for fam in sorted(cur["family"].unique()):
         files.append(plots.gap_vs_time(cur[cur["family"] == fam], pts[pts["family"] == fam],
                                        paper[paper["family"] == fam], fam,
