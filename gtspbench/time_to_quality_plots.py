@@ -31,8 +31,9 @@ def gap_vs_time(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, famil
         ax.plot(row.paper_s, row.paper_gap, "*", ms=12, color="crimson",
                 label="paper's MMFL (GPU; gap to its table's best)")
     ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=0.1)  # 0.1% apart from 1% apart from 30%
     ax.set_xlabel("wall time per instance (s): the limit, or a neural setting's median time")
-    ax.set_ylabel("mean gap to reference (%)")
+    ax.set_ylabel("mean gap to reference (%, symlog)")
     ax.set_title(f"{family}: gap against time")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, ncol=2)
