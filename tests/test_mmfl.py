@@ -286,3 +286,20 @@ def test_solve_many_matches_one_by_one_and_marks_unsupported(random_checkpoints)
     for inst, sol in zip(insts[:3], many[:3]):
         one = solver.solve(inst, Budget())
         assert sol.status is Status.OK and sol.cost == pytest.approx(one.cost, rel=1e-9)
+
+
+def test_the_studys_decode_settings_are_distinct_points(random_checkpoints):
+    """time-to-quality's neural settings: each a point (rollouts, time, cost) of its own."""
+    from gtspbench.config import build_config, embedded_config, load_yaml
+
+    data = load_yaml(embedded_config("time-to-quality"))
+    data["families"], data["instances"] = ["n20-m4"], "0"
+    specs = [s for s in build_config(data).sweep.solvers if s.name == "mmfl"]
+    assert len(specs) == 5 and len({s.label for s in specs}) == 5
+    inst = generate("n20-m4", 0)
+    sols = [MMFLSolver(**dict(s.options), checkpoints=random_checkpoints).solve(inst, Budget(), 0)
+            for s in specs]
+    rollouts = [s.metadata["rollouts"] for s in sols]
+    assert rollouts == sorted(rollouts) and len(set(rollouts)) == 5
+    assert sols[1].cost <= sols[0].cost + 1e-9  # x8 includes the identity image
+    assert all(s.wall_s > 0 for s in sols)
