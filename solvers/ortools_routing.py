@@ -22,7 +22,7 @@ reading its tour back (``FINISH_MARGIN``), and a search that would not fit is no
 The first tour of a timed run is the shared cheapest insertion kernel's (a tour within a
 millisecond, and OR-Tools' starting assignment instead of its first-solution strategy);
 every new best OR-Tools accepts is recorded with its time (metadata ``trajectory``).  A timed
-run whose model build (predicted from the last build's time per n^2) would not fit returns
+run whose model build (predicted from the recent builds' time per n^2) would not fit returns
 its first tour.
 """
 from __future__ import annotations
@@ -39,6 +39,7 @@ from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Sta
 from solvers.anytime import Incumbent
 from solvers.costs import integer_costs, rounding_error_bound
 from solvers.kernels import cheapest_insertion_tour
+from solvers.rates import RecentRate
 
 # GUIDED_LOCAL_SEARCH never stops on its own: the time limit used when the budget gives none.
 DEFAULT_TIME_LIMIT_S = 10.0
@@ -48,9 +49,9 @@ MAX_SCALED_ARC = 1e7
 # of what is left, at least FINISH_FLOOR_S.
 FINISH_MARGIN = 0.05
 FINISH_FLOOR_S = 0.0005
-# Seconds per n^2 that building the routing model took last (updated by every build; the
-# warm-up sets it): a timed run that could not build its model in time returns its first tour.
-_BUILD_RATE = [5e-7]
+# Seconds per n^2 that building the routing model takes (the median of the last few builds;
+# the warm-up sets it): a timed run that could not build its model in time returns its first tour.
+_BUILD_RATE = RecentRate(5e-7)
 
 
 def _enum_value(enum: Any, name: str, option: str) -> int:
@@ -151,7 +152,7 @@ class ORToolsSolver(Solver):
             first = cheapest_insertion_tour(starts[0], instance.costs, instance.cluster_of,
                                             ptr, verts)
             first_cost, first_at = instance.tour_cost(first), time.perf_counter()
-            predicted = _BUILD_RATE[0] * instance.n ** 2
+            predicted = _BUILD_RATE.predict(instance.n ** 2)
             if budget.time_limit - (first_at - started) < predicted:
                 best = Incumbent(budget, started)
                 best.offer(first, first_cost, at=first_at)
@@ -188,7 +189,7 @@ class ORToolsSolver(Solver):
             left = best.left()
             time_limit = left - max(FINISH_FLOOR_S, FINISH_MARGIN * left)
         meta.update(time_limit_s=time_limit, solution_limit=solution_limit)
-        _BUILD_RATE[0] = (time.perf_counter() - build_start) / instance.n ** 2
+        _BUILD_RATE.observe(time.perf_counter() - build_start, instance.n ** 2)
         if time_limit is not None and time_limit < 1e-3:  # OR-Tools counts whole milliseconds
             meta["routing_status"] = "not started: under 1 ms left"
             return best.output(meta)

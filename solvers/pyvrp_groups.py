@@ -31,7 +31,7 @@ local search that ran outside PyVRP's MaxRuntime: 23 ms at a 2 ms limit on n100-
 tour, cluster-optimised, is also the first answer, so a tour exists within a millisecond.
 A time limit is a deadline for the whole solve (model building included): the search stops
 before an iteration that would end past it (each iteration's length estimated from the one
-before), and a run whose set-up (model, neighbourhood; predicted from the last one's time per
+before), and a run whose set-up (model, neighbourhood; predicted from the recent runs' time per
 n^2) would not fit is skipped (metadata ``skipped_runs``).  Every new best tour is recorded
 with its time (:class:`solvers.anytime.Incumbent`).
 """
@@ -62,6 +62,7 @@ from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Sta
 from solvers.anytime import Incumbent
 from solvers.costs import integer_costs
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise
+from solvers.rates import RecentRate
 
 # Float matrices: the largest power of ten that keeps the longest arc at most this many units.
 MAX_SCALED_ARC = 1e9
@@ -70,9 +71,9 @@ DEFAULT_ITERATIONS = 10_000
 # Granular neighbourhood: this many neighbours per vertex of a mean cluster (see num_neighbours).
 NEIGHBOURS_PER_CLUSTER_VERTEX = 30
 PYVRP_DEFAULT_NEIGHBOURS = 50
-# Seconds per n^2 that the model and neighbourhood took last (updated by every run; the
+# Seconds per n^2 that the model and neighbourhood take (the median of the last few runs; the
 # warm-up sets it): predicts whether a run's set-up fits what is left of a time limit.
-_SETUP_RATE = [1.5e-6]
+_SETUP_RATE = RecentRate(1.5e-6)
 
 
 def num_neighbours(instance: Instance) -> int:
@@ -228,7 +229,7 @@ class PyVRPSolver(Solver):
 
         runs, skipped = [], 0
         for i, depot in enumerate(depots):
-            predicted = _SETUP_RATE[0] * instance.n ** 2
+            predicted = _SETUP_RATE.predict(instance.n ** 2)
             if best.stop_before(predicted):
                 skipped = len(depots) - i
                 break
@@ -251,7 +252,7 @@ class PyVRPSolver(Solver):
                            params=run_params, initial_solution=init)
             first_check = getattr(criteria[-1], "first", None)  # the set-up ended there
             if first_check is not None:
-                _SETUP_RATE[0] = (first_check - setup) / instance.n ** 2
+                _SETUP_RATE.observe(first_check - setup, instance.n ** 2)
             tour = read_tour(result.best, depot, client_vertex)
             best.offer(tour, instance.tour_cost(tour))
             runs.append({"depot": depot, "iterations": result.num_iterations,

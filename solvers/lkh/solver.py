@@ -71,16 +71,17 @@ from solvers.lkh.parameters import (
 )
 from solvers.lkh.post_optimise import PostOptimiser
 from solvers.lkh.transform import BrokenTransformedTour, NoonBean
+from solvers.rates import RecentRate
 
 _OPTIONS = {"preset", "params", "backend", "executable"}
 # Seconds kept back from LKH's deadline for killing it, reading its tour and decoding it: a
 # fraction of what is left, at least FINISH_FLOOR_S.
 FINISH_MARGIN = 0.03
 FINISH_FLOOR_S = 0.001
-# Seconds per n^2 that the transformation and its problem text took last (the warm-up sets
-# it); sending the text to the child takes about as long again (SETUP_FACTOR), so a timed run
+# Seconds per n^2 that the transformation and its problem text take (the median of the last
+# few; the warm-up sets it); sending the text to the child takes about as long again (SETUP_FACTOR), so a timed run
 # whose set-up would not fit answers with its first tour.
-_SETUP_RATE = [3e-7]
+_SETUP_RATE = RecentRate(3e-7)
 SETUP_FACTOR = 2.0
 # Seconds per n^2 from sending the problem to LKH's first written tour, the fastest seen with
 # a child started ahead (None: not yet seen): a timed run that cannot reach even that answers
@@ -208,7 +209,7 @@ class LKHSolver(Solver):
 
         setup = time.perf_counter()
         if timed:
-            predicted = SETUP_FACTOR * _SETUP_RATE[0] * instance.n ** 2
+            predicted = SETUP_FACTOR * _SETUP_RATE.predict(instance.n ** 2)
             first_tour = 0.8 * (_FIRST_TOUR_RATE[0] or 0.0) * instance.n ** 2
             if best.stop_before(predicted + first_tour):
                 return best.output({"method": "insertion only: LKH's set-up and first tour "
@@ -221,7 +222,7 @@ class LKHSolver(Solver):
         params = {**apply_work_limit(sized, budget.work_limit),
                   "PRECISION": nb.scaling.precision, "SEED": lkh_seed(seed)}
         problem = problem_text(nb.matrix, symmetric=False)
-        _SETUP_RATE[0] = (time.perf_counter() - setup) / instance.n ** 2
+        _SETUP_RATE.observe(time.perf_counter() - setup, instance.n ** 2)
         metadata: dict[str, Any] = {"backend": self.backend.name, "lkh_params": params,
                                     **nb.scaling.metadata()}
         if not timed:
