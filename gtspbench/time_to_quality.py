@@ -70,6 +70,8 @@ def study_runs(store: Store, sweep) -> pd.DataFrame:
     out["trajectory"] = meta.map(lambda m: m.get("trajectory"))
     out["harness_wall_s"] = meta.map(lambda m: m.get("harness_wall_s", np.nan)).astype(float)
     out["run_queue_wait_s"] = meta.map(lambda m: m.get("run_queue_wait_s", np.nan)).astype(float)
+    out["speed_score"] = pd.to_numeric(out["machine"].map(_meta).map(
+        lambda m: m.get("speed_score")), errors="coerce")
     out["has_tour"] = out["status"].isin(TOUR_STATUSES) & out["cost"].notna()
     out["kind"] = np.where(out["solver_name"].isin(NEURAL), "neural",
                            np.where(out["solver_name"] == "exact", "exact", "anytime"))
@@ -86,14 +88,17 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (fam, solver, limit), g in timed.groupby(["family", "solver", "time_limit"]):
         ok = g[g["has_tour"]]
-        rows.append({"family": fam, "solver": solver, "limit_s": limit, "runs": len(g),
+        rows.append({"family": fam, "solver": solver, "limit_s": limit,
+                     # the limit in seconds of the reference machine (gtspbench.machine)
+                     "limit_ref_s": limit * g["speed_score"].median(), "runs": len(g),
                      "tours": len(ok), "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
                      "ratio_median": g["ratio"].median(), "ratio_max": g["ratio"].max(),
                      "net_ratio_median": g["net_ratio"].median(),
                      "net_ratio_max": g["net_ratio"].max(),
                      "harness_overhead_ms_median": g["overhead_ms"].median(),
                      "run_queue_wait_ms_median": 1000 * g["run_queue_wait_s"].median()})
-    return pd.DataFrame(rows, columns=["family", "solver", "limit_s", "runs", "tours", "mean_gap",
+    return pd.DataFrame(rows, columns=["family", "solver", "limit_s", "limit_ref_s", "runs",
+                                       "tours", "mean_gap",
                                        "ratio_median", "ratio_max", "net_ratio_median",
                                        "net_ratio_max", "harness_overhead_ms_median",
                                        "run_queue_wait_ms_median"])
@@ -108,10 +113,11 @@ def points(runs: pd.DataFrame) -> pd.DataFrame:
         meta = _meta(g["metadata"].iloc[0])
         rows.append({"family": fam, "solver": solver, "runs": len(g), "tours": len(ok),
                      "wall_s_median": g["wall_s"].median(),
+                     "wall_ref_s_median": (g["wall_s"] * g["speed_score"]).median(),
                      "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
                      "device": meta.get("device")})
     return pd.DataFrame(rows, columns=["family", "solver", "runs", "tours", "wall_s_median",
-                                       "mean_gap", "device"])
+                                       "wall_ref_s_median", "mean_gap", "device"])
 
 
 def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame) -> pd.DataFrame:
