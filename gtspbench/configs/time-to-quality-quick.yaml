@@ -1,7 +1,7 @@
 # The reduced time-to-quality study that was run (`gtspbench run --config time-to-quality-quick`):
 # n100-m20 and n200-m40, instances 0-9, every limit of time-to-quality.yaml, the anytime
-# solvers and the cheaper neural decode settings (greedy x1, x8, 16 samples x8: 64 and 256
-# samples took minutes per instance on the loaded CPU); no exact runs (the stored exact runs give the time to
+# solvers and the neural decode settings but 256 samples x8 (about 80 s per instance on the
+# loaded CPU); no exact runs (the stored exact runs give the time to
 # proof).  Its runs are a subset of time-to-quality's, so `gtspbench report --config
 # time-to-quality` reports them.
 families: [n100-m20, n200-m40]
@@ -34,6 +34,7 @@ solvers:
   - {name: ortools, budget: {time_limit: 2}}
   - {name: ortools, budget: {time_limit: 5}}
   - {name: ortools, budget: {time_limit: 10}}
-  - {name: mmfl, label: "mmfl:greedy-x1", options: {mode: greedy, augment: 1}}
-  - {name: mmfl, label: "mmfl:greedy-x8", options: {mode: greedy, augment: 8}}
-  - {name: mmfl, label: "mmfl:sample16-x8", options: {mode: sample, samples: 16, augment: 8}}
+  - {name: mmfl, label: "mmfl:greedy-x1", options: {mode: greedy, augment: 1, threads: 1}}
+  - {name: mmfl, label: "mmfl:greedy-x8", options: {mode: greedy, augment: 8, threads: 1}}
+  - {name: mmfl, label: "mmfl:sample16-x8", options: {mode: sample, samples: 16, augment: 8, threads: 1}}
+  - {name: mmfl, label: "mmfl:sample64-x8", options: {mode: sample, samples: 64, augment: 8, threads: 1}}

@@ -11,9 +11,15 @@ vertices.  Explicit-matrix instances are unsupported (the model needs coordinate
 Options: ``mode`` "greedy" (default) | "sample"; ``samples`` per start in sample mode (the work
 limit, if given, overrides it: it is the deterministic unit, sampled tours per start and
 augmentation); ``starts`` (default int(n/4) with a depot); ``augment`` 8 (default) or 1;
-``device`` "auto" (CUDA when present, else CPU) | "cpu" | "cuda"; ``batch_size`` for
-:meth:`solve_many`; ``checkpoints`` (a directory of committed weights + cards).
-The time limit is not used: one pass is the method (its time is reported).
+``device`` "auto" (CUDA when present, else CPU) | "cpu" | "cuda"; ``threads`` torch's CPU
+threads (default: torch's own, one per core; on a shared machine 1 avoids OpenMP threads
+spinning for a core: greedy x8 at n100 took 5 s of wall and 1.9 s of CPU with 2 threads at a
+load of 10, against 0.05 s unloaded); ``batch_size`` for :meth:`solve_many`; ``checkpoints``
+(a directory of committed weights + cards).
+The time limit is not used (``Capabilities.time_limited`` is False, so a sweep runs each
+setting once, without one): one pass is the method, and each decode setting (greedy x1, x8,
+``samples`` per start x8) is its own point on the time axis, its time everything from the
+instance to the tour.
 """
 from __future__ import annotations
 
@@ -46,7 +52,8 @@ class _PolicySolver(Solver):
     capabilities = Capabilities(asymmetric=False, needs_coordinates=True, needs_depot=False,
                                 deterministic=True, time_limited=False)
     option_types = {"device": str, "checkpoints": str, "batch_size": int, "mode": str,
-                    "samples": int, "augment": int, "starts": (int, str, type(None))}
+                    "samples": int, "augment": int, "starts": (int, str, type(None)),
+                    "threads": int}
 
     def __init__(self, **options):
         super().__init__(**options)
@@ -63,6 +70,8 @@ class _PolicySolver(Solver):
 
     def warm_up(self) -> None:
         """Load every trained model of this variant (outside the timing)."""
+        if self.options.get("threads"):
+            torch.set_num_threads(int(self.options["threads"]))
         directory = Path(self.options.get("checkpoints", COMMITTED_DIR))
         found = committed_models(self.variant, directory)
         if not found:
