@@ -13,7 +13,7 @@ axis at its measured wall time (everything from instance to tour, one instance a
 - ``best_at_limit.md``: the best solver and its mean gap at each limit, per family (a neural
   setting competes at a limit when its median time fits it);
 - ``time_to_target.csv``: per solver and family, the median over instances of the first time a
-  run reached 1 %, 0.1 % and the reference (over all its runs: the earliest trajectory point);
+  run reached 1 %, 0.1 % and the reference (an anytime solver's longest-limit run's trajectory);
 - ``primal_integral.csv``: per solver, family and limit, the mean primal integral (Berthold's
   primal gap p(t) = 1 before the first tour, then (c - ref) / max(c, ref), integrated over
   [0, limit]; in seconds, and divided by the limit, as a mean primal gap in %);
@@ -111,13 +111,14 @@ def points(runs: pd.DataFrame) -> pd.DataFrame:
     for (fam, solver), g in neural.groupby(["family", "solver"]):
         ok = g[g["has_tour"]]
         meta = _meta(g["metadata"].iloc[0])
+        threads = _meta(g["environment"].iloc[0]).get("threads", {}).get("torch_threads")
         rows.append({"family": fam, "solver": solver, "runs": len(g), "tours": len(ok),
                      "wall_s_median": g["wall_s"].median(),
                      "wall_ref_s_median": (g["wall_s"] * g["speed_score"]).median(),
                      "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
-                     "device": meta.get("device")})
+                     "device": meta.get("device"), "torch_threads": threads})
     return pd.DataFrame(rows, columns=["family", "solver", "runs", "tours", "wall_s_median",
-                                       "wall_ref_s_median", "mean_gap", "device"])
+                                       "wall_ref_s_median", "mean_gap", "device", "torch_threads"])
 
 
 def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame) -> pd.DataFrame:
@@ -153,11 +154,15 @@ def _first_time(run: pd.Series, target: float) -> float:
 
 
 def time_to_target(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per solver and family: the median over instances of the earliest time any of its runs
-    reached each target (inf: not reached on at least half the instances); for ``exact`` the
-    time to proof (its wall time on instances it proved optimal)."""
+    """Per solver and family: the median over instances of the first time one run reached
+    each target (inf: not reached on at least half the instances).  An anytime solver's run is
+    its longest-limit one (its trajectory is then one search, not the best of many); a neural
+    setting's its wall time if its tour reached the target; for ``exact`` also the time to
+    proof (its wall time on instances it proved optimal)."""
     rows = []
     for (fam, solver), g in runs.groupby(["family", "solver"]):
+        if g["time_limit"].notna().any() and (g["kind"] == "anytime").all():
+            g = g[g["time_limit"] == g.groupby("instance")["time_limit"].transform("max")]
         row = {"family": fam, "solver": solver, "instances": g["instance"].nunique()}
         for target in TARGETS:
             per = g.apply(lambda r, t=target: _first_time(r, t), axis=1)
@@ -235,8 +240,10 @@ def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame) -> list[st
         if len(ours):
             t, gap, device = (float(ours["wall_s_median"].iloc[0]), float(ours["mean_gap"].iloc[0]),
                               ours["device"].iloc[0])
+            threads = ours["torch_threads"].iloc[0]
             best = _best_classical(cur, fam, t)
-            parts.append(f"our MMFL ({MMFL_POINT}, {device}) takes {t * 1000:.0f} ms per instance "
+            parts.append(f"our MMFL ({MMFL_POINT}, {device}, {threads} torch thread(s), one "
+                         f"instance at a time) takes {t * 1000:.0f} ms per instance "
                          f"for a mean gap of {gap:.2f}%; at that budget"
                          + (f" (limit {best[1] * 1000:g} ms) the best classical solver, {best[0]}, "
                             f"reaches {best[2]:.2f}%" if best else ", no classical solver has a "

@@ -2,8 +2,8 @@
 # n100-m20 and n200-m40, instances 0-9, every limit of time-to-quality.yaml, the anytime
 # solvers and the neural decode settings but 256 samples x8 (about 80 s per instance on the
 # loaded CPU); no exact runs (the stored exact runs give the time to
-# proof).  Its runs are a subset of time-to-quality's, so `gtspbench report --config
-# time-to-quality` reports them.
+# proof).  Its runs are a subset of time-to-quality's, so `gtspbench time-to-quality`
+# (default --config time-to-quality) reports them.
 families: [n100-m20, n200-m40]
 instances: 0-9
 seeds: [0]
