@@ -25,14 +25,14 @@ def gap_vs_time(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, famil
         full = g["tours"] == g["runs"]
         ax.plot(g["limit_s"].where(full), g["mean_gap"].where(full), "o-", ms=3, label=solver)
     for marker, row in zip(_MARKERS, pts.itertuples()):
-        ax.plot(row.wall_s_median, row.mean_gap, marker, ms=8, color="black", mfc="none",
-                label=f"{row.solver} ({row.device})")
+        ax.plot(row.net_s_median, row.mean_gap, marker, ms=8, color="black", mfc="none",
+                label=f"{row.solver} ({row.device}, net of core waits)")
     for row in paper.itertuples():
         ax.plot(row.paper_s, row.paper_gap, "*", ms=12, color="crimson",
                 label="paper's MMFL (GPU; gap to its table's best)")
     ax.set_xscale("log")
     ax.set_yscale("symlog", linthresh=0.1)  # 0.1% apart from 1% apart from 30%
-    ax.set_xlabel("wall time per instance (s): the limit, or a neural setting's median time")
+    ax.set_xlabel("time per instance (s): the wall limit, or a neural setting's median time")
     ax.set_ylabel("mean gap to reference (%, symlog)")
     ax.set_title(f"{family}: gap against time")
     ax.grid(alpha=0.3, which="both")
