@@ -19,7 +19,7 @@ def gap_vs_time(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, famil
     """Mean gap (%) against time per instance (log x): a line per anytime solver (a limit
     drawn only where every instance had a tour), a marked point per neural setting, the
     paper's MMFL as a star (its own gap definition, GPU time)."""
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(9.5, 4.5))
     for solver, g in cur.groupby("solver"):
         g = g.sort_values("limit_s")
         full = g["tours"] == g["runs"]
@@ -32,11 +32,12 @@ def gap_vs_time(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, famil
                 label="paper's MMFL (GPU; gap to its table's best)")
     ax.set_xscale("log")
     ax.set_yscale("symlog", linthresh=0.1)  # 0.1% apart from 1% apart from 30%
+    ax.set_ylim(bottom=0)
     ax.set_xlabel("time per instance (s): the wall limit, or a neural setting's median time")
     ax.set_ylabel("mean gap to reference (%, symlog)")
     ax.set_title(f"{family}: gap against time")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
