@@ -25,9 +25,11 @@ given (row = from), so asymmetric costs are supported.
 Work limit: PyVRP iterations (:class:`pyvrp.stop.MaxIterations`) in total, split evenly over
 the runs, with PyVRP's seed: the same seed and work limit give the same tour.
 
-Each run starts from the shared cheapest insertion kernel's tour through its depot
-(``initial_solution``), not from PyVRP's own start (a random solution improved by an exhaustive
-local search that ran outside PyVRP's MaxRuntime: 23 ms at a 2 ms limit on n100-m20).  That
+Under a time limit each run starts from the shared cheapest insertion kernel's tour through its
+depot (``initial_solution``), not from PyVRP's own start (a random solution improved by an
+exhaustive local search that ran outside PyVRP's MaxRuntime: 23 ms at a 2 ms limit on
+n100-m20); a work-limited run keeps PyVRP's own start (at 200 iterations the insertion start
+ended 9.9% worse on small-000 in the regression sweep).  That
 tour, cluster-optimised, is also the first answer, so a tour exists within a millisecond.
 A time limit is a deadline for the whole solve (model building included): the search stops
 before an iteration that would end past it (each iteration's length estimated from the one
@@ -244,7 +246,9 @@ class PyVRPSolver(Solver):
                 run_clock.deadline = min(run_clock.deadline, best.deadline)
                 criteria.append(_Deadline(run_clock))
             stop = criteria[0] if len(criteria) == 1 else MultipleCriteria(criteria)
-            init = initial_solution(instance, data, depot, client_vertex)
+            # a timed run starts from the insertion tour; an untimed one keeps PyVRP's own start
+            init = initial_solution(instance, data, depot, client_vertex) \
+                if best.deadline is not None else None
             callbacks = _OnBest(best, instance, depot, client_vertex)
             run_params = SolveParams(ils=IteratedLocalSearchParams(callbacks=callbacks),
                                      neighbourhood=params.neighbourhood)
