@@ -110,11 +110,7 @@ class ElkaiProcess:
         deadline = None if wall_limit is None else time.monotonic() + wall_limit
         text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
         if self.proc is None:
-            parent = os.getpid()
-            self.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
-                                         stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                         start_new_session=True,
-                                         preexec_fn=lambda: die_with_parent(parent))
+            self.start()
         try:
             pickle.dump((text, problem, dimension, _timed(params)), self.proc.stdin)
             self.proc.stdin.flush()
@@ -134,6 +130,14 @@ class ElkaiProcess:
         if kind == "error":
             raise RuntimeError(value)
         return None if value is None else [v - 1 for v in value]
+
+    def start(self) -> None:
+        """Start the child (run() does on its first call; a caller may start it ahead)."""
+        parent = os.getpid()
+        self.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     start_new_session=True,
+                                     preexec_fn=lambda: die_with_parent(parent))
 
     def close(self) -> None:
         if self.proc is not None:

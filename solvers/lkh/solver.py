@@ -43,8 +43,7 @@ Licence: LKH (and so elkai) is free for academic and non-commercial use only.
 from __future__ import annotations
 
 import fcntl
-import subprocess
-import sys
+import threading
 import time
 from contextlib import contextmanager
 from typing import Any, Iterator
@@ -56,7 +55,6 @@ from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
 from solvers.anytime import Incumbent
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise
-from solvers.lkh import elkai_child
 from solvers.lkh.backends import ElkaiBackend, ElkaiProcess, make_backend
 from solvers.lkh.deadline import DeadlineRun
 from solvers.lkh.lkh_text import problem_text
@@ -104,6 +102,7 @@ class PrestartedElkai:
     def __init__(self, backend: ElkaiBackend):
         self.backend = backend
         self.spares: list[ElkaiProcess] = []
+        self.lock = threading.Lock()  # prestart runs in a thread beside the next solve
         self.used_spare = False  # whether the last isolated() handed out a child started ahead
 
     def run(self, *args: Any, **kwargs: Any) -> list[int] | None:
@@ -111,11 +110,14 @@ class PrestartedElkai:
 
     def prestart(self) -> None:
         """Start children until ``SPARES`` are waiting (dead ones are dropped)."""
+        with self.lock:
+            self._fill()
+
+    def _fill(self) -> None:
         self.spares = [c for c in self.spares if c.proc is not None and c.proc.poll() is None]
         while len(self.spares) < self.SPARES:
             child = ElkaiProcess()
-            child.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
-                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+            child.start()
             try:  # a request (the problem text) must not block on a child still importing
                 fcntl.fcntl(child.proc.stdin.fileno(), F_SETPIPE_SZ, PIPE_BYTES)
             except OSError:
@@ -124,7 +126,8 @@ class PrestartedElkai:
 
     @contextmanager
     def isolated(self) -> Iterator[ElkaiProcess]:
-        child = self.spares.pop(0) if self.spares else None
+        with self.lock:
+            child = self.spares.pop(0) if self.spares else None
         self.used_spare = child is not None and child.proc is not None \
             and child.proc.poll() is None
         if not self.used_spare:
@@ -194,7 +197,8 @@ class LKHSolver(Solver):
             return self._search(instance, budget, seed, best)
         finally:
             if budget.time_limit is not None and isinstance(self.timed_backend, PrestartedElkai):
-                self.timed_backend.prestart()  # the next timed solve's child
+                # the next timed solve's children, started beside the return of this one
+                threading.Thread(target=self.timed_backend.prestart, daemon=True).start()
 
     def _search(self, instance: Instance, budget: Budget, seed: int,
                 best: Incumbent) -> SolverOutput:
