@@ -43,6 +43,7 @@ Licence: LKH (and so elkai) is free for academic and non-commercial use only.
 from __future__ import annotations
 
 import fcntl
+import queue
 import threading
 import time
 from contextlib import contextmanager
@@ -102,8 +103,24 @@ class PrestartedElkai:
     def __init__(self, backend: ElkaiBackend):
         self.backend = backend
         self.spares: list[ElkaiProcess] = []
-        self.lock = threading.Lock()  # prestart runs in a thread beside the next solve
+        self.lock = threading.Lock()  # the starter thread fills spares beside the solves
         self.used_spare = False  # whether the last isolated() handed out a child started ahead
+        self.requests: queue.SimpleQueue[None] = queue.SimpleQueue()
+        self.starter: threading.Thread | None = None
+
+    def prestart_soon(self) -> None:
+        """Ask the starter thread to fill the spares.  One thread that lives as long as the
+        process starts them all: a child's death signal (PR_SET_PDEATHSIG) fires when the
+        *thread* that started it ends, so a short-lived thread would take its children along."""
+        if self.starter is None:
+            self.starter = threading.Thread(target=self._serve, daemon=True)
+            self.starter.start()
+        self.requests.put(None)
+
+    def _serve(self) -> None:
+        while True:
+            self.requests.get()
+            self.prestart()
 
     def run(self, *args: Any, **kwargs: Any) -> list[int] | None:
         return self.backend.run(*args, **kwargs)
@@ -198,7 +215,7 @@ class LKHSolver(Solver):
         finally:
             if budget.time_limit is not None and isinstance(self.timed_backend, PrestartedElkai):
                 # the next timed solve's children, started beside the return of this one
-                threading.Thread(target=self.timed_backend.prestart, daemon=True).start()
+                self.timed_backend.prestart_soon()
 
     def _search(self, instance: Instance, budget: Budget, seed: int,
                 best: Incumbent) -> SolverOutput:
