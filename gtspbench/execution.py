@@ -44,7 +44,7 @@ import cloudpickle
 from gtspbench.environment import environment_info
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.machine import machine_info
+from gtspbench.machine import machine_info, run_queue_wait
 from gtspbench.scratch import remove_orphaned_scratch, remove_scratch_of
 from gtspbench.solver_api import Budget, Solution, Solver, Status
 
@@ -149,6 +149,11 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
+# metadata key of the worker's time.monotonic() at the start of a solve (CLOCK_MONOTONIC is
+# one clock for every process of the machine); the parent replaces it by harness_wall_s
+_SOLVE_STARTED = "_solve_started_monotonic"
+
+
 def _cpu_now() -> float:
     t = os.times()
     return t.user + t.system
@@ -209,10 +214,14 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             result = _failed(f"warm-up failed: {type(exc).__name__}: {_one_line(str(exc))}")
         else:
             _write(write_fd, _frame(("started", _cpu_now())))
+            waited, solve_started = run_queue_wait(), time.monotonic()
             try:
                 result = solvers[key].solve(task.instance, task.budget, task.seed)
             except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt
                 result = _failed(f"{type(exc).__name__}: {_one_line(str(exc))}")
+            # time runnable but off a core (load, not the solver): reported beside wall_s
+            result.metadata["run_queue_wait_s"] = round(run_queue_wait() - waited, 6)
+            result.metadata[_SOLVE_STARTED] = solve_started  # the parent turns it into harness_wall_s
         try:
             reply = _frame(("done", result, environment_info()))
         except Exception as exc:  # noqa: BLE001 - unpicklable metadata
@@ -437,6 +446,9 @@ class WorkerProcess:
                 why += f"; last output: {tail}" if tail else ""
                 return self._outcome(message=why, wall=wall, cpu=max(cpu - cpu_at_start, 0.0))
         _, solution, self.environment = msg
+        solve_started = solution.metadata.pop(_SOLVE_STARTED, None)
+        if solve_started is not None:  # from the solve's start to its result here (one clock)
+            solution.metadata["harness_wall_s"] = round(time.monotonic() - solve_started, 6)
         return self._outcome(solution=solution)
 
 

@@ -17,7 +17,7 @@ import re
 from pathlib import Path
 
 MANIFEST = "results/rebuild-manifest.json"
-GENERATED_DIRS = ("results/tables", "results/figures")
+GENERATED_DIRS = ("results/tables", "results/figures", "results/time-to-quality")
 _SECTION = re.compile(r"(<!-- ([\w-]+):start -->).*?(<!-- \2:end -->)", re.S)
 _LIBRARIES = ("pandas", "numpy", "scipy")
 

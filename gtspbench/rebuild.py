@@ -27,7 +27,9 @@ from gtspbench.references import references, with_gaps
 from gtspbench.studies import COMMITTED, load_study
 
 README_SECTIONS = {"table1": "results/tables/bench/table1_scale.md",  # marker -> generated file
-                   "gtsplib": "results/tables/gtsplib/summary.md"}
+                   "gtsplib": "results/tables/gtsplib/summary.md",
+                   "time-to-quality": "results/time-to-quality/readme.md"}
+TIME_TO_QUALITY_STUDY = "time-to-quality"
 CLAIMS_STUDY = "bench"
 ROUTES_STUDY = "bench"
 ANYTIME_STUDY = "anytime"
@@ -70,6 +72,7 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
             out.artifacts.append(Artifact(f"results/tables/{name}/{fname}", text, name,
                                           f"gtspbench report --config {name}", sel))
     out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
+    out.artifacts += _time_to_quality(runs)
     out.artifacts += _readme(out, root)
     figs = ([(f, "generators") for f in figures.family_figures()]
             + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
@@ -104,6 +107,23 @@ def _claims(runs: pd.DataFrame, chosen: pd.DataFrame, out: Rebuild) -> list[Arti
         return []
     return [Artifact("results/CLAIMS.md", claims_text(runs, chosen), CLAIMS_STUDY,
                      f"gtspbench claims --config {CLAIMS_STUDY}", chosen)]
+
+
+def _time_to_quality(runs: pd.DataFrame) -> list[Artifact]:
+    """results/time-to-quality/: its tables, answer and figures (its own report module)."""
+    from gtspbench.config import build_config, load_yaml
+    from gtspbench.studies import config_path
+    from gtspbench.time_to_quality import report, study_runs
+
+    sweep = build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep
+    behind = study_runs(runs, sweep)
+    texts, figs = report(runs, sweep)
+    command = f"gtspbench time-to-quality --config {TIME_TO_QUALITY_STUDY}"
+    arts = [Artifact(f"results/time-to-quality/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
+            for name, text in texts.items()]
+    arts += [Artifact(f"results/time-to-quality/{fig.name}.json", fig.sidecar(),
+                      TIME_TO_QUALITY_STUDY, command, behind, fig) for fig in figs]
+    return arts
 
 
 def _readme(out: Rebuild, root: Path) -> list[Artifact]:

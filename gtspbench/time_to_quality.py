@@ -1,0 +1,439 @@
+"""Time to quality: every solver on one time axis, from the store (`gtspbench time-to-quality`).
+
+The question a robot planner asks: *under my latency budget, which solver gives the shortest
+tour?*  Each anytime solver ran once per wall-clock limit (it plans its search by the limit) and
+recorded its improvement trajectory (time and cost of every new best tour, metadata
+``trajectory``, :mod:`solvers.anytime`); each neural decode setting ran once, a point on the time
+axis at its measured wall time (everything from instance to tour, one instance at a time);
+``exact`` gives the time to proof.  Written to ``results/time-to-quality/``:
+
+- ``curve.csv``: per family, solver and limit: mean gap, tours, and (wall used / limit) median and
+  maximum, the harness's overhead beside it (``harness_wall_s - wall_s``: result pickling and IPC)
+  and the time the worker waited for a core (machine load, ``run_queue_wait_s``);
+- ``best_at_limit.md``: the best solver and its mean gap at each limit, per family (a neural
+  setting competes at a limit when its median time fits it);
+- ``time_to_target.csv``: per solver and family, the median over instances of the first time a
+  run reached 1 %, 0.1 % and the reference (an anytime solver's longest-limit run's trajectory);
+- ``primal_integral.csv``: per solver, family and limit, the mean primal integral (Berthold's
+  primal gap p(t) = 1 before the first tour, then (c - ref) / max(c, ref), integrated over
+  [0, limit]; in seconds, and divided by the limit, as a mean primal gap in %);
+- ``machines.csv``: each machine's single-thread calibration (:mod:`gtspbench.machine`), so that
+  times can be normalised to the reference machine (``speed_score`` x seconds);
+- ``gap_vs_time_<family>.png`` (log x, one line per anytime solver, neural settings as marked
+  points, the paper's MMFL as a star at its GPU time per instance) and ``profile.png`` (a
+  performance profile over every instance and limit);
+- ``ANSWER.md``: generated sentences: at MMFL's own measured time per instance and at the paper's
+  ~4 ms, the best classical solver's gap per family beside our MMFL's and the paper's MMFL's.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from gtspbench import figures
+from gtspbench.paper import paper_tables
+from gtspbench.references import TOUR_STATUSES, references, with_gaps
+from gtspbench.selection import current_runs, sweep_pairs
+
+TARGETS = (1.0, 0.1, 0.0)  # gap targets in %; 0.0 = the reference itself
+NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
+MMFL_POINT = "mmfl:greedy-x8"   # the paper's inference setting: greedy, x8 augmentation
+PAPER_INSTANCES = 30            # the paper's Time is per dataset of 30 instances
+_REF_RTOL = 1e-9
+
+
+def _meta(text) -> dict:
+    try:
+        return json.loads(text) if isinstance(text, str) and text else {}
+    except json.JSONDecodeError:
+        return {}
+
+
+def study_runs(runs: pd.DataFrame, sweep) -> pd.DataFrame:
+    """The sweep's runs (each solver's current configuration) with gaps to the references of
+    all ``runs``, plus every stored ``exact`` run on the same instances (time to proof)."""
+    if runs.empty:
+        return runs
+    refs = references(runs)
+    pairs = sweep_pairs(sweep)
+    names = {(i.family, i.name) for i in sweep.instances}
+    on_instances = [(f, i) in names for f, i in zip(runs["family"], runs["instance"])]
+    chosen = [(s, b) in pairs for s, b in zip(runs["solver"], runs["budget"])]
+    exact = (runs["solver_name"] == "exact").to_numpy()
+    keep = np.asarray(on_instances) & (np.asarray(chosen) | exact)
+    out = with_gaps(current_runs(runs[keep]), refs)
+    meta = out["metadata"].map(_meta)
+    out["trajectory"] = meta.map(lambda m: m.get("trajectory"))
+    out["harness_wall_s"] = meta.map(lambda m: m.get("harness_wall_s", np.nan)).astype(float)
+    out["run_queue_wait_s"] = meta.map(lambda m: m.get("run_queue_wait_s", np.nan)).astype(float)
+    out["speed_score"] = pd.to_numeric(out["machine"].map(_meta).map(
+        lambda m: m.get("speed_score")), errors="coerce")
+    out["has_tour"] = out["status"].isin(TOUR_STATUSES) & out["cost"].notna()
+    out["kind"] = np.where(out["solver_name"].isin(NEURAL), "neural",
+                           np.where(out["solver_name"] == "exact", "exact", "anytime"))
+    return out
+
+
+def curve(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per family, solver and limit: mean gap over the runs with a tour, tours, wall / limit."""
+    timed = runs[(runs["kind"] == "anytime") & runs["time_limit"].notna()].copy()
+    timed["ratio"] = timed["wall_s"] / timed["time_limit"]
+    # the same, less the time the worker was runnable but off a core (machine load)
+    timed["net_ratio"] = (timed["wall_s"] - timed["run_queue_wait_s"].fillna(0.0)) / timed["time_limit"]
+    timed["overhead_ms"] = 1000 * (timed["harness_wall_s"] - timed["wall_s"])
+    rows = []
+    for (fam, solver, limit), g in timed.groupby(["family", "solver", "time_limit"]):
+        ok = g[g["has_tour"]]
+        rows.append({"family": fam, "solver": solver, "limit_s": limit,
+                     # the limit in seconds of the reference machine (gtspbench.machine)
+                     "limit_ref_s": limit * g["speed_score"].median(), "runs": len(g),
+                     "tours": len(ok), "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
+                     "ratio_median": g["ratio"].median(), "ratio_max": g["ratio"].max(),
+                     "net_ratio_median": g["net_ratio"].median(),
+                     "net_ratio_max": g["net_ratio"].max(),
+                     "harness_overhead_ms_median": g["overhead_ms"].median(),
+                     "run_queue_wait_ms_median": 1000 * g["run_queue_wait_s"].median()})
+    return pd.DataFrame(rows, columns=["family", "solver", "limit_s", "limit_ref_s", "runs",
+                                       "tours", "mean_gap",
+                                       "ratio_median", "ratio_max", "net_ratio_median",
+                                       "net_ratio_max", "harness_overhead_ms_median",
+                                       "run_queue_wait_ms_median"])
+
+
+def points(runs: pd.DataFrame) -> pd.DataFrame:
+    """Neural decode settings: per family, the median wall time and the mean gap."""
+    neural = runs[runs["kind"] == "neural"]
+    rows = []
+    for (fam, solver), g in neural.groupby(["family", "solver"]):
+        ok = g[g["has_tour"]]
+        meta = _meta(g["metadata"].iloc[0])
+        threads = _meta(g["environment"].iloc[0]).get("threads", {}).get("torch_threads")
+        rows.append({"family": fam, "solver": solver, "runs": len(g), "tours": len(ok),
+                     "wall_s_median": g["wall_s"].median(),
+                     # less the time the worker waited for a core: the setting's own time
+                     "net_s_median": (g["wall_s"] - g["run_queue_wait_s"].fillna(0.0)).median(),
+                     "cpu_s_median": g["cpu_s"].median(),
+                     "wall_ref_s_median": (g["wall_s"] * g["speed_score"]).median(),
+                     "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
+                     "device": meta.get("device"), "torch_threads": threads})
+    return pd.DataFrame(rows, columns=["family", "solver", "runs", "tours", "wall_s_median",
+                                       "net_s_median", "cpu_s_median", "wall_ref_s_median",
+                                       "mean_gap", "device", "torch_threads"])
+
+
+def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame) -> pd.DataFrame:
+    """Per family and limit: the solver with the lowest mean gap among those with a tour on
+    every instance (a neural setting competes where its median time, net of waiting for a
+    core, fits the limit)."""
+    rows = []
+    for (fam, limit), g in cur.groupby(["family", "limit_s"]):
+        cand = g[g["tours"] == g["runs"]][["solver", "mean_gap"]]
+        fit = pts[(pts["family"] == fam) & (pts["net_s_median"] <= limit)
+                  & (pts["tours"] == pts["runs"])]
+        cand = pd.concat([cand, fit[["solver", "mean_gap"]]])
+        if cand.empty:
+            rows.append({"family": fam, "limit_s": limit, "best": "(none with every tour)",
+                         "gap": np.nan})
+            continue
+        cand = cand.sort_values(["mean_gap", "solver"])
+        gap = float(cand["mean_gap"].iloc[0])
+        tied = cand[np.isclose(cand["mean_gap"], gap, rtol=1e-9, atol=1e-9)]["solver"]
+        rows.append({"family": fam, "limit_s": limit, "best": " = ".join(tied), "gap": gap})
+    return pd.DataFrame(rows)
+
+
+def _first_time(run: pd.Series, target: float) -> float:
+    """When ``run`` first reached a gap <= target (%): its trajectory, else its end."""
+    ref = run["ref"]
+    bar = ref * (1 + target / 100) * (1 + _REF_RTOL)
+    if isinstance(run["trajectory"], list) and run["trajectory"]:
+        for t, c in run["trajectory"]:
+            if c <= bar:
+                return float(t)
+        return np.inf
+    return float(run["wall_s"]) if run["has_tour"] and run["cost"] <= bar else np.inf
+
+
+def time_to_target(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per solver and family: the median over instances of the first time one run reached
+    each target (inf: not reached on at least half the instances).  An anytime solver's run is
+    its longest-limit one (its trajectory is then one search, not the best of many); a neural
+    setting's its wall time if its tour reached the target; for ``exact`` also the time to
+    proof (its wall time on instances it proved optimal)."""
+    rows = []
+    for (fam, solver), g in runs.groupby(["family", "solver"]):
+        if g["time_limit"].notna().any() and (g["kind"] == "anytime").all():
+            g = g[g["time_limit"] == g.groupby("instance")["time_limit"].transform("max")]
+        row = {"family": fam, "solver": solver, "instances": g["instance"].nunique()}
+        for target in TARGETS:
+            per = g.apply(lambda r, t=target: _first_time(r, t), axis=1)
+            row[f"t_{target:g}pct_s"] = per.groupby(g["instance"]).min().median()
+        if (g["solver_name"] == "exact").all():
+            proved = g[g["status"] == "optimal"].groupby("instance")["wall_s"].min()
+            row["time_to_proof_s"] = proved.reindex(g["instance"].unique()).fillna(np.inf).median()
+            row["proved"] = len(proved)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def primal_integral(trajectory, ref: float, limit: float) -> float:
+    """Berthold's primal integral over [0, limit] in seconds (p = 1 before the first tour)."""
+    area, t_prev, p_prev = 0.0, 0.0, 1.0
+    for t, c in (trajectory or []):
+        t = min(float(t), limit)
+        area += p_prev * (t - t_prev)
+        t_prev, p_prev = t, min(1.0, max(0.0, (c - ref) / max(c, ref)))
+    return area + p_prev * (limit - t_prev)
+
+
+def primal_integrals(runs: pd.DataFrame) -> pd.DataFrame:
+    timed = runs[(runs["kind"] == "anytime") & runs["time_limit"].notna()].copy()
+    timed["pi_s"] = [primal_integral(tr if has else None, ref, lim) for tr, has, ref, lim in
+                     zip(timed["trajectory"], timed["has_tour"], timed["ref"], timed["time_limit"])]
+    out = timed.groupby(["family", "solver", "time_limit"])["pi_s"].mean().reset_index()
+    out["mean_primal_gap_pct"] = 100 * out["pi_s"] / out["time_limit"]
+    return out.rename(columns={"time_limit": "limit_s", "pi_s": "primal_integral_s"})
+
+
+def machines(runs: pd.DataFrame) -> pd.DataFrame:
+    """Each machine's calibration (median over its runs): seconds and speed score."""
+    info = runs["machine"].map(_meta)
+    frame = pd.DataFrame({"host": info.map(lambda m: m.get("host")),
+                          "cpu": info.map(lambda m: m.get("cpu")),
+                          "calibration_s": pd.to_numeric(info.map(lambda m: m.get("calibration_s")),
+                                                         errors="coerce"),
+                          "speed_score": pd.to_numeric(info.map(lambda m: m.get("speed_score")),
+                                                       errors="coerce")})
+    return frame.groupby(["host", "cpu"], dropna=False).agg(
+        runs=("calibration_s", "size"), calibrated=("calibration_s", "count"),
+        calibration_s=("calibration_s", "median"), speed_score=("speed_score", "median")).reset_index()
+
+
+def paper_mmfl() -> pd.DataFrame:
+    """The paper's MMFL per family: its gap (to the best row of its table) and its time per
+    instance (its Time over 30 instances, RTX 4080 Laptop GPU)."""
+    try:
+        paper = paper_tables()
+    except (OSError, ValueError):
+        return pd.DataFrame(columns=["family", "paper_gap", "paper_s"])
+    mm = paper[paper["solver"] == "mmfl"]
+    return pd.DataFrame({"family": mm["family"], "paper_gap": mm["gap"],
+                         "paper_s": mm["time"] / PAPER_INSTANCES})
+
+
+def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> tuple[str, float, float] | None:
+    """The best anytime solver at the largest limit <= ``seconds`` (all instances toured)."""
+    g = cur[(cur["family"] == fam) & (cur["limit_s"] <= seconds * (1 + 1e-9))
+            & (cur["tours"] == cur["runs"])]
+    if g.empty:
+        return None
+    g = g[g["limit_s"] == g["limit_s"].max()].sort_values("mean_gap")
+    return g.iloc[0]["solver"], float(g.iloc[0]["limit_s"]), float(g.iloc[0]["mean_gap"])
+
+
+def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame) -> list[str]:
+    """Generated sentences, one paragraph per family."""
+    out = []
+    for fam in sorted(cur["family"].unique()):
+        ours = pts[(pts["family"] == fam) & (pts["solver"] == MMFL_POINT)]
+        pap = paper[paper["family"] == fam]
+        parts = []
+        if len(ours):
+            t, gap, device = (float(ours["net_s_median"].iloc[0]), float(ours["mean_gap"].iloc[0]),
+                              ours["device"].iloc[0])
+            wall, threads = float(ours["wall_s_median"].iloc[0]), ours["torch_threads"].iloc[0]
+            best = _best_classical(cur, fam, t)
+            parts.append(f"our MMFL ({MMFL_POINT}, {device}, {threads} torch thread(s), one "
+                         f"instance at a time) takes {t * 1000:.0f} ms per instance (median; "
+                         f"{wall * 1000:.0f} ms of wall time on the loaded machine, the rest "
+                         "spent waiting for a core) "
+                         f"for a mean gap of {gap:.2f}%; at that budget"
+                         + (f" (limit {best[1] * 1000:g} ms) the best classical solver, {best[0]}, "
+                            f"reaches {best[2]:.2f}%" if best else ", no classical solver has a "
+                            "tour on every instance"))
+        if len(pap):
+            ps, pg = float(pap["paper_s"].iloc[0]), float(pap["paper_gap"].iloc[0])
+            best = _best_classical(cur, fam, ps)
+            parts.append(f"at the paper's {ps * 1000:.1f} ms per instance (its GPU time / 30) "
+                         + (f"the best classical solver here, {best[0]} at {best[1] * 1000:g} ms, "
+                            f"reaches {best[2]:.2f}%" if best else "no classical solver here has "
+                            "a tour on every instance")
+                         + f", beside the paper's MMFL gap of {pg:.2f}% (to the best row of its "
+                         "own table, not to a certified reference)")
+        if parts:
+            out.append(f"- **{fam}**: " + "; ".join(parts) + ".")
+    return out
+
+
+# rollouts of a decode setting relative to greedy x8 (CPU time grows about linearly with them)
+_ROLLOUT_FACTOR = {"greedy": {1: 1 / 8, 8: 1.0}, "sample": {1: 1 / 8, 8: 1.0}}
+
+
+def _setting_factor(options: dict) -> float:
+    mode, augment = options.get("mode", "greedy"), int(options.get("augment", 8))
+    samples = int(options.get("samples", 16)) if mode == "sample" else 1
+    return samples * _ROLLOUT_FACTOR.get(mode, {}).get(augment, augment / 8)
+
+
+def estimate(sweep, store_runs: pd.DataFrame) -> pd.DataFrame:
+    """Estimated wall time of ``sweep`` with one worker, per solver: the limits of the anytime
+    solvers plus the harness's measured time between runs (store commits, IPC, worker start);
+    ``exact`` at its stored median per family where it proved optimality (else its limit);
+    the neural settings from their stored times per family, or greedy x8's scaled by rollouts."""
+    runs = store_runs.copy()
+    stamps = pd.to_datetime(runs["created_at"], errors="coerce", utc=True)
+    gaps = stamps.sort_values().diff().dt.total_seconds()
+    between = (gaps - runs.loc[gaps.index, "wall_s"])
+    between = between[(between > 0) & (between < 5)]  # consecutive runs of one sweep
+    per_task = float(between.median()) if len(between) else 0.05
+    exact = runs[(runs["solver_name"] == "exact") & (runs["status"] == "optimal")]
+    exact_wall = exact.groupby("family")["wall_s"].median()
+    proved = (runs[runs["solver_name"] == "exact"].groupby("family")["status"]
+              .apply(lambda s: (s == "optimal").mean()))
+    neural = runs[runs["solver_name"].isin(NEURAL)]
+    stored = neural.groupby(["family", "solver"])["wall_s"].median()
+    greedy8 = neural[neural["options"].map(_meta).map(_setting_factor) == 1.0]
+    greedy8 = greedy8.groupby("family")["wall_s"].median()
+    rows = []
+    for spec, inst, _, bspec in sweep.tasks():
+        budget = bspec.resolve(inst)
+        kind = "neural" if spec.name in NEURAL else spec.name if spec.name in ("exact", "insertion") \
+            else "anytime"
+        if kind == "anytime":
+            seconds = budget.time_limit or 0.0
+        elif kind == "insertion":
+            seconds = 0.001
+        elif kind == "exact":
+            share = proved.get(inst.family, 0.0)
+            seconds = share * min(exact_wall.get(inst.family, budget.time_limit or 0.0),
+                                  budget.time_limit or np.inf) + (1 - share) * (budget.time_limit or 0.0)
+        else:
+            seconds = stored.get((inst.family, spec.label),
+                                 greedy8.get(inst.family, greedy8.median() if len(greedy8) else 1.0)
+                                 * _setting_factor(dict(spec.options)))
+        rows.append({"solver": spec.label, "kind": kind, "seconds": seconds + per_task})
+    return pd.DataFrame(rows).groupby(["kind", "solver"])["seconds"].agg(["size", "sum"]).reset_index()
+
+
+def share_line(cur: pd.DataFrame) -> str:
+    """How much of their wall limits the anytime solvers spent on a core (machine load)."""
+    long = cur[(cur["limit_s"] >= 0.05) & cur["net_ratio_median"].notna()
+               & (cur["ratio_median"] > 0.5)]  # runs that used their limit
+    if long.empty:
+        return ""
+    share = (long["net_ratio_median"] / long["ratio_median"]).median()
+    return (f"The classical solvers' limits are wall-clock limits on the machine as it was: "
+            f"runs that used their limit (50 ms and up) spent a median {100 * share:.0f}% of "
+            "it on a core, the rest waiting for one (curve.csv: ratio and net ratio); the "
+            "neural points are placed at their time net of such waits, which favours them.")
+
+
+def _fmt_gap(x: float) -> str:
+    return "-" if pd.isna(x) else f"{x:.2f}"
+
+
+def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -> str:
+    if limits is not None:
+        best = best[best["limit_s"].round(6).isin([round(x, 6) for x in limits])]
+    cols = sorted(best["limit_s"].unique())
+    head = "| family | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |"
+    lines = [head, "|---" * (len(cols) + 1) + "|"]
+    for fam, g in best.groupby("family"):
+        cell = {r.limit_s: f"{r.best} {_fmt_gap(r.gap)}%" for r in g.itertuples()}
+        lines.append(f"| {fam} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
+    return "\n".join(lines)
+
+
+def ratio_table_markdown(cur: pd.DataFrame, net: bool = False) -> str:
+    """Per solver and limit over all families: median and maximum of wall used / limit
+    (``net``: less the run-queue wait)."""
+    prefix = "net_" if net else ""
+    agg = cur.groupby(["solver", "limit_s"]).agg(med=(f"{prefix}ratio_median", "median"),
+                                                 mx=(f"{prefix}ratio_max", "max")).reset_index()
+    cols = sorted(agg["limit_s"].unique())
+    lines = ["| solver | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |",
+             "|---" * (len(cols) + 1) + "|"]
+    for solver, g in agg.groupby("solver"):
+        cell = {r.limit_s: f"{r.med:.2f} / {r.mx:.2f}" for r in g.itertuples()}
+        lines.append(f"| {solver} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
+    return "\n".join(lines)
+
+
+def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.Figure]]:
+    """Every table (file name -> text), the generated answer, and the figures, from the
+    stored runs ``all_runs``; :mod:`gtspbench.rebuild` writes and checks them."""
+    from gtspbench import time_to_quality_plots as plots
+
+    runs = study_runs(all_runs, sweep)
+    if runs.empty:
+        return {}, []
+    cur, pts = curve(runs), points(runs)
+    best = best_at_limit(cur, pts)
+    texts = {}
+    for name, frame in (("curve.csv", cur), ("points.csv", pts), ("best_at_limit.csv", best),
+                        ("time_to_target.csv", time_to_target(runs)),
+                        ("primal_integral.csv", primal_integrals(runs)),
+                        ("machines.csv", machines(runs))):
+        texts[name] = frame.to_csv(index=False, float_format="%.6g")
+    est = estimate(sweep, all_runs)
+    texts["estimate.csv"] = est.to_csv(index=False, float_format="%.1f")
+    hours = est.groupby("kind")["sum"].sum() / 3600
+    estimate_line = (f"Estimated wall time of this sweep with 1 worker: {hours.sum():.1f} h ("
+                     + ", ".join(f"{k} {v:.1f} h" for k, v in hours.items())
+                     + f"); with 2 workers about {hours.sum() / 2:.1f} h on 2 free cores "
+                     "(each solve then shares the machine, so times are less faithful).")
+    mach = machines(runs)
+    machine_lines = [f"- {r.host} ({r.cpu}): {r.runs} runs, calibration {r.calibration_s * 1000:.2f} ms, "
+                     f"speed score {r.speed_score:.2f}" if r.calibrated else
+                     f"- {r.host} ({r.cpu}): {r.runs} runs, not calibrated (stored before "
+                     "gtspbench recorded it)" for r in mach.itertuples()]
+    paper = paper_mmfl()
+    text = ["# Time to quality (generated by `gtspbench rebuild`)", "",
+            f"{len(runs)} runs on {runs['instance'].nunique()} instances; gaps to the best stored "
+            "cost of each instance (certified where `exact` proved it).", "",
+            "## The answer", "", *answer(cur, pts, paper), "", share_line(cur), "", estimate_line, "",
+            "## Best solver and mean gap at each limit", "", best_table_markdown(best), "",
+            "## Wall used / limit (median of the families' medians / maximum over runs)", "",
+            "Solver.solve's wall time in the worker over the limit; the bound is 1 + max(1 ms / t, "
+            "5%).  The harness's overhead (result pickling and IPC, `harness_wall_s - wall_s`) "
+            "is in curve.csv, beside it.", "", ratio_table_markdown(cur), "",
+            "The same, less the time the worker was runnable but waited for a core (machine "
+            "load, from the kernel's schedstat):", "", ratio_table_markdown(cur, net=True), "",
+            "## Machines (single-thread calibration, gtspbench/machine.py; speed score 1 = the "
+            "reference machine; curve.csv's limit_ref_s = limit x speed score)", "",
+            *machine_lines, ""]
+    texts["ANSWER.md"] = "\n".join(text)
+    readme = ["![gap against time, n100-m20](results/time-to-quality/gap_vs_time_n100-m20.png)", "",
+              *answer(cur, pts, paper), "",
+              best_table_markdown(best, [0.005, 0.02, 0.1, 1.0, 10.0]), ""]
+    texts["readme.md"] = "\n".join(readme)  # the README's time-to-quality section
+    figs = []
+    for fam in sorted(cur["family"].unique()):
+        c, p, pp = cur[cur["family"] == fam], pts[pts["family"] == fam], paper[paper["family"] == fam]
+        data = {"curve": c.to_csv(index=False, float_format="%.6g"),
+                "points": p.to_csv(index=False, float_format="%.6g")}
+        figs.append(figures.Figure(
+            f"gap_vs_time_{fam}", data,
+            lambda path, c=c, p=p, pp=pp, fam=fam: plots.gap_vs_time(c, p, pp, fam, path), len(c)))
+    profile_data = {"runs": runs[["solver", "budget", "family", "instance", "cost", "status"]]
+                    .to_csv(index=False, float_format="%.9g")}
+    figs.append(figures.Figure("profile", profile_data,
+                               lambda path, r=runs: plots.profile(r, path), len(runs)))
+    return texts, figs
+
+
+def write_report(all_runs: pd.DataFrame, sweep, out_dir: Path) -> list[Path]:
+    """Write :func:`report` into ``out_dir`` (tables, answer, figures with their data)."""
+    texts, figs = report(all_runs, sweep)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = []
+    for name, text in texts.items():
+        (out_dir / name).write_text(text)
+        files.append(out_dir / name)
+    for fig in figs:
+        (out_dir / f"{fig.name}.json").write_text(fig.sidecar())
+        files += [out_dir / f"{fig.name}.json", fig.draw(out_dir / f"{fig.name}.png")]
+    return files
