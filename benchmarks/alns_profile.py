@@ -62,7 +62,7 @@ def cycles(typingctx):
 @njit
 def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values, offsets,
                         weights, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
-                        iwork, fwork):
+                        iwork, fwork, opt_iwork, opt_fwork):
     """``n`` in-trial iterations of :func:`solvers.alns.search.advance` (steps of
     ``remove_insert`` inlined), each step's cycles added to ``clock[step]``."""
     m = tours.shape[1]
@@ -71,8 +71,8 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
     for _ in range(n):
         t0 = cycles()
         shift = np.random.randint(0, m)
-        for i in range(m):
-            trial[i] = cur[(i + shift) % m]
+        trial[:m - shift] = cur[shift:]
+        trial[m - shift:] = cur[:shift]
         num = np.random.randint(ip[S.Q_MIN_REM], ip[S.Q_MAX_REM] + 1)
         w = weights[ist[S.PHASE]]
         removed = iwork[S.REMOVED]
@@ -80,7 +80,7 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
         t1 = cycles()
         clock[ROTATE] += t1 - t0
         k = apply_removal(kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
-                          fwork[S.FBUF], iwork[S.REMOVED_V])
+                          fwork[S.FBUF], iwork[S.REMOVED_V], fwork[S.SCRATCH])
         t2 = cycles()
         slot = R_WORST + kinds[rem]
         clock[slot] += t2 - t1
@@ -98,7 +98,7 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
         else:
             randpdf_insertion(trial, k, removed, num, values[ins], values[noi], costs, ptr,
                               verts, from_set, to_set, near_set, fwork[S.FBUF],
-                              fwork[S.EDGES])
+                              fwork[S.EDGES], fwork[S.SCRATCH])
             slot = I_PDF
         t4 = cycles()
         clock[slot] += t4 - t3
@@ -106,12 +106,12 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
         if np.random.random() < fp[S.P_REOPT]:  # opt_cycle(partial=True), step by step
             cost = tour_length(trial, m, costs)
             t5 = cycles()
-            reopt(trial, m, costs, cluster_of, ptr, verts)
+            reopt(trial, m, costs, cluster_of, ptr, verts, opt_iwork, opt_fwork)
             t6 = cycles()
             cost = tour_length(trial, m, costs)
             t7 = cycles()
             moveopt_random(trial, m, ip[S.Q_MAX_REM], costs, cluster_of, ptr, verts,
-                           from_set, to_set)
+                           from_set, to_set, opt_iwork, opt_fwork)
             t8 = cycles()
             cost = tour_length(trial, m, costs)
             t9 = cycles()
@@ -133,7 +133,7 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
         clock[ACCEPT] += t10 - t9
         if improves(fst[S.CUR], fst[S.BEST]):
             fst[S.CUR] = opt_cycle(cur, m, False, fast, ip[S.Q_MAX_REM], costs, cluster_of,
-                                   ptr, verts, from_set, to_set)
+                                   ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
             best[:] = cur
             fst[S.BEST] = fst[S.CUR]
             calls[IMPROVE] += 1
@@ -168,25 +168,29 @@ def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
     s = state
     clock = np.zeros(len(STEPS), dtype=np.int64)
     calls = np.zeros(len(STEPS), dtype=np.int64)
-    # the instrumented loop (reseeded identically), then the solver's own loop; twice, keep
-    # the faster of each (the machine is shared)
+    fastest = np.full(len(STEPS), np.iinfo(np.int64).max)
+    # the instrumented loop (reseeded identically), then the solver's own loop; three times,
+    # keeping the fastest of each and of each step (the machine is shared: the cycle counter
+    # also counts time spent descheduled)
     real, instrumented = np.inf, np.inf
-    for _ in range(2):
+    for _ in range(3):
         restore(state, saved, 12345)
         clock[:] = 0
         calls[:] = 0
         c0 = time.process_time()
         profiled_iterations(iters, clock, calls, s.ist, s.fst, s.ip, s.fp, s.tours, s.kinds,
                             s.values, s.offsets, s.weights, s.costs, s.cluster_of, s.ptr,
-                            s.verts, s.from_set, s.to_set, s.near_set, s.iwork, s.fwork)
+                            s.verts, s.from_set, s.to_set, s.near_set, s.iwork, s.fwork,
+                            s.opt_iwork, s.opt_fwork)
         instrumented = min(instrumented, time.process_time() - c0)
+        fastest = np.minimum(fastest, clock)
         restore(state, saved, 12345)
         c0 = time.process_time()
         done = 0
         while done < iters and not state.converged:
             done += state.advance(iters - done)
         real = min(real, (time.process_time() - c0) / max(done, 1))
-    shares = clock / clock.sum()
+    shares = fastest / fastest.sum()
     return {"instance": path.stem, "m": state.tours.shape[1], "n": state.costs.shape[0],
             "us_per_iter": 1e6 * real, "instrumented_us": 1e6 * instrumented / iters,
             "shares": shares, "calls": calls / iters}

@@ -81,21 +81,23 @@ def best_insertion(tour: np.ndarray, edges: np.ndarray, k: int, c: int, noise: f
                    to_set: np.ndarray) -> tuple[int, int, float]:
     """Cheapest (vertex, position, cost) of cluster ``c`` in ``tour[:k]`` if it beats the
     given best; each cost gets ``noise * U(0,1) * |cost|`` added (GLNS's additive noise)."""
+    to_c, from_c = to_set[c], from_set[c]
+    lo, hi = ptr[c], ptr[c + 1]
+    a = tour[k - 1]
     for i in range(k):
-        a = tour[i - 1] if i > 0 else tour[k - 1]
         b = tour[i]
         dab = edges[i]
-        if to_set[c, a] + from_set[c, b] - dab > best_cost:
-            continue
-        for j in range(ptr[c], ptr[c + 1]):
-            v = verts[j]
-            d = costs[a, v] + costs[v, b] - dab
-            if noise > 0.0:
-                d += noise * np.random.random() * abs(d)
-            if d < best_cost:
-                best_cost = d
-                best_v = v
-                best_pos = i
+        if not to_c[a] + from_c[b] - dab > best_cost:
+            for j in range(lo, hi):
+                v = verts[j]
+                d = costs[a, v] + costs[v, b] - dab
+                if noise > 0.0:
+                    d += noise * np.random.random() * abs(d)
+                if d < best_cost:
+                    best_cost = d
+                    best_v = v
+                    best_pos = i
+        a = b
     return best_v, best_pos, best_cost
 
 
@@ -103,10 +105,11 @@ def best_insertion(tour: np.ndarray, edges: np.ndarray, k: int, c: int, noise: f
 def randpdf_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, power: float,
                       noise: float, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
                       from_set: np.ndarray, to_set: np.ndarray, near_set: np.ndarray,
-                      buf: np.ndarray, edges: np.ndarray) -> int:
+                      buf: np.ndarray, edges: np.ndarray, scratch: np.ndarray) -> int:
     """GLNS's unified insertion: pick the next cluster of ``sets[:r]`` by rank of its distance
     to the tour (power < 0 nearest first, 0 random, > 0 farthest first) and insert its best
-    vertex at its best (noisy) position; returns the new length.  ``sets`` is consumed."""
+    vertex at its best (noisy) position; returns the new length.  ``sets`` is consumed;
+    ``buf`` and ``scratch`` are work arrays of length >= r."""
     fill_edges(tour, k, costs, edges)
     for i in range(r):
         c = sets[i]
@@ -123,7 +126,7 @@ def randpdf_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, power:
                 x = near_set[sets[i], last]
                 if x < buf[i]:
                     buf[i] = x
-        idx = pdf_select(buf, r, power)
+        idx = pdf_select(buf, r, power, scratch)
         v, pos, _ = best_insertion(tour, edges, k, sets[idx], noise, -1, 0, np.inf, costs, ptr,
                                    verts, from_set, to_set)
         k = insert_vertex(tour, edges, k, pos, v, costs)

@@ -1,19 +1,27 @@
 """GLNS's local optimisation of a complete tour: re-opt alternated with moveopt.
 
-re-opt is the shared exact :func:`solvers.kernels.cluster_optimise` (best vertex of every
+re-opt is the shared exact :func:`solvers.kernels.cluster_optimise_into` (best vertex of every
 cluster for the tour's cluster order); the full moveopt is the shared
 :func:`solvers.kernels.move_opt`; the partial one (after a repair, and in fast mode) tries
-``iters`` random positions once each.
+``iters`` random positions once each.  Nothing here allocates: the work arrays are the rows
+of ``iwork`` (int64) and ``fwork`` (float64), each of length >= n (:func:`work_arrays`).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from solvers.alns.insertion import best_insertion, fill_edges, insert_vertex, remove_vertex
-from solvers.kernels import cluster_optimise, move_opt, removal_delta, tour_length
+from solvers.alns.insertion import fill_edges, insert_vertex, remove_vertex
+from solvers.kernels import cluster_optimise_into, move_opt, removal_delta, tour_length
 
 IMPROVEMENT_TOL = 1e-9  # relative: smaller cost changes are rounding, not improvement
+ORDER, ROT, PRED, NEW, POS = range(5)  # rows of iwork
+DIST, EDGES = range(2)                 # rows of fwork
+
+
+def work_arrays(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(iwork, fwork) for an instance of n vertices."""
+    return np.zeros((5, n), dtype=np.int64), np.zeros((2, n))
 
 
 @njit(cache=True)
@@ -24,24 +32,65 @@ def improves(new: float, old: float) -> bool:
 
 @njit(cache=True)
 def reopt(tour: np.ndarray, m: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-          verts: np.ndarray) -> None:
+          verts: np.ndarray, iwork: np.ndarray, fwork: np.ndarray) -> None:
     """Replace the vertices of ``tour[:m]`` by the best ones for its cluster order, if better."""
-    order = np.empty(m, dtype=np.int64)
+    order, new = iwork[ORDER], iwork[NEW]
     for i in range(m):
         order[i] = cluster_of[tour[i]]
-    new, cost = cluster_optimise(order, costs, ptr, verts)
+    cost = cluster_optimise_into(order, m, costs, ptr, verts, iwork[ROT], fwork[DIST],
+                                 iwork[PRED], new)
     if improves(cost, tour_length(tour, m, costs)):
-        tour[:m] = new
+        tour[:m] = new[:m]
+
+
+@njit(cache=True)
+def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving: float,
+                     costs: np.ndarray, cluster_of: np.ndarray,
+                     ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray,
+                     to_set: np.ndarray) -> tuple[int, int]:
+    """What ``best_insertion`` (no noise) finds for the cluster of ``tour[i]`` in the tour with
+    position i removed, starting from (that vertex, i, ``saving``), without removing it: the
+    shortened tour's edges are visited in its own order, the edge that closes the gap in its
+    place (position i, or 0 when i is the last position).  Returns (vertex, position in the
+    shortened tour)."""
+    v0 = tour[i]
+    c = cluster_of[v0]
+    to_c, from_c = to_set[c], from_set[c]
+    lo, hi = ptr[c], ptr[c + 1]
+    best_v, best_pos, best_cost = v0, i, saving
+    gap = i if i < k - 1 else 0
+    for j in range(k - 1):
+        if j == gap:
+            a = tour[i - 1] if i > 0 else tour[k - 1]
+            b = tour[i + 1] if i < k - 1 else tour[0]
+            dab = costs[a, b]
+        else:
+            e = j if j < i else j + 1  # the original edge at position j of the short tour
+            a = tour[e - 1] if e > 0 else tour[k - 1]
+            b = tour[e]
+            dab = edges[e]
+        if not to_c[a] + from_c[b] - dab > best_cost:
+            for jj in range(lo, hi):
+                v = verts[jj]
+                d = costs[a, v] + costs[v, b] - dab
+                if d < best_cost:
+                    best_cost = d
+                    best_v = v
+                    best_pos = j
+    return best_v, best_pos
 
 
 @njit(cache=True)
 def moveopt_random(tour: np.ndarray, k: int, iters: int, costs: np.ndarray,
                    cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                   from_set: np.ndarray, to_set: np.ndarray) -> None:
+                   from_set: np.ndarray, to_set: np.ndarray, iwork: np.ndarray,
+                   fwork: np.ndarray) -> None:
     """At ``iters`` distinct random positions: take the vertex out and put the best vertex of
-    its cluster at its best position (it stays unless that is strictly cheaper)."""
-    positions = np.arange(k)
-    edges = np.empty(k)
+    its cluster at its best position (it stays unless that is strictly cheaper).  The tour
+    changes only when a move is found (:func:`best_reinsertion`)."""
+    positions, edges = iwork[POS], fwork[EDGES]
+    for i in range(k):
+        positions[i] = i
     fill_edges(tour, k, costs, edges)
     for it in range(min(iters, k)):
         j = it + np.random.randint(0, k - it)
@@ -49,26 +98,28 @@ def moveopt_random(tour: np.ndarray, k: int, iters: int, costs: np.ndarray,
         i = positions[it]
         v = tour[i]
         saving = removal_delta(tour, k, i, costs)
-        k1 = remove_vertex(tour, edges, k, i, costs)
-        bv, bpos, _ = best_insertion(tour, edges, k1, cluster_of[v], 0.0, v, i, saving, costs,
-                                     ptr, verts, from_set, to_set)
-        insert_vertex(tour, edges, k1, bpos, bv, costs)
+        bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts,
+                                    from_set, to_set)
+        if bv != v or bpos != i:
+            k1 = remove_vertex(tour, edges, k, i, costs)
+            insert_vertex(tour, edges, k1, bpos, bv, costs)
 
 
 @njit(cache=True)
 def opt_cycle(tour: np.ndarray, m: int, partial: bool, fast: bool, moveopt_iters: int,
-              costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-              from_set: np.ndarray, to_set: np.ndarray) -> float:
+              costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
+              verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray, iwork: np.ndarray,
+              fwork: np.ndarray) -> float:
     """Up to 5 rounds re-opt / moveopt / re-opt ... while they improve (partial: one re-opt
     and one random moveopt); returns the tour's cost."""
     prev = tour_length(tour, m, costs)
     cost = prev
     for i in range(1, 6):
         if i % 2 == 1:
-            reopt(tour, m, costs, cluster_of, ptr, verts)
+            reopt(tour, m, costs, cluster_of, ptr, verts, iwork, fwork)
         elif partial or fast:
             moveopt_random(tour, m, moveopt_iters, costs, cluster_of, ptr, verts, from_set,
-                           to_set)
+                           to_set, iwork, fwork)
         else:
             move_opt(tour, m, costs, cluster_of, ptr, verts)
         cost = tour_length(tour, m, costs)

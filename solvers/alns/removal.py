@@ -1,7 +1,7 @@
 """Removal (destroy) operators of GLNS on the cycle ``tour[:k]``, in place.
 
 Each removes ``num`` vertices, writes their clusters to ``removed[:num]`` and returns the new
-length.  ``buf`` is a float work array of length >= k.
+length.  ``buf`` and ``scratch`` are float work arrays of length >= k.
 """
 from __future__ import annotations
 
@@ -16,13 +16,14 @@ WORST, DISTANCE, SEGMENT = 0, 1, 2
 
 @njit(cache=True)
 def worst_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np.ndarray,
-                  cluster_of: np.ndarray, removed: np.ndarray, buf: np.ndarray) -> int:
+                  cluster_of: np.ndarray, removed: np.ndarray, buf: np.ndarray,
+                  scratch: np.ndarray) -> int:
     """Remove vertices one at a time, picked by rank of the cost they add to the tour
     (power > 0 favours the costliest, 0 is uniform, < 0 favours the cheapest)."""
     for i in range(k):
         buf[i] = removal_delta(tour, k, i, costs)
     for r in range(num):
-        idx = pdf_select(buf, k, power)
+        idx = pdf_select(buf, k, power, scratch)
         removed[r] = cluster_of[tour[idx]]
         k = remove_at(tour, k, idx)
         remove_at(buf, k + 1, idx)  # only the two neighbours' savings change
@@ -36,7 +37,7 @@ def worst_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np.nd
 @njit(cache=True)
 def distance_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np.ndarray,
                      cluster_of: np.ndarray, removed: np.ndarray, buf: np.ndarray,
-                     removed_vertices: np.ndarray) -> int:
+                     removed_vertices: np.ndarray, scratch: np.ndarray) -> int:
     """Remove a random vertex, then vertices picked by rank of their distance (either
     direction) to a random already-removed vertex (power < 0 favours the nearest)."""
     idx = np.random.randint(0, k)
@@ -46,8 +47,9 @@ def distance_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np
     for r in range(1, num):
         s = removed_vertices[np.random.randint(0, r)]
         for i in range(k):
-            buf[i] = min(costs[s, tour[i]], costs[tour[i], s])
-        idx = pdf_select(buf, k, power)
+            t = tour[i]
+            buf[i] = min(costs[s, t], costs[t, s])
+        idx = pdf_select(buf, k, power, scratch)
         removed_vertices[r] = tour[idx]
         removed[r] = cluster_of[tour[idx]]
         k = remove_at(tour, k, idx)
@@ -70,11 +72,11 @@ def segment_removal(tour: np.ndarray, k: int, num: int, cluster_of: np.ndarray,
 @njit(cache=True)
 def apply_removal(kind: int, power: float, tour: np.ndarray, k: int, num: int,
                   costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
-                  buf: np.ndarray, removed_vertices: np.ndarray) -> int:
+                  buf: np.ndarray, removed_vertices: np.ndarray, scratch: np.ndarray) -> int:
     """Dispatch on the operator ``kind`` (WORST, DISTANCE, SEGMENT)."""
     if kind == WORST:
-        return worst_removal(tour, k, num, power, costs, cluster_of, removed, buf)
+        return worst_removal(tour, k, num, power, costs, cluster_of, removed, buf, scratch)
     if kind == DISTANCE:
         return distance_removal(tour, k, num, power, costs, cluster_of, removed, buf,
-                                removed_vertices)
+                                removed_vertices, scratch)
     return segment_removal(tour, k, num, cluster_of, removed)

@@ -24,7 +24,7 @@ from solvers.alns.insertion import (
     set_vertex_distances,
     shuffle_clusters,
 )
-from solvers.alns.localopt import improves, opt_cycle
+from solvers.alns.localopt import improves, opt_cycle, work_arrays
 from solvers.alns.modes import Parameters
 from solvers.alns.removal import apply_removal
 from solvers.alns.selection import roulette, seed_rng
@@ -44,7 +44,7 @@ P_NUM_ITER, P_LATEST, P_FIRST, P_REOPT, P_ACCEPT, P_PCT, P_EPS = range(7)
 # rows of the tour array, the integer and the float work arrays
 CURRENT, BEST_T, LOWEST_T, TRIAL = range(4)
 REMOVED, REMOVED_V, CH_V, CH_TAIL = range(4)
-FBUF, CH_COST, EDGES = range(3)
+FBUF, CH_COST, EDGES, SCRATCH = range(4)
 
 BATCH_SECONDS = 0.02  # wall time of one numba call: bounds the overshoot of a time limit
 
@@ -52,22 +52,22 @@ BATCH_SECONDS = 0.02  # wall time of one numba call: bounds the overshoot of a t
 @njit(cache=True)
 def remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores, counts,
                   costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork,
-                  fwork) -> float:
+                  fwork, opt_iwork, opt_fwork) -> float:
     """One GLNS iteration's trial: rotate the current tour at random, remove 2..max_removals
     vertices, re-insert their clusters, maybe re-optimise; score the three operators used.
     Returns the trial's cost (the trial is ``tours[TRIAL]``)."""
     m = tours.shape[1]
     cur, trial = tours[CURRENT], tours[TRIAL]
     shift = np.random.randint(0, m)
-    for i in range(m):
-        trial[i] = cur[(i + shift) % m]
+    trial[:m - shift] = cur[shift:]
+    trial[m - shift:] = cur[:shift]
     num = np.random.randint(ip[Q_MIN_REM], ip[Q_MAX_REM] + 1)
     phase = ist[PHASE]
     w = weights[phase]
     removed = iwork[REMOVED]
     rem = roulette(w, offsets[0], offsets[1])
     k = apply_removal(kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
-                      fwork[FBUF], iwork[REMOVED_V])
+                      fwork[FBUF], iwork[REMOVED_V], fwork[SCRATCH])
     shuffle_clusters(verts, ptr, removed, num)
     ins = roulette(w, offsets[1], offsets[2])
     noi = roulette(w, offsets[2], offsets[3])
@@ -76,10 +76,10 @@ def remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scor
                            fwork[CH_COST], iwork[CH_V], iwork[CH_TAIL], fwork[EDGES])
     else:
         randpdf_insertion(trial, k, removed, num, values[ins], values[noi], costs, ptr, verts,
-                          from_set, to_set, near_set, fwork[FBUF], fwork[EDGES])
+                          from_set, to_set, near_set, fwork[FBUF], fwork[EDGES], fwork[SCRATCH])
     if np.random.random() < fp[P_REOPT]:
         cost = opt_cycle(trial, m, True, ip[Q_FAST] == 1, ip[Q_MAX_REM], costs, cluster_of,
-                         ptr, verts, from_set, to_set)
+                         ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
     else:
         cost = tour_length(trial, m, costs)
     current = fst[CUR]
@@ -92,7 +92,8 @@ def remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scor
 
 @njit(cache=True)
 def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores, counts,
-            costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork, fwork) -> int:
+            costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork, fwork,
+            opt_iwork, opt_fwork) -> int:
     """Run the search for at most ``max_iters`` iterations; returns the number run.  Stage
     changes (new trials) are free and happen before the budget is checked, so the first call
     always builds an initial tour.  ``ist[STAGE] == DONE`` once every cold trial has ended."""
@@ -153,11 +154,11 @@ def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
             ist[PHASE] = MID
         cost = remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
                              counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
-                             iwork, fwork)
+                             iwork, fwork, opt_iwork, opt_fwork)
         if accept(cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
             if slow:
                 cost = opt_cycle(trial, m, False, False, ip[Q_MAX_REM], costs, cluster_of, ptr,
-                                 verts, from_set, to_set)
+                                 verts, from_set, to_set, opt_iwork, opt_fwork)
             cur[:] = trial
             fst[CUR] = cost
         if improves(fst[CUR], fst[BEST]):
@@ -166,7 +167,7 @@ def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
             if ist[COLD] > 1 and ist[WARM] > 1:
                 ist[WARM] = 1
             fst[CUR] = opt_cycle(cur, m, False, fast, ip[Q_MAX_REM], costs, cluster_of, ptr,
-                                 verts, from_set, to_set)
+                                 verts, from_set, to_set, opt_iwork, opt_fwork)
             best[:] = cur
             fst[BEST] = fst[CUR]
         else:
@@ -189,10 +190,11 @@ class SearchResult:
 
 class SearchState:
     """The arrays of one GLNS run on ``instance`` (m >= 2).  Creating it seeds numba's global
-    generator, so run one state at a time per thread."""
+    generator, so run one state at a time per thread.  Every work array of the iteration
+    loop is allocated here, none in the loop."""
 
     def __init__(self, instance: Instance, params: Parameters, seed: int):
-        m = instance.m
+        m, n = instance.m, instance.n
         self.params = params
         ptr, verts = instance.cluster_csr
         self.ptr = ptr.astype(np.int64)
@@ -218,7 +220,8 @@ class SearchState:
                             params.accept_percentage, params.epsilon])
         self.tours = np.zeros((4, m), dtype=np.int64)
         self.iwork = np.zeros((4, m), dtype=np.int64)
-        self.fwork = np.zeros((3, m))
+        self.fwork = np.zeros((4, m))
+        self.opt_iwork, self.opt_fwork = work_arrays(n)
         seed_rng(seed % 2**32)
 
     def advance(self, max_iters: int) -> int:
@@ -226,7 +229,8 @@ class SearchState:
         return advance(max_iters, self.ist, self.fst, self.ip, self.fp, self.tours, self.kinds,
                        self.values, self.offsets, self.weights, self.scores, self.counts,
                        self.costs, self.cluster_of, self.ptr, self.verts, self.from_set,
-                       self.to_set, self.near_set, self.iwork, self.fwork)
+                       self.to_set, self.near_set, self.iwork, self.fwork, self.opt_iwork,
+                       self.opt_fwork)
 
     @property
     def converged(self) -> bool:

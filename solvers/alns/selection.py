@@ -72,9 +72,10 @@ def kth_smallest(a: np.ndarray, n: int, k: int) -> float:
 
 
 @njit(cache=True)
-def pdf_select(values: np.ndarray, n: int, power: float) -> int:
+def pdf_select(values: np.ndarray, n: int, power: float, scratch: np.ndarray) -> int:
     """Index into ``values[:n]`` of a value drawn by rank: power 0 uniform, |power| > 9 the
-    extreme itself (max for positive, min for negative), otherwise :func:`select_rank`."""
+    extreme itself (max for positive, min for negative), otherwise :func:`select_rank`.
+    ``scratch`` (length >= n) holds the copy that quickselect reorders."""
     if power == 0.0:
         return np.random.randint(0, n)
     if power > 9.0:
@@ -86,7 +87,8 @@ def pdf_select(values: np.ndarray, n: int, power: float) -> int:
         return random_index_of(values, n, values[:n].min())
     if k == n:
         return random_index_of(values, n, values[:n].max())
-    return random_index_of(values, n, kth_smallest(values[:n].copy(), n, k - 1))
+    scratch[:n] = values[:n]
+    return random_index_of(values, n, kth_smallest(scratch, n, k - 1))
 
 
 @njit(cache=True)

@@ -7,7 +7,7 @@ Data layout used by every kernel:
 - a (partial) tour is an int64 buffer ``tour`` of which the first ``k`` entries are used,
   read as a cycle.
 """
-from solvers.kernels.cluster_opt import cluster_optimise, tour_length
+from solvers.kernels.cluster_opt import cluster_optimise, cluster_optimise_into, tour_length
 from solvers.kernels.insertion import (
     best_cluster_insertion,
     best_position,
@@ -23,6 +23,7 @@ __all__ = [
     "best_position",
     "cheapest_insertion_tour",
     "cluster_optimise",
+    "cluster_optimise_into",
     "insert_at",
     "move_opt",
     "removal_delta",

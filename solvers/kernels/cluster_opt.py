@@ -13,11 +13,13 @@ from numba import njit
 
 @njit(cache=True)
 def tour_length(tour: np.ndarray, k: int, costs: np.ndarray) -> float:
-    """Length of the cycle ``tour[:k]``."""
+    """Length of the cycle ``tour[:k]`` (summed in tour order, closing arc last)."""
+    if k == 0:
+        return 0.0
     total = 0.0
-    for i in range(k):
-        total += costs[tour[i], tour[(i + 1) % k]]
-    return total
+    for i in range(k - 1):
+        total += costs[tour[i], tour[i + 1]]
+    return total + costs[tour[k - 1], tour[0]]
 
 
 @njit(cache=True)
@@ -29,23 +31,34 @@ def cluster_optimise(order: np.ndarray, costs: np.ndarray, ptr: np.ndarray,
     smallest cluster.
     """
     m = order.shape[0]
+    n = costs.shape[0]
+    best_tour = np.empty(m, dtype=np.int64)
+    cost = cluster_optimise_into(order, m, costs, ptr, verts, np.empty(m, dtype=np.int64),
+                                 np.empty(n), np.empty(n, dtype=np.int64), best_tour)
+    return best_tour, cost
+
+
+@njit(cache=True)
+def cluster_optimise_into(order: np.ndarray, m: int, costs: np.ndarray, ptr: np.ndarray,
+                          verts: np.ndarray, rot: np.ndarray, dist: np.ndarray,
+                          pred: np.ndarray, best_tour: np.ndarray) -> float:
+    """:func:`cluster_optimise` of ``order[:m]`` without allocating: writes the tour to
+    ``best_tour[:m]`` and returns its cost.  Work arrays: ``rot`` (>= m), ``dist`` and ``pred``
+    (>= n, indexed by vertex).
+    """
     # rotate the order so that the smallest cluster comes first: fewest start vertices
     first = 0
     for i in range(1, m):
         c, f = order[i], order[first]
         if ptr[c + 1] - ptr[c] < ptr[f + 1] - ptr[f]:
             first = i
-    rot = np.empty(m, dtype=np.int64)
     for i in range(m):
-        rot[i] = order[(first + i) % m]
-    best_tour = np.empty(m, dtype=np.int64)
+        j = first + i
+        rot[i] = order[j - m if j >= m else j]
     c0 = rot[0]
     if m == 1:
         best_tour[0] = verts[ptr[c0]]
-        return best_tour, 0.0
-    n = costs.shape[0]
-    dist = np.empty(n, dtype=np.float64)
-    pred = np.empty(n, dtype=np.int64)
+        return 0.0
     best_cost = np.inf
     for si in range(ptr[c0], ptr[c0 + 1]):
         s = verts[si]
@@ -84,4 +97,4 @@ def cluster_optimise(order: np.ndarray, costs: np.ndarray, ptr: np.ndarray,
                 best_tour[layer] = v
                 v = pred[v]
             best_tour[0] = s
-    return best_tour, best_cost
+    return best_cost
