@@ -11,14 +11,21 @@ from gtspbench.instance import Instance
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 from solvers.alns import ALNSSolver
-from solvers.alns.insertion import cheapest_insertion, random_insertion_tour, randpdf_insertion
-from solvers.alns.localopt import moveopt_random, opt_cycle, reopt
+from solvers.alns.insertion import (
+    best_insertion,
+    cheapest_insertion,
+    fill_edges,
+    random_insertion_tour,
+    randpdf_insertion,
+    remove_vertex,
+)
+from solvers.alns.localopt import best_reinsertion, moveopt_random, opt_cycle, reopt, work_arrays
 from solvers.alns.modes import parameters
 from solvers.alns.removal import DISTANCE, SEGMENT, WORST, apply_removal
 from solvers.alns.search import SearchState
 from solvers.alns.selection import kth_smallest, pdf_select, seed_rng
 from solvers.alns.weights import INSERTION_POWERS, NOISES, REMOVAL_POWERS
-from solvers.kernels import best_cluster_insertion, cluster_optimise, insert_at
+from solvers.kernels import best_cluster_insertion, cluster_optimise, insert_at, removal_delta
 
 
 def random_instance(seed: int, n: int, m: int, symmetric: bool, integral: bool = True) -> Instance:
@@ -74,7 +81,7 @@ def test_removal_keeps_a_valid_partial_tour(kind, power, data, seed, n, m, symme
     removed = np.zeros(inst.m, dtype=np.int64)
     seed_rng(seed)
     k = apply_removal(kind, power, tour, inst.m, num, p.costs, p.cluster_of, removed,
-                      np.zeros(inst.m), np.zeros(inst.m, dtype=np.int64))
+                      np.zeros(inst.m), np.zeros(inst.m, dtype=np.int64), np.zeros(inst.m))
     assert k == inst.m - num
     kept = inst.cluster_of[tour[:k]]
     assert len(set(kept)) == k
@@ -104,7 +111,8 @@ def test_insertion_completes_a_valid_tour(power, noise, cheapest, data, seed, n,
                                np.zeros(r, dtype=np.int64), np.zeros(inst.m))
     else:
         k = randpdf_insertion(tour, k, missing, r, power, noise, p.costs, p.ptr, p.verts,
-                              p.from_set, p.to_set, p.near_set, np.zeros(r), np.zeros(inst.m))
+                              p.from_set, p.to_set, p.near_set, np.zeros(r), np.zeros(inst.m),
+                              np.zeros(r))
     assert k == inst.m
     inst.validate(tour)
     assert is_cyclic_subsequence(kept, tour)
@@ -149,15 +157,37 @@ def test_local_optimisation_keeps_tours_valid_and_never_worsens(partial, fast, s
     before = inst.tour_cost(tour)
     seed_rng(seed)
     cost = opt_cycle(tour, inst.m, partial, fast, 3, p.costs, p.cluster_of, p.ptr, p.verts,
-                     p.from_set, p.to_set)
+                     p.from_set, p.to_set, p.opt_iwork, p.opt_fwork)
     inst.validate(tour)
     assert np.isclose(cost, inst.tour_cost(tour))
     assert cost <= before + 1e-9
     moved = tour.copy()
     moveopt_random(moved, inst.m, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set,
-                   p.to_set)
+                   p.to_set, p.opt_iwork, p.opt_fwork)
     inst.validate(moved)
     assert inst.tour_cost(moved) <= cost + 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.data(), **sizes)
+def test_reinsertion_scan_equals_removing_and_scanning(data, seed, n, m, symmetric):
+    """moveopt's scan of the tour without position i finds what best_insertion finds on the
+    tour with i removed: same vertex, same position, every i (the last one included)."""
+    inst = random_instance(seed, n, min(m, n), symmetric, integral=data.draw(st.booleans()))
+    p = problem(inst)
+    tour = random_tour(inst, np.random.default_rng(seed))
+    k = inst.m
+    edges = np.zeros(k)
+    fill_edges(tour, k, p.costs, edges)
+    for i in range(k):
+        saving = removal_delta(tour, k, i, p.costs)
+        got = best_reinsertion(tour, edges, k, i, saving, p.costs, p.cluster_of, p.ptr, p.verts,
+                               p.from_set, p.to_set)
+        short, short_edges = tour.copy(), edges.copy()
+        k1 = remove_vertex(short, short_edges, k, i, p.costs)
+        want = best_insertion(short, short_edges, k1, inst.cluster_of[tour[i]], 0.0, tour[i], i,
+                              saving, p.costs, p.ptr, p.verts, p.from_set, p.to_set)
+        assert got == want[:2]
 
 
 @settings(max_examples=40, deadline=None)
@@ -167,7 +197,7 @@ def test_reopt_finds_the_brute_force_best_vertex_choice(seed, n, m, symmetric):
     tour = random_tour(inst, np.random.default_rng(seed))
     order = inst.cluster_of[tour]
     ptr, verts = inst.cluster_csr
-    reopt(tour, inst.m, inst.costs, inst.cluster_of, ptr, verts)
+    reopt(tour, inst.m, inst.costs, inst.cluster_of, ptr, verts, *work_arrays(inst.n))
     brute = min(inst.tour_cost(choice)
                 for choice in itertools.product(*[inst.clusters[c] for c in order]))
     assert np.isclose(inst.tour_cost(tour), brute)
@@ -182,17 +212,19 @@ def test_kth_smallest_and_rank_selection(values, data):
     k = data.draw(st.integers(0, len(a) - 1))
     assert kth_smallest(a.copy(), len(a), k) == np.sort(a)[k]
     seed_rng(k)
-    assert a[pdf_select(a, len(a), 10.0)] == a.max()
-    assert a[pdf_select(a, len(a), -10.0)] == a.min()
+    scratch = np.zeros(len(a))
+    assert a[pdf_select(a, len(a), 10.0, scratch)] == a.max()
+    assert a[pdf_select(a, len(a), -10.0, scratch)] == a.min()
     for power in INSERTION_POWERS:
-        assert 0 <= pdf_select(a, len(a), power) < len(a)
+        assert 0 <= pdf_select(a, len(a), power, scratch) < len(a)
 
 
 def test_rank_selection_favours_the_end_its_power_points_to():
     a = np.arange(20, dtype=np.float64)
     seed_rng(1)
-    high = [a[pdf_select(a, 20, 1.0)] for _ in range(2000)]
-    low = [a[pdf_select(a, 20, -1.0)] for _ in range(2000)]
+    scratch = np.zeros(20)
+    high = [a[pdf_select(a, 20, 1.0, scratch)] for _ in range(2000)]
+    low = [a[pdf_select(a, 20, -1.0, scratch)] for _ in range(2000)]
     # power 1: the largest about half the time, the next a quarter, ...
     assert 0.45 < np.mean(np.array(high) == 19) < 0.55
     assert 0.45 < np.mean(np.array(low) == 0) < 0.55

@@ -6,7 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gtspbench.instance import Instance
-from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt, tour_length
+from solvers.kernels import (
+    cheapest_insertion_tour,
+    cluster_optimise,
+    cluster_optimise_into,
+    move_opt,
+    tour_length,
+)
 
 
 def random_instance(seed: int, n: int, m: int, symmetric: bool) -> Instance:
@@ -54,3 +60,31 @@ def test_move_opt_never_worsens_and_keeps_tours_valid(seed, n, m, symmetric):
     assert gain >= 0
     assert after <= before + 1e-9
     assert np.isclose(before - after, gain)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(4, 9), m=st.integers(1, 4),
+       symmetric=st.booleans())
+def test_cluster_optimise_into_fills_given_arrays_with_the_same_tour(seed, n, m, symmetric):
+    """The allocation-free form (work arrays longer than needed, stale contents) gives the
+    allocating form's tour and cost exactly."""
+    inst = random_instance(seed, n, min(m, n), symmetric)
+    ptr, verts = inst.cluster_csr
+    order = np.random.default_rng(seed).permutation(inst.m)
+    tour, cost = cluster_optimise(order, inst.costs, ptr, verts)
+    padded = np.concatenate([order, [-7, -7]])
+    out = np.full(inst.m + 2, -1, dtype=np.int64)
+    got = cluster_optimise_into(padded, inst.m, inst.costs, ptr, verts,
+                                np.full(inst.m + 2, 99, dtype=np.int64), np.full(n + 1, -5.0),
+                                np.full(n + 1, 3, dtype=np.int64), out)
+    assert got == cost
+    assert list(out[:inst.m]) == list(tour)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(0, 9))
+def test_tour_length_closes_the_cycle(seed, k):
+    inst = random_instance(seed, 9, 9, symmetric=False)
+    tour = np.random.default_rng(seed).permutation(9)[:k].astype(np.int64)
+    want = sum(inst.costs[tour[i], tour[(i + 1) % k]] for i in range(k)) if k else 0.0
+    assert tour_length(tour, k, inst.costs) == want
