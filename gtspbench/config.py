@@ -22,7 +22,7 @@ import yaml
 
 from gtspbench import registry
 from gtspbench.collections import GTSPLIB, expand_families, load_collection
-from gtspbench.errors import ConfigError, FormatError, GtspbenchError
+from gtspbench.errors import ConfigError, FormatError, GtspbenchError, UnavailableError
 from gtspbench.families import FAMILIES
 from gtspbench.paths import default_store
 from gtspbench.runner import MAX_COUNT, BudgetSpec, SolverSpec, Sweep
@@ -203,7 +203,11 @@ def _solver(item: Any) -> list[SolverSpec]:
     else:
         raise ConfigError(f"bad solver entry {item!r}; expected a name or a mapping "
                           "with name, options, label, budget")
-    spec.build()  # unknown / unavailable solvers and bad options fail here, with the reason
+    try:
+        spec.build()  # unknown / unavailable solvers and bad options fail here, with the reason
+    except UnavailableError as exc:  # an external program this machine lacks: not a failure
+        print(f"gtspbench: notice: skipping {spec.label}: {exc}", file=sys.stderr)
+        return []
     return [spec]
 
 

@@ -34,3 +34,8 @@ class MissingDependencyError(ConfigError):
         self.solver, self.module, self.extra = solver, module, extra
         hint = f"pip install 'gtspbench[{extra}]'" if extra else f"install {module}"
         super().__init__(f"solver {solver!r} is missing {module}: {hint}")
+
+
+class UnavailableError(ConfigError):
+    """A solver that cannot run on this machine (its external program is absent): a study
+    config skips its row with a notice; a single solve fails with this message."""

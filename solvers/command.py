@@ -2,7 +2,10 @@
 
 The option ``run`` is a command line with placeholders: ``{instance}`` (a GTSPLIB file the
 harness writes), ``{tour}`` (where the program writes its tour: a TSPLIB ``TOUR_SECTION``, or
-one vertex id per line; 1-based ids as in GTSPLIB), ``{time_limit}`` (seconds) and ``{seed}``.
+one vertex id per line, or GLNS's output file with its line ``Tour : [3, 1, 2]``; 1-based ids as
+in GTSPLIB), ``{time_limit}`` (seconds) and ``{seed}``.  The program may be named by an
+environment variable (``$GLNS_CPP {instance} ...``): unset, or naming no program, the solver is
+unavailable (:class:`UnavailableError`; a study skips the row with a notice).
 The line is split like a shell would (``shlex``) but never run by one, so no placeholder value
 can inject anything.  The program runs in its own process group, dies with its worker, and
 is killed, group and all, at ``time_limit * (1 + tolerance) + startup`` (options, default
@@ -29,13 +32,15 @@ from pathlib import Path
 from typing import Any
 
 from gtspbench.child_process import run_child
-from gtspbench.errors import ConfigError
+from gtspbench.errors import ConfigError, UnavailableError
 from gtspbench.gtsplib import write_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 
 PLACEHOLDERS = ("instance", "tour", "time_limit", "seed")
 _PLACEHOLDER = re.compile(r"\{(\w*)\}")
+_ENV_PROGRAM = re.compile(r"\$\{?(\w+)\}?")
+_GLNS_TOUR = re.compile(r"^\s*Tour\s*:\s*\[([^\]]*)\]")
 
 
 class TourFileError(ValueError):
@@ -48,6 +53,11 @@ def read_tour_file(path: Path, n: int) -> list[int]:
         lines = path.read_text(errors="replace").splitlines()
     except FileNotFoundError:
         raise TourFileError("the program wrote no tour file") from None
+    for line in lines:  # GLNS (Julia and C++) output files
+        found = _GLNS_TOUR.match(line)
+        if found:
+            lines = [found.group(1).replace(",", " ")]
+            break
     if any(line.strip().upper().startswith("TOUR_SECTION") for line in lines):
         start = next(i for i, line in enumerate(lines) if line.strip().upper().startswith("TOUR_SECTION"))
         body = list(enumerate(lines[start + 1:], start + 2))
@@ -74,6 +84,21 @@ def _checked(tour: list[int], n: int, path: Path) -> list[int]:
     return tour
 
 
+def _program(token: str) -> str:
+    """The program of the command line: ``$NAME``/``${NAME}`` is read from the environment;
+    an unset variable, or a name that is neither a file nor on PATH, is unavailable."""
+    env = _ENV_PROGRAM.fullmatch(token)
+    if env:
+        value = os.environ.get(env.group(1), "").strip()
+        if not value:
+            raise UnavailableError(f"command: ${env.group(1)} is not set (it names the program)")
+        token = value
+    found = token if os.sep in token else shutil.which(token)
+    if not found or not os.access(found, os.X_OK) or os.path.isdir(found):
+        raise UnavailableError(f"command: program {token!r} not found or not executable")
+    return token
+
+
 class CommandSolver(Solver):
     """An external program run once per solve; see the module docstring."""
 
@@ -93,6 +118,7 @@ class CommandSolver(Solver):
             raise ConfigError(f"command: run={options['run']!r}: {exc}") from None
         if not self.argv:
             raise ConfigError("command: run is empty")
+        self.argv[0] = _program(self.argv[0])
         for token in self.argv:
             for found in _PLACEHOLDER.findall(token):
                 if found not in PLACEHOLDERS:

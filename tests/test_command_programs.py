@@ -1,0 +1,59 @@
+"""The command solver finds its program through an environment variable and reads GLNS's
+output file; a study skips a row whose program is absent, with a notice."""
+import sys
+from pathlib import Path
+
+import pytest
+
+from gtspbench.config import build_config, embedded_config, load_yaml
+from gtspbench.errors import UnavailableError
+from gtspbench.gtsplib import read_gtsplib
+from gtspbench.solver_api import Budget
+from solvers.command import CommandSolver
+
+DATA = Path(__file__).parent / "data" / "gtsplib"
+
+# a stand-in for GLNS: writes the clusters' first vertices in GLNS's output format
+FAKE_GLNS = """#!{python}
+import sys
+from gtspbench.gtsplib import read_gtsplib
+inst = read_gtsplib(sys.argv[1])
+out = next(a.split("=", 1)[1] for a in sys.argv if a.startswith("-output="))
+tour = ", ".join(str(int(c[0]) + 1) for c in inst.clusters)
+open(out, "w").write("Problem Instance : x\\nTour Cost        : 1\\nTour             : [" + tour + "]")
+"""
+RUN = "$FAKE_GLNS {instance} -mode=default -max_time={time_limit} -seed={seed} -output={tour}"
+
+
+def test_the_program_comes_from_the_environment_and_glns_output_is_read(tmp_path, monkeypatch):
+    program = tmp_path / "glns"
+    program.write_text(FAKE_GLNS.format(python=sys.executable))
+    program.chmod(0o755)
+    monkeypatch.setenv("FAKE_GLNS", str(program))
+    monkeypatch.setenv("PYTHONPATH", str(Path(__file__).resolve().parents[1]))
+    inst = read_gtsplib(next(DATA.glob("*.gtsp")))
+    sol = CommandSolver(run=RUN).solve(inst, Budget(time_limit=30), 1)
+    assert sol.status.has_tour, sol.message
+    assert sorted(inst.cluster_of[list(sol.tour)]) == list(range(inst.m))
+
+
+@pytest.mark.parametrize("value", [None, "/nonexistent/glns"])
+def test_an_absent_program_is_unavailable(value, monkeypatch):
+    if value is None:
+        monkeypatch.delenv("FAKE_GLNS", raising=False)
+    else:
+        monkeypatch.setenv("FAKE_GLNS", value)
+    with pytest.raises(UnavailableError, match="FAKE_GLNS|not found"):
+        CommandSolver(run=RUN)
+
+
+def test_the_study_skips_absent_programs_with_a_notice(monkeypatch, capsys):
+    for name in ("GLNS_CPP", "GLNS_JL", "GLKH_RUN"):
+        monkeypatch.delenv(name, raising=False)
+    data = load_yaml(embedded_config("glns-compare"))
+    data.pop("gtsplib")  # one small committed instance instead: the solvers are the point
+    data.update(families=["n20-m4"], instances="0")
+    config = build_config(data)
+    assert [s.label for s in config.sweep.solvers] == ["alns", "memetic"]
+    notices = [line for line in capsys.readouterr().err.splitlines() if "notice: skipping" in line]
+    assert len(notices) == 3 and all("is not set" in line for line in notices)
