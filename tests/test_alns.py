@@ -312,3 +312,39 @@ def test_modes_are_glns_settings():
     assert d.prob_accept == pytest.approx(10 / 6000) and d.min_removals == 2
     with pytest.raises(ValueError):
         parameters("turbo", 10)
+
+
+ALLOCATIONS = """
+import sys
+from numba.core.runtime import rtsys
+from gtspbench.gtsplib import read_gtsplib
+from solvers.alns.modes import parameters
+from solvers.alns.search import COLD, SearchState
+
+inst = read_gtsplib(sys.argv[1])
+state = SearchState(inst, parameters("default", inst.m), 1)
+state.advance(1)  # the initial tour (allocates once per cold trial)
+counts = []
+for n in (10, 400):
+    before = rtsys.get_allocation_stats().alloc
+    state.advance(n)
+    counts.append(rtsys.get_allocation_stats().alloc - before)
+print(counts[0], counts[1], int(state.ist[COLD]))
+"""
+
+
+def test_the_iteration_loop_allocates_nothing():
+    """NRT's allocation counter (each array argument from Python counts once per call): 10 and
+    400 iterations of one cold trial allocate the same, so an iteration allocates nothing."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).parent / "data" / "gtsplib" / "20kroA100.gtsp"
+    env = dict(os.environ, NUMBA_NRT_STATS="1")
+    out = subprocess.run([sys.executable, "-c", ALLOCATIONS, str(path)], env=env, check=True,
+                         capture_output=True, text=True).stdout.split()
+    few, many, cold = map(int, out)
+    assert cold == 1  # still the first cold trial: no new initial tour was built
+    assert few == many
