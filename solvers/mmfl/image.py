@@ -21,6 +21,11 @@ def ars_side(n_points: int, alpha: float = ALPHA, patch: int = PATCH) -> int:
     return int(math.ceil(alpha * math.sqrt(n_points) / patch)) * patch
 
 
+def ars_sides(n_points: torch.Tensor, alpha: float = ALPHA, patch: int = PATCH) -> torch.Tensor:
+    """:func:`ars_side` of every instance at once (float64: the same rounding as ``math``)."""
+    return torch.ceil(alpha * torch.sqrt(n_points.double()) / patch).long() * patch
+
+
 def pixel_of(coords: torch.Tensor, side: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(row, col) of every node: (floor(y (W-1)), floor(x (W-1))); ``side`` broadcasts over nodes."""
     scale = (side - 1).to(coords.dtype)
@@ -34,8 +39,7 @@ def build_images(coords: torch.Tensor, labels: torch.Tensor,
     """Images [B,1,S,S] (S = the largest ARS side in the batch, zero padded) and the side of
     each instance [B].  Padding nodes draw nothing."""
     n_points = node_mask.sum(dim=1)
-    sides = torch.tensor([ars_side(int(k)) for k in n_points.tolist()], dtype=torch.long,
-                         device=coords.device)
+    sides = ars_sides(n_points)
     S = int(sides.max())
     row, col = pixel_of(coords.clamp(0.0, 1.0), sides[:, None])
     flat = row * S + col

@@ -58,6 +58,17 @@ def _ffn(cfg: ModelConfig) -> nn.Sequential:
     return nn.Sequential(nn.Linear(cfg.dim, cfg.ff_dim), nn.ReLU(), nn.Linear(cfg.ff_dim, cfg.dim))
 
 
+def _padding(mask: torch.Tensor | None) -> torch.Tensor | None:
+    """Key-padding mask for attention (true = ignore), or None when every token is real: the
+    unmasked attention kernel is faster and gives the same result."""
+    return None if mask is None else ~mask
+
+
+def _unless_full(mask: torch.Tensor) -> torch.Tensor | None:
+    """``mask`` (true = real token), or None when it is all true (no padding in the batch)."""
+    return None if bool(mask.all()) else mask
+
+
 def masked_mean(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """Mean of x [B,T,d] over the tokens where mask [B,T] is true -> [B,d]."""
     w = mask.to(x.dtype).unsqueeze(-1)
@@ -74,8 +85,8 @@ class EncoderLayer(nn.Module):
         self.ffn = _ffn(cfg)
         self.norm2 = nn.LayerNorm(cfg.dim)
 
-    def forward(self, h: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        a = self.attn(h, h, h, key_padding_mask=~mask, need_weights=False)[0]
+    def forward(self, h: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
+        a = self.attn(h, h, h, key_padding_mask=_padding(mask), need_weights=False)[0]
         h = self.norm1(h + a)
         return self.norm2(h + self.ffn(h))
 
@@ -89,6 +100,7 @@ class GraphEncoder(nn.Module):
 
     def forward(self, coords: torch.Tensor, labels: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         h = self.xy(coords) + self.label(labels.unsqueeze(-1).to(coords.dtype))
+        mask = _unless_full(mask)
         for layer in self.layers:
             h = layer(h, mask)
         return h
@@ -115,8 +127,9 @@ class ImageEncoder(nn.Module):
         mask = (gi < g) & (gj < g)
         pos_in = torch.stack([gi / g, gj / g], dim=-1).to(z.dtype)
         z = z + self.pos(pos_in)
+        attn_mask = _unless_full(mask)
         for layer in self.layers:
-            z = layer(z, mask)
+            z = layer(z, attn_mask)
         return z, mask
 
 
@@ -131,8 +144,8 @@ class FusionLayer(nn.Module):
         self.g_ffn, self.i_ffn = _ffn(cfg), _ffn(cfg)
 
     def forward(self, g_in, g_mask, i_in, i_mask):
-        g_out = self.g_attn(g_in, i_in, i_in, key_padding_mask=~i_mask, need_weights=False)[0]
-        i_out = self.i_attn(i_in, g_in, g_in, key_padding_mask=~g_mask, need_weights=False)[0]
+        g_out = self.g_attn(g_in, i_in, i_in, key_padding_mask=_padding(i_mask), need_weights=False)[0]
+        i_out = self.i_attn(i_in, g_in, g_in, key_padding_mask=_padding(g_mask), need_weights=False)[0]
         g = self.g_norm(g_in + g_out)
         i = self.i_norm(i_in + i_out)
         return g + self.g_ffn(g), i + self.i_ffn(i)
@@ -150,7 +163,8 @@ class Fusion(nn.Module):
         ones = torch.ones(B, nb, dtype=torch.bool, device=h_g.device)
         g = torch.cat([h_g, self.b_graph.expand(B, -1, -1)], dim=1)
         i = torch.cat([h_i, self.b_image.expand(B, -1, -1)], dim=1)
-        gm, im = torch.cat([g_mask, ones], dim=1), torch.cat([i_mask, ones], dim=1)
+        gm = _unless_full(torch.cat([g_mask, ones], dim=1))
+        im = _unless_full(torch.cat([i_mask, ones], dim=1))
         for layer in self.layers:
             g, i = layer(g, gm, i, im)
         return g[:, :n], i[:, :h_i.shape[1]]
@@ -175,16 +189,16 @@ class Decoder(nn.Module):
         B, N, d = h.shape
         H = self.cfg.heads
         split = lambda t: t.view(B, N, H, d // H).transpose(1, 2)  # [B,H,N,dh]
-        return {"h": h, "k": split(self.k(h)), "v": split(self.v(h)),
+        return {"ql": self.q_last(h), "k": split(self.k(h)), "v": split(self.v(h)),
                 "ks": self.k_single(h), "qg": self.q_graph(context).unsqueeze(1)}
 
     def logits(self, cache: dict, last: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         """Clipped, masked compatibilities [B,P,N]; ``last`` [B,P] nodes, ``mask`` [B,P,N] true = allowed."""
-        h = cache["h"]
-        B, N, d = h.shape
+        ql = cache["ql"]  # W_last h of every node, once per encoding (a row gather per step)
+        B, N, d = ql.shape
         H, P = self.cfg.heads, last.shape[1]
-        h_last = torch.gather(h, 1, last.unsqueeze(-1).expand(-1, -1, d))
-        q = (cache["qg"] + self.q_last(h_last)).view(B, P, H, d // H).transpose(1, 2)
+        q_last = torch.gather(ql, 1, last.unsqueeze(-1).expand(-1, -1, d))
+        q = (cache["qg"] + q_last).view(B, P, H, d // H).transpose(1, 2)
         att = torch.nn.functional.scaled_dot_product_attention(
             q, cache["k"], cache["v"], attn_mask=mask.unsqueeze(1))
         glimpse = self.combine(att.transpose(1, 2).reshape(B, P, d))

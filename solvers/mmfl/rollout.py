@@ -63,7 +63,7 @@ def construct(model: MMFLModel, batch: ProblemBatch, sample: bool,
             allowed = ~(torch.gather(visited, 2, labels) | pad)           # [B,P,N]
             allowed = allowed | (~free).unsqueeze(-1) & (torch.arange(N, device=device) == 0)
             logits = model.decoder.logits(cache, last, allowed)
-            logp = torch.log_softmax(logits, dim=-1)
+            logp = torch.log_softmax(logits.float(), dim=-1)  # float32 under autocast too
             if sample:
                 pick = torch.multinomial(logp.exp().view(B * P, N), 1, generator=generator).view(B, P)
             else:
