@@ -286,3 +286,159 @@ def test_solve_many_matches_one_by_one_and_marks_unsupported(random_checkpoints)
     for inst, sol in zip(insts[:3], many[:3]):
         one = solver.solve(inst, Budget())
         assert sol.status is Status.OK and sol.cost == pytest.approx(one.cost, rel=1e-9)
+
+
+# --- faster code, same computation (issue 18) ----------------------------------------------
+
+def test_batched_ars_sides_equal_the_formula():
+    from solvers.mmfl.image import ars_sides
+
+    counts = torch.arange(1, 600)
+    assert ars_sides(counts).tolist() == [ars_side(int(k)) for k in counts]
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_unpadded_fast_path_gives_the_padded_path_result(variant):
+    """A batch without padding skips the attention masks (None); the same batch with one
+    padded instance beside it goes the masked way: the unpadded rows agree within float
+    tolerance and choose the same tours."""
+    model = _model(variant, seed=2)
+    same = instances_batch([generate("n20-m4", i) for i in range(3)])
+    mixed = instances_batch([generate("n20-m4", i) for i in range(3)] + [generate("n50-m10", 0)])
+    with torch.no_grad():
+        a = model.encode(same.coords, same.labels, same.node_mask)
+        b = model.encode(mixed.coords, mixed.labels, mixed.node_mask)
+        ra, rb = construct(model, same, sample=False), construct(model, mixed, sample=False)
+    for key in ("ql", "ks", "qg"):
+        torch.testing.assert_close(a[key], b[key][:3, :a[key].shape[1]], rtol=1e-4, atol=1e-5)
+    P, T = ra.nodes.shape[1:]
+    assert torch.equal(ra.nodes, rb.nodes[:3, :P, :T])
+
+
+def test_decoder_query_precomputed_per_node_equals_projection_per_step():
+    """W_last h_last, gathered from the per-node projection, is the projection of h_last."""
+    model = _model("pomo", seed=3)
+    batch = instances_batch([generate("n50-m10", 1)])
+    with torch.no_grad():
+        h = model.graph(batch.coords, batch.labels, batch.node_mask)
+        cache = model.encode(batch.coords, batch.labels, batch.node_mask)
+        last = batch.prefix[:, :, 1]
+        gathered = torch.gather(cache["ql"], 1, last.unsqueeze(-1).expand(-1, -1, h.shape[-1]))
+        direct = model.decoder.q_last(torch.gather(h, 1, last.unsqueeze(-1).expand(-1, -1, h.shape[-1])))
+    torch.testing.assert_close(gathered, direct, rtol=1e-5, atol=1e-6)
+
+
+def test_bf16_autocast_path_trains_on_cpu(tmp_path):
+    """The CUDA mixed-precision path (bf16 autocast) through the same code on the CPU."""
+    _train(tmp_path / "bf16", "--max-batches", "2", "--precision", "bf16")
+    rows = (tmp_path / "bf16" / "log.csv").read_text().splitlines()[1:]
+    assert len(rows) == 2 and all(math.isfinite(float(r.split(",")[5])) for r in rows)
+    assert sorted(p.name for p in (tmp_path / "bf16" / "snapshots").iterdir()) == ["i0.pt", "i16.pt"]
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="tests the message without CUDA")
+def test_cuda_without_cuda_is_one_clear_line(tmp_path, capsys):
+    assert train_main(["--device", "cuda", "--run-dir", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "CUDA is not available" in err[0]
+
+
+# --- safe checkpoints (issue 21) -------------------------------------------------------------
+
+class _RunsCode:
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        import os
+        return (os.system, (f"touch {self.marker}",))
+
+
+def test_crafted_pickle_in_resume_does_not_run_and_fails_in_one_line(tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    marker = tmp_path / "ran"
+    torch.save({"model": _RunsCode(marker)}, run / "resume.pt")
+    assert train_main(["--variant", "pomo", "--size", "n12-m3", "--run-dir", str(run),
+                       "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert not marker.exists()
+    assert len(err) == 1 and "resume.pt" in err[0] and "refused" in err[0]
+    # and the committed-weights loader refuses the same file
+    from solvers.mmfl.checkpoints import CheckpointError
+    with pytest.raises(CheckpointError, match="refused"):
+        load_weights(run / "resume.pt")
+    assert not marker.exists()
+
+
+def test_real_resume_checkpoint_loads_as_plain_data(tmp_path):
+    _train(tmp_path / "r", "--max-batches", "1")
+    state = load_resume(tmp_path / "r" / "resume.pt")
+    assert state["step"] == 1 and "optimizer" in state and "generator" in state
+
+
+# --- cards, fairness notes, learning curve ---------------------------------------------------
+
+def test_training_budget_of_old_and_new_cards():
+    from solvers.mmfl.checkpoints import training_budget
+
+    old = {"n": 50, "m": 10, "instances_seen": 9600,
+           "init_from": {"n": 20, "m": 4, "instances_seen": 32000}}
+    assert training_budget(old) == {"n50-m10": 9600, "n20-m4": 32000}
+    new = {"n": 50, "m": 10, "instances_seen": 14400,
+           "init_from": {"n": 50, "m": 10, "instances_seen": 9600,
+                         "instances_by_size": training_budget(old)}}
+    assert training_budget(new) == {"n50-m10": 24000, "n20-m4": 32000}
+
+
+def test_training_note_of_every_committed_model():
+    from solvers.mmfl.checkpoints import training_note
+
+    for variant in VARIANTS:
+        for (n, m) in committed_models(variant):
+            note = training_note(f"{variant}-n{n}-m{m}")
+            assert note["trained_size"] == f"n{n}-m{m}" and note["instances_total"] > 0
+            assert note["note"].startswith(f"trained at n{n}-m{m} on ")
+    assert training_note("mmfl-n999-m9")["trained_size"] is None
+
+
+def test_warm_started_export_counts_instances_per_size_and_archives(tmp_path):
+    from solvers.mmfl.checkpoints import read_card
+
+    ck = tmp_path / "ck"
+    _train(tmp_path / "a", "--max-batches", "2")
+    args = ["--variant", "pomo", "--size", "n12-m3", "--export", "--export-dir", str(ck)]
+    assert train_main(args + ["--run-dir", str(tmp_path / "a")]) == 0
+    _train(tmp_path / "b", "--max-batches", "1", "--init-from", str(ck / "pomo-n12-m3.pt"))
+    assert train_main(args + ["--run-dir", str(tmp_path / "b")]) == 0
+    card = read_card(ck / "pomo-n12-m3.json")
+    assert card["instances_by_size"] == {"n12-m3": 16 + 8}
+    assert card["init_from"]["instances_by_size"] == {"n12-m3": 16}
+    assert (ck / "history" / "pomo-n12-m3-i16.json").exists()
+    assert (ck / "history" / "pomo-n12-m3-i16.log.csv").exists()
+
+
+def test_learning_curve_gaps_and_trend(tmp_path):
+    from solvers.mmfl.checkpoints import write_card
+    from solvers.mmfl.learning_curve import curve_rows, fit_trend, optima_path
+
+    ck, opt = tmp_path / "ck", tmp_path / "opt"
+    ck.mkdir()
+    opt.mkdir()
+    with optima_path(20, 4, opt).open("w") as fh:
+        fh.write("index,cost,status,cpu_s\n" + "".join(f"{i},2.0,optimal,0\n" for i in range(256)))
+    write_card(ck / "pomo-n20-m4.json", {"variant": "pomo", "n": 20, "m": 4, "instances_seen": 4000})
+    # gap = 10% * (x / 1000)^-0.5 exactly
+    seen = [0, 1000, 2000, 3000, 4000]
+    gaps = [50.0] + [10.0 * (x / 1000) ** -0.5 for x in seen[1:]]
+    (ck / "pomo-n20-m4.log.csv").write_text("instances_seen,val_len\n" + "".join(
+        f"{x},{2.0 * (1 + g / 100)}\n" for x, g in zip(seen, gaps)))
+    rows = curve_rows(ck, opt)
+    assert [r["instances_at_size"] for r in rows] == seen
+    assert [r["gap_pct"] for r in rows] == pytest.approx(gaps, rel=1e-4)
+    assert [r["in_fit"] for r in rows] == [0, 0, 1, 1, 1]
+    a, b = fit_trend(rows)
+    assert b == pytest.approx(-0.5, abs=1e-3)
+    # without all 256 optima proven there is no reference: no rows
+    optima_path(20, 4, opt).write_text("index,cost,status,cpu_s\n0,2.0,feasible,0\n")
+    assert curve_rows(ck, opt) == []

@@ -13,10 +13,18 @@ many seconds of this invocation.  ``--init-from`` starts a new run from another 
 weights (a curriculum; the paper trains each size from scratch), recorded in the card.  On a CPU
 with a fixed seed the run is deterministic.
 ``--export`` writes the committed weights, JSON card and training log of a run and exits.
+Each validation also writes a float16 weights snapshot (``snapshots/i{instances}.pt``): the
+learning curve (:mod:`solvers.mmfl.learning_curve`) evaluates them against certified optima.
+
+Devices: ``--device cpu|cuda`` picks where the model, the batches and the sampling run (one code
+path; instances are drawn on the CPU from the seeded generator, so data do not depend on the
+device).  ``--precision auto`` is bf16 autocast on CUDA and float32 on CPU (bf16 autocast was
+measured slower on this CPU); ``bf16`` forces autocast on either, ``fp32`` turns it off.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import math
 import shutil
@@ -26,6 +34,7 @@ from pathlib import Path
 
 import torch
 
+from gtspbench.errors import GtspbenchError
 from solvers.mmfl.checkpoints import (
     COMMITTED_DIR,
     checkpoint_name,
@@ -35,6 +44,8 @@ from solvers.mmfl.checkpoints import (
     read_card,
     save_resume,
     save_weights,
+    size_name,
+    training_budget,
     write_card,
 )
 from solvers.mmfl.model import VARIANTS, MMFLModel, ModelConfig, parameter_count
@@ -74,7 +85,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--init-from", type=Path, default=None,
                    help="start a new run from these committed weights (a smaller size's model)")
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--device", default="cpu")
+    p.add_argument("--device", default="cpu", help="cpu or cuda (cuda:N)")
+    p.add_argument("--precision", choices=("auto", "fp32", "bf16"), default="auto",
+                   help="autocast: auto = bf16 on CUDA, fp32 on CPU")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--export", action="store_true",
                    help="write the run's weights and card to --export-dir and exit")
@@ -86,7 +99,7 @@ def validation_batch(n: int, m: int, size: int):
     return random_scale_batch(size, n, m, torch.Generator().manual_seed(VALIDATION_SEED + n))
 
 
-@torch.no_grad()
+@torch.inference_mode()
 def validate(model: MMFLModel, batch, device: str, chunk: int = 64) -> float:
     """Mean over the validation set of the best greedy rollout (the multi-start, no augmentation)."""
     model.eval()
@@ -104,10 +117,23 @@ def reinforce_loss(lengths: torch.Tensor, log_prob: torch.Tensor) -> torch.Tenso
     return (advantage.detach() * log_prob).mean()
 
 
-def train_step(model, optimizer, batch, generator, clip: float) -> tuple[float, float]:
-    """One policy-gradient step on ``batch``; returns (loss, mean rollout length)."""
-    out = construct(model, batch, sample=True, generator=generator)
-    loss = reinforce_loss(out.lengths, out.log_prob)
+def autocast(device: torch.device | str, precision: str = "fp32"):
+    """The mixed-precision context of a step: bf16 autocast or nothing (float32)."""
+    device = torch.device(device)
+    if precision == "auto":
+        precision = "bf16" if device.type == "cuda" else "fp32"
+    if precision == "bf16":
+        return torch.autocast(device.type, dtype=torch.bfloat16)
+    return contextlib.nullcontext()
+
+
+def train_step(model, optimizer, batch, generator, clip: float,
+               precision: str = "fp32") -> tuple[float, float]:
+    """One policy-gradient step on ``batch``; returns (loss, mean rollout length).  Under bf16
+    the network runs in bf16; log-probabilities, lengths and the loss stay float32."""
+    with autocast(batch.coords.device, precision):
+        out = construct(model, batch, sample=True, generator=generator)
+    loss = reinforce_loss(out.lengths, out.log_prob.float())
     optimizer.zero_grad(set_to_none=True)
     loss.backward()
     torch.nn.utils.clip_grad_norm_(model.parameters(), clip)
@@ -135,21 +161,34 @@ def export(args) -> int:
     model.load_state_dict(state["model"])
     stem = checkpoint_name(args.variant, n, m)
     weights = args.export_dir / f"{stem}.pt"
+    source = _init_card(state["args"].get("init_from"))
+    archive_replaced(args.export_dir, stem)
     save_weights(model, weights)
     val = validate(load_weights(weights), validation_batch(n, m, state["args"]["val_size"]), "cpu")
     bpe = state["batches_per_epoch"]
+    budget = {size_name(n, m): int(state["instances_seen"])}
+    for size, count in (source or {}).get("instances_by_size", {}).items():
+        budget[size] = budget.get(size, 0) + int(count)
+    from solvers.mmfl.learning_curve import mean_optimum
+
+    ref = mean_optimum(n, m) if state["args"]["val_size"] == 256 else None
     card = {
         "variant": args.variant, "n": n, "m": m, "weights": weights.name,
         "parameters": parameter_count(model), "instances_seen": state["instances_seen"],
         "batches": state["step"], "epochs_completed": round(state["step"] / bpe, 4),
         "epoch_size": state["args"]["epoch_size"], "batch_size": state["args"]["batch_size"],
         "planned_epochs": state["args"]["epochs"], "lr_now": state["lr"],
-        "wall_time_s": round(state["wall_s"], 1), "hardware": state["hardware"],
+        "instances_by_size": budget,
+        "wall_time_s": round(state["wall_s"], 1),
+        "wall_time_total_s": round(state["wall_s"] + (source or {}).get("wall_time_total_s", 0.0), 1),
+        "hardware": state["hardware"], "device": state["args"].get("device", "cpu"),
+        "precision": state["args"].get("precision", "fp32"),
         "validation": {"instances": state["args"]["val_size"], "seed": VALIDATION_SEED + n,
                        "rule": "scale family, greedy, best of int(n/4) starts, no augmentation",
-                       "mean_tour_length": round(val, 5)},
+                       "mean_tour_length": round(val, 5),
+                       "gap_pct_to_certified_optima": None if ref is None else round(100 * (val / ref - 1), 4)},
         "seed": state["args"]["seed"], "weights_dtype": "float16",
-        "init_from": _init_card(state["args"].get("init_from")),
+        "init_from": source,
         "trainer": "solvers.mmfl.train (REINFORCE, shared mean baseline)",
     }
     write_card(args.export_dir / f"{stem}.json", card)
@@ -163,15 +202,63 @@ def _init_card(path: str | None) -> dict | None:
     if not path or path == "None":
         return None
     card = read_card(Path(path).with_suffix(".json"))
+    earlier = (card.get("init_from") or {}).get("wall_time_total_s",
+                                                 (card.get("init_from") or {}).get("wall_time_s", 0.0))
+    total_wall = card.get("wall_time_total_s", card["wall_time_s"] + earlier)
     return {"weights": Path(path).name, "n": card["n"], "m": card["m"],
-            "instances_seen": card["instances_seen"], "wall_time_s": card["wall_time_s"]}
+            "instances_seen": card["instances_seen"], "wall_time_s": card["wall_time_s"],
+            "instances_by_size": training_budget(card), "wall_time_total_s": round(total_wall, 1),
+            "validation_mean_tour_length": card.get("validation", {}).get("mean_tour_length")}
+
+
+def archive_replaced(directory: Path, stem: str) -> None:
+    """Keep the card and training log of a model that an export replaces, under history/
+    (the learning curve reads them; the weights themselves are not kept)."""
+    card = directory / f"{stem}.json"
+    if not card.exists():
+        return
+    total = sum(training_budget(read_card(card)).values())
+    hist = directory / "history"
+    hist.mkdir(exist_ok=True)
+    for suffix in (".json", ".log.csv"):
+        src = directory / f"{stem}{suffix}"
+        dst = hist / f"{stem}-i{total}{suffix}"
+        if src.exists() and not dst.exists():
+            shutil.copyfile(src, dst)
 
 
 def main(argv: list[str]) -> int:
+    """Parse, train or export; a bad device or checkpoint is one line on stderr, exit 2."""
     args = build_parser().parse_args(argv)
     torch.set_num_threads(args.threads)
-    if args.export:
-        return export(args)
+    try:
+        check_device(args.device)
+        return export(args) if args.export else train(args)
+    except GtspbenchError as exc:
+        print(f"gtspbench train: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def check_device(device: str) -> None:
+    try:
+        dev = torch.device(device)
+    except RuntimeError as exc:
+        raise GtspbenchError(f"--device {device!r}: {exc}") from None
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise GtspbenchError(f"--device {device}: CUDA is not available on this machine")
+    if dev.type not in ("cpu", "cuda"):
+        raise GtspbenchError(f"--device {device}: only cpu and cuda are supported")
+
+
+def sampling_generator(device: str, data_gen: torch.Generator, seed: int) -> torch.Generator:
+    """The generator of the rollouts' sampling: on CPU the data generator itself (one stream,
+    as before); on CUDA a generator on the device (multinomial needs one there)."""
+    if torch.device(device).type == "cpu":
+        return data_gen
+    return torch.Generator(device=device).manual_seed(seed + 1)
+
+
+def train(args) -> int:
     n, m = args.size
     run = run_dir_of(args)
     batches_per_epoch = max(1, args.epoch_size // args.batch_size)
@@ -180,6 +267,7 @@ def main(argv: list[str]) -> int:
     model = MMFLModel(ModelConfig(variant=args.variant)).to(args.device)
     opt, sched = make_optimizer(model, args, total)
     gen = torch.Generator().manual_seed(args.seed)
+    sample_gen = sampling_generator(args.device, gen, args.seed)
     state = {"step": 0, "instances_seen": 0, "wall_s": 0.0}
     resume = run / "resume.pt"
     if resume.exists():
@@ -188,6 +276,8 @@ def main(argv: list[str]) -> int:
         opt.load_state_dict(saved["optimizer"])
         sched.load_state_dict(saved["scheduler"])
         gen.set_state(saved["generator"])
+        if sample_gen is not gen and "sample_generator" in saved:
+            sample_gen.set_state(saved["sample_generator"])
         state = {k: saved[k] for k in state}
         print(f"resumed {resume} at batch {state['step']} ({state['instances_seen']} instances)")
     elif args.init_from is not None:
@@ -201,11 +291,13 @@ def main(argv: list[str]) -> int:
                                      "val_len", "lr", "wall_s"])
         v0 = validate(model, val_batch, args.device)
         _log(log_path, 0, 0, 0, math.nan, math.nan, v0, sched.get_last_lr()[0], 0.0)
+        save_weights(model, run / "snapshots" / f"i{state['instances_seen']}.pt")
 
     def save() -> None:
         save_resume(resume, {
             "model": model.state_dict(), "optimizer": opt.state_dict(),
             "scheduler": sched.state_dict(), "generator": gen.get_state(),
+            **({} if sample_gen is gen else {"sample_generator": sample_gen.get_state()}),
             "config": model.cfg.to_dict(), "args": {k: (str(v) if isinstance(v, Path) else v)
                                                     for k, v in vars(args).items()},
             "batches_per_epoch": batches_per_epoch, "lr": sched.get_last_lr()[0],
@@ -222,7 +314,7 @@ def main(argv: list[str]) -> int:
     stop = False
     while state["step"] < limit and not stop:
         batch = random_scale_batch(args.batch_size, n, m, gen).to(args.device)
-        loss, length = train_step(model, opt, batch, gen, args.clip)
+        loss, length = train_step(model, opt, batch, sample_gen, args.clip, args.precision)
         sched.step()
         losses.append(loss)
         lens.append(length)
@@ -241,6 +333,7 @@ def main(argv: list[str]) -> int:
                  sum(losses) / len(losses), sum(lens) / len(lens), v, sched.get_last_lr()[0],
                  state["wall_s"])
             losses, lens = [], []
+            save_weights(model, run / "snapshots" / f"i{state['instances_seen']}.pt")
             save()
             last_save = time.perf_counter()
         elif now - last_save >= args.save_every:

@@ -1,0 +1,235 @@
+"""Learning curve of the trained models: validation gap to certified optima vs training instances.
+
+The validation set of a size (``train.validation_batch``: 256 scale-family instances from seed
+``VALIDATION_SEED + n``, drawn apart from the training stream and from the benchmark families)
+is certified once with ``exact`` (``certify``: results/mmfl/validation-optima-nN-mM.csv).  Every
+training log (committed ``checkpoints/*.log.csv`` and the logs of replaced models kept in
+``checkpoints/history/``) records the mean greedy best-of-starts length on that set after each
+epoch; its gap is mean length / mean optimum - 1 (the gap of the means, over the same 256
+instances).  x is the training instances at the model's own size (a warm start's instances at a
+smaller size are in the card and the CSV, not on x).  ``curve`` writes
+results/mmfl/learning_curve.csv, _trend.csv and .png with, per variant and size, a
+least-squares line of log(gap) on log(instances) through the second half of every training
+stage (the points past the early drop of a cosine run), extrapolated to the paper's 20M
+instances: an extrapolation, labelled so, not a result.
+
+    python -m solvers.mmfl.learning_curve certify --size n20-m4
+    python -m solvers.mmfl.learning_curve curve
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gtspbench.distances import cost_matrix
+from gtspbench.instance import Instance
+from solvers.mmfl.checkpoints import COMMITTED_DIR, read_card, training_budget
+
+RESULTS = Path("results/mmfl")
+PAPER_INSTANCES = 20_000_000
+VALIDATION_SIZE = 256
+
+
+def validation_instances(n: int, m: int, count: int = VALIDATION_SIZE) -> list[Instance]:
+    """The trainer's validation set as instances (coordinates exactly as the model sees them)."""
+    from solvers.mmfl.train import validation_batch
+
+    batch = validation_batch(n, m, count)
+    out = []
+    for i in range(count):
+        xy = batch.coords[i].double().numpy()
+        out.append(Instance(f"val-n{n}-m{m}-{i:03d}", batch.labels[i].numpy(),
+                            cost_matrix(xy, "EXACT_2D"), coords=xy, depot=0,
+                            edge_weight_type="EXACT_2D",
+                            source={"validation": f"n{n}-m{m}", "index": i}))
+    return out
+
+
+def optima_path(n: int, m: int, directory: Path = RESULTS) -> Path:
+    return directory / f"validation-optima-n{n}-m{m}.csv"
+
+
+def certify(n: int, m: int, time_limit: float) -> int:
+    """Certified optima of the validation set (``exact``, no warm-start store); rows that are
+    already optimal in the CSV are kept, the others are solved again."""
+    from gtspbench.registry import get
+    from gtspbench.solver_api import Budget
+
+    path = optima_path(n, m)
+    rows = {}
+    if path.exists():
+        rows = {int(r["index"]): r for r in csv.DictReader(path.open()) if r["status"] == "optimal"}
+    solver = get("exact", store=None)
+    solver.warm_up()
+    for inst in validation_instances(n, m):
+        i = inst.source["index"]
+        if i in rows:
+            continue
+        sol = solver.solve(inst, Budget(time_limit=time_limit), 0)
+        rows[i] = {"index": i, "cost": f"{sol.cost:.9f}", "status": sol.status.value,
+                   "cpu_s": f"{sol.cpu_s:.3f}"}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, ["index", "cost", "status", "cpu_s"])
+        w.writeheader()
+        w.writerows(rows[i] for i in sorted(rows))
+    missing = [i for i, r in rows.items() if r["status"] != "optimal"]
+    print(f"{path}: {len(rows) - len(missing)} of {len(rows)} optimal"
+          + (f"; not proven: {missing}" if missing else ""))
+    return 0 if not missing else 1
+
+
+def mean_optimum(n: int, m: int, directory: Path = RESULTS) -> float | None:
+    """Mean certified optimum of the validation set, or None unless all are proven."""
+    path = optima_path(n, m, directory)
+    if not path.exists():
+        return None
+    rows = list(csv.DictReader(path.open()))
+    if len(rows) != VALIDATION_SIZE or any(r["status"] != "optimal" for r in rows):
+        return None
+    return float(np.mean([float(r["cost"]) for r in rows]))
+
+
+def log_sources(directory: Path = COMMITTED_DIR) -> list[tuple[Path, Path]]:
+    """(card, training log) of every committed model and of every replaced one (history/)."""
+    pairs = []
+    for card in sorted(directory.glob("*.json")) + sorted((directory / "history").glob("*.json")):
+        log = card.with_suffix(".log.csv")
+        if log.exists():
+            pairs.append((card, log))
+    return pairs
+
+
+def curve_rows(directory: Path = COMMITTED_DIR, optima: Path = RESULTS) -> list[dict]:
+    """One row per logged validation with a certified reference: instances vs gap."""
+    rows = []
+    for card_path, log_path in log_sources(directory):
+        card = read_card(card_path)
+        n, m = int(card["n"]), int(card["m"])
+        ref = mean_optimum(n, m, optima)
+        if ref is None:
+            continue
+        budget = training_budget(card)
+        own = f"n{n}-m{m}"
+        before = sum(budget.values()) - int(card["instances_seen"])  # earlier stages, any size
+        before_here = budget.get(own, 0) - int(card["instances_seen"])
+        final = int(card["instances_seen"])
+        for r in csv.DictReader(log_path.open()):
+            seen = int(float(r["instances_seen"]))
+            rows.append({"variant": card["variant"], "size": own, "stage": card_path.name,
+                         "in_fit": int(seen > 0 and seen >= final / 2),
+                         "instances_at_size": before_here + seen,
+                         "instances_total": before + seen, "val_len": float(r["val_len"]),
+                         "mean_optimum": round(ref, 6),
+                         "gap_pct": round(100 * (float(r["val_len"]) / ref - 1), 4)})
+    return sorted(rows, key=lambda r: (r["variant"], r["size"], r["instances_at_size"]))
+
+
+def fit_trend(rows: list[dict]) -> tuple[float, float] | None:
+    """(a, b) of log(gap) = a + b log(instances at size) over the rows marked ``in_fit``."""
+    pts = [(r["instances_at_size"], r["gap_pct"]) for r in rows if r["in_fit"] and r["gap_pct"] > 0]
+    if len({x for x, _ in pts}) < 2:
+        return None
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    b, a = np.polyfit(x, y, 1)
+    return float(a), float(b)
+
+
+def write_curve(out_dir: Path = RESULTS, directory: Path = COMMITTED_DIR) -> int:
+    rows = curve_rows(directory, out_dir)
+    if not rows:
+        print("no training log has a certified validation reference; run `certify` first",
+              file=sys.stderr)
+        return 2
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / "learning_curve.csv"
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["variant"], r["size"]), []).append(r)
+    trends = []
+    for (variant, size), rs in sorted(groups.items()):
+        fit = fit_trend(rs)
+        if fit is not None:
+            a, b = fit
+            trends.append({"variant": variant, "size": size, "intercept_log": round(a, 5),
+                           "slope_log": round(b, 5),
+                           "extrapolated_gap_pct_at_20M": round(math.exp(a + b * math.log(PAPER_INSTANCES)), 4)})
+    with csv_path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    trend_path = out_dir / "learning_curve_trend.csv"
+    with trend_path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, ["variant", "size", "intercept_log", "slope_log",
+                                "extrapolated_gap_pct_at_20M"])
+        w.writeheader()
+        w.writerows(trends)
+    _plot(groups, trends, out_dir / "learning_curve.png")
+    print(f"wrote {csv_path}, {trend_path}, {out_dir / 'learning_curve.png'}")
+    return 0
+
+
+def _plot(groups, trends, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sizes = sorted({s for _, s in groups}, key=lambda s: int(s.split("-")[0][1:]))
+    fig, axes = plt.subplots(1, len(sizes), figsize=(5.5 * len(sizes), 4.2), squeeze=False)
+    colours = {"mmfl": "C0", "mmfl-nofusion": "C1", "pomo": "C2"}
+    for ax, size in zip(axes[0], sizes):
+        for (variant, s), rs in sorted(groups.items()):
+            if s != size:
+                continue
+            pts = [(r["instances_at_size"], r["gap_pct"]) for r in rs if r["instances_at_size"] > 0]
+            ax.plot(*zip(*pts), "o-", color=colours.get(variant), ms=3, lw=1, label=variant)
+        for t in trends:
+            if t["size"] != size:
+                continue
+            xs = np.logspace(np.log10(3e3), np.log10(PAPER_INSTANCES), 50)
+            ax.plot(xs, np.exp(t["intercept_log"] + t["slope_log"] * np.log(xs)), "--",
+                    color=colours.get(t["variant"]), lw=0.8,
+                    label=f"{t['variant']} fit, EXTRAPOLATED: {t['extrapolated_gap_pct_at_20M']:.2g}% at 20M")
+        ax.axvline(PAPER_INSTANCES, color="grey", lw=0.6)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"training instances at {size} (warm starts from smaller sizes not counted)")
+        ax.set_ylabel("validation gap to certified optima, %")
+        ax.set_title(f"{size}: 256 held-out instances, greedy best of n/4 starts")
+        ax.legend(fontsize=6.5)
+        ax.grid(True, which="both", lw=0.3)
+    fig.suptitle("MMFL learning curves on this CPU (dashed: log-log fit, extrapolation only)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from solvers.mmfl.train import parse_size
+
+    ap = argparse.ArgumentParser(prog="python -m solvers.mmfl.learning_curve",
+                                 description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    c = sub.add_parser("certify", help="certified optima of a size's validation set")
+    c.add_argument("--size", type=parse_size, required=True)
+    c.add_argument("--time-limit", type=float, default=120.0)
+    sub.add_parser("curve", help="learning_curve.csv, _trend.csv and .png from the logs")
+    args = ap.parse_args(argv)
+    if args.command == "certify":
+        t = time.perf_counter()
+        rc = certify(*args.size, args.time_limit)
+        print(f"{time.perf_counter() - t:.0f} s")
+        return rc
+    return write_curve()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
