@@ -117,12 +117,17 @@ def reinforce_loss(lengths: torch.Tensor, log_prob: torch.Tensor) -> torch.Tenso
     return (advantage.detach() * log_prob).mean()
 
 
+def resolved_precision(device: torch.device | str, precision: str) -> str:
+    """``auto`` made concrete: bf16 on CUDA, fp32 elsewhere."""
+    if precision == "auto":
+        return "bf16" if torch.device(device).type == "cuda" else "fp32"
+    return precision
+
+
 def autocast(device: torch.device | str, precision: str = "fp32"):
     """The mixed-precision context of a step: bf16 autocast or nothing (float32)."""
     device = torch.device(device)
-    if precision == "auto":
-        precision = "bf16" if device.type == "cuda" else "fp32"
-    if precision == "bf16":
+    if resolved_precision(device, precision) == "bf16":
         return torch.autocast(device.type, dtype=torch.bfloat16)
     return contextlib.nullcontext()
 
@@ -182,7 +187,8 @@ def export(args) -> int:
         "wall_time_s": round(state["wall_s"], 1),
         "wall_time_total_s": round(state["wall_s"] + (source or {}).get("wall_time_total_s", 0.0), 1),
         "hardware": state["hardware"], "device": state["args"].get("device", "cpu"),
-        "precision": state["args"].get("precision", "fp32"),
+        "precision": resolved_precision(state["args"].get("device", "cpu"),
+                                        state["args"].get("precision", "fp32")),
         "validation": {"instances": state["args"]["val_size"], "seed": VALIDATION_SEED + n,
                        "rule": "scale family, greedy, best of int(n/4) starts, no augmentation",
                        "mean_tour_length": round(val, 5),
