@@ -416,6 +416,9 @@ def test_warm_started_export_counts_instances_per_size_and_archives(tmp_path):
     assert card["init_from"]["instances_by_size"] == {"n12-m3": 16}
     assert (ck / "history" / "pomo-n12-m3-i16.json").exists()
     assert (ck / "history" / "pomo-n12-m3-i16.log.csv").exists()
+    assert train_main(args + ["--run-dir", str(tmp_path / "b")]) == 0  # the same run again
+    assert sorted(p.name for p in (ck / "history").iterdir()) == ["pomo-n12-m3-i16.json",
+                                                                  "pomo-n12-m3-i16.log.csv"]
 
 
 def test_learning_curve_gaps_and_trend(tmp_path):

@@ -166,14 +166,16 @@ def export(args) -> int:
     model.load_state_dict(state["model"])
     stem = checkpoint_name(args.variant, n, m)
     weights = args.export_dir / f"{stem}.pt"
-    source = _init_card(state["args"].get("init_from"))
-    archive_replaced(args.export_dir, stem)
-    save_weights(model, weights)
-    val = validate(load_weights(weights), validation_batch(n, m, state["args"]["val_size"]), "cpu")
-    bpe = state["batches_per_epoch"]
+    source = state.get("init_card")
+    if source is None:  # runs from before init_card was saved
+        source = _init_card(state["args"].get("init_from"))
     budget = {size_name(n, m): int(state["instances_seen"])}
     for size, count in (source or {}).get("instances_by_size", {}).items():
         budget[size] = budget.get(size, 0) + int(count)
+    archive_replaced(args.export_dir, stem, budget)
+    save_weights(model, weights)
+    val = validate(load_weights(weights), validation_batch(n, m, state["args"]["val_size"]), "cpu")
+    bpe = state["batches_per_epoch"]
     from solvers.mmfl.learning_curve import mean_optimum
 
     ref = mean_optimum(n, m) if state["args"]["val_size"] == 256 else None
@@ -217,13 +219,17 @@ def _init_card(path: str | None) -> dict | None:
             "validation_mean_tour_length": card.get("validation", {}).get("mean_tour_length")}
 
 
-def archive_replaced(directory: Path, stem: str) -> None:
+def archive_replaced(directory: Path, stem: str, new_budget: dict[str, int]) -> None:
     """Keep the card and training log of a model that an export replaces, under history/
-    (the learning curve reads them; the weights themselves are not kept)."""
+    (the learning curve reads them; the weights themselves are not kept).  Exporting the same
+    run again (same instances per size) replaces nothing."""
     card = directory / f"{stem}.json"
     if not card.exists():
         return
-    total = sum(training_budget(read_card(card)).values())
+    old = training_budget(read_card(card))
+    if old == new_budget:
+        return
+    total = sum(old.values())
     hist = directory / "history"
     hist.mkdir(exist_ok=True)
     for suffix in (".json", ".log.csv"):
@@ -275,6 +281,7 @@ def train(args) -> int:
     gen = torch.Generator().manual_seed(args.seed)
     sample_gen = sampling_generator(args.device, gen, args.seed)
     state = {"step": 0, "instances_seen": 0, "wall_s": 0.0}
+    init_card = None  # the source model's card as it was when this run started
     resume = run / "resume.pt"
     if resume.exists():
         saved = load_resume(resume)
@@ -285,9 +292,11 @@ def train(args) -> int:
         if sample_gen is not gen and "sample_generator" in saved:
             sample_gen.set_state(saved["sample_generator"])
         state = {k: saved[k] for k in state}
+        init_card = saved.get("init_card")
         print(f"resumed {resume} at batch {state['step']} ({state['instances_seen']} instances)")
     elif args.init_from is not None:
         model.load_state_dict(load_weights(args.init_from).state_dict())
+        init_card = _init_card(str(args.init_from))
     val_batch = validation_batch(n, m, args.val_size)
     log_path = run / "log.csv"
     run.mkdir(parents=True, exist_ok=True)
@@ -307,7 +316,7 @@ def train(args) -> int:
             "config": model.cfg.to_dict(), "args": {k: (str(v) if isinstance(v, Path) else v)
                                                     for k, v in vars(args).items()},
             "batches_per_epoch": batches_per_epoch, "lr": sched.get_last_lr()[0],
-            "hardware": hardware(), **state})
+            "hardware": hardware(), "init_card": init_card, **state})
 
     t_start = time.perf_counter()
     last_save = t_start
