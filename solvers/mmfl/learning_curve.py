@@ -200,9 +200,10 @@ def _plot(groups, trends, path: Path) -> None:
         ax.axvline(PAPER_INSTANCES, color="grey", lw=0.6)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(f"training instances at {size} (warm starts from smaller sizes not counted)")
+        ax.set_xlabel(f"training instances at {size} (warm starts at smaller sizes not counted)",
+                      fontsize=8)
         ax.set_ylabel("validation gap to certified optima, %")
-        ax.set_title(f"{size}: 256 held-out instances, greedy best of n/4 starts")
+        ax.set_title(f"{size}: 256 held-out instances, greedy, best of n/4 starts", fontsize=9)
         ax.legend(fontsize=6.5)
         ax.grid(True, which="both", lw=0.3)
     fig.suptitle("MMFL learning curves on this CPU (dashed: log-log fit, extrapolation only)",
