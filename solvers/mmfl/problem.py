@@ -142,7 +142,7 @@ def instances_batch(instances: list[Instance], starts: int | None = None) -> Pro
     prefixes, prefix_len = [], torch.zeros(B, dtype=torch.long)
     for b, inst in enumerate(instances):
         lab, start = start_labels(inst)
-        coords[b, :inst.n] = torch.from_numpy(model_coords(inst)).float()
+        coords[b, :inst.n] = torch.tensor(model_coords(inst), dtype=torch.float32)  # a copy
         labels[b, :inst.n] = torch.from_numpy(lab)
         node_mask[b, :inst.n] = True
         n_clusters[b] = inst.m
