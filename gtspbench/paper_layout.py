@@ -62,7 +62,9 @@ FAMILY_TITLES = {
 }
 OBJ_NOTE = ("Obj: mean tour length over the instances with a valid tour; an entry marked with a "
             "count (Markdown) or a dagger (LaTeX) misses some instances. Time: total CPU seconds "
-            "over the dataset; t/inst: mean CPU seconds per instance.")
+            "over the dataset; t/inst: mean CPU seconds per instance. Obj ± h and Gap ± h: h is "
+            "half the width of the 95% BCa bootstrap interval of the mean over the instances "
+            "(seeded, gtspbench.statistics; the CSV gives the bounds as *_lo and *_hi).")
 
 
 def family_title(family: str) -> str:

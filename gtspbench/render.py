@@ -36,6 +36,18 @@ def flat(table: pd.DataFrame, index_name: str | None = None) -> pd.DataFrame:
     return out
 
 
+def with_interval(table: pd.DataFrame, row: str, fam: str, metric: str, digits: int,
+                  plus_minus: str = " ± ") -> str:
+    """A mean with its interval's half-width when the table has one (``2.129 ± 0.031``)."""
+    text = fmt(table.loc[row, (fam, metric)], digits)
+    if (fam, f"{metric}_lo") not in table.columns:
+        return text
+    low, high = table.loc[row, (fam, f"{metric}_lo")], table.loc[row, (fam, f"{metric}_hi")]
+    if text == "-" or pd.isna(low) or pd.isna(high):
+        return text
+    return f"{text}{plus_minus}{(float(high) - float(low)) / 2:.{digits}f}"
+
+
 def _best_cells(table: pd.DataFrame, fams: list[str]) -> dict[tuple[str, str], pd.Series]:
     return {(f, m): is_best(table, f, m) for f in fams for m in ("Obj", "Gap")}
 
@@ -49,7 +61,7 @@ def family_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> str:
         cells = [row]
         for f in fams:
             for metric, digits in (("Obj", 3), ("Gap", 2), ("Time", 2), ("t/inst", 3)):
-                text = fmt(table.loc[row, (f, metric)], digits)
+                text = with_interval(table, row, f, metric, digits)
                 if metric in ("Obj", "Gap") and best[(f, metric)][row]:
                     text = f"**{text}**"
                 solved = table.loc[row, (f, "solved")]
@@ -78,7 +90,7 @@ def family_latex(table: pd.DataFrame, caption: str, notes: list[str], label: str
         cells = [row.replace("_", "\\_")]
         for f in fams:
             for metric, digits in (("Obj", 3), ("Gap", 2), ("Time", 2)):
-                text = fmt(table.loc[row, (f, metric)], digits)
+                text = with_interval(table, row, f, metric, digits, "${\\pm}$")
                 if metric in ("Obj", "Gap") and best[(f, metric)][row]:
                     text = f"\\textbf{{{text}}}"
                 if metric == "Obj" and not complete(table, row, f):

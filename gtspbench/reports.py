@@ -17,6 +17,7 @@ import pandas as pd
 from gtspbench.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.environment import environment_notes
 from gtspbench.selection import HIT_RTOL, hits, with_tour
+from gtspbench.statistics import mean_interval
 
 GAP_REFERENCE = "reference"
 GAP_PAPER = "paper"
@@ -27,7 +28,8 @@ GAP_NOTES = {
     GAP_PAPER: "Gap (paper's definition): 100 (Obj - Best) / Best with Best the best mean Obj "
                "in the same column of this table; not comparable across tables.",
 }
-FAMILY_METRICS = ("Obj", "Gap", "Time", "t/inst", "solved")
+FAMILY_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time", "t/inst", "solved")
+# Obj_lo/_hi, Gap_lo/_hi: the seeded 95% bootstrap interval of each mean over the instances
 
 
 def row_labels(runs: pd.DataFrame) -> pd.Series:
@@ -53,9 +55,13 @@ def family_table(runs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_R
     for (row, fam), grp in runs.groupby(["row", "family"]):
         ok = with_tour(grp)
         seeds = max(grp["seed"].nunique(), 1)
+        by_instance = ok.groupby("instance")[["cost", "gap"]].mean()  # over seeds
+        obj, gap_ci = mean_interval(by_instance["cost"]), mean_interval(by_instance["gap"])
         cells[(row, fam)] = {
             "Obj": ok["cost"].mean() if len(ok) else np.nan,
+            "Obj_lo": obj.low, "Obj_hi": obj.high,
             "Gap": ok["gap"].mean() if len(ok) else np.nan,
+            "Gap_lo": gap_ci.low, "Gap_hi": gap_ci.high,
             "Time": grp["cpu_s"].sum() / seeds,
             "t/inst": grp["cpu_s"].mean(),
             "solved": f"{ok['instance'].nunique()}/{total[fam]}",
@@ -70,6 +76,7 @@ def family_table(runs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_R
             obj = pd.to_numeric(table[(fam, "Obj")])
             best = obj[[complete(table, r, fam) for r in table.index]].min()
             table[(fam, "Gap")] = 100.0 * (obj - best) / best
+            table[(fam, "Gap_lo")] = table[(fam, "Gap_hi")] = np.nan  # a gap of means: no interval
     return table
 
 

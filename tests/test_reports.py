@@ -1,4 +1,6 @@
 """Reports of a small hand-made store: rows, columns and values are known."""
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -56,8 +58,11 @@ def test_summary_rows_columns_and_values(store):
     runs = with_gaps(store.runs(), references(store.runs()))
     table = family_table(runs, ("n20-m4",))
     assert list(table.index) == ["exact", "fast", "flaky"]
-    assert list(table.columns.get_level_values(1)) == ["Obj", "Gap", "Time", "t/inst", "solved"]
+    assert list(table.columns.get_level_values(1)) == ["Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo",
+                                                       "Gap_hi", "Time", "t/inst", "solved"]
     fast = table.loc["fast"]
+    assert fast[("n20-m4", "Obj_lo")] <= fast[("n20-m4", "Obj")] <= fast[("n20-m4", "Obj_hi")]
+    assert fast[("n20-m4", "Obj_lo")] < fast[("n20-m4", "Obj_hi")]  # two different costs
     assert fast[("n20-m4", "Obj")] == pytest.approx(15.5)
     assert fast[("n20-m4", "Gap")] == pytest.approx(5.0)  # (10% + 0%) / 2
     assert fast[("n20-m4", "Time")] == pytest.approx(1.0)
@@ -76,11 +81,11 @@ def test_written_tables(store, tmp_path):
     assert list(csv.index) == ["exact", "fast", "flaky"]
     assert csv.loc["exact", "n20-m4|Obj"] == pytest.approx(15.0)
     md = (tmp_path / "tables" / "table1_scale.md").read_text()
-    assert "| exact | **15.000** | **0.00** |" in md
+    assert re.search(r"\| exact \| \*\*15\.000 ± \d+\.\d{3}\*\* \| \*\*0\.00 ± 0\.00\*\* \|", md), md
     assert "12.000 (1/2)" in md
     assert "1 of 2 references certified optimal" in md
     tex = (tmp_path / "tables" / "table1_scale.tex").read_text()
-    assert "\\textbf{15.000}" in tex and "\\multicolumn{3}{c}{$n{=}20,\\,m{=}4$}" in tex
+    assert "\\textbf{15.000${\\pm}$" in tex and "\\multicolumn{3}{c}{$n{=}20,\\,m{=}4$}" in tex
     assert "12.000$^\\dagger$" in tex
 
 
@@ -113,7 +118,7 @@ def test_a_solver_without_runs_on_a_family_is_an_incomplete_row(store, tmp_path)
     store.add(other)  # "exact" and "flaky" have no runs on n50-m10
     files = write_tables(store, tmp_path / "tables")
     md = (tmp_path / "tables" / "table1_scale.md").read_text()
-    assert "| exact | **15.000** |" in md and "| - | - |" in md
+    assert re.search(r"\| exact \| \*\*15\.000 ± \d+\.\d{3}\*\* \|", md) and "| - | - |" in md
     assert files
 
 
