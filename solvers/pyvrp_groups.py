@@ -140,6 +140,9 @@ def read_tour(solution: Solution, depot: int, client_vertex: np.ndarray) -> list
     return [depot] + [int(client_vertex[a.idx]) for a in routes[0] if a.is_client()]
 
 
+FINISH_S = 0.002  # time kept free after PyVRP's last iteration (at most 10% of the limit)
+
+
 class _Deadline:
     """PyVRP stopping criterion: stop before an iteration that would end past ``deadline``
     (the next iteration is taken to last as long as the longest of the last few)."""
@@ -243,7 +246,10 @@ class PyVRPSolver(Solver):
             data, client_vertex = group_model(instance, depot, int_costs)
             if best.deadline is not None:  # what is left, over the runs left
                 run_clock = Incumbent(Budget((best.left() or 0.0) / (len(depots) - i)))
-                run_clock.deadline = min(run_clock.deadline, best.deadline)
+                # PyVRP's return, reading its tour and validation come after its last
+                # iteration: about 1.3 ms at n100 (measured), kept free before the deadline
+                finish = min(FINISH_S, 0.1 * budget.time_limit)
+                run_clock.deadline = min(run_clock.deadline, best.deadline - finish)
                 criteria.append(_Deadline(run_clock))
             stop = criteria[0] if len(criteria) == 1 else MultipleCriteria(criteria)
             # a timed run starts from the insertion tour; an untimed one keeps PyVRP's own start

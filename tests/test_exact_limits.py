@@ -5,6 +5,7 @@ import statistics
 import pytest
 
 from gtspbench.gtsplib import read_gtsplib
+from gtspbench.machine import run_queue_wait
 from gtspbench.solver_api import Budget
 from solvers.exact.solver import ExactSolver
 
@@ -17,9 +18,14 @@ def largest(shared_gtsplib):
 def test_exact_keeps_a_1s_limit_on_217vm1084(largest, capfd):
     solver = ExactSolver(store=None)
     solver.warm_up()
-    runs = [solver.solve(largest, Budget(time_limit=1.0), 0) for _ in range(3)]
+    runs, net = [], []
+    for _ in range(3):
+        waited = run_queue_wait()
+        runs.append(solver.solve(largest, Budget(time_limit=1.0), 0))
+        net.append(runs[-1].wall_s - (run_queue_wait() - waited))
     assert all(r.status.has_tour for r in runs), [r.message for r in runs]
-    # CPU seconds: robust on a loaded machine, where the wall clock is not (measured: 0.3 s
-    # of CPU; 3.6 s before the start-tour search sized its chunks to the deadline)
-    assert statistics.median(r.cpu_s for r in runs) <= 1.0, [r.cpu_s for r in runs]
+    # the time-to-quality bound (t + 5%), on the wall clock less the time spent waiting for a
+    # core, so a loaded machine does not fail it (before the start-tour search sized its
+    # chunks to the deadline: 12.9-14.9 s of wall, 3.7 s of CPU)
+    assert statistics.median(net) <= 1.05, net
     assert "HiGHS" not in capfd.readouterr().out
