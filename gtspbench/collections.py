@@ -1,4 +1,4 @@
-"""Named collections of instances: each of the 13 families, and ``gtsplib`` (read in place)."""
+"""Named collections of instances: each of the 18 families, and ``gtsplib`` (read in place)."""
 from __future__ import annotations
 
 import re
@@ -6,7 +6,7 @@ from pathlib import Path
 
 from gtspbench import datasets
 from gtspbench.errors import ConfigError, FormatError
-from gtspbench.families import FAMILIES
+from gtspbench.families import ALL_FAMILIES
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.paths import gtsplib_dir
@@ -78,17 +78,17 @@ def load_collection(name: str, selection: str | None = None, **gtsplib_filters) 
         else:
             files = [files[i] for i in parse_selection(selection, len(files))]
         return [read_gtsplib(p) for p in files]
-    if name not in FAMILIES:
-        raise ConfigError(f"unknown family {name!r}; known: {', '.join(FAMILIES)}, {GTSPLIB}, all")
+    if name not in ALL_FAMILIES:
+        raise ConfigError(f"unknown family {name!r}; known: {', '.join(ALL_FAMILIES)}, {GTSPLIB}, all")
     idx = parse_selection(selection, datasets.INSTANCES_PER_FAMILY)
     return [datasets.load(name, i) for i in idx]
 
 
 def expand_families(names: list[str]) -> list[str]:
-    """``all`` -> the 13 families; other names kept in order, duplicates dropped."""
+    """``all`` -> the 18 families; other names kept in order, duplicates dropped."""
     out: list[str] = []
     for name in names:
-        for item in (FAMILIES if name == "all" else [name]):
+        for item in (ALL_FAMILIES if name == "all" else [name]):
             if item not in out:
                 out.append(item)
     return out

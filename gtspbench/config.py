@@ -23,7 +23,7 @@ import yaml
 from gtspbench import registry
 from gtspbench.collections import GTSPLIB, expand_families, load_collection
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError, UnavailableError
-from gtspbench.families import FAMILIES
+from gtspbench.families import ALL_FAMILIES
 from gtspbench.paths import default_store
 from gtspbench.runner import MAX_COUNT, BudgetSpec, SolverSpec, Sweep
 
@@ -252,9 +252,9 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         for loc, item in _items(data.get("families", ["all"]), "families"):
             with _at(where(loc)):
                 for fam in expand_families([str(item)]):
-                    if fam != GTSPLIB and fam not in FAMILIES:
+                    if fam != GTSPLIB and fam not in ALL_FAMILIES:
                         raise ConfigError(f"unknown family {fam!r}; known: "
-                                          f"{', '.join(FAMILIES)}, {GTSPLIB}, all")
+                                          f"{', '.join(ALL_FAMILIES)}, {GTSPLIB}, all")
                     if fam not in [f for f, _ in families]:
                         families.append((fam, loc))
         instances = []

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gtspbench.errors import ConfigError, FormatError
-from gtspbench.families import FAMILIES, generate
+from gtspbench.families import ALL_FAMILIES, generate
 from gtspbench.gtsplib import format_gtsplib, read_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.paths import datasets_dir
@@ -37,7 +37,7 @@ def instance_path(family: str, index: int, root: Path | None = None) -> Path:
     return (root or datasets_dir()) / family / f"{family}-{index:03d}.gtsp"
 
 
-def build(root: Path | None = None, families=FAMILIES, count: int = INSTANCES_PER_FAMILY) -> Path:
+def build(root: Path | None = None, families=ALL_FAMILIES, count: int = INSTANCES_PER_FAMILY) -> Path:
     """Write every family's instances and the manifest; returns the manifest's path."""
     root = root or datasets_dir()
     rows = []
@@ -97,8 +97,8 @@ def verify(root: Path | None = None) -> list[Mismatch]:
 
 def load(family: str, index: int, root: Path | None = None) -> Instance:
     """Instance ``index`` of ``family`` from its committed file."""
-    if family not in FAMILIES:
-        raise ConfigError(f"unknown family {family!r}; known: {', '.join(FAMILIES)}")
+    if family not in ALL_FAMILIES:
+        raise ConfigError(f"unknown family {family!r}; known: {', '.join(ALL_FAMILIES)}")
     path = instance_path(family, index, root)
     if not path.exists():
         raise ConfigError(f"{path}: missing; run `gtspbench datasets build`")

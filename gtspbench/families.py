@@ -1,11 +1,14 @@
-"""The 13 seeded instance families of the MMFL paper.
+"""The seeded instance families: the 13 of the MMFL paper (``FAMILIES``), the robot
+task-planning families and the scale-up families (``ALL_FAMILIES`` holds all 18).
 
 Every instance has n non-depot vertices with coordinates in [0, 1]^2, plus the depot: vertex 0,
 cluster 0, a uniform random point.  Clusters 1..m partition the other vertices; no cluster is
 empty (the authors' code leaves about one instance in nine at n = 100 with an empty cluster:
 gtspbench repairs that instead of copying it).  Distances are unrounded Euclidean (EXACT_2D).
 
-The same (family, index) gives the same instance on any machine: the seed is
+The robot families (``warehouse``, ``indoor``, ``dubins``: :mod:`gtspbench.generators`) have
+non-Euclidean costs, integer millimetres, with the coordinates (millimetres) for display and
+for the neural solvers.  The same (family, index) gives the same instance on any machine: the seed is
 ``crc32("family:index")`` and drives one ``numpy.random.default_rng``.
 """
 from __future__ import annotations
@@ -16,13 +19,18 @@ from typing import Callable
 import numpy as np
 
 from gtspbench.distances import cost_matrix
+from gtspbench.generators import MM_PER_M, Site, millimetres
 from gtspbench.instance import Instance
 
 SCALE = ("n20-m4", "n50-m10", "n100-m20", "n150-m30", "n200-m40")
 GROUPING = ("random", "proximity", "density", "hybrid")
 GROUP_SIZE = ("uniform", "small", "large", "mixed")
-FAMILIES = SCALE + GROUPING + GROUP_SIZE
-GROUPS = {"scale": SCALE, "grouping": GROUPING, "group_size": GROUP_SIZE}
+FAMILIES = SCALE + GROUPING + GROUP_SIZE  # the paper's 13
+ROBOTICS = ("warehouse", "indoor", "dubins")
+SCALE_UP = ("n500-m100", "n1000-m200")
+ALL_FAMILIES = FAMILIES + ROBOTICS + SCALE_UP
+GROUPS = {"scale": SCALE, "grouping": GROUPING, "group_size": GROUP_SIZE,
+          "robotics": ROBOTICS, "scale_up": SCALE_UP}
 
 
 def family_seed(family: str, index: int) -> int:
@@ -193,17 +201,44 @@ def _mixed(rng):
 
 
 _RULES: dict[str, Callable] = {
-    **{f: _scale(int(f[1:].split("-")[0]), int(f.split("-m")[1])) for f in SCALE},
+    **{f: _scale(int(f[1:].split("-")[0]), int(f.split("-m")[1])) for f in SCALE + SCALE_UP},
     "random": _random, "proximity": _proximity, "density": _density, "hybrid": _hybrid,
     "uniform": _uniform, "small": _small, "large": _large, "mixed": _mixed,
 }
 
 
+def _robot_module(family: str):
+    from gtspbench.generators import dubins, indoor, warehouse
+    return {"warehouse": warehouse, "indoor": indoor, "dubins": dubins}[family]
+
+
+def _check_family(family: str) -> None:
+    if family not in ALL_FAMILIES:
+        from gtspbench.errors import ConfigError
+        raise ConfigError(f"unknown family {family!r}; known: {', '.join(ALL_FAMILIES)}")
+
+
+def site(family: str, index: int) -> Site:
+    """The robot site (racks, walls, headings, costs in metres) behind instance ``index`` of
+    the robot family ``family``."""
+    _check_family(family)
+    if family not in ROBOTICS:
+        raise ValueError(f"{family} is not a robot family; it has no site")
+    return _robot_module(family).build(np.random.default_rng(family_seed(family, index)))
+
+
+def _robot_instance(family: str, index: int) -> Instance:
+    s = site(family, index)
+    return Instance(name=f"{family}-{index:03d}", cluster_of=s.cluster_of, costs=millimetres(s.costs),
+                    coords=np.rint(s.coords * MM_PER_M), depot=0, edge_weight_type="EXPLICIT",
+                    source={"family": family, "index": index, "seed": family_seed(family, index)})
+
+
 def generate(family: str, index: int) -> Instance:
     """Instance ``index`` of ``family``: the depot is vertex 0 (cluster 0), then n points."""
-    if family not in _RULES:
-        from gtspbench.errors import ConfigError
-        raise ConfigError(f"unknown family {family!r}; known: {', '.join(FAMILIES)}")
+    _check_family(family)
+    if family in ROBOTICS:
+        return _robot_instance(family, index)
     seed = family_seed(family, index)
     rng = np.random.default_rng(seed)
     depot = rng.random((1, 2))
@@ -218,4 +253,6 @@ def generate(family: str, index: int) -> Instance:
 
 def rule_doc(family: str) -> str:
     """The docstring of ``family``'s generator rule (for docs and figures)."""
+    if family in ROBOTICS:
+        return (_robot_module(family).__doc__ or "").strip()
     return (_RULES[family].__doc__ or "").strip()

@@ -129,6 +129,7 @@ class _Parse:
     comments: list[str] = field(default_factory=list)
     coords: np.ndarray | None = None
     coord_lines: np.ndarray | None = None  # the line of each vertex's coordinates
+    display: np.ndarray | None = None  # DISPLAY_DATA_SECTION, in vertex order
     weights: np.ndarray | None = None
     weight_line: int = 0
     sets: dict[int, list[int]] = field(default_factory=dict)
@@ -227,7 +228,11 @@ def _node_coord_section(p: _Parse, key: str) -> None:
 
 
 def _display_data_section(p: _Parse, key: str) -> None:
-    _node_list(p, key)  # checked and skipped: display positions are not costs
+    """Display positions are not costs; an EXPLICIT instance keeps them as its coordinates
+    (drawing, and the neural solvers, which are scored on the matrix anyway)."""
+    ids, xy, _ = _node_list(p, key)
+    p.display = np.empty_like(xy)
+    p.display[ids] = xy
 
 
 def _edge_weight_section(p: _Parse, key: str) -> None:
@@ -351,6 +356,8 @@ def _costs(p: _Parse) -> np.ndarray:
                     f"TYPE GTSP is symmetric but the matrix is not: weight {i + 1}->{j + 1} is "
                     f"{p.weights[i, j]:g}, {j + 1}->{i + 1} is {p.weights[j, i]:g} "
                     "(use TYPE : AGTSP)", p.header_line["TYPE"])
+        if p.coords is None:
+            p.coords = p.display
         return p.weights
     if p.coords is None:
         raise p.lines.error(f"EDGE_WEIGHT_TYPE {ewt} needs a NODE_COORD_SECTION")
@@ -440,6 +447,14 @@ def read_gtsplib(path: str | Path) -> Instance:
     return parse_gtsplib(text, str(path), name=path.stem)
 
 
+def _display_section(instance: Instance) -> list[str]:
+    """DISPLAY_DATA_SECTION lines for an explicit instance with coordinates (else none)."""
+    if instance.coords is None:
+        return []
+    return ["DISPLAY_DATA_SECTION"] + [f"{i + 1} {_fmt(x)} {_fmt(y)}"
+                                       for i, (x, y) in enumerate(instance.coords)]
+
+
 def _fmt(x: float) -> str:
     return str(int(x)) if float(x).is_integer() and abs(x) < 2**53 else repr(float(x))
 
@@ -454,8 +469,10 @@ def format_gtsplib(instance: Instance, comment: str | None = None) -> str:
     out += [f"DIMENSION : {instance.n}", f"GTSP_SETS : {instance.m}",
             f"EDGE_WEIGHT_TYPE : {'EXPLICIT' if explicit else instance.edge_weight_type}"]
     if explicit:
-        out += ["EDGE_WEIGHT_FORMAT : FULL_MATRIX", "EDGE_WEIGHT_SECTION"]
-        out += [" ".join(_fmt(x) for x in row) for row in instance.costs]
+        out += ["EDGE_WEIGHT_FORMAT : FULL_MATRIX"]
+        out += ["DISPLAY_DATA_TYPE : TWOD_DISPLAY"] if instance.coords is not None else []
+        out += ["EDGE_WEIGHT_SECTION"] + [" ".join(_fmt(x) for x in row) for row in instance.costs]
+        out += _display_section(instance)
     else:
         out.append("NODE_COORD_SECTION")
         out += [f"{i + 1} {_fmt(x)} {_fmt(y)}" for i, (x, y) in enumerate(instance.coords)]
