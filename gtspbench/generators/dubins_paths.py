@@ -15,7 +15,18 @@ TWO_PI = 2.0 * np.pi
 
 
 def _mod(a: np.ndarray) -> np.ndarray:
-    return np.mod(a, TWO_PI)
+    """An angle in [0, 2 pi), with rounding noise just below 2 pi taken as 0 (no turn)."""
+    m = np.mod(a, TWO_PI)
+    return np.where(m > TWO_PI - 1e-7, 0.0, m)
+
+
+def _sqrt(p2: np.ndarray) -> np.ndarray:
+    """sqrt that takes rounding noise below zero as zero (a straight of length 0: pure arcs)."""
+    return np.sqrt(np.where((p2 < 0) & (p2 > -1e-9), 0.0, p2))
+
+
+def _acos(c: np.ndarray) -> np.ndarray:
+    return np.arccos(np.where(np.abs(c) - 1 < 1e-12, np.clip(c, -1.0, 1.0), c))
 
 
 def _segments(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray, word: str):
@@ -26,33 +37,36 @@ def _segments(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray, word: str):
         if word == "LSL":
             p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
             th = np.arctan2(cb - ca, d + sa - sb)
-            t, p, q = _mod(-alpha + th), np.sqrt(p2), _mod(beta - th)
+            t, p, q = _mod(-alpha + th), _sqrt(p2), _mod(beta - th)
         elif word == "RSR":
             p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
             th = np.arctan2(ca - cb, d - sa + sb)
-            t, p, q = _mod(alpha - th), np.sqrt(p2), _mod(-beta + th)
+            t, p, q = _mod(alpha - th), _sqrt(p2), _mod(-beta + th)
         elif word == "LSR":
             p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
-            p = np.sqrt(p2)
+            p = _sqrt(p2)
             th = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, p)
-            t, q = _mod(-alpha + th), _mod(-_mod(beta) + th)
+            t, q = _mod(-alpha + th), _mod(-beta + th)
         elif word == "RSL":
             p2 = d * d - 2 + 2 * cab - 2 * d * (sa + sb)
-            p = np.sqrt(p2)
+            p = _sqrt(p2)
             th = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, p)
             t, q = _mod(alpha - th), _mod(beta - th)
         elif word == "RLR":
             c = (6 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8
-            p = _mod(TWO_PI - np.arccos(c))
+            p = _mod(TWO_PI - _acos(c))
             t = _mod(alpha - np.arctan2(ca - cb, d - sa + sb) + p / 2)
             q = _mod(alpha - beta - t + p)
         elif word == "LRL":
             c = (6 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8
-            p = _mod(TWO_PI - np.arccos(c))
+            p = _mod(TWO_PI - _acos(c))
             t = _mod(-alpha - np.arctan2(ca - cb, d + sa - sb) + p / 2)
-            q = _mod(_mod(beta) - alpha - t + p)
+            q = _mod(beta - alpha - t + p)
         else:
             raise ValueError(f"unknown Dubins word {word!r}")
+    if word in ("LSL", "RSR"):  # no straight: one arc, its angle taken mod 2 pi
+        arc = p < 1e-7
+        t, q = np.where(arc, _mod(t + q), t), np.where(arc, 0.0, q)
     return t, p, q
 
 
