@@ -17,7 +17,8 @@ from typing import Callable
 import pandas as pd
 
 from gtspbench import render
-from gtspbench.families import FAMILIES, GROUP_SIZE, GROUPING, SCALE
+from gtspbench.bound_gaps import bound_markdown, bound_note
+from gtspbench.families import FAMILIES, GROUP_SIZE, GROUPING, ROBOTICS, SCALE, SCALE_UP
 from gtspbench.paired import paired_files
 from gtspbench.paper import ABLATION_OF
 from gtspbench.reports import (
@@ -48,6 +49,10 @@ TABLES = (
     TableSpec("table1_scale", "Comparison of algorithms on GTSP with various problem sizes.", SCALE),
     TableSpec("table2_grouping", "Performance on different GTSP instance types (n=100).", GROUPING),
     TableSpec("table3_group_size", "Performance on GTSP with varying group sizes (n=100).", GROUP_SIZE),
+    TableSpec("table5_robotics", "Robot task planning: warehouse picking, indoor inspection, Dubins headings.",
+              ROBOTICS),
+    TableSpec("table6_scale_up", "Scale-up beyond the paper's sizes (n=200 with n=500 and n=1000).",
+              ("n200-m40",) + SCALE_UP),
     TableSpec("table4_ablation", "Ablation study (Gap to the reference, not to MMFL).",
               SCALE + GROUPING + GROUP_SIZE, "variants", tuple(ABLATION_OF.values())),
     TableSpec("gtsplib", "GTSPLIB instances.", ("gtsplib",), "instances"),
@@ -58,7 +63,16 @@ TABLES = (
 FAMILY_TITLES = {
     "n20-m4": "$n{=}20,\\,m{=}4$", "n50-m10": "$n{=}50,\\,m{=}10$",
     "n100-m20": "$n{=}100,\\,m{=}20$", "n150-m30": "$n{=}150,\\,m{=}30$",
-    "n200-m40": "$n{=}200,\\,m{=}40$",
+    "n200-m40": "$n{=}200,\\,m{=}40$", "n500-m100": "$n{=}500,\\,m{=}100$",
+    "n1000-m200": "$n{=}1000,\\,m{=}200$",
+}
+# notes of the tables beyond the paper's (the neural solvers and exact on their instances)
+EXTRA_NOTES = {
+    "table5_robotics": "Costs: integer millimetres (walking distance along the aisles, shortest path "
+                       "around the walls, Dubins path length). The neural solvers (trained on Euclidean "
+                       "instances in the unit square) get the display coordinates and are scored on these "
+                       "costs; on dubins (asymmetric) they and `exact` (symmetric only) are unsupported.",
+    "table6_scale_up": "The neural solvers were trained at n <= 200.",
 }
 OBJ_NOTE = ("Obj: mean tour length over the instances with a valid tour; an entry marked with a "
             "count (Markdown) or a dagger (LaTeX) misses some instances. Time: total CPU seconds "
@@ -81,8 +95,11 @@ def _families(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str)
     if table.empty:
         return None
     sub = runs[runs["family"].isin(spec.families)]
-    notes = [gap_note(refs, spec.families, gap), OBJ_NOTE] + budget_notes(sub) + machine_notes(sub)
-    return (render.flat(table, "solver"), render.family_markdown(table, spec.caption, notes),
+    notes = [gap_note(refs, spec.families, gap), OBJ_NOTE]
+    notes += [n for n in (EXTRA_NOTES.get(spec.key), bound_note(refs, spec.families)) if n]
+    notes += budget_notes(sub) + machine_notes(sub)
+    bounds = bound_markdown(sub, refs, spec.families) if spec.key in EXTRA_NOTES else ""
+    return (render.flat(table, "solver"), render.family_markdown(table, spec.caption, notes) + bounds,
             render.family_latex(table, spec.caption, notes, f"table:{spec.key}", family_title))
 
 
