@@ -48,3 +48,32 @@ def test_segments_along_a_wall_face_or_through_a_corner_are_free():
     b = np.array([[2.0, 0.0], [2.0, 2.0], [2.0, 0.5]])
     assert blocked(a, b, box).tolist() == [False, True, True]
     assert not blocked(np.array([[-1.0, 1.0]]), np.array([[1.0, -1.0]]), box)[0]  # touches the corner (0, 0)
+
+
+def _inside(points: np.ndarray, boxes) -> np.ndarray:
+    b = np.asarray(boxes)
+    return np.any((points[:, None, 0] > b[None, :, 0]) & (points[:, None, 0] < b[None, :, 2])
+                  & (points[:, None, 1] > b[None, :, 1]) & (points[:, None, 1] < b[None, :, 3]), axis=1)
+
+
+@pytest.mark.parametrize("family, obstacles", [("warehouse", "racks"), ("indoor", "walls")])
+def test_sites_expose_their_obstacles_and_no_point_lies_inside_one(family, obstacles):
+    s = site(family, 4)
+    boxes = getattr(s, obstacles)
+    assert len(boxes) >= 10
+    assert not _inside(s.coords, boxes).any()
+
+
+def test_dubins_site_has_eight_headings_per_target():
+    s = site("dubins", 0)
+    for c in range(1, s.cluster_of.max() + 1):
+        members = s.cluster_of == c
+        assert len(np.unique(s.coords[members], axis=0)) == 1
+        assert np.allclose(np.sort(s.headings[members]), np.arange(8) * np.pi / 4)
+
+
+def test_family_figure_draws_a_site(tmp_path):
+    from gtspbench.site_figures import robot_family_figure
+
+    path = robot_family_figure("indoor", tmp_path, indices=(0,))
+    assert path.name == "family-indoor.png" and path.stat().st_size > 10_000
