@@ -55,3 +55,4 @@ def test_robot_and_scale_up_tables_are_written(store, tmp_path):
     md = (tmp_path / "t" / "table5_robotics.md").read_text()
     assert "dubins" in md and "Certified upper bound on the mean true gap" in md
     assert with_gaps(store.runs(), references(store.runs()))["gap"].notna().all()
+
