@@ -3,8 +3,8 @@ import pytest
 
 from gtspbench.bound_gaps import bound_note, bound_table, certified_true_gap
 from gtspbench.references import references, with_gaps
-from gtspbench.reports import write_tables
 from gtspbench.store import RunRecord, Store
+from gtspbench.studies import write_report
 
 
 def record(solver, instance, cost, status="ok", family="warehouse", bound=None):
@@ -50,7 +50,7 @@ def test_note_counts_certificates_and_bound_gaps(store):
 
 
 def test_robot_and_scale_up_tables_are_written(store, tmp_path):
-    written = {p.name for p in write_tables(store, tmp_path / "t")}
+    written = {p.name for p in write_report(store.runs(), tmp_path / "t")}
     assert {"table5_robotics.md", "table6_scale_up.md"} <= written
     md = (tmp_path / "t" / "table5_robotics.md").read_text()
     assert "dubins" in md and "Certified upper bound on the mean true gap" in md
