@@ -17,7 +17,7 @@ from typing import Any, Callable
 import pandas as pd
 
 from gtspbench.datasets import load
-from gtspbench.families import FAMILIES
+from gtspbench.families import FAMILIES, ROBOTICS, SCALE_UP
 from gtspbench.selection import with_tour
 
 FAMILY_FIGURE_INDICES = (0, 1, 2)
@@ -41,10 +41,23 @@ class Figure:
         return json.dumps(self.data, indent=1, sort_keys=True) + "\n"
 
 
+def _robot_figure(family: str) -> Figure:
+    """A robot family's figure (racks, walls, headings: :mod:`gtspbench.site_figures`)."""
+    insts = [load(family, i) for i in FAMILY_FIGURE_INDICES]
+    data = {"family": family, "instances": [
+        {"name": inst.name, "n": int(inst.n), "m": int(inst.m),
+         "costs_sha256": hashlib.sha256(inst.costs.tobytes()).hexdigest()} for inst in insts]}
+
+    def draw(path: Path, f: str = family) -> Path:
+        from gtspbench.site_figures import robot_family_figure
+        return robot_family_figure(f, path.parent, FAMILY_FIGURE_INDICES, path)
+    return Figure(f"family-{family}", data, draw, 0)
+
+
 def family_figures() -> list[Figure]:
     """Three instances of each family coloured by cluster; the data is what identifies them."""
-    out = []
-    for family in FAMILIES:
+    out = [_robot_figure(f) for f in ROBOTICS]
+    for family in FAMILIES + SCALE_UP:
         insts = [load(family, i) for i in FAMILY_FIGURE_INDICES]  # the committed datasets
         data = {"family": family, "instances": [
             {"name": inst.name, "n": int(inst.n), "m": int(inst.m),

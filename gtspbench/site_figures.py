@@ -53,8 +53,10 @@ def _title(family: str, index: int, s: Site) -> str:
     return f"{family}-{index:03d}: n={len(s.cluster_of) - 1}, m={len(sizes)}, sizes {sizes.min()}-{sizes.max()}{extra}"
 
 
-def robot_family_figure(family: str, out_dir: Path, indices: Sequence[int] = (0, 1, 2)) -> Path:
-    """Three sites of the robot family ``family`` with their obstacles, depot as a red star."""
+def robot_family_figure(family: str, out_dir: Path, indices: Sequence[int] = (0, 1, 2),
+                        path: Path | None = None) -> Path:
+    """Three sites of the robot family ``family`` with their obstacles, depot as a red star
+    (written to ``path``, default ``out_dir/family-<family>.png``)."""
     fig, axes = plt.subplots(1, len(indices), figsize=(5.2 * len(indices), 4.6))
     for ax, i in zip(np.atleast_1d(axes), indices):
         s = site(family, i)
@@ -62,8 +64,8 @@ def robot_family_figure(family: str, out_dir: Path, indices: Sequence[int] = (0,
         ax.set_title(_title(family, i, s), fontsize=8)
     fig.suptitle(textwrap.fill(" ".join(rule_doc(family).split()), 190), fontsize=7)
     fig.tight_layout()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / f"family-{family}.png"
+    path = path or out_dir / f"family-{family}.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

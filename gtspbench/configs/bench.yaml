@@ -10,4 +10,5 @@ workers: 1
 solver_budgets:
   exact: {time_limit: 60}
 # `exact` starts from its own heuristic (no warm start from the store: its option `store`).
-tables: [table1_scale, table2_grouping, table3_group_size, table4_ablation, summary, paired]
+tables: [table1_scale, table2_grouping, table3_group_size, table4_ablation, table5_robotics, table6_scale_up,
+         summary, paired]
