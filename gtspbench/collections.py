@@ -6,7 +6,7 @@ from pathlib import Path
 
 from gtspbench import datasets
 from gtspbench.errors import ConfigError, FormatError
-from gtspbench.families import ALL_FAMILIES
+from gtspbench.families import ALL_FAMILIES, FAMILIES
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.paths import gtsplib_dir
@@ -79,16 +79,18 @@ def load_collection(name: str, selection: str | None = None, **gtsplib_filters) 
             files = [files[i] for i in parse_selection(selection, len(files))]
         return [read_gtsplib(p) for p in files]
     if name not in ALL_FAMILIES:
-        raise ConfigError(f"unknown family {name!r}; known: {', '.join(ALL_FAMILIES)}, {GTSPLIB}, all")
+        raise ConfigError(f"unknown family {name!r}; known: {', '.join(ALL_FAMILIES)}, {GTSPLIB}, all, paper")
     idx = parse_selection(selection, datasets.INSTANCES_PER_FAMILY)
     return [datasets.load(name, i) for i in idx]
 
 
 def expand_families(names: list[str]) -> list[str]:
-    """``all`` -> the 18 families; other names kept in order, duplicates dropped."""
+    """``all`` -> the 18 families, ``paper`` -> the paper's 13; other names kept in order,
+    duplicates dropped."""
+    groups = {"all": ALL_FAMILIES, "paper": FAMILIES}
     out: list[str] = []
     for name in names:
-        for item in (ALL_FAMILIES if name == "all" else [name]):
+        for item in groups.get(name, [name]):
             if item not in out:
                 out.append(item)
     return out

@@ -254,7 +254,7 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                 for fam in expand_families([str(item)]):
                     if fam != GTSPLIB and fam not in ALL_FAMILIES:
                         raise ConfigError(f"unknown family {fam!r}; known: "
-                                          f"{', '.join(ALL_FAMILIES)}, {GTSPLIB}, all")
+                                          f"{', '.join(ALL_FAMILIES)}, {GTSPLIB}, all, paper")
                     if fam not in [f for f, _ in families]:
                         families.append((fam, loc))
         instances = []

@@ -1,7 +1,7 @@
 # The CI regression sweep: deterministic (work limits, never clocks), 1 instance per family,
 # every solver that is deterministic on a CPU. `exact` is left out: its work unit (MIP
 # solves) does not bound its time on n200-m40, and its optima are checked by its own tests.
-families: [all]
+families: [paper, warehouse, indoor, dubins]  # not the scale-up families: a CI job, not a benchmark
 instances: 0
 seeds: [0]
 solvers:
