@@ -84,7 +84,7 @@ def num_neighbours(instance: Instance) -> int:
     PyVRP's default (50 nearest clients) suits routing, where every client is visited; here
     only one vertex in n/m is, so 50 clients hold about 50 m/n tour vertices (10 at n/m = 5)
     and the moves that matter go unseen.  Measured at 1 s per 20 clusters, seed 0, on a loaded
-    machine (benchmarks/pyvrp_neighbours.py): mean gap on n200-m40 0-4 11.8 % (50) -> 5.2 %
+    machine (a sweep over the option num_neighbours, in session 1): mean gap on n200-m40 0-4 11.8 % (50) -> 5.2 %
     (20 n/m) -> 2.1 % (30 n/m); on n150-m30 0-4 5.6 % -> 0.25 % (30 n/m).  All vertices did as
     well at n <= 200 but worse on 89pcb442 and 200dsj1000 (fewer iterations, and its first
     local search overran the time limit).

@@ -14,10 +14,10 @@ than 2n = 116 (stuck at +0.41% in 2 of 3 seeds at 116 trials, at the optimum in 
 Under a time limit the ascent is LKH's own (ASCENT_CANDIDATES = 50, INITIAL_PERIOD =
 DIMENSION / 2) unless the user sets it: GLKH's costs 5 to 10 times more (1.0 s against
 0.11 s at n = 200), time the trials then lack.  At 0.05 s per cluster on instances 0-5
-(``benchmarks/lkh_families.py --families n150-m30,n200-m40,small --instances 0-5
---time-per-cluster 0.05 [--ascent glkh]``), mean gap to the best stored cost with LKH's
-ascent and with GLKH's: n150-m30 0.00% and 0.34%, n200-m40 1.62% and 1.93%, small 0.00%
-and 0.00%.
+(``gtspbench run --family n150-m30 --family n200-m40 --family small --instances 0-5
+--time-per-cluster 0.05 --solvers lkh,lkh:ascent_candidates=500:initial_period=1000``), mean
+gap to the best stored cost with LKH's ascent and with GLKH's: n150-m30 0.00% and 0.34%,
+n200-m40 1.62% and 1.93%, small 0.00% and 0.00%.
 
 The harness owns SEED (harness seed + 1: LKH reads 0 as "seed from the clock"), the time
 limits (from the budget) and the file names; a work limit sets RUNS x MAX_TRIALS.
