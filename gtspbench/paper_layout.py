@@ -76,9 +76,10 @@ EXTRA_NOTES = {
 }
 OBJ_NOTE = ("Obj: mean tour length over the instances with a valid tour; an entry marked with a "
             "count (Markdown) or a dagger (LaTeX) misses some instances. Time: total CPU seconds "
-            "over the dataset; t/inst: mean CPU seconds per instance. Obj ± h and Gap ± h: h is "
-            "half the width of the 95% BCa bootstrap interval of the mean over the instances "
-            "(seeded, gtspbench.statistics; the CSV gives the bounds as *_lo and *_hi).")
+            "over the dataset; t/inst: mean CPU seconds per instance.")
+INTERVAL_NOTE = ("Obj ± h and Gap ± h: h is half the width of the 95% BCa bootstrap interval of "
+                 "the mean over the instances (seeded, gtspbench.statistics; the CSV gives the "
+                 "bounds as *_lo and *_hi).")
 
 
 def family_title(family: str) -> str:
@@ -97,7 +98,7 @@ def _families(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str)
     if table.empty:
         return None
     sub = runs[runs["family"].isin(spec.families)]
-    notes = [gap_note(refs, spec.families, gap), OBJ_NOTE]
+    notes = [gap_note(refs, spec.families, gap), OBJ_NOTE, INTERVAL_NOTE]
     notes += [n for n in (EXTRA_NOTES.get(spec.key), bound_note(refs, spec.families)) if n]
     notes += budget_notes(sub) + machine_notes(sub)
     bounds = bound_markdown(sub, refs, spec.families) if spec.key in EXTRA_NOTES else ""
@@ -110,7 +111,7 @@ def _variants(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str)
     if table.empty:
         return None
     sub = runs[runs["solver"].isin(spec.solvers) & runs["family"].isin(spec.families)]
-    notes = budget_notes(sub) + machine_notes(sub)
+    notes = [INTERVAL_NOTE] + budget_notes(sub) + machine_notes(sub)
     return (render.flat(table), render.variants_markdown(table, spec.caption, notes),
             render.variants_latex(table, spec.caption, notes, f"table:{spec.key.split('_')[-1]}"))
 

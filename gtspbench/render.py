@@ -106,7 +106,7 @@ def variants_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> st
     head = ["Instances"] + [f"{v} {m}" for v in variants for m in ("Obj", "Gap %", "Time s")]
     md = [f"**{caption}**", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for fam in table.index:
-        md.append("| " + " | ".join([fam] + _variant_cells(table, fam, variants)) + " |")
+        md.append("| " + " | ".join([fam] + _variant_cells(table, fam, variants, " ± ")) + " |")
     return "\n".join(md + _notes_md(notes)) + "\n"
 
 
@@ -117,13 +117,14 @@ def variants_latex(table: pd.DataFrame, caption: str, notes: list[str], label: s
            "    Instances " + "".join(f"& \\multicolumn{{3}}{{c}}{{{v}}} " for v in variants) + "\\\\",
            "    " + " ".join("& Obj. & Gap & Time" for _ in variants) + " \\\\", "    \\midrule"]
     for fam in table.index:
-        tex.append("    " + " & ".join([fam] + _variant_cells(table, fam, variants)) + " \\\\")
+        tex.append("    " + " & ".join([fam] + _variant_cells(table, fam, variants, "${\\pm}$")) + " \\\\")
     tex += ["    \\bottomrule", "  \\end{tabular}", f"  \\label{{{label}}}", "\\end{table}"]
     return "\n".join(tex + _notes_tex(notes)) + "\n"
 
 
-def _variant_cells(table: pd.DataFrame, fam: str, variants: list[str]) -> list[str]:
-    return [fmt(table.loc[fam, (v, m)], d) for v in variants for m, d in (("Obj", 3), ("Gap", 2), ("Time", 2))]
+def _variant_cells(table: pd.DataFrame, fam: str, variants: list[str], plus_minus: str) -> list[str]:
+    return [with_interval(table, fam, v, m, d, plus_minus)
+            for v in variants for m, d in (("Obj", 3), ("Gap", 2), ("Time", 2))]
 
 
 def _instance_rows(table: pd.DataFrame) -> tuple[list[str], list[str], list[list[str]]]:

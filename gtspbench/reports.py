@@ -29,6 +29,7 @@ GAP_NOTES = {
                "in the same column of this table; not comparable across tables.",
 }
 FAMILY_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time", "t/inst", "solved")
+VARIANT_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time")
 # Obj_lo/_hi, Gap_lo/_hi: the seeded 95% bootstrap interval of each mean over the instances
 
 
@@ -102,15 +103,21 @@ def variants_table(runs: pd.DataFrame, solvers: tuple[str, ...], families: tuple
     sub = runs[runs["solver"].isin(solvers) & runs["family"].isin(families)]
     if sub.empty:
         return pd.DataFrame()
-    stats = with_tour(sub).groupby(["family", "solver"]).agg(Obj=("cost", "mean"), Gap=("gap", "mean"))
+    ok = with_tour(sub)
+    stats = ok.groupby(["family", "solver"]).agg(Obj=("cost", "mean"), Gap=("gap", "mean"))
     stats["Time"] = sub.groupby(["family", "solver"])["cpu_s"].sum() / sub.groupby(
         ["family", "solver"])["seed"].nunique()
+    by_instance = ok.groupby(["family", "solver", "instance"])[["cost", "gap"]].mean()  # over seeds
+    for (fam, solver), grp in by_instance.groupby(level=["family", "solver"]):
+        for metric, column in (("Obj", "cost"), ("Gap", "gap")):
+            ci = mean_interval(grp[column])
+            stats.loc[(fam, solver), [f"{metric}_lo", f"{metric}_hi"]] = [ci.low, ci.high]
     present = [s for s in solvers if s in set(sub["solver"])]
-    cols = pd.MultiIndex.from_product([present, ["Obj", "Gap", "Time"]])
+    cols = pd.MultiIndex.from_product([present, VARIANT_METRICS])
     table = pd.DataFrame(index=[f for f in families if f in set(sub["family"])], columns=cols, dtype=float)
     for (fam, solver), row in stats.iterrows():
-        for metric in ("Obj", "Gap", "Time"):
-            table.loc[fam, (solver, metric)] = row[metric]
+        for metric in VARIANT_METRICS:
+            table.loc[fam, (solver, metric)] = row.get(metric, np.nan)
     return table
 
 
