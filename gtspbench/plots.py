@@ -67,20 +67,21 @@ def route_map(inst: Instance, tours: dict[str, Sequence[int]], path: Path) -> Pa
     return path
 
 
-def performance_profile(costs: pd.DataFrame, path: Path, tau_max: float = 1.2) -> Path:
-    """Dolan-More profile: for each solver (column), the share of instances (rows) on which its
-    cost is within a factor tau of the best; a missing cost never counts."""
-    best = costs.min(axis=1)
-    ratios = costs.div(best, axis=0)
+def performance_profile(costs: pd.DataFrame, path: Path, tau_max: float = 1.2,
+                        unit: str = "instances") -> Path:
+    """Dolan-More profile: for each solver (column), the share of rows (instances, or
+    (instance, limit) pairs: ``unit``) on which its cost is within a factor tau of the row's
+    best; a missing cost never counts."""
     taus = np.linspace(1.0, tau_max, 400)
     fig, ax = plt.subplots(figsize=(6, 4))
-    for solver in costs.columns:
-        r = ratios[solver].to_numpy()
-        share = [(np.nan_to_num(r, nan=np.inf) <= t).mean() for t in taus]
-        ax.step(taus, share, where="post", label=solver)
-    ax.set_xlabel("tau (cost / best cost on the instance)")
-    ax.set_ylabel("share of instances within tau")
-    ax.set_title(f"Performance profile over {len(costs)} instances")
+    if not costs.empty:
+        ratios = costs.div(costs.min(axis=1), axis=0)
+        for solver in costs.columns:
+            r = np.nan_to_num(ratios[solver].to_numpy(), nan=np.inf)
+            ax.step(taus, [(r <= t).mean() for t in taus], where="post", label=solver)
+    ax.set_xlabel("tau (cost / best cost of the row)")
+    ax.set_ylabel(f"share of {unit} within tau")
+    ax.set_title(f"Performance profile over {len(costs)} {unit}")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()

@@ -8,7 +8,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 _MARKERS = "s^vDPX*<>"
@@ -48,23 +47,9 @@ def gap_vs_time(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, famil
 def profile(runs: pd.DataFrame, path: Path, tau_max: float = 1.5) -> Path:
     """Dolan-More profile over every (instance, limit) of the anytime solvers: the share of
     pairs on which a solver's tour is within a factor tau of the best at that pair."""
+    from gtspbench.plots import performance_profile
+
     timed = runs[(runs["kind"] == "anytime") & runs["time_limit"].notna()]
     costs = timed.pivot_table(index=["family", "instance", "time_limit"], columns="solver",
                               values="cost", aggfunc="min")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    if not costs.empty:
-        ratios = costs.div(costs.min(axis=1), axis=0)
-        taus = np.linspace(1.0, tau_max, 300)
-        for solver in costs.columns:
-            r = np.nan_to_num(ratios[solver].to_numpy(), nan=np.inf)
-            ax.step(taus, [(r <= t).mean() for t in taus], where="post", label=solver)
-    ax.set_xlabel("tau (cost / best cost at the same instance and limit)")
-    ax.set_ylabel("share of (instance, limit) pairs")
-    ax.set_title(f"Performance profile over {len(costs)} (instance, limit) pairs")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return performance_profile(costs, path, tau_max, unit="(instance, limit) pairs")
