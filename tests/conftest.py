@@ -19,17 +19,23 @@ from gtspbench.paths import gtsplib_dir
 settings.register_profile("deterministic", derandomize=True, database=None)
 settings.load_profile("deterministic")     # the same examples on every run and machine
 
-# test module -> (the extra it needs, a module that extra installs)
+# test module -> (the extra it needs, the modules that extra installs)
+ALL = ("elkai", "ortools", "pyvrp", "highspy", "torch")  # a whole study or several solvers
 EXTRA_TESTS = {
-    "test_lkh.py": ("lkh", "elkai"),
-    "test_ortools.py": ("ortools", "ortools"),
-    "test_pyvrp.py": ("pyvrp", "pyvrp"),
-    "test_exact.py": ("exact", "highspy"),
-    "test_mmfl.py": ("mmfl", "torch"),
-    "test_dask.py": ("dask", "distributed"),
+    "test_lkh.py": ("lkh", ("elkai",)),
+    "test_lifecycle.py": ("lkh", ("elkai",)),
+    "test_ortools.py": ("ortools", ("ortools",)),
+    "test_pyvrp.py": ("pyvrp", ("pyvrp",)),
+    "test_exact.py": ("exact", ("highspy",)),
+    "test_exact_limits.py": ("exact", ("highspy",)),
+    "test_mmfl.py": ("mmfl", ("torch",)),
+    "test_dask.py": ("dask", ("distributed",)),
+    "test_time_limits.py": ("all", ALL),
+    "test_time_to_quality.py": ("all", ALL),
+    "test_rebuild.py": ("all", ALL),
 }
-MISSING_EXTRAS = {name: extra for name, (extra, module) in EXTRA_TESTS.items()
-                  if importlib.util.find_spec(module) is None}
+MISSING_EXTRAS = {name: extra for name, (extra, modules) in EXTRA_TESTS.items()
+                  if any(importlib.util.find_spec(m) is None for m in modules)}
 collect_ignore = list(MISSING_EXTRAS)
 
 
