@@ -20,12 +20,21 @@ from typing import Sequence
 PR_SET_PDEATHSIG = 1
 
 
-def die_with_parent(parent_pid: int | None = None) -> None:
-    """In a freshly forked child: be killed when the parent goes (Linux; elsewhere nothing).
-    With ``parent_pid``, exit at once if the parent died before the request took effect."""
+def die_with_parent(parent_pid: int | None = None, oom_first: bool = False) -> None:
+    """In a child (forked, or a Python program at its start): be killed when the parent goes
+    (Linux; elsewhere nothing).  With ``parent_pid``, exit at once if the parent died before
+    the request took effect; with ``oom_first``, be the process Linux kills when memory runs
+    out (not the sweep holding the store).
+
+    A Python child should call this itself rather than be started with ``preexec_fn``: that
+    forces a full fork of the parent (about 20 ms for a worker with torch loaded, holding the
+    GIL), where Popen otherwise uses vfork (under 1 ms)."""
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+            if oom_first:
+                with open("/proc/self/oom_score_adj", "w") as fh:
+                    fh.write("1000")
         except (OSError, AttributeError):
             pass
     if parent_pid is not None and os.getppid() != parent_pid:

@@ -5,7 +5,8 @@ Keys: ``families`` (names, ``all``, ``gtsplib``), ``instances`` (``0-29``), ``gt
 ``name:key=value`` specs, mappings with ``name``/``options``/``label``/``budget``, or
 ``available`` for every loadable solver), ``seeds``, ``budget`` (``time_limit``,
 ``time_per_cluster``, ``work_limit``; or a list of such), ``solver_budgets`` (solver name ->
-budget, overriding ``budget`` for that solver, e.g. the exact solver), ``workers``, ``store``,
+budget, overriding ``budget`` for that solver, e.g. the exact solver), ``order`` (``solver``,
+the default, or ``limit``: see :attr:`gtspbench.runner.Sweep.order`), ``workers``, ``store``,
 ``tables`` (the report's tables, keys of :data:`gtspbench.paper_layout.TABLES`; the sweep ignores it).
 Unknown keys, duplicate keys and bad values are errors that name the file and line.
 """
@@ -25,12 +26,12 @@ from gtspbench.collections import GTSPLIB, expand_families, load_collection
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError, UnavailableError
 from gtspbench.families import ALL_FAMILIES
 from gtspbench.paths import default_store
-from gtspbench.runner import MAX_COUNT, BudgetSpec, SolverSpec, Sweep
+from gtspbench.runner import MAX_COUNT, ORDERS, BudgetSpec, SolverSpec, Sweep
 
 MAX_WORKERS = 1024
 
 CONFIG_KEYS = {"families", "instances", "gtsplib", "solvers", "solver_budgets", "seeds", "budget",
-               "workers", "store", "tables"}
+               "order", "workers", "store", "tables"}
 BUDGET_KEYS = {"time_limit", "time_per_cluster", "work_limit"}
 GTSPLIB_KEYS = {"max_vertices", "min_vertices", "symmetric", "instances"}
 
@@ -317,12 +318,17 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                     or not 1 <= int(workers) <= MAX_WORKERS):
                 raise ConfigError(f"workers must be an integer in 1..{MAX_WORKERS}, got {workers!r}")
             workers = int(workers)
+        with _at(where("order")):
+            order = data.get("order", "solver")
+            if order not in ORDERS:
+                raise ConfigError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
     except _Located:
         raise
     except GtspbenchError as exc:
         raise ConfigError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
     store = Path(data.get("store") or default_store())
-    return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()]), workers, store)
+    return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order),
+                     workers, store)
 
 
 def embedded_config(name: str) -> Path:

@@ -18,7 +18,6 @@ is never part of the timed solve; it has its own, longer limit.
 """
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import faulthandler
 import fcntl
@@ -41,6 +40,7 @@ from typing import Any, Iterable, Iterator
 
 import cloudpickle
 
+from gtspbench.child_process import die_with_parent
 from gtspbench.environment import environment_info
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
@@ -135,20 +135,6 @@ def _read(fd: int) -> Any:
     return pickle.loads(_read_exact(fd, size))
 
 
-def _die_with_parent(parent_pid: int) -> None:
-    """Ask Linux to SIGKILL this child when its parent goes, however the parent dies, and to
-    pick this child (not the sweep holding the store) when memory runs out."""
-    if sys.platform.startswith("linux"):
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
-            with open("/proc/self/oom_score_adj", "w") as fh:
-                fh.write("1000")
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent_pid:  # the parent died before prctl took effect
-        os._exit(1)
-
-
 # metadata key of the worker's time.monotonic() at the start of a solve (CLOCK_MONOTONIC is
 # one clock for every process of the machine); the parent replaces it by harness_wall_s
 _SOLVE_STARTED = "_solve_started_monotonic"
@@ -185,7 +171,7 @@ def _one_line(text: str, limit: int = 400) -> str:
 
 def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent_pid: int) -> None:
     """The child's loop: warm each solver once, then solve tasks until the pipe closes."""
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid, oom_first=True)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's to handle: it kills us
     faulthandler.enable()  # a segfault prints the Python frame it happened in
     faulthandler.register(signal.SIGUSR1, all_threads=False)  # so does a hang, when asked

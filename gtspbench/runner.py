@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
@@ -121,14 +122,23 @@ class BudgetSpec:
         return Budget(t, self.work_limit)
 
 
+ORDERS = ("solver", "limit")
+
+
 @dataclass
 class Sweep:
-    """What to run: every instance x solver x seed x budget."""
+    """What to run: every instance x solver x seed x budget.
+
+    ``order`` is the order of the runs: ``solver`` (each solver's runs together), or
+    ``limit`` (every solver at the shortest time limit, then at the next, ...; budgets without
+    a fixed time limit last, in the order given), so that a long study stopped part-way has
+    whole columns of a time-to-quality table rather than whole solvers."""
 
     instances: list[Instance]
     solvers: list[SolverSpec]
     seeds: list[int] = field(default_factory=lambda: [0])
     budgets: list[BudgetSpec] = field(default_factory=lambda: [BudgetSpec()])
+    order: str = "solver"
 
     def budgets_of(self, spec: SolverSpec) -> list[BudgetSpec]:
         """The budgets ``spec`` runs under: its own, else the sweep's; a solver that takes no
@@ -140,12 +150,15 @@ class Sweep:
         return list(dict.fromkeys(untimed))
 
     def tasks(self) -> Iterator[tuple[SolverSpec, Instance, int, BudgetSpec]]:
-        """Solver-major order, so each worker warms a solver up once and keeps it."""
-        for spec in self.solvers:
-            for budget in self.budgets_of(spec):
-                for inst in self.instances:
-                    for seed in self.seeds:
-                        yield spec, inst, seed, budget
+        """The runs in :attr:`order` (a worker warms each solver up once and keeps it)."""
+        pairs = [(spec, budget) for spec in self.solvers for budget in self.budgets_of(spec)]
+        if self.order == "limit":  # a stable sort: solvers keep their order within a limit
+            pairs.sort(key=lambda pair: math.inf if pair[1].time_limit is None
+                       else pair[1].time_limit)
+        for spec, budget in pairs:
+            for inst in self.instances:
+                for seed in self.seeds:
+                    yield spec, inst, seed, budget
 
 
 def _record(spec: SolverSpec, config_hash: str, inst: Instance, seed: int, bspec: BudgetSpec,

@@ -77,6 +77,26 @@ def test_time_per_cluster_resolves_per_instance():
     assert BudgetSpec(time_per_cluster=0.05).resolve(inst).time_limit == pytest.approx(0.55)
 
 
+def test_limit_order_runs_every_solver_at_each_limit_before_the_next(tmp_path):
+    from gtspbench.config import build_config
+
+    cfg = build_config({"families": ["n20-m4"], "instances": "0-1", "order": "limit",
+                        "solvers": ["insertion", "alns",
+                                    {"name": "exact", "budget": {"time_limit": 60}}],
+                        "budget": [{"time_limit": 1}, {"time_limit": 0.01}]})
+    order = [(spec.label, budget.label) for spec, _, _, budget in cfg.sweep.tasks()]
+    assert order == [("insertion", "t=0.01s")] * 2 + [("alns", "t=0.01s")] * 2 + \
+        [("insertion", "t=1s")] * 2 + [("alns", "t=1s")] * 2 + [("exact", "t=60s")] * 2
+    solver_major = [spec.label for spec, *_ in
+                    build_config({"families": ["n20-m4"], "instances": "0",
+                                  "solvers": ["insertion", "alns"],
+                                  "budget": [{"time_limit": 1}, {"time_limit": 0.01}]}
+                                 ).sweep.tasks()]
+    assert solver_major == ["insertion", "insertion", "alns", "alns"]
+    with pytest.raises(ConfigError, match="order must be one of solver, limit"):
+        build_config({"families": ["n20-m4"], "order": "budget"})
+
+
 def test_solver_specs_carry_options():
     spec = SolverSpec.parse("alns:mode=fast:num_iterations=30")
     assert spec.name == "alns" and spec.options_dict == {"mode": "fast", "num_iterations": 30}

@@ -7,6 +7,7 @@
 families: [n100-m20, n200-m40]
 instances: 0-9
 seeds: [0]
+order: limit
 workers: 1
 budget:
   - {time_limit: 0.002}

@@ -5,14 +5,19 @@
 # time to proof; the neural decode settings once each (they take no time limit: each is one
 # point on the time axis, its time everything from instance to tour, one instance at a time,
 # one torch thread like every other solver's one core).
-# All 13 families, instances 0-9, and the symmetric GTSPLIB instances up to 200 vertices.
-# Wall time on the 2-core build machine: about 4.5 h of anytime solves with 1 worker (5 solvers
-# x 18.9 s of limits per instance x 166 instances) plus exact and the neural points; see the
-# README's time-to-quality section for the measured estimate.
-families: [all, gtsplib]
+# The paper's 13 families, instances 0-9, and the 48 symmetric GTSPLIB instances up to 200
+# vertices.  Runs go limit by limit (`order: limit`): a study stopped part-way has every solver
+# up to some limit, and a rerun resumes it.  Wall time on the 2-core build machine, 1 worker:
+# about 4 h of anytime solves (4 solvers that use their whole limit x 18.9 s per instance x 178
+# instances, alns stopping early on its own rule), then exact (up to 600 s on each of the few
+# instances it cannot prove fast) and the neural points (sampling 256 x8 takes about 7 s per
+# instance at n = 100 and 60 s at n = 200); `gtspbench time-to-quality` states the estimate
+# from the stored runs.
+families: [paper, gtsplib]
 instances: 0-9
 gtsplib: {max_vertices: 200, symmetric: true}
 seeds: [0]
+order: limit
 workers: 1
 budget:
   - {time_limit: 0.002}

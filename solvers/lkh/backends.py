@@ -22,7 +22,7 @@ from contextlib import contextmanager, nullcontext
 from typing import ContextManager, Iterator, Mapping, Protocol
 
 from gtspbench import registry
-from gtspbench.child_process import die_with_parent, kill_group, run_child
+from gtspbench.child_process import kill_group, run_child
 from gtspbench.errors import ConfigError
 from gtspbench.scratch import scratch_dir
 from solvers.lkh import elkai_child
@@ -133,11 +133,11 @@ class ElkaiProcess:
 
     def start(self) -> None:
         """Start the child (run() does on its first call; a caller may start it ahead)."""
-        parent = os.getpid()
-        self.proc = subprocess.Popen([sys.executable, elkai_child.__file__],
+        # the child asks for its death signal itself: a preexec_fn would force a full fork
+        # of this process (about 20 ms with torch loaded, holding the GIL) instead of vfork
+        self.proc = subprocess.Popen([sys.executable, elkai_child.__file__, str(os.getpid())],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     start_new_session=True,
-                                     preexec_fn=lambda: die_with_parent(parent))
+                                     start_new_session=True)
 
     def close(self) -> None:
         if self.proc is not None:

@@ -65,9 +65,11 @@ class DeadlineRun:
 
     def solve(self, seconds: float) -> list[int] | None:
         """The best tour LKH found within ``seconds`` of wall-clock time, or None."""
+        deadline = time.monotonic() + seconds  # taking a child and a scratch folder count too
         with scratch_dir("lkh") as d, self.backend.isolated() as lkh:
             params = {**self.params, "OUTPUT_TOUR_FILE": d / OUTPUT_TOUR_PATTERN}
-            tour = lkh.run(params, self.problem, self.dimension, max(seconds, 0.0))
+            tour = lkh.run(params, self.problem, self.dimension,
+                           max(deadline - time.monotonic(), 0.0))
             self.stats["stopped_at_deadline"] = tour is None
             self.stats["improvements_written"] = len(list(d.glob(_WRITTEN)))
             if self.keep_history:

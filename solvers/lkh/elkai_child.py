@@ -1,5 +1,6 @@
-"""elkai's LKH in a child process: ``python solvers/lkh/elkai_child.py`` (run as a script, so
-that the child imports elkai and nothing of the harness).
+"""elkai's LKH in a child process: ``python solvers/lkh/elkai_child.py PARENT_PID`` (run as a
+script, so that the child imports elkai and, of the harness, only
+:mod:`gtspbench.child_process`, to die with the process that started it).
 
 Why a child: elkai's LKH keeps INITIAL_TOUR_FILE from one call to the next (its
 ReadParameters resets every other parameter), so a process that once continued a run from a
@@ -59,6 +60,9 @@ def serve(requests, replies) -> None:
 
 
 def main() -> None:
+    from gtspbench.child_process import die_with_parent
+
+    die_with_parent(int(sys.argv[1]))
     replies = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # LKH prints to stdout: keep it off the reply pipe
     serve(sys.stdin.buffer, replies)

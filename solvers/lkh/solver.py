@@ -74,9 +74,10 @@ from solvers.rates import RecentRate
 
 _OPTIONS = {"preset", "params", "backend", "executable"}
 # Seconds kept back from LKH's deadline for killing it, reading its tour and decoding it: a
-# fraction of what is left, at least FINISH_FLOOR_S.
+# fraction of what is left, at least FINISH_FLOOR_S (the kill and the reads measured 2-5 ms
+# at n = 100 on an idle 2-core machine).
 FINISH_MARGIN = 0.03
-FINISH_FLOOR_S = 0.001
+FINISH_FLOOR_S = 0.005
 # Seconds per n^2 that the transformation and its problem text take (the median of the last
 # few; the warm-up sets it); sending the text to the child takes about as long again (SETUP_FACTOR), so a timed run
 # whose set-up would not fit answers with its first tour.
