@@ -8,7 +8,8 @@ of 30, its time over 30 instances).  Interleaved per setting, so load hits both 
     nice .venv/bin/python benchmarks/mmfl_latency_throughput.py --families n100-m20 \
         --settings greedy-x1,greedy-x8,sample16-x8 --instances 30
 
-Writes results/benchmarks/mmfl_latency_throughput.csv.
+Writes results/scratch/benchmarks/mmfl_latency_throughput.csv (not committed: a measurement
+of this machine, not a result of the stored runs).
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ import pandas as pd
 import torch
 
 from gtspbench.families import generate
-from gtspbench.registry import get
+from gtspbench.registry import solver_class
 from gtspbench.solver_api import Budget
 
 SETTINGS = {"greedy-x1": {"mode": "greedy", "augment": 1},
@@ -40,11 +41,14 @@ def main() -> int:
     ap.add_argument("--settings", default="greedy-x1,greedy-x8,sample16-x8")
     ap.add_argument("--instances", type=int, default=30)
     ap.add_argument("--batch1", type=int, default=10, help="instances timed one at a time")
-    ap.add_argument("--out", type=Path, default=Path("results/benchmarks/mmfl_latency_throughput.csv"))
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (the sweep's: 1)")
+    ap.add_argument("--out", type=Path,
+                    default=Path("results/scratch/benchmarks/mmfl_latency_throughput.csv"))
     args = ap.parse_args()
     rows = []
     for setting in args.settings.split(","):
-        solver = get(args.solver, batch_size=args.instances, **SETTINGS[setting])
+        solver = solver_class(args.solver)(batch_size=args.instances, threads=args.threads,
+                                           **SETTINGS[setting])
         solver.warm_up()
         for fam in args.families.split(","):
             insts = [generate(fam, i) for i in range(args.instances)]

@@ -213,15 +213,43 @@ def machines(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def paper_mmfl() -> pd.DataFrame:
-    """The paper's MMFL per family: its gap (to the best row of its table) and its time per
-    instance (its Time over 30 instances, RTX 4080 Laptop GPU)."""
+    """The paper's MMFL per family: its mean Obj, its gap (to the best row of its table) and
+    its time per instance (its Time over 30 instances, RTX 4080 Laptop GPU)."""
     try:
         paper = paper_tables()
     except (OSError, ValueError):
-        return pd.DataFrame(columns=["family", "paper_gap", "paper_s"])
+        return pd.DataFrame(columns=["family", "paper_obj", "paper_gap", "paper_s"])
     mm = paper[paper["solver"] == "mmfl"]
-    return pd.DataFrame({"family": mm["family"], "paper_gap": mm["gap"],
+    return pd.DataFrame({"family": mm["family"], "paper_obj": mm["obj"], "paper_gap": mm["gap"],
                          "paper_s": mm["time"] / PAPER_INSTANCES})
+
+
+def reference_means(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per family of the study: the mean reference cost, its instances, how many certified."""
+    refs = runs.drop_duplicates(["family", "instance"])
+    return refs.groupby("family").agg(mean_ref=("ref", "mean"), instances=("ref", "size"),
+                                      certified=("certified", "sum"))
+
+
+def progress(runs: pd.DataFrame, sweep) -> str:
+    """How much of ``sweep`` is stored, and up to which limit every solver's runs are."""
+    planned = {(spec.label, bspec.label, inst.family, inst.name): bspec.time_limit
+               for spec, inst, _, bspec in sweep.tasks()}
+    stored = set(zip(runs["solver"], runs["budget"], runs["family"], runs["instance"]))
+    missing = [limit for key, limit in planned.items() if key not in stored]
+    done = len(planned) - len(missing)
+    timed_missing = [limit for limit in missing if limit is not None]
+    limits = sorted({limit for limit in planned.values() if limit is not None})
+    complete = [t for t in limits if not timed_missing or t < min(timed_missing)]
+    upto = (f"every timed run up to {_limit_text(complete[-1])} is stored" if complete
+            else "no limit is complete yet")
+    return (f"Study progress: {done} of {len(planned)} runs stored; {upto}"
+            + ("." if not missing else "; rerunning the study's `gtspbench run` resumes it, "
+               "limit by limit."))
+
+
+def _limit_text(seconds: float) -> str:
+    return f"{seconds * 1000:g} ms" if seconds < 1 else f"{seconds:g} s"
 
 
 def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> tuple[str, float, float] | None:
@@ -234,8 +262,9 @@ def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> tuple[str, f
     return g.iloc[0]["solver"], float(g.iloc[0]["limit_s"]), float(g.iloc[0]["mean_gap"])
 
 
-def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame) -> list[str]:
-    """Generated sentences, one paragraph per family."""
+def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame,
+           refs: pd.DataFrame | None = None) -> list[str]:
+    """Generated sentences, one paragraph per family (``refs``: :func:`reference_means`)."""
     out = []
     for fam in sorted(cur["family"].unique()):
         ours = pts[(pts["family"] == fam) & (pts["solver"] == MMFL_POINT)]
@@ -247,25 +276,36 @@ def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame) -> list[st
             wall, threads = float(ours["wall_s_median"].iloc[0]), ours["torch_threads"].iloc[0]
             best = _best_classical(cur, fam, t)
             parts.append(f"our MMFL ({MMFL_POINT}, {device}, {threads} torch thread(s), one "
-                         f"instance at a time) takes {t * 1000:.0f} ms per instance (median; "
-                         f"{wall * 1000:.0f} ms of wall time on the loaded machine, the rest "
-                         "spent waiting for a core) "
+                         f"instance at a time) takes {t * 1000:.0f} ms per instance (median, "
+                         f"net of waiting for a core; {wall * 1000:.0f} ms of wall time) "
                          f"for a mean gap of {gap:.2f}%; at that budget"
                          + (f" (limit {best[1] * 1000:g} ms) the best classical solver, {best[0]}, "
                             f"reaches {best[2]:.2f}%" if best else ", no classical solver has a "
                             "tour on every instance"))
         if len(pap):
-            ps, pg = float(pap["paper_s"].iloc[0]), float(pap["paper_gap"].iloc[0])
+            ps = float(pap["paper_s"].iloc[0])
             best = _best_classical(cur, fam, ps)
             parts.append(f"at the paper's {ps * 1000:.1f} ms per instance (its GPU time / 30) "
                          + (f"the best classical solver here, {best[0]} at {best[1] * 1000:g} ms, "
                             f"reaches {best[2]:.2f}%" if best else "no classical solver here has "
                             "a tour on every instance")
-                         + f", beside the paper's MMFL gap of {pg:.2f}% (to the best row of its "
-                         "own table, not to a certified reference)")
+                         + _paper_mmfl_text(pap, None if refs is None or fam not in refs.index
+                                            else refs.loc[fam]))
         if parts:
             out.append(f"- **{fam}**: " + "; ".join(parts) + ".")
     return out
+
+
+def _paper_mmfl_text(pap: pd.DataFrame, ref: pd.Series | None) -> str:
+    """The paper's MMFL beside our references: its own gap is to the best row of its table."""
+    obj, gap = float(pap["paper_obj"].iloc[0]), float(pap["paper_gap"].iloc[0])
+    text = f", beside the paper's MMFL mean Obj of {obj:g} on its own 30 draws"
+    if ref is not None and ref["mean_ref"] > 0:
+        above = 100 * (obj / ref["mean_ref"] - 1)
+        text += (f", {above:.1f}% {'above' if above >= 0 else 'below'} our mean reference "
+                 f"{ref['mean_ref']:.4g} on {int(ref['instances'])} draws of the same family "
+                 f"({int(ref['certified'])} certified optimal)")
+    return text + f" (its printed gap, {gap:.2f}%, is to the best row of its own table)"
 
 
 # rollouts of a decode setting relative to greedy x8 (CPU time grows about linearly with them)
@@ -390,11 +430,13 @@ def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.
                      f"speed score {r.speed_score:.2f}" if r.calibrated else
                      f"- {r.host} ({r.cpu}): {r.runs} runs, not calibrated (stored before "
                      "gtspbench recorded it)" for r in mach.itertuples()]
-    paper = paper_mmfl()
+    paper, refs = paper_mmfl(), reference_means(runs)
     text = ["# Time to quality (generated by `gtspbench rebuild`)", "",
             f"{len(runs)} runs on {runs['instance'].nunique()} instances; gaps to the best stored "
             "cost of each instance (certified where `exact` proved it).", "",
-            "## The answer", "", *answer(cur, pts, paper), "", share_line(cur), "", estimate_line, "",
+            progress(runs, sweep), "",
+            "## The answer", "", *answer(cur, pts, paper, refs), "", share_line(cur), "",
+            estimate_line, "",
             "## Best solver and mean gap at each limit", "", best_table_markdown(best), "",
             "## Wall used / limit (median of the families' medians / maximum over runs)", "",
             "Solver.solve's wall time in the worker over the limit; the bound is 1 + max(1 ms / t, "
@@ -407,7 +449,7 @@ def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.
             *machine_lines, ""]
     texts["ANSWER.md"] = "\n".join(text)
     readme = ["![gap against time, n100-m20](results/time-to-quality/gap_vs_time_n100-m20.png)", "",
-              *answer(cur, pts, paper), "",
+              *answer(cur, pts, paper, refs), "", progress(runs, sweep), "",
               best_table_markdown(best, [0.005, 0.02, 0.1, 1.0, 10.0]), ""]
     texts["readme.md"] = "\n".join(readme)  # the README's time-to-quality section
     figs = []

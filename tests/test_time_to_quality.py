@@ -93,3 +93,30 @@ def test_the_report_writes_its_tables_figures_and_answer(store, sweep, tmp_path)
             "machines.csv", "ANSWER.md", "gap_vs_time_n20-m4.png", "profile.png"} <= names
     text = (tmp_path / "out" / "ANSWER.md").read_text()
     assert "n20-m4" in text and "| n20-m4 |" in text
+
+
+def test_progress_says_how_much_is_stored_and_which_limits_are_complete(store, sweep):
+    from gtspbench.time_to_quality import progress
+
+    runs = study_runs(store.runs(), sweep)
+    # 2 instances x (alns, memetic at 0.1 s and 1 s + mmfl once) = 10 planned, all stored
+    assert progress(runs, sweep).startswith("Study progress: 10 of 10 runs stored; every "
+                                            "timed run up to 1 s is stored.")
+    partial = runs[~((runs["solver"] == "memetic") & (runs["time_limit"] == 1.0))]
+    assert progress(partial, sweep) == (
+        "Study progress: 8 of 10 runs stored; every timed run up to 100 ms is stored; "
+        "rerunning the study's `gtspbench run` resumes it, limit by limit.")
+
+
+def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
+    import pandas as pd
+
+    from gtspbench.time_to_quality import answer, reference_means
+
+    runs = study_runs(store.runs(), sweep)
+    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0],
+                          "paper_s": [0.004]})
+    (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
+    assert "our MMFL" not in line  # the store has mmfl's default label, not the x8 setting
+    assert "the paper's MMFL mean Obj of 11 on its own 30 draws, 10.0% above our mean " \
+           "reference 10 on 2 draws of the same family (2 certified optimal)" in line
