@@ -233,14 +233,21 @@ def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them
     (tmp_path / "t.tour").write_text(tour_text(list(range(12))))
     with pytest.raises(ValueError, match="INITIAL_TOUR_FILE"):
         ElkaiBackend().run({"INITIAL_TOUR_FILE": tmp_path / "t.tour"}, text, 12, None)
+    big = np.random.default_rng(2).integers(1, 1000, (300, 300))
+    big_text = problem_text(big + big.T, symmetric=True)
     child = ElkaiProcess()
     try:
+        # far more work than 0.3 s: killed at its deadline, and the child with it
+        assert child.run({"RUNS": 10, "MAX_TRIALS": 10**6}, big_text, 300, 0.3) is None
+        assert child.proc is None
         tour = child.run({"RUNS": 1, "MAX_TRIALS": 5, "INITIAL_TOUR_FILE": tmp_path / "t.tour"},
                          text, 12, None)
         assert sorted(tour) == list(range(12))
-        assert child.run({"RUNS": 1, "MAX_TRIALS": 5}, text, 12, 0.0) is None  # killed
-        assert child.proc is None
-        assert sorted(child.run({"RUNS": 1, "MAX_TRIALS": 5}, text, 12, None)) == list(range(12))
+        with pytest.raises(RuntimeError, match="DIMENSION"):  # the child keeps the tour file
+            child.run({"RUNS": 1, "MAX_TRIALS": 5}, big_text, 300, None)
+        child.close()  # as after every solve: the next child starts clean
+        tour = child.run({"RUNS": 1, "MAX_TRIALS": 5}, big_text, 300, None)
+        assert sorted(tour) == list(range(300))
     finally:
         child.close()
     # the parent's LKH never saw the tour file: a 10-node problem solves cleanly
@@ -397,3 +404,24 @@ def test_a_real_lkh_executable_solves_to_the_brute_force_optimum():
     assert sol.status is Status.OK, sol.message
     assert sol.cost == pytest.approx(brute_force_optimum(inst), rel=1e-9)
 
+
+
+def test_a_child_still_importing_elkai_is_sent_nothing_and_kept_as_a_spare():
+    from solvers.lkh.backends import ElkaiProcess
+    from solvers.lkh.solver import PrestartedElkai
+
+    w = np.random.default_rng(3).integers(1, 100, (12, 12))
+    text = problem_text(w + w.T, symmetric=True)
+    starter = PrestartedElkai(ElkaiBackend())
+    starter.prestart()
+    first = starter.spares[0]
+    with starter.isolated() as child:  # its deadline has passed before elkai is imported
+        assert child is first and child.run({"RUNS": 1}, text, 12, 0.0) is None
+        assert not child.ready and not child.requested and child.proc.poll() is None
+    assert starter.spares[0] is first  # back at the head of the spares, not killed
+    with starter.isolated() as child:
+        assert child is first and sorted(child.run({"RUNS": 1}, text, 12, None)) == list(range(12))
+    assert first.proc is None and first not in starter.spares  # used: closed after its solve
+    for spare in starter.spares:
+        spare.close()
+    assert isinstance(first, ElkaiProcess)

@@ -103,6 +103,8 @@ class ElkaiProcess:
 
     def __init__(self) -> None:
         self.proc: subprocess.Popen | None = None
+        self.ready = False  # the child has imported elkai (its first message)
+        self.requested = False  # a problem was sent: the child's LKH state is used
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
@@ -112,11 +114,12 @@ class ElkaiProcess:
         if self.proc is None:
             self.start()
         try:
+            if not self.wait_ready(deadline):  # still importing elkai: nothing sent, kept
+                return None
             pickle.dump((text, problem, dimension, _timed(params)), self.proc.stdin)
             self.proc.stdin.flush()
-            left = None if deadline is None else max(0.0, deadline - time.monotonic())
-            ready, _, _ = select.select([self.proc.stdout], [], [], left)
-            if not ready:  # past its limit: kill it, and start afresh on the next call
+            self.requested = True
+            if not self._readable(deadline):  # past its limit: kill it, start afresh next call
                 self.close()
                 return None
             kind, value = pickle.load(self.proc.stdout)
@@ -131,6 +134,21 @@ class ElkaiProcess:
             raise RuntimeError(value)
         return None if value is None else [v - 1 for v in value]
 
+    def _readable(self, deadline: float | None) -> bool:
+        left = None if deadline is None else max(0.0, deadline - time.monotonic())
+        return bool(select.select([self.proc.stdout], [], [], left)[0])
+
+    def wait_ready(self, deadline: float | None) -> bool:
+        """Whether the child has imported elkai, waiting for it until ``deadline``."""
+        if not self.ready:
+            if not self._readable(deadline):
+                return False
+            kind, _ = pickle.load(self.proc.stdout)
+            if kind != "ready":
+                raise RuntimeError(f"elkai's child process sent {kind!r} before 'ready'")
+            self.ready = True
+        return True
+
     def start(self) -> None:
         """Start the child (run() does on its first call; a caller may start it ahead)."""
         # the child asks for its death signal itself: a preexec_fn would force a full fork
@@ -140,6 +158,7 @@ class ElkaiProcess:
                                      start_new_session=True)
 
     def close(self) -> None:
+        self.ready = self.requested = False
         if self.proc is not None:
             proc, self.proc = self.proc, None
             kill_group(proc)

@@ -8,9 +8,10 @@ tour could not solve anything else cleanly; and a call inside the harness's proc
 be stopped, while a child can be killed at a wall-clock deadline.
 
 Protocol, over the pipe that was this process's stdout (LKH's own messages go to stderr):
-the parent writes pickled ``(parameter_text, problem_text, dimension, timed)`` requests and
-reads pickled ``("tour", [1-based nodes])`` or ``("error",
-message)`` replies, one per request, until it closes stdin.
+the child first writes ``("ready", None)`` once elkai is imported (about 0.1 s); the parent
+writes pickled ``(parameter_text, problem_text, dimension, timed)`` requests and reads pickled
+``("tour", [1-based nodes])`` or ``("error", message)`` replies, one per request, until it
+closes stdin.
 """
 from __future__ import annotations
 
@@ -46,6 +47,8 @@ def solve(solve_problem, params: str, problem: str, dimension: int,
 def serve(requests, replies) -> None:
     from elkai import _elkai
 
+    pickle.dump(("ready", None), replies)
+    replies.flush()
     while True:
         try:
             params, problem, dimension, timed = pickle.load(requests)

@@ -96,7 +96,10 @@ class PrestartedElkai:
     ahead (Python's start and elkai's import, about 0.1 s, then fall outside the timed solve).
 
     ``SPARES`` children wait: a solve takes the oldest, which has had at least the previous
-    solve's time to import elkai, and the next one is started at the end of each solve."""
+    solve's time to import elkai, and the next one is started at the end of each solve.  A
+    child still importing at its solve's deadline was sent nothing and goes back to the
+    spares, so back-to-back solves of a few milliseconds (where LKH cannot answer anyway) do
+    not start a Python process each."""
 
     name = "elkai"
     SPARES = 2
@@ -153,7 +156,11 @@ class PrestartedElkai:
         try:
             yield child
         finally:
-            child.close()
+            if child.requested or child.proc is None or child.proc.poll() is not None:
+                child.close()
+            else:  # never used: still the oldest spare
+                with self.lock:
+                    self.spares.insert(0, child)
 
 
 def _gtsp_tour(nb: NoonBean, atsp: list[int]) -> np.ndarray:
@@ -233,10 +240,11 @@ class LKHSolver(Solver):
         if timed:
             predicted = SETUP_FACTOR * _SETUP_RATE.predict(instance.n ** 2)
             first_tour = 0.8 * (_FIRST_TOUR_RATE[0] or 0.0) * instance.n ** 2
-            if best.stop_before(predicted + first_tour):
-                return best.output({"method": "insertion only: LKH's set-up and first tour "
-                                    f"({predicted:.4f} + {first_tour:.4f} s predicted) "
-                                    "would not fit"})
+            # the finish (killing LKH, reading its files) must fit too, or LKH is only killed
+            if best.stop_before(predicted + first_tour + FINISH_FLOOR_S):
+                return best.output({"method": "insertion only: LKH's set-up, first tour and "
+                                    f"finish ({predicted:.4f} + {first_tour:.4f} + "
+                                    f"{FINISH_FLOOR_S} s predicted) would not fit"})
         nb = NoonBean.build(instance, int(self.params["PRECISION"]))
         sized = sized_parameters(self.params, instance.n)
         if timed:
