@@ -476,11 +476,13 @@ def format_gtsplib(instance: Instance, comment: str | None = None) -> str:
     else:
         out.append("NODE_COORD_SECTION")
         out += [f"{i + 1} {_fmt(x)} {_fmt(y)}" for i, (x, y) in enumerate(instance.coords)]
+    # the depot before the sets: GLNS.jl reads every line with a digit after GTSP_SET_SECTION,
+    # up to EOF, as set data (a DEPOT_SECTION after it became a set of its own)
+    if instance.depot is not None:
+        out += ["DEPOT_SECTION", str(instance.depot + 1), "-1"]
     out.append("GTSP_SET_SECTION")
     for c, members in enumerate(instance.clusters):
         out.append(" ".join([str(c + 1)] + [str(v + 1) for v in members] + ["-1"]))
-    if instance.depot is not None:
-        out += ["DEPOT_SECTION", str(instance.depot + 1), "-1"]
     out.append("EOF")
     return "\n".join(out) + "\n"
 

@@ -55,3 +55,16 @@ def test_robot_instances_round_trip_with_their_coordinates(family):
     assert np.array_equal(back.costs, inst.costs) and np.array_equal(back.coords, inst.coords)
     assert np.array_equal(back.cluster_of, inst.cluster_of) and back.depot == 0
     assert format_gtsplib(back) == text
+
+
+@pytest.mark.parametrize("family", ["n20-m4", "warehouse"])
+def test_the_set_section_is_last_as_glns_jl_reads_it(family):
+    """GLNS.jl takes every line with a digit between GTSP_SET_SECTION and EOF as set data, so
+    a depot section there would be read as one more set: what follows GTSP_SET_SECTION must be
+    exactly one line per cluster."""
+    inst = generate(family, 0)
+    lines = format_gtsplib(inst).splitlines()
+    sets = lines[lines.index("GTSP_SET_SECTION") + 1:lines.index("EOF")]
+    assert len(sets) == inst.m and all(line.endswith(" -1") for line in sets)
+    assert lines.index("DEPOT_SECTION") < lines.index("GTSP_SET_SECTION")
+    assert parse_gtsplib("\n".join(lines)).depot == inst.depot
