@@ -124,12 +124,30 @@ def points(runs: pd.DataFrame) -> pd.DataFrame:
                                        "mean_gap", "device", "torch_threads"])
 
 
-def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame) -> pd.DataFrame:
+def planned_runs(sweep) -> pd.DataFrame:
+    """The sweep's timed runs per family, limit and solver (what a complete cell needs)."""
+    rows = [(inst.family, bspec.time_limit, spec.label) for spec, inst, _, bspec in sweep.tasks()
+            if bspec.time_limit is not None]
+    frame = pd.DataFrame(rows, columns=["family", "limit_s", "solver"])
+    return frame.groupby(["family", "limit_s", "solver"]).size().rename("planned").reset_index()
+
+
+def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame,
+                  planned: pd.DataFrame | None = None) -> pd.DataFrame:
     """Per family and limit: the solver with the lowest mean gap among those with a tour on
     every instance (a neural setting competes where its median time, net of waiting for a
-    core, fits the limit)."""
+    core, fits the limit).  With ``planned`` (:func:`planned_runs`), a cell where some
+    solver's runs at that limit are not all stored yet names no winner."""
     rows = []
     for (fam, limit), g in cur.groupby(["family", "limit_s"]):
+        if planned is not None:
+            need = planned[(planned["family"] == fam) & np.isclose(planned["limit_s"], limit)]
+            have = g.set_index("solver")["runs"]
+            done = sum(int(have.get(r.solver, 0)) >= r.planned for r in need.itertuples())
+            if done < len(need):
+                rows.append({"family": fam, "limit_s": limit, "gap": np.nan,
+                             "best": f"(incomplete: {done} of {len(need)} solvers)"})
+                continue
         cand = g[g["tours"] == g["runs"]][["solver", "mean_gap"]]
         fit = pts[(pts["family"] == fam) & (pts["net_s_median"] <= limit)
                   & (pts["tours"] == pts["runs"])]
@@ -302,7 +320,7 @@ def _paper_mmfl_text(pap: pd.DataFrame, ref: pd.Series | None) -> str:
     text = f", beside the paper's MMFL mean Obj of {obj:g} on its own 30 draws"
     if ref is not None and ref["mean_ref"] > 0:
         above = 100 * (obj / ref["mean_ref"] - 1)
-        text += (f", {above:.1f}% {'above' if above >= 0 else 'below'} our mean reference "
+        text += (f", {abs(above):.1f}% {'above' if above >= 0 else 'below'} our mean reference "
                  f"{ref['mean_ref']:.4g} on {int(ref['instances'])} draws of the same family "
                  f"({int(ref['certified'])} certified optimal)")
     return text + f" (its printed gap, {gap:.2f}%, is to the best row of its own table)"
@@ -382,7 +400,8 @@ def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -
     head = "| family | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |"
     lines = [head, "|---" * (len(cols) + 1) + "|"]
     for fam, g in best.groupby("family"):
-        cell = {r.limit_s: f"{r.best} {_fmt_gap(r.gap)}%" for r in g.itertuples()}
+        cell = {r.limit_s: r.best if pd.isna(r.gap) else f"{r.best} {_fmt_gap(r.gap)}%"
+                for r in g.itertuples()}
         lines.append(f"| {fam} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
     return "\n".join(lines)
 
@@ -411,7 +430,7 @@ def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.
     if runs.empty:
         return {}, []
     cur, pts = curve(runs), points(runs)
-    best = best_at_limit(cur, pts)
+    best = best_at_limit(cur, pts, planned_runs(sweep))
     texts = {}
     for name, frame in (("curve.csv", cur), ("points.csv", pts), ("best_at_limit.csv", best),
                         ("time_to_target.csv", time_to_target(runs)),

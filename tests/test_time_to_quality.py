@@ -120,3 +120,16 @@ def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
     assert "our MMFL" not in line  # the store has mmfl's default label, not the x8 setting
     assert "the paper's MMFL mean Obj of 11 on its own 30 draws, 10.0% above our mean " \
            "reference 10 on 2 draws of the same family (2 certified optimal)" in line
+    paper["paper_obj"] = [9.0]
+    (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
+    assert "mean Obj of 9 on its own 30 draws, 10.0% below our mean reference 10" in line
+
+
+def test_a_limit_not_yet_run_by_every_solver_names_no_winner(store, sweep):
+    from gtspbench.time_to_quality import planned_runs
+
+    runs = study_runs(store.runs(), sweep)
+    partial = runs[~((runs["solver"] == "memetic") & (runs["time_limit"] == 1.0))]
+    best = best_at_limit(curve(partial), points(partial), planned_runs(sweep)).set_index("limit_s")
+    assert best.loc[1.0, "best"] == "(incomplete: 1 of 2 solvers)"
+    assert best.loc[0.1, "best"] == "mmfl"  # both anytime solvers ran at 0.1 s
