@@ -40,6 +40,7 @@ from gtspbench.selection import current_runs, sweep_pairs
 
 TARGETS = (1.0, 0.1, 0.0)  # gap targets in %; 0.0 = the reference itself
 NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
+LIMIT_TOLERANCE, LIMIT_TOLERANCE_S = 0.05, 0.001  # the promise: done by t + max(1 ms, 5% t)
 MMFL_POINT = "mmfl:greedy-x8"   # the paper's inference setting: greedy, x8 augmentation
 PAPER_INSTANCES = 30            # the paper's Time is per dataset of 30 instances
 _REF_RTOL = 1e-9
@@ -84,6 +85,9 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
     # the same, less the time the worker was runnable but off a core (machine load)
     timed["net_ratio"] = (timed["wall_s"] - timed["run_queue_wait_s"].fillna(0.0)) / timed["time_limit"]
     timed["overhead_ms"] = 1000 * (timed["harness_wall_s"] - timed["wall_s"])
+    bound = timed["time_limit"] + np.maximum(LIMIT_TOLERANCE_S, LIMIT_TOLERANCE * timed["time_limit"])
+    timed["over"] = timed["wall_s"] > bound
+    timed["net_over"] = timed["wall_s"] - timed["run_queue_wait_s"].fillna(0.0) > bound
     rows = []
     for (fam, solver, limit), g in timed.groupby(["family", "solver", "time_limit"]):
         ok = g[g["has_tour"]]
@@ -94,12 +98,15 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
                      "ratio_median": g["ratio"].median(), "ratio_max": g["ratio"].max(),
                      "net_ratio_median": g["net_ratio"].median(),
                      "net_ratio_max": g["net_ratio"].max(),
+                     # runs past the promised bound t + max(1 ms, 5% t)
+                     "over_bound": int(g["over"].sum()), "net_over_bound": int(g["net_over"].sum()),
                      "harness_overhead_ms_median": g["overhead_ms"].median(),
                      "run_queue_wait_ms_median": 1000 * g["run_queue_wait_s"].median()})
     return pd.DataFrame(rows, columns=["family", "solver", "limit_s", "limit_ref_s", "runs",
                                        "tours", "mean_gap",
                                        "ratio_median", "ratio_max", "net_ratio_median",
-                                       "net_ratio_max", "harness_overhead_ms_median",
+                                       "net_ratio_max", "over_bound", "net_over_bound",
+                                       "harness_overhead_ms_median",
                                        "run_queue_wait_ms_median"])
 
 
@@ -407,16 +414,18 @@ def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -
 
 
 def ratio_table_markdown(cur: pd.DataFrame, net: bool = False) -> str:
-    """Per solver and limit over all families: median and maximum of wall used / limit
-    (``net``: less the run-queue wait)."""
+    """Per solver and limit over all families: median and maximum of wall used / limit, and
+    the runs past the bound out of all (``net``: less the run-queue wait)."""
     prefix = "net_" if net else ""
     agg = cur.groupby(["solver", "limit_s"]).agg(med=(f"{prefix}ratio_median", "median"),
-                                                 mx=(f"{prefix}ratio_max", "max")).reset_index()
+                                                 mx=(f"{prefix}ratio_max", "max"),
+                                                 over=(f"{prefix}over_bound", "sum"),
+                                                 runs=("runs", "sum")).reset_index()
     cols = sorted(agg["limit_s"].unique())
     lines = ["| solver | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |",
              "|---" * (len(cols) + 1) + "|"]
     for solver, g in agg.groupby("solver"):
-        cell = {r.limit_s: f"{r.med:.2f} / {r.mx:.2f}" for r in g.itertuples()}
+        cell = {r.limit_s: f"{r.med:.2f} / {r.mx:.2f} ({r.over}/{r.runs})" for r in g.itertuples()}
         lines.append(f"| {solver} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
     return "\n".join(lines)
 
@@ -459,8 +468,9 @@ def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.
             "## Best solver and mean gap at each limit", "", best_table_markdown(best), "",
             "## Wall used / limit (median of the families' medians / maximum over runs)", "",
             "Solver.solve's wall time in the worker over the limit; the bound is 1 + max(1 ms / t, "
-            "5%).  The harness's overhead (result pickling and IPC, `harness_wall_s - wall_s`) "
-            "is in curve.csv, beside it.", "", ratio_table_markdown(cur), "",
+            "5%), and in brackets the runs past it out of all.  The harness's overhead (result "
+            "pickling and IPC, `harness_wall_s - wall_s`) is in curve.csv, beside it.", "",
+            ratio_table_markdown(cur), "",
             "The same, less the time the worker was runnable but waited for a core (machine "
             "load, from the kernel's schedstat):", "", ratio_table_markdown(cur, net=True), "",
             "## Machines (single-thread calibration, gtspbench/machine.py; speed score 1 = the "

@@ -70,6 +70,9 @@ def test_curve_best_at_limit_and_time_to_target(store, sweep):
     assert alns.loc[0.1, "mean_gap"] == pytest.approx(20.0)
     assert alns.loc[1.0, "mean_gap"] == pytest.approx(0.0)
     assert alns.loc[1.0, "ratio_median"] == pytest.approx(1.0)
+    assert alns.loc[1.0, "over_bound"] == 0  # at the limit, within t + max(1 ms, 5% t)
+    late = runs.assign(wall_s=runs["wall_s"] * 1.06)  # 6% over: past the bound
+    assert curve(late).set_index(["solver", "limit_s"]).loc[("alns", 1.0), "over_bound"] == 2
     memetic = cur[(cur["solver"] == "memetic")].set_index("limit_s")
     assert memetic.loc[0.1, "tours"] == 0
     pts = points(runs)
