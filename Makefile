@@ -12,8 +12,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[all,test]'
 	touch $(STAMP)
 
-## the default sweep (13 families x 30 instances x every available solver), then the tables
+## the default sweep (every family x 30 instances x every available solver), then the tables;
+## the committed runs are imported first, so the sweep resumes from them and the export keeps them
 bench: $(STAMP)
+	$(BIN)/gtspbench import
 	$(BIN)/gtspbench run --config bench
 	$(BIN)/gtspbench export
 	$(BIN)/gtspbench rebuild
