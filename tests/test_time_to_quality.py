@@ -119,12 +119,12 @@ def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
     runs = study_runs(store.runs(), sweep)
     paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0],
                           "paper_s": [0.004]})
-    (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
+    (line,) = answer(curve(runs), points(runs), paper, reference_means(store.runs()))
     assert "our MMFL" not in line  # the store has mmfl's default label, not the x8 setting
     assert "the paper's MMFL mean Obj of 11 on its own 30 draws, 10.0% above our mean " \
            "reference 10 on 2 draws of the same family (2 certified optimal)" in line
     paper["paper_obj"] = [9.0]
-    (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
+    (line,) = answer(curve(runs), points(runs), paper, reference_means(store.runs()))
     assert "mean Obj of 9 on its own 30 draws, 10.0% below our mean reference 10" in line
 
 
