@@ -82,11 +82,12 @@ def test_limit_order_runs_every_solver_at_each_limit_before_the_next(tmp_path):
 
     cfg = build_config({"families": ["n20-m4"], "instances": "0-1", "order": "limit",
                         "solvers": ["insertion", "alns",
-                                    {"name": "exact", "budget": {"time_limit": 60}}],
+                                    {"name": "insertion", "label": "insertion-60s",
+                                     "budget": {"time_limit": 60}}],
                         "budget": [{"time_limit": 1}, {"time_limit": 0.01}]})
     order = [(spec.label, budget.label) for spec, _, _, budget in cfg.sweep.tasks()]
     assert order == [("insertion", "t=0.01s")] * 2 + [("alns", "t=0.01s")] * 2 + \
-        [("insertion", "t=1s")] * 2 + [("alns", "t=1s")] * 2 + [("exact", "t=60s")] * 2
+        [("insertion", "t=1s")] * 2 + [("alns", "t=1s")] * 2 + [("insertion-60s", "t=60s")] * 2
     solver_major = [spec.label for spec, *_ in
                     build_config({"families": ["n20-m4"], "instances": "0",
                                   "solvers": ["insertion", "alns"],
