@@ -405,7 +405,7 @@ def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -
     if limits is not None:
         best = best[best["limit_s"].round(6).isin([round(x, 6) for x in limits])]
     cols = sorted(best["limit_s"].unique())
-    head = "| family | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |"
+    head = "| family | " + " | ".join(_limit_text(c) for c in cols) + " |"
     lines = [head, "|---" * (len(cols) + 1) + "|"]
     for fam, g in best.groupby("family"):
         cell = {r.limit_s: r.best if pd.isna(r.gap) else f"{r.best} {_fmt_gap(r.gap)}%"
@@ -423,7 +423,7 @@ def ratio_table_markdown(cur: pd.DataFrame, net: bool = False) -> str:
                                                  over=(f"{prefix}over_bound", "sum"),
                                                  runs=("runs", "sum")).reset_index()
     cols = sorted(agg["limit_s"].unique())
-    lines = ["| solver | " + " | ".join(f"{c * 1000:g} ms" if c < 1 else f"{c:g} s" for c in cols) + " |",
+    lines = ["| solver | " + " | ".join(_limit_text(c) for c in cols) + " |",
              "|---" * (len(cols) + 1) + "|"]
     for solver, g in agg.groupby("solver"):
         cell = {r.limit_s: f"{r.med:.2f} / {r.mx:.2f} ({r.over}/{r.runs})" for r in g.itertuples()}
