@@ -30,6 +30,7 @@ README_SECTIONS = {"table1": "results/tables/bench/table1_scale.md",  # marker -
                    "gtsplib": "results/tables/gtsplib/summary.md",
                    "time-to-quality": "results/time-to-quality/readme.md"}
 TIME_TO_QUALITY_STUDY = "time-to-quality"
+TIME_TO_QUALITY_DIR = manifest.TIME_TO_QUALITY_DIR
 CLAIMS_STUDY = "bench"
 ROUTES_STUDY = "bench"
 ANYTIME_STUDY = "anytime"
@@ -49,6 +50,7 @@ class Artifact:
 class Rebuild:
     artifacts: list[Artifact] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)  # what could not be built here, and why
+    kept: list[str] = field(default_factory=list)  # folders not built here: left as committed
 
 
 def read_runs(path: Path | None = None) -> pd.DataFrame:
@@ -72,7 +74,7 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
             out.artifacts.append(Artifact(f"results/tables/{name}/{fname}", text, name,
                                           f"gtspbench report --config {name}", sel))
     out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
-    out.artifacts += _time_to_quality(runs)
+    out.artifacts += _time_to_quality(runs, out)
     out.artifacts += _readme(out, root)
     figs = ([(f, "generators") for f in figures.family_figures()]
             + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
@@ -91,6 +93,8 @@ def with_manifest(built: Rebuild, root: Path, runs_path: Path, paper: Path | Non
     """``built`` plus results/rebuild-manifest.json (the quick check's record)."""
     from gtspbench.paper import PAPER_SOURCE
 
+    if built.kept:  # a partial build: no manifest, so the next check rebuilds in full
+        return built
     texts = {a.path: a.text for a in built.artifacts}
     pngs = [a.path.removesuffix(".json") + ".png" for a in built.artifacts if a.figure is not None]
     text = manifest.manifest_text(manifest.inputs_digest(root, runs_path, paper or PAPER_SOURCE), texts, pngs)
@@ -109,19 +113,27 @@ def _claims(runs: pd.DataFrame, chosen: pd.DataFrame, out: Rebuild) -> list[Arti
                      f"gtspbench claims --config {CLAIMS_STUDY}", chosen)]
 
 
-def _time_to_quality(runs: pd.DataFrame) -> list[Artifact]:
-    """results/time-to-quality/: its tables, answer and figures (its own report module)."""
+def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
+    """results/time-to-quality/: its tables, answer and figures (its own report module).  The
+    study's instance list includes GTSPLIB files chosen by their headers: without the files
+    the folder cannot be rebuilt, and is left as committed."""
     from gtspbench.config import build_config, load_yaml
+    from gtspbench.paths import gtsplib_dir
     from gtspbench.studies import config_path
     from gtspbench.time_to_quality import report, study_runs
 
+    if not gtsplib_dir().is_dir():
+        out.skipped.append(f"{TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
+                           f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)")
+        out.kept.append(TIME_TO_QUALITY_DIR)
+        return []
     sweep = build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep
     behind = study_runs(runs, sweep)
     texts, figs = report(runs, sweep)
     command = f"gtspbench time-to-quality --config {TIME_TO_QUALITY_STUDY}"
-    arts = [Artifact(f"results/time-to-quality/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
+    arts = [Artifact(f"{TIME_TO_QUALITY_DIR}/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
             for name, text in texts.items()]
-    arts += [Artifact(f"results/time-to-quality/{fig.name}.json", fig.sidecar(),
+    arts += [Artifact(f"{TIME_TO_QUALITY_DIR}/{fig.name}.json", fig.sidecar(),
                       TIME_TO_QUALITY_STUDY, command, behind, fig) for fig in figs]
     return arts
 
@@ -173,9 +185,6 @@ def provenance(artifacts: list[Artifact], runs: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-GENERATED_DIRS = manifest.GENERATED_DIRS
-
-
 def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
     """One line per committed file that differs from its rebuild, is missing, or is in a
     generated folder without being generated (the manifest aside: :func:`manifest_is_stale`)."""
@@ -194,7 +203,7 @@ def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
             problems.append(f"{a.path}: missing")
         elif path.read_text() != a.text:
             problems.append(f"{a.path}: differs from its rebuild")
-    return problems + manifest.stale_files(root, expected)
+    return problems + manifest.stale_files(root, expected, built.kept)
 
 
 def manifest_is_stale(built: Rebuild, root: Path = REPO_ROOT) -> bool:
@@ -223,8 +232,6 @@ def write(built: Rebuild, root: Path = REPO_ROOT, draw: bool = True) -> list[Pat
             expected.add(str(png.relative_to(root)))
             if draw and not (unchanged and png.exists()):  # a figure is redrawn when its data changes
                 written.append(a.figure.draw(png))
-    for folder in GENERATED_DIRS:
-        for path in sorted((root / folder).rglob("*")):
-            if path.is_file() and str(path.relative_to(root)) not in expected:
-                path.unlink()
+    for rel in manifest.ungenerated_files(root, expected, built.kept):
+        (root / rel).unlink()
     return written

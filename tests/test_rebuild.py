@@ -88,7 +88,9 @@ def test_the_check_command_exits_1_naming_the_files_and_writes_nothing(runs, tmp
     assert (table.read_text() if table.exists() else None) == before
 
 
-def test_the_quick_check_uses_the_manifest_until_an_input_changes(runs, tmp_path):
+def test_the_quick_check_uses_the_manifest_until_an_input_changes(runs, tmp_path, shared_gtsplib):
+    """(A manifest comes only from a complete rebuild, whose time-to-quality study selects
+    GTSPLIB files: hence ``shared_gtsplib``.)"""
     from gtspbench import manifest
 
     _, exported = runs
@@ -116,3 +118,23 @@ def test_the_quick_check_uses_the_manifest_until_an_input_changes(runs, tmp_path
     table.write_text(next(a.text for a in rebuilt.artifacts if a.path == "results/tables/bench/summary.md"))
     assert rebuild.differences(rebuilt, tmp_path) == []  # a stale manifest is no problem ...
     assert rebuild.manifest_is_stale(rebuilt, tmp_path)  # ... only a reason to rebuild
+
+
+def test_without_gtsplib_the_time_to_quality_folder_is_kept_and_no_manifest_written(
+        runs, tmp_path, monkeypatch):
+    from gtspbench import manifest
+
+    _, exported = runs
+    monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(tmp_path / "absent"))
+    (tmp_path / "README.md").write_text(README)
+    committed = tmp_path / manifest.TIME_TO_QUALITY_DIR / "curve.csv"
+    committed.parent.mkdir(parents=True)
+    committed.write_text("family,limit_s\n")
+    built = rebuild.with_manifest(rebuild.build(exported, tmp_path), tmp_path,
+                                  tmp_path / "runs.csv.gz", tmp_path / "paper.txt")
+    assert built.kept == [manifest.TIME_TO_QUALITY_DIR]
+    assert any("time-to-quality" in why and "absent" in why for why in built.skipped)
+    assert not any(a.path == manifest.MANIFEST for a in built.artifacts)
+    rebuild.write(built, tmp_path, draw=False)
+    assert committed.exists()  # left as committed, not removed as stale
+    assert not any("time-to-quality" in p for p in rebuild.differences(built, tmp_path))
