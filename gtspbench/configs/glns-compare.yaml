@@ -1,6 +1,7 @@
 # alns beside external GTSP programs, as rows of the same study (issue 20): the 12 GTSPLIB
 # instances from 31pr152 to 207si1032, seeds 1-3, each solver in its default mode and with its
-# own stopping rule (the time limit is only GLNS's default max_time, a safety net).
+# own stopping rule (the time limit is only GLNS's default max_time, a safety net; memetic gets
+# no limit, since with one it would use the whole budget: GK's rule ends its run).
 # An external program is named by an environment variable; when it is unset or names no
 # program, its row is skipped with a notice. How to build them: README, "External GTSP
 # programs as rows".
@@ -10,7 +11,7 @@ gtsplib:
   instances: 31pr152,40d198,45tsp225,53gil262,60pr299,64lin318,80rd400,89pcb442,107att532,131p654,157rat783,207si1032
 solvers:
   - alns
-  - memetic
+  - {name: memetic, budget: {}}
   - name: command
     label: glns-cpp
     options:
