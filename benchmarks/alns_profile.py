@@ -145,7 +145,9 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
 
 
 def snapshot(state: S.SearchState) -> dict[str, np.ndarray]:
-    return {k: v.copy() for k, v in vars(state).items() if isinstance(v, np.ndarray)}
+    """The state's mutable arrays (the instance's own arrays are read-only and never change)."""
+    return {k: v.copy() for k, v in vars(state).items()
+            if isinstance(v, np.ndarray) and v.flags.writeable}
 
 
 def restore(state: S.SearchState, saved: dict[str, np.ndarray], seed: int) -> None:

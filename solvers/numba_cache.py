@@ -11,15 +11,23 @@ unchanged tree finds every kernel compiled.  The base is ``$GTSPBENCH_NUMBA_CACH
 function's cache folder when it is decorated): ``solvers/__init__.py`` calls it, so any
 ``import solvers.x`` configures first.  It sets ``NUMBA_CACHE_DIR`` (the environment, read
 again by numba's compiler and by child processes) and ``numba.config.CACHE_DIR``.
+
+Each start marks its folder as used (its time stamp); the folders of source trees not used for
+:data:`UNUSED_DAYS` days are removed then, so the cache does not grow with every edit.
 """
 from __future__ import annotations
 
 import hashlib
 import os
+import re
+import shutil
 import sys
+import time
 from pathlib import Path
 
 SOLVERS_DIR = Path(__file__).resolve().parent
+UNUSED_DAYS = 14
+_HASH_NAME = re.compile(r"[0-9a-f]{16}")
 
 
 def source_hash(root: Path = SOLVERS_DIR) -> str:
@@ -43,8 +51,24 @@ def cache_base() -> Path:
 def configure(root: Path = SOLVERS_DIR) -> Path:
     """Point numba's cache at ``<base>/<source hash of root>``; returns that folder."""
     folder = cache_base() / source_hash(root)
+    _mark_used_and_prune(folder)
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
     numba = sys.modules.get("numba")
     if numba is not None:
         numba.config.CACHE_DIR = str(folder)
     return folder
+
+
+def _mark_used_and_prune(folder: Path) -> None:
+    """Stamp ``folder`` as used now (numba creates it on its first write); remove its sibling
+    hash folders unused for UNUSED_DAYS."""
+    try:
+        if folder.is_dir():
+            os.utime(folder)
+        cutoff = time.time() - UNUSED_DAYS * 86400
+        for other in folder.parent.iterdir():
+            if (other != folder and other.is_dir() and _HASH_NAME.fullmatch(other.name)
+                    and other.stat().st_mtime < cutoff):
+                shutil.rmtree(other, ignore_errors=True)
+    except OSError:  # no cache base yet, or a read-only one: nothing to prune
+        pass

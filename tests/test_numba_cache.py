@@ -37,6 +37,30 @@ def test_configure_points_numba_and_children_at_the_hashed_folder(tmp_path, monk
         configure()  # back to the session's folder
 
 
+def test_configure_removes_the_folders_of_sources_unused_for_weeks(tmp_path, monkeypatch):
+    import time
+
+    import numba
+
+    from solvers.numba_cache import UNUSED_DAYS
+
+    monkeypatch.setenv("GTSPBENCH_NUMBA_CACHE", str(tmp_path))
+    old, recent, other = tmp_path / ("a" * 16), tmp_path / ("b" * 16), tmp_path / "not-a-hash"
+    for folder in (old, recent, other):
+        (folder / "sub").mkdir(parents=True)
+    weeks_ago = time.time() - (UNUSED_DAYS + 1) * 86400
+    for folder in (old, other):
+        os.utime(folder, (weeks_ago, weeks_ago))
+    before = numba.config.CACHE_DIR
+    try:
+        configure()
+    finally:
+        numba.config.CACHE_DIR = before
+        configure()
+    assert not old.exists()
+    assert recent.exists() and other.exists()
+
+
 CALLER = """from numba import njit
 from pkg.callee import value
 
