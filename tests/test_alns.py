@@ -352,3 +352,24 @@ def test_the_iteration_loop_allocates_nothing():
     few, many, cold = map(int, out)
     assert cold == 1  # still the first cold trial: no new initial tour was built
     assert few == many
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_integral_costs_are_searched_as_int32_on_the_float64_path(symmetric, monkeypatch):
+    """Integral costs are stored as int32 (half the cache footprint, as the C++ GLNS does);
+    every sum stays exact, so the search takes the same path as with the float64 matrix."""
+    import solvers.alns.search as search
+
+    inst = random_instance(5, 60, 15, symmetric)
+    params = parameters("default", inst.m)
+    runs = []
+    for _ in range(2):
+        state = SearchState(inst, params, 2)
+        state.advance(1500)
+        runs.append((state.costs.dtype, state.near_set.dtype, state.result("work_limit")))
+        monkeypatch.setattr(search, "compact_costs",
+                            lambda c: np.ascontiguousarray(c, dtype=np.float64))
+    (dtype, near_dtype, a), (ref_dtype, _, b) = runs
+    assert dtype == near_dtype == np.int32 and ref_dtype == np.float64
+    assert list(a.tour) == list(b.tour) and a.cost == b.cost
+    assert problem(random_instance(5, 30, 8, symmetric, integral=False)).costs.dtype == np.float64

@@ -275,3 +275,18 @@ def test_one_or_two_clusters(m):
 def test_rejects_options():
     with pytest.raises(ConfigError):
         MemeticSolver(population=10)
+
+
+def test_integral_costs_are_searched_as_int32_on_the_float64_path(monkeypatch):
+    """As alns: int32 storage of integral costs changes no comparison, hence no tour."""
+    import solvers.memetic.search as search
+
+    rng = np.random.default_rng(4)
+    costs = rng.integers(1, 100, (50, 50)).astype(float)
+    inst = Instance("int", rng.permutation(np.arange(50) % 12), np.triu(costs, 1) + np.triu(costs, 1).T)
+    assert search.clustered_labels(inst)[1].dtype == np.int32
+    a = get("memetic").solve(inst, Budget(work_limit=5), seed=3)
+    monkeypatch.setattr(search, "compact_costs", lambda c: np.ascontiguousarray(c, dtype=np.float64))
+    assert search.clustered_labels(inst)[1].dtype == np.float64
+    b = get("memetic").solve(inst, Budget(work_limit=5), seed=3)
+    assert a.tour == b.tour and a.cost == b.cost

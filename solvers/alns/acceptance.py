@@ -14,7 +14,7 @@ from numba import njit
 INV_LN2 = 1.0 / math.log(2.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def accept(trial: float, current: float, temperature: float, prob_accept: float) -> bool:
     """Take a trial no worse than the current tour; a worse one with probability
     ``prob_accept``, or else ``exp(-(trial - current) / T)``."""

@@ -43,14 +43,14 @@ def set_vertex_distances(costs: np.ndarray, cluster_of: np.ndarray,
     return from_set, to_set, near_set
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fill_edges(tour: np.ndarray, k: int, costs: np.ndarray, edges: np.ndarray) -> None:
     """``edges[i] = costs[tour[i - 1], tour[i]]`` for the cycle ``tour[:k]``."""
     for i in range(k):
         edges[i] = costs[tour[i - 1] if i > 0 else tour[k - 1], tour[i]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
                   costs: np.ndarray) -> int:
     """Insert ``v`` at position ``pos`` (0..k) and update ``edges``; returns the new length."""
@@ -62,7 +62,7 @@ def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
     return k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int,
                   costs: np.ndarray) -> int:
     """Remove position ``pos`` and update ``edges``; returns the new length."""

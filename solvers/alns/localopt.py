@@ -24,7 +24,7 @@ def work_arrays(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros((5, n), dtype=np.int64), np.zeros((2, n))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def improves(new: float, old: float) -> bool:
     """``new`` is a real improvement on ``old`` (not a floating-point rounding difference)."""
     return new < old - IMPROVEMENT_TOL * abs(old)
@@ -43,7 +43,7 @@ def reopt(tour: np.ndarray, m: int, costs: np.ndarray, cluster_of: np.ndarray, p
         tour[:m] = new[:m]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving: float,
                      costs: np.ndarray, cluster_of: np.ndarray,
                      ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray,

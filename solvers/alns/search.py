@@ -30,6 +30,7 @@ from solvers.alns.removal import apply_removal
 from solvers.alns.selection import roulette, seed_rng
 from solvers.alns.weights import EARLY, LATE, MID, operator_table, record, update_weights
 from solvers.anytime import Incumbent
+from solvers.costs import compact_costs
 from solvers.kernels import tour_length
 
 # integer state
@@ -200,10 +201,11 @@ class SearchState:
         ptr, verts = instance.cluster_csr
         self.ptr = ptr.astype(np.int64)
         self.verts = verts.astype(np.int64)  # a private copy: cluster members get shuffled
-        self.costs = np.ascontiguousarray(instance.costs, dtype=np.float64)
+        self.costs = compact_costs(instance.costs)  # int32 when integral (exact)
         self.cluster_of = instance.cluster_of.astype(np.int64)
-        self.from_set, self.to_set, self.near_set = set_vertex_distances(
-            self.costs, self.cluster_of, m)
+        self.from_set, self.to_set, self.near_set = (
+            bound.astype(self.costs.dtype)  # minima of costs: the same type, still exact
+            for bound in set_vertex_distances(self.costs, self.cluster_of, m))
         self.kinds, self.values, self.offsets = operator_table(params.use_cheapest)
         n_ops = self.kinds.shape[0]
         self.weights = np.ones((3, n_ops))

@@ -15,7 +15,7 @@ def seed_rng(seed: int) -> None:
     np.random.seed(seed)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def select_rank(num: int, power: float) -> int:
     """A rank in 1..num from a geometric law of ratio 2^-|power|: power > 0 favours rank num
     (the largest), power < 0 rank 1 (the smallest); each step away halves (power 1) the odds."""
@@ -30,7 +30,7 @@ def select_rank(num: int, power: float) -> int:
     return num if power >= 0 else 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def random_index_of(values: np.ndarray, n: int, target: float) -> int:
     """A uniformly random index i < n with values[i] == target (ties are broken at random)."""
     count = 0
@@ -91,7 +91,7 @@ def pdf_select(values: np.ndarray, n: int, power: float, scratch: np.ndarray) ->
     return random_index_of(values, n, kth_smallest(scratch, n, k - 1))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def roulette(weights: np.ndarray, lo: int, hi: int) -> int:
     """Index in [lo, hi) drawn with probability proportional to ``weights``."""
     total = 0.0

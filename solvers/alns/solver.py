@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
+import numpy as np
+
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
@@ -38,9 +40,14 @@ class ALNSSolver(Solver):
             raise ConfigError(f"alns: {exc}") from None
 
     def warm_up(self) -> None:
+        """Compile (or load from numba's cache) the kernels for float and for integral costs
+        (int32: :func:`solvers.costs.compact_costs`)."""
         from gtspbench.families import generate
 
-        self._solve(generate("n20-m4", 0), Budget(work_limit=200), 0)
+        inst = generate("n20-m4", 0)
+        self._solve(inst, Budget(work_limit=200), 0)
+        self._solve(Instance("warm-up-int", inst.cluster_of, np.rint(100 * inst.costs)),
+                    Budget(work_limit=200), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         options = dict(self.options)

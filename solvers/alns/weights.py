@@ -34,7 +34,7 @@ def operator_table(use_cheapest: bool) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return kinds, values, offsets
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def record(scores: np.ndarray, counts: np.ndarray, phase: int, op: int, score: float) -> None:
     scores[phase, op] += score
     counts[phase, op] += 1

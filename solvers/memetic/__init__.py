@@ -16,6 +16,8 @@ implementation's (see :mod:`solvers.memetic.local_search`).
 """
 from __future__ import annotations
 
+import numpy as np
+
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
 from solvers.anytime import Incumbent
@@ -33,14 +35,17 @@ class MemeticSolver(Solver):
 
 
     def warm_up(self) -> None:
-        """Compile (or load from numba's cache) every kernel, symmetric and asymmetric."""
+        """Compile (or load from numba's cache) every kernel, symmetric and asymmetric, for
+        float and for integral costs (int32: :func:`solvers.costs.compact_costs`)."""
         from gtspbench.families import generate
 
         inst = generate("n20-m4", 0)
-        self._solve(inst, Budget(work_limit=2), 0)
         asym = Instance("warm-up-asym", inst.cluster_of, inst.costs + inst.costs.max()
                         * (inst.cluster_of[:, None] < inst.cluster_of[None, :]))
-        self._solve(asym, Budget(work_limit=2), 0)
+        for case in (inst, asym):
+            self._solve(case, Budget(work_limit=2), 0)
+            self._solve(Instance(f"{case.name}-int", case.cluster_of, np.rint(100 * case.costs)),
+                        Budget(work_limit=2), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         clock = Incumbent(budget)
