@@ -1,5 +1,4 @@
-"""Integer arc costs for the solvers that need them (OR-Tools, PyVRP): one rule, one place;
-and the compact matrix the numba searches read (:func:`compact_costs`).
+"""Integer arc costs for the solvers that need them (OR-Tools, PyVRP): one rule, one place.
 
 ``round(costs * scale)``, with scale 1 when every cost is already an integer that fits (the
 GTSPLIB matrices: exact), otherwise the largest power of ten that keeps the longest arc at
@@ -15,7 +14,6 @@ import numpy as np
 from gtspbench.errors import ConfigError
 
 INT64_TOUR_LIMIT = 2.0 ** 62  # a tour of n arcs must stay far below int64's range
-INT32_MAX = 2 ** 31 - 1
 
 
 def integer_costs(costs: np.ndarray, max_arc: float, scale: float | None = None) -> tuple[np.ndarray, float]:
@@ -35,14 +33,3 @@ def rounding_error_bound(costs: np.ndarray, int_costs: np.ndarray, scale: float,
     """The most by which a tour of ``arcs`` arcs can differ in cost between the float and the
     scaled integer matrix: ``arcs`` times the largest per-arc rounding error (0 when exact)."""
     return arcs * float(np.max(np.abs(int_costs / scale - costs)))
-
-
-def compact_costs(costs: np.ndarray) -> np.ndarray:
-    """``costs`` as int32 when every cost is an integer that fits (exact: the GTSPLIB
-    matrices), else as float64.  Half the cache footprint of the hot loops' reads, as the C++
-    GLNS stores its matrix; sums are taken in int64 or float64, so every comparison, and hence
-    every tour, is the same as with the float64 matrix."""
-    costs = np.ascontiguousarray(costs, dtype=np.float64)
-    if costs.size and costs.max() <= INT32_MAX and np.array_equal(costs, np.rint(costs)):
-        return costs.astype(np.int32)
-    return costs

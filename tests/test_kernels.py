@@ -88,3 +88,13 @@ def test_tour_length_closes_the_cycle(seed, k):
     tour = np.random.default_rng(seed).permutation(9)[:k].astype(np.int64)
     want = sum(inst.costs[tour[i], tour[(i + 1) % k]] for i in range(k)) if k else 0.0
     assert tour_length(tour, k, inst.costs) == want
+
+
+def test_compact_costs_are_int32_exactly_when_every_cost_is_an_integer_that_fits():
+    from solvers.kernels.matrix import INT32_MAX, compact_costs
+
+    integral = np.array([[0.0, 3.0], [7.0, 0.0]])
+    assert compact_costs(integral).dtype == np.int32
+    assert np.array_equal(compact_costs(integral), integral)
+    assert compact_costs(integral + 0.5).dtype == np.float64
+    assert compact_costs(np.array([[0.0, INT32_MAX + 1.0], [1.0, 0.0]])).dtype == np.float64

@@ -30,8 +30,8 @@ from solvers.alns.removal import apply_removal
 from solvers.alns.selection import roulette, seed_rng
 from solvers.alns.weights import EARLY, LATE, MID, operator_table, record, update_weights
 from solvers.anytime import Incumbent
-from solvers.costs import compact_costs
 from solvers.kernels import tour_length
+from solvers.kernels.matrix import compact_costs
 
 # integer state
 STAGE, COLD, WARM, ITER, LATEST, FIRST, PHASE, TOTAL = range(8)

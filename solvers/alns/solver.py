@@ -41,7 +41,7 @@ class ALNSSolver(Solver):
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the kernels for float and for integral costs
-        (int32: :func:`solvers.costs.compact_costs`)."""
+        (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
         from gtspbench.families import generate
 
         inst = generate("n20-m4", 0)

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def best_position(tour: np.ndarray, k: int, v: int, costs: np.ndarray) -> tuple[int, float]:
     """Cheapest place for ``v`` in the cycle ``tour[:k]``: (insert after position p, delta)."""
     if k == 0:
@@ -44,7 +44,7 @@ def best_cluster_insertion(tour: np.ndarray, k: int, cluster: int, ptr: np.ndarr
     return bv, bp, bd
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def insert_at(tour: np.ndarray, k: int, p: int, v: int) -> int:
     """Insert ``v`` after position ``p`` (p = -1: at the front); returns the new length."""
     for i in range(k, p + 1, -1):
@@ -53,7 +53,7 @@ def insert_at(tour: np.ndarray, k: int, p: int, v: int) -> int:
     return k + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def remove_at(tour: np.ndarray, k: int, p: int) -> int:
     """Remove the entry at position ``p``; returns the new length."""
     for i in range(p, k - 1):
@@ -61,7 +61,7 @@ def remove_at(tour: np.ndarray, k: int, p: int) -> int:
     return k - 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def removal_delta(tour: np.ndarray, k: int, p: int, costs: np.ndarray) -> float:
     """Cost saved by removing position ``p`` of the cycle ``tour[:k]`` (k >= 2)."""
     a = tour[(p - 1 + k) % k]

@@ -36,7 +36,7 @@ class MemeticSolver(Solver):
 
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel, symmetric and asymmetric, for
-        float and for integral costs (int32: :func:`solvers.costs.compact_costs`)."""
+        float and for integral costs (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
         from gtspbench.families import generate
 
         inst = generate("n20-m4", 0)

@@ -29,9 +29,9 @@ from numba import njit
 
 from gtspbench.instance import Instance
 from solvers.anytime import Incumbent
-from solvers.costs import compact_costs
 from solvers.kernels import cheapest_insertion_tour
 from solvers.kernels.local_search import IMPROVEMENT_EPS
+from solvers.kernels.matrix import compact_costs
 from solvers.memetic.crossover import ordered_crossover
 from solvers.memetic.local_search import NEAR_CLUSTERS, improve, near_clusters
 from solvers.memetic.mutation import reinsert_segment
@@ -128,7 +128,7 @@ def clustered_labels(instance: Instance) -> tuple[np.ndarray, ...]:
     """The instance with its vertices renumbered cluster by cluster, so that the vertices of
     a cluster are neighbours in memory (the moves scan whole clusters): (label, costs,
     cluster_of, ptr, verts), where new vertex q is the instance's vertex label[q]; the costs
-    are :func:`solvers.costs.compact_costs` (int32 when integral)."""
+    are :func:`solvers.kernels.matrix.compact_costs` (int32 when integral)."""
     ptr, label = instance.cluster_csr
     costs = compact_costs(instance.costs[np.ix_(label, label)])
     return label, costs, instance.cluster_of[label], ptr, np.arange(instance.n, dtype=np.int64)
