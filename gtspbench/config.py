@@ -56,6 +56,9 @@ class RunConfig:
     sweep: Sweep
     workers: int
     store: Path
+    # external programs this machine lacks: not run here, but their stored runs are still rows
+    # of the study's tables (a clone without the C++ GLNS reports its committed runs)
+    unavailable: tuple[SolverSpec, ...] = ()
 
 
 MAX_CONFIG_BYTES = 1 << 20  # a sweep file is a page of settings, not data
@@ -188,8 +191,9 @@ def _whole(value: Any) -> int:
     return int(number)
 
 
-def _solver(item: Any) -> list[SolverSpec]:
-    """One entry of ``solvers``: a name or spec string, ``available``, or a mapping."""
+def _solver(item: Any, unavailable: list[SolverSpec]) -> list[SolverSpec]:
+    """One entry of ``solvers``: a name or spec string, ``available``, or a mapping; a spec
+    whose external program is missing goes to ``unavailable`` instead."""
     if item == "available":
         return available_solvers()
     if isinstance(item, str):
@@ -208,6 +212,7 @@ def _solver(item: Any) -> list[SolverSpec]:
         spec.build()  # unknown / unavailable solvers and bad options fail here, with the reason
     except UnavailableError as exc:  # an external program this machine lacks: not a failure
         print(f"gtspbench: notice: skipping {spec.label}: {exc}", file=sys.stderr)
+        unavailable.append(spec)
         return []
     return [spec]
 
@@ -290,15 +295,16 @@ def build_config(data: dict[str, Any]) -> RunConfig:
             with _at(where(loc)):
                 budgets.append(_budget(item))
         solvers: list[SolverSpec] = []
+        unavailable: list[SolverSpec] = []
         raw = data.get("solvers", ["insertion"])
         with _at(where("solvers")):
             if not raw or not isinstance(raw, (list, str)):
                 raise ConfigError("solvers must be a non-empty list")
         for loc, item in _items(raw, "solvers"):
             with _at(where(loc)):
-                solvers += _solver(item)
+                solvers += _solver(item, unavailable)
         with _at(where("solvers")):
-            if not solvers:
+            if not solvers and not unavailable:
                 raise ConfigError("solvers: the list is empty")
         overrides = data.get("solver_budgets") or {}
         with _at(where("solver_budgets")):
@@ -307,11 +313,12 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         solver_budgets = {}
         for name, value in overrides.items():
             with _at(where(f"solver_budgets.{name}")):
-                if name not in registry.names() and name not in {s.name for s in solvers}:
+                if name not in registry.names() and name not in {s.name for s in solvers + unavailable}:
                     raise ConfigError(f"solver_budgets: unknown solver {name!r}")
                 solver_budgets[name] = _budget(value)
-        solvers = [SolverSpec(s.name, s.options, s.label, solver_budgets[s.name])
-                   if s.name in solver_budgets and s.budget is None else s for s in solvers]
+        solvers, unavailable = ([SolverSpec(s.name, s.options, s.label, solver_budgets[s.name])
+                                 if s.name in solver_budgets and s.budget is None else s
+                                 for s in specs] for specs in (solvers, unavailable))
         with _at(where("workers")):
             workers = data.get("workers", 1)
             if (isinstance(workers, bool) or not str(workers).isdigit()
@@ -328,7 +335,7 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         raise ConfigError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
     store = Path(data.get("store") or default_store())
     return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order),
-                     workers, store)
+                     workers, store, tuple(unavailable))
 
 
 def embedded_config(name: str) -> Path:

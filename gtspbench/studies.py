@@ -8,7 +8,7 @@ tables, rebuilt and checked by `gtspbench rebuild`.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pandas as pd
@@ -22,7 +22,8 @@ from gtspbench.reports import GAP_REFERENCE
 from gtspbench.selection import current_runs, sweep_pairs
 
 # the embedded studies whose tables are committed under results/tables/<name>/
-COMMITTED = ("bench", "gtsplib", "glns", "lkh-gtsplib", "ortools-time", "mmfl", "anytime")
+COMMITTED = ("bench", "gtsplib", "glns", "glns-compare", "lkh-gtsplib", "ortools-time", "mmfl",
+             "anytime")
 
 
 @dataclass(frozen=True)
@@ -61,7 +62,9 @@ def load_study(name: str) -> Study:
     names = _instance_names(data, families)
     data = {k: v for k, v in data.items() if k != "tables"}
     data["families"], data["instances"] = ["n20-m4"], "0"  # instances do not matter here
-    pairs = sweep_pairs(build_config(data).sweep)
+    cfg = build_config(data)
+    # an external program absent here still has its stored rows in the study's tables
+    pairs = sweep_pairs(replace(cfg.sweep, solvers=[*cfg.sweep.solvers, *cfg.unavailable]))
     return Study(path.stem, path, frozenset(pairs), families, names,
                  None if tables is None else tuple(tables))
 

@@ -1,5 +1,6 @@
 """The command solver finds its program through an environment variable and reads GLNS's
-output file; a study skips a row whose program is absent, with a notice."""
+output file; a study skips running a row whose program is absent, with a notice, and still
+reports that row's stored runs."""
 import sys
 from pathlib import Path
 
@@ -55,5 +56,13 @@ def test_the_study_skips_absent_programs_with_a_notice(monkeypatch, capsys):
     data.update(families=["n20-m4"], instances="0")
     config = build_config(data)
     assert [s.label for s in config.sweep.solvers] == ["alns", "memetic"]
+    assert [s.label for s in config.unavailable] == ["glns-cpp", "glns-jl", "glkh"]
     notices = [line for line in capsys.readouterr().err.splitlines() if "notice: skipping" in line]
     assert len(notices) == 3 and all("is not set" in line for line in notices)
+
+
+def test_a_study_reports_the_stored_rows_of_a_program_absent_here(monkeypatch):
+    from gtspbench.studies import load_study
+
+    monkeypatch.delenv("GLNS_CPP", raising=False)
+    assert ("glns-cpp", "t=360s") in load_study("glns-compare").pairs
