@@ -1,8 +1,10 @@
 """The ``lkh`` solver: the Noon-Bean transformation and its inverse, integer scaling, brute-force
 optima, an asymmetric GTSPLIB instance, determinism, parameters, and both backends."""
 import itertools
+import os
 import stat
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -235,11 +237,14 @@ def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them
         ElkaiBackend().run({"INITIAL_TOUR_FILE": tmp_path / "t.tour"}, text, 12, None)
     big = np.random.default_rng(2).integers(1, 1000, (300, 300))
     big_text = problem_text(big + big.T, symmetric=True)
-    child = ElkaiProcess()
+    child = ElkaiProcess(ElkaiBackend().zygote())
     try:
+        child.start()
+        killed = child.pid
         # far more work than 0.3 s: killed at its deadline, and the child with it
         assert child.run({"RUNS": 10, "MAX_TRIALS": 10**6}, big_text, 300, 0.3) is None
-        assert child.proc is None
+        assert child.conn is None and child.pid is None
+        assert _eventually(lambda: not _process_exists(killed))  # reaped: not even a zombie
         tour = child.run({"RUNS": 1, "MAX_TRIALS": 5, "INITIAL_TOUR_FILE": tmp_path / "t.tour"},
                          text, 12, None)
         assert sorted(tour) == list(range(12))
@@ -406,22 +411,40 @@ def test_a_real_lkh_executable_solves_to_the_brute_force_optimum():
 
 
 
-def test_a_child_still_importing_elkai_is_sent_nothing_and_kept_as_a_spare():
-    from solvers.lkh.backends import ElkaiProcess
+def _process_exists(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _eventually(predicate, seconds: float = 10.0) -> bool:
+    deadline = time.monotonic() + seconds
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def test_a_solve_while_the_zygote_imports_elkai_sends_nothing_then_spares_are_forked():
     from solvers.lkh.solver import PrestartedElkai
 
     w = np.random.default_rng(3).integers(1, 100, (12, 12))
     text = problem_text(w + w.T, symmetric=True)
     starter = PrestartedElkai(ElkaiBackend())
+    with starter.isolated() as child:  # the zygote was just started: its import takes >10 ms
+        assert not starter.used_spare
+        assert child.run({"RUNS": 1}, text, 12, 0.0) is None
+        assert child.pid is None and not child.requested  # nothing forked, nothing sent
     starter.prestart()
-    first = starter.spares[0]
-    with starter.isolated() as child:  # its deadline has passed before elkai is imported
-        assert child is first and child.run({"RUNS": 1}, text, 12, 0.0) is None
-        assert not child.ready and not child.requested and child.proc.poll() is None
-    assert starter.spares[0] is first  # back at the head of the spares, not killed
+    first, second = starter.spares
+    assert first.alive() and second.alive() and first.pid != second.pid
     with starter.isolated() as child:
-        assert child is first and sorted(child.run({"RUNS": 1}, text, 12, None)) == list(range(12))
-    assert first.proc is None and first not in starter.spares  # used: closed after its solve
-    for spare in starter.spares:
-        spare.close()
-    assert isinstance(first, ElkaiProcess)
+        assert child is first and starter.used_spare
+        assert sorted(child.run({"RUNS": 1}, text, 12, None)) == list(range(12))
+    assert first.conn is None and starter.spares == [second]  # used: killed after its solve
+    zygote = starter.backend.zygote()
+    zygote.close()
+    assert _eventually(lambda: not second.alive())  # the children die with the zygote

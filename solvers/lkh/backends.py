@@ -15,8 +15,11 @@ import os
 import pickle
 import select
 import shutil
+import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from contextlib import contextmanager, nullcontext
 from typing import ContextManager, Iterator, Mapping, Protocol
@@ -69,6 +72,8 @@ class ElkaiBackend:
         except ImportError as exc:  # pragma: no cover - elkai is a dependency of the project
             raise ConfigError(f"lkh backend 'elkai' is not available: {exc}") from exc
         self._solve = _elkai.solve_problem
+        self._zygote: ElkaiZygote | None = None
+        self._zygote_lock = threading.Lock()
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
@@ -84,49 +89,118 @@ class ElkaiBackend:
 
     @contextmanager
     def isolated(self) -> Iterator["ElkaiProcess"]:
-        child = ElkaiProcess()
+        child = ElkaiProcess(self.zygote())
         try:
             yield child
         finally:
             child.close()
 
+    def zygote(self) -> "ElkaiZygote":
+        """The process that forks this backend's children (started on first use, and kept:
+        it dies with this process).  Start it from a thread that lives as long as the
+        process: its death signal fires when the starting *thread* ends."""
+        with self._zygote_lock:
+            if self._zygote is None or not self._zygote.alive():
+                self._zygote = ElkaiZygote()
+            return self._zygote
+
+
+class ElkaiZygote:
+    """A child process that imported elkai and forks the processes that run LKH
+    (:mod:`solvers.lkh.elkai_child`): a fork costs about a millisecond where a fresh Python
+    with elkai costs about 60 ms of CPU.
+
+    It runs in a process group of its own and is SIGKILLed by Linux when the worker that
+    started it dies (PR_SET_PDEATHSIG), and its children when it dies: a worker killed at its
+    hard limit, or a sweep killed by any signal, leaves no LKH running."""
+
+    def __init__(self) -> None:
+        self.control, theirs = socket.socketpair()
+        # it asks for its death signal itself: a preexec_fn would force a full fork of this
+        # process (about 20 ms with torch loaded, holding the GIL) instead of vfork
+        self.proc = subprocess.Popen([sys.executable, elkai_child.__file__, str(os.getpid())],
+                                     stdin=theirs, start_new_session=True)
+        theirs.close()
+        self.ready = False  # it has imported elkai (its first message)
+        self.lock = threading.Lock()  # one fork request at a time
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def wait_ready(self, deadline: float | None) -> bool:
+        """Whether elkai is imported, waiting for it until ``deadline`` (time.monotonic())."""
+        if not self.ready:
+            if not _readable(self.control, deadline):
+                return False
+            if self.control.recv(1) != elkai_child.READY:
+                raise RuntimeError("elkai's zygote process died while importing elkai "
+                                   f"(exit code {self.proc.wait()})")
+            self.ready = True
+        return True
+
+    def fork(self) -> tuple[int, socket.socket]:
+        """A new child: its pid and the socket it serves (waits for the import)."""
+        self.wait_ready(None)
+        ours, theirs = socket.socketpair()
+        try:
+            with self.lock:
+                socket.send_fds(self.control, [b"f"], [theirs.fileno()])
+                pid = self.control.recv(elkai_child.PID_BYTES, socket.MSG_WAITALL)
+        except OSError as exc:
+            ours.close()
+            raise RuntimeError(f"elkai's zygote process is gone: {exc}") from None
+        finally:
+            theirs.close()
+        if len(pid) != elkai_child.PID_BYTES:
+            ours.close()
+            raise RuntimeError(f"elkai's zygote process died (exit code {self.proc.wait()})")
+        return int.from_bytes(pid, "little"), ours
+
+    def close(self) -> None:
+        """Stop it (its children die with it)."""
+        self.control.close()
+        kill_group(self.proc)
+
+
+def _readable(sock: socket.socket, deadline: float | None) -> bool:
+    left = None if deadline is None else max(0.0, deadline - time.monotonic())
+    return bool(select.select([sock], [], [], left)[0])
+
 
 class ElkaiProcess:
-    """elkai in a child process (:mod:`solvers.lkh.elkai_child`), started on the first call:
-    a call is killed at its wall-clock limit, and the LKH state dies with the child.
-
-    The child runs in a process group of its own and is SIGKILLed by Linux when the worker
-    that started it dies (PR_SET_PDEATHSIG): a worker killed at its hard limit, or a sweep
-    killed by any signal, leaves no LKH running.  Every way out of a run kills the group."""
+    """elkai in a child process forked from ``zygote`` on the first call (or by
+    :meth:`start` ahead of it): a call is killed at its wall-clock limit, and the LKH state
+    dies with the child.  Killing it is a SIGKILL and nothing more: the zygote reaps it, so a
+    solve at its deadline does not wait the 1-16 ms that a process takes to exit."""
 
     name = "elkai"
 
-    def __init__(self) -> None:
-        self.proc: subprocess.Popen | None = None
-        self.ready = False  # the child has imported elkai (its first message)
+    def __init__(self, zygote: ElkaiZygote) -> None:
+        self.zygote = zygote
+        self.pid: int | None = None
+        self.conn: socket.socket | None = None
         self.requested = False  # a problem was sent: the child's LKH state is used
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
-        # the limit counts from here: starting the child and sending the problem take time too
+        # the limit counts from here: forking the child and sending the problem take time too
         deadline = None if wall_limit is None else time.monotonic() + wall_limit
         text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
-        if self.proc is None:
+        if self.conn is None:
+            if not self.zygote.wait_ready(deadline):  # still importing elkai: nothing sent
+                return None
             self.start()
         try:
-            if not self.wait_ready(deadline):  # still importing elkai: nothing sent, kept
-                return None
-            pickle.dump((text, problem, dimension, _timed(params)), self.proc.stdin)
-            self.proc.stdin.flush()
+            self.conn.sendall(pickle.dumps((text, problem, dimension, _timed(params))))
             self.requested = True
-            if not self._readable(deadline):  # past its limit: kill it, start afresh next call
+            if not _readable(self.conn, deadline):  # past its limit: kill it
                 self.close()
                 return None
-            kind, value = pickle.load(self.proc.stdout)
-        except (EOFError, BrokenPipeError):
-            code = self.proc.wait()
+            with self.conn.makefile("rb") as replies:
+                kind, value = pickle.load(replies)
+        except (EOFError, OSError):
             self.close()
-            raise RuntimeError(f"elkai's child process died (exit code {code})") from None
+            raise RuntimeError("elkai's child process died") from None
         except BaseException:  # interrupted (KeyboardInterrupt, SystemExit): no LKH left behind
             self.close()
             raise
@@ -134,39 +208,30 @@ class ElkaiProcess:
             raise RuntimeError(value)
         return None if value is None else [v - 1 for v in value]
 
-    def _readable(self, deadline: float | None) -> bool:
-        left = None if deadline is None else max(0.0, deadline - time.monotonic())
-        return bool(select.select([self.proc.stdout], [], [], left)[0])
+    def start(self) -> None:
+        """Fork the child now (run() does on its first call; a caller may start it ahead)."""
+        self.pid, self.conn = self.zygote.fork()
 
-    def wait_ready(self, deadline: float | None) -> bool:
-        """Whether the child has imported elkai, waiting for it until ``deadline``."""
-        if not self.ready:
-            if not self._readable(deadline):
-                return False
-            kind, _ = pickle.load(self.proc.stdout)
-            if kind != "ready":
-                raise RuntimeError(f"elkai's child process sent {kind!r} before 'ready'")
-            self.ready = True
+    def alive(self) -> bool:
+        """Whether the child was forked and still runs (the zygote reaps it when it dies)."""
+        if self.pid is None:
+            return False
+        try:
+            os.kill(self.pid, 0)
+        except ProcessLookupError:
+            return False
         return True
 
-    def start(self) -> None:
-        """Start the child (run() does on its first call; a caller may start it ahead)."""
-        # the child asks for its death signal itself: a preexec_fn would force a full fork
-        # of this process (about 20 ms with torch loaded, holding the GIL) instead of vfork
-        self.proc = subprocess.Popen([sys.executable, elkai_child.__file__, str(os.getpid())],
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     start_new_session=True)
-
     def close(self) -> None:
-        self.ready = self.requested = False
-        if self.proc is not None:
-            proc, self.proc = self.proc, None
-            kill_group(proc)
-            for pipe in (proc.stdin, proc.stdout):
-                try:
-                    pipe.close()
-                except OSError:
-                    pass
+        """SIGKILL the child (if forked) without waiting for its exit."""
+        self.requested = False
+        if self.conn is not None:
+            pid, conn, self.pid, self.conn = self.pid, self.conn, None, None
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            conn.close()
 
 
 def find_executable(path: str | None = None) -> str | None:

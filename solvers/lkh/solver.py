@@ -24,8 +24,9 @@ A timed run's first answer is the shared cheapest insertion kernel's tour, clust
 (within a millisecond), until LKH improves on it; LKH's tour counts only if it was found by
 the deadline, so a run ends by its limit with the best tour at it (no tour at all only if even
 the insertion tour did not fit: ``timeout``).  The elkai child of the next timed solve is
-started at the end of each one and at warm-up (:class:`PrestartedElkai`), since starting
-Python and importing elkai takes about 0.1 s, more than a tight limit.  If the deadline cut
+forked at the end of each one from a process that imported elkai at warm-up
+(:class:`PrestartedElkai`), since starting Python and importing elkai takes about 0.1 s, more
+than a tight limit, and its CPU would compete with the next solves.  If the deadline cut
 LKH off before its tour kept each cluster together, the tour is read from the clusters' first
 entries (metadata ``repaired``).  Each new best tour is recorded with its time (metadata
 ``trajectory``; LKH's own improvements inside the child are not seen one by one).
@@ -42,7 +43,6 @@ Licence: LKH (and so elkai) is free for academic and non-commercial use only.
 """
 from __future__ import annotations
 
-import fcntl
 import queue
 import threading
 import time
@@ -87,19 +87,17 @@ SETUP_FACTOR = 2.0
 # a child started ahead (None: not yet seen): a timed run that cannot reach even that answers
 # with its insertion tour instead of waiting for nothing.
 _FIRST_TOUR_RATE: list[float | None] = [None]
-F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)
-PIPE_BYTES = 1 << 20  # Linux's default most (/proc/sys/fs/pipe-max-size): n = 360 fits
 
 
 class PrestartedElkai:
-    """The elkai backend for timed solves, with the child processes of the next solves started
-    ahead (Python's start and elkai's import, about 0.1 s, then fall outside the timed solve).
+    """The elkai backend for timed solves, with the child processes of the next solves forked
+    ahead from the backend's zygote (:class:`solvers.lkh.backends.ElkaiZygote`), so that
+    neither the zygote's start (Python and elkai's import, about 0.1 s) nor a fork falls
+    inside a timed solve.
 
-    ``SPARES`` children wait: a solve takes the oldest, which has had at least the previous
-    solve's time to import elkai, and the next one is started at the end of each solve.  A
-    child still importing at its solve's deadline was sent nothing and goes back to the
-    spares, so back-to-back solves of a few milliseconds (where LKH cannot answer anyway) do
-    not start a Python process each."""
+    ``SPARES`` children wait: a solve takes the oldest, and the next one is forked at the end of
+    each solve.  While the zygote is still importing elkai, a solve gets a child that would be
+    forked on its first call, and a deadline that passes first sends it nothing."""
 
     name = "elkai"
     SPARES = 2
@@ -108,14 +106,14 @@ class PrestartedElkai:
         self.backend = backend
         self.spares: list[ElkaiProcess] = []
         self.lock = threading.Lock()  # the starter thread fills spares beside the solves
-        self.used_spare = False  # whether the last isolated() handed out a child started ahead
+        self.used_spare = False  # whether the last isolated() handed out a child forked ahead
         self.requests: queue.SimpleQueue[None] = queue.SimpleQueue()
         self.starter: threading.Thread | None = None
 
     def prestart_soon(self) -> None:
         """Ask the starter thread to fill the spares.  One thread that lives as long as the
-        process starts them all: a child's death signal (PR_SET_PDEATHSIG) fires when the
-        *thread* that started it ends, so a short-lived thread would take its children along."""
+        process starts the zygote: a child's death signal (PR_SET_PDEATHSIG) fires when the
+        *thread* that started it ends, so a short-lived thread would take it along."""
         if self.starter is None:
             self.starter = threading.Thread(target=self._serve, daemon=True)
             self.starter.start()
@@ -130,33 +128,26 @@ class PrestartedElkai:
         return self.backend.run(*args, **kwargs)
 
     def prestart(self) -> None:
-        """Start children until ``SPARES`` are waiting (dead ones are dropped)."""
+        """Fork children until ``SPARES`` are waiting (dead ones are dropped)."""
+        zygote = self.backend.zygote()
         with self.lock:
-            self._fill()
-
-    def _fill(self) -> None:
-        self.spares = [c for c in self.spares if c.proc is not None and c.proc.poll() is None]
-        while len(self.spares) < self.SPARES:
-            child = ElkaiProcess()
-            child.start()
-            try:  # a request (the problem text) must not block on a child still importing
-                fcntl.fcntl(child.proc.stdin.fileno(), F_SETPIPE_SZ, PIPE_BYTES)
-            except OSError:
-                pass
-            self.spares.append(child)
+            self.spares = [c for c in self.spares if c.alive()]
+            while len(self.spares) < self.SPARES:
+                child = ElkaiProcess(zygote)
+                child.start()
+                self.spares.append(child)
 
     @contextmanager
     def isolated(self) -> Iterator[ElkaiProcess]:
         with self.lock:
             child = self.spares.pop(0) if self.spares else None
-        self.used_spare = child is not None and child.proc is not None \
-            and child.proc.poll() is None
-        if not self.used_spare:
-            child = ElkaiProcess()  # none ready (or it died): started on its first call
+        self.used_spare = child is not None and child.alive()
+        if not self.used_spare:  # none ready (or it died): forked on its first call
+            child = ElkaiProcess(self.backend.zygote())
         try:
             yield child
         finally:
-            if child.requested or child.proc is None or child.proc.poll() is not None:
+            if child.requested or not child.alive():
                 child.close()
             else:  # never used: still the oldest spare
                 with self.lock:
