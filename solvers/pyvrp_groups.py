@@ -32,9 +32,10 @@ n100-m20); a work-limited run keeps PyVRP's own start (at 200 iterations the ins
 ended 9.9% worse on small-000 in the regression sweep).  That
 tour, cluster-optimised, is also the first answer, so a tour exists within a millisecond.
 A time limit is a deadline for the whole solve (model building included): the search stops
-before an iteration that would end past it (each iteration's length estimated from the one
-before), and a run whose set-up (model, neighbourhood; predicted from the recent runs' time per
-n^2) would not fit is skipped (metadata ``skipped_runs``).  Every new best tour is recorded
+before an iteration that would end past it, less the time PyVRP takes to return (each
+iteration's length estimated from the last few, the first one's and the return's from the
+recent runs, :mod:`solvers.rates`), and a run whose set-up (model, neighbourhood), first
+iteration and return would not fit is skipped (metadata ``skipped_runs``).  Every new best tour is recorded
 with its time (:class:`solvers.anytime.Incumbent`).
 """
 from __future__ import annotations
@@ -76,6 +77,12 @@ PYVRP_DEFAULT_NEIGHBOURS = 50
 # Seconds per n^2 that the model and neighbourhood take (the median of the last few runs; the
 # warm-up sets it): predicts whether a run's set-up fits what is left of a time limit.
 _SETUP_RATE = RecentRate(1.5e-6)
+# Seconds per n^2 of the first iteration from the insertion tour (it finds a new best, and
+# PyVRP then searches it exhaustively: about 3 ms at n = 200, three times a later iteration).
+_FIRST_ITERATION_RATE = RecentRate(8e-8)
+# Seconds per n x neighbours from the stopping check to PyVRP's return (freeing its search:
+# 1.2 ms at n = 100, 2.6 ms at n = 200, both with about 150 neighbours).
+_RETURN_RATE = RecentRate(9e-8)
 
 
 def num_neighbours(instance: Instance) -> int:
@@ -140,18 +147,22 @@ def read_tour(solution: Solution, depot: int, client_vertex: np.ndarray) -> list
     return [depot] + [int(client_vertex[a.idx]) for a in routes[0] if a.is_client()]
 
 
-FINISH_S = 0.002  # time kept free after PyVRP's last iteration (at most 10% of the limit)
+# Seconds kept free after PyVRP's return for reading its tour, validating and recording it.
+AFTER_RETURN_S = 0.0007
 
 
 class _Deadline:
     """PyVRP stopping criterion: stop before an iteration that would end past ``deadline``
-    (the next iteration is taken to last as long as the longest of the last few)."""
+    (the next iteration is taken to last as long as the longest of the last few; the first,
+    as ``first_iteration`` predicts)."""
 
-    def __init__(self, incumbent: Incumbent):
+    def __init__(self, incumbent: Incumbent, first_iteration: float):
         self.incumbent = incumbent
+        self.first_iteration = first_iteration
         self.first: float | None = None  # when PyVRP first asked: its set-up ended
         self.last: float | None = None
         self.recent: list[float] = []
+        self.first_step: float | None = None  # how long the first iteration took
 
     def __call__(self, best_cost: float) -> bool:
         now = time.perf_counter()
@@ -159,8 +170,10 @@ class _Deadline:
             self.first = now
         if self.last is not None:
             self.recent = [*self.recent[-4:], now - self.last]
+            if self.first_step is None:
+                self.first_step = self.recent[-1]
         self.last = now
-        return self.incumbent.stop_before(max(self.recent, default=0.0))
+        return self.incumbent.stop_before(max(self.recent, default=self.first_iteration))
 
 
 class _OnBest(IteratedLocalSearchCallbacks):
@@ -233,9 +246,11 @@ class PyVRPSolver(Solver):
         best.offer(first, first_cost)
 
         runs, skipped = [], 0
+        first_iteration = _FIRST_ITERATION_RATE.predict(instance.n ** 2)
+        finish = _RETURN_RATE.predict(instance.n * neighbours) + AFTER_RETURN_S
         for i, depot in enumerate(depots):
             predicted = _SETUP_RATE.predict(instance.n ** 2)
-            if best.stop_before(predicted):
+            if best.stop_before(predicted + first_iteration + finish):
                 skipped = len(depots) - i
                 break
             criteria: list[StoppingCriterion] = []
@@ -247,10 +262,9 @@ class PyVRPSolver(Solver):
             if best.deadline is not None:  # what is left, over the runs left
                 run_clock = Incumbent(Budget((best.left() or 0.0) / (len(depots) - i)))
                 # PyVRP's return, reading its tour and validation come after its last
-                # iteration: about 1.3 ms at n100 (measured), kept free before the deadline
-                finish = min(FINISH_S, 0.1 * budget.time_limit)
+                # iteration: kept free before the deadline
                 run_clock.deadline = min(run_clock.deadline, best.deadline - finish)
-                criteria.append(_Deadline(run_clock))
+                criteria.append(_Deadline(run_clock, first_iteration))
             stop = criteria[0] if len(criteria) == 1 else MultipleCriteria(criteria)
             # a timed run starts from the insertion tour; an untimed one keeps PyVRP's own start
             init = initial_solution(instance, data, depot, client_vertex) \
@@ -260,9 +274,13 @@ class PyVRPSolver(Solver):
                                      neighbourhood=params.neighbourhood)
             result = solve(data, stop, seed=seed, collect_stats=False, display=False,
                            params=run_params, initial_solution=init)
-            first_check = getattr(criteria[-1], "first", None)  # the set-up ended there
-            if first_check is not None:
-                _SETUP_RATE.observe(first_check - setup, instance.n ** 2)
+            returned = time.perf_counter()
+            clock = criteria[-1]
+            if isinstance(clock, _Deadline) and clock.first is not None:
+                _SETUP_RATE.observe(clock.first - setup, instance.n ** 2)  # set-up ended there
+                _RETURN_RATE.observe(returned - clock.last, instance.n * neighbours)
+                if clock.first_step is not None:
+                    _FIRST_ITERATION_RATE.observe(clock.first_step, instance.n ** 2)
             tour = read_tour(result.best, depot, client_vertex)
             best.offer(tour, instance.tour_cost(tour))
             runs.append({"depot": depot, "iterations": result.num_iterations,

@@ -151,3 +151,16 @@ def test_integer_costs_exact_when_integral_and_scaled_otherwise():
 def test_unknown_option_is_refused_not_a_silent_default():
     with pytest.raises(ConfigError, match="unknown option 'iterations'"):
         PyVRPSolver(iterations=5)
+
+
+def test_the_first_iteration_is_predicted_and_later_ones_from_the_last_few():
+    from solvers.anytime import Incumbent
+    from solvers.pyvrp_groups import _Deadline
+
+    clock = Incumbent(Budget(time_limit=1000.0))
+    assert not _Deadline(clock, first_iteration=1.0)(0.0)  # 1 s fits in 1000 s
+    assert _Deadline(clock, first_iteration=2000.0)(0.0)  # predicted past the deadline
+    stop = _Deadline(clock, first_iteration=0.0)
+    assert not stop(0.0)
+    stop.last -= 1500.0  # as if the first iteration took 1500 s: the next would not fit
+    assert stop(0.0) and stop.first_step >= 1500.0
