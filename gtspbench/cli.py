@@ -181,6 +181,8 @@ def _cmd_run(args) -> int:
     if gfilter:
         data["gtsplib"] = gfilter
     cfg = build_config(data)
+    for line in cfg.skip_notices():
+        print(line, file=sys.stderr)
     with Store(cfg.store) as store:
         summary = run_sweep(cfg.sweep, store, cfg.workers, progress=not args.no_progress,
                             backend=args.backend, scheduler=args.scheduler)

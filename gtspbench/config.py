@@ -59,6 +59,12 @@ class RunConfig:
     # external programs this machine lacks: not run here, but their stored runs are still rows
     # of the study's tables (a clone without the C++ GLNS reports its committed runs)
     unavailable: tuple[SolverSpec, ...] = ()
+    unavailable_reasons: tuple[str, ...] = ()  # why, one per unavailable spec
+
+    def skip_notices(self) -> list[str]:
+        """What a sweep of this config tells the user about the solvers it cannot run."""
+        return [f"gtspbench: notice: skipping {spec.label}: {why}"
+                for spec, why in zip(self.unavailable, self.unavailable_reasons)]
 
 
 MAX_CONFIG_BYTES = 1 << 20  # a sweep file is a page of settings, not data
@@ -191,9 +197,9 @@ def _whole(value: Any) -> int:
     return int(number)
 
 
-def _solver(item: Any, unavailable: list[SolverSpec]) -> list[SolverSpec]:
+def _solver(item: Any, unavailable: list[tuple[SolverSpec, str]]) -> list[SolverSpec]:
     """One entry of ``solvers``: a name or spec string, ``available``, or a mapping; a spec
-    whose external program is missing goes to ``unavailable`` instead."""
+    whose external program is missing goes to ``unavailable`` instead, with the reason."""
     if item == "available":
         return available_solvers()
     if isinstance(item, str):
@@ -211,8 +217,7 @@ def _solver(item: Any, unavailable: list[SolverSpec]) -> list[SolverSpec]:
     try:
         spec.build()  # unknown / unavailable solvers and bad options fail here, with the reason
     except UnavailableError as exc:  # an external program this machine lacks: not a failure
-        print(f"gtspbench: notice: skipping {spec.label}: {exc}", file=sys.stderr)
-        unavailable.append(spec)
+        unavailable.append((spec, str(exc)))
         return []
     return [spec]
 
@@ -295,14 +300,15 @@ def build_config(data: dict[str, Any]) -> RunConfig:
             with _at(where(loc)):
                 budgets.append(_budget(item))
         solvers: list[SolverSpec] = []
-        unavailable: list[SolverSpec] = []
+        skipped: list[tuple[SolverSpec, str]] = []
         raw = data.get("solvers", ["insertion"])
         with _at(where("solvers")):
             if not raw or not isinstance(raw, (list, str)):
                 raise ConfigError("solvers must be a non-empty list")
         for loc, item in _items(raw, "solvers"):
             with _at(where(loc)):
-                solvers += _solver(item, unavailable)
+                solvers += _solver(item, skipped)
+        unavailable = [spec for spec, _ in skipped]
         with _at(where("solvers")):
             if not solvers and not unavailable:
                 raise ConfigError("solvers: the list is empty")
@@ -335,7 +341,7 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         raise ConfigError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
     store = Path(data.get("store") or default_store())
     return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order),
-                     workers, store, tuple(unavailable))
+                     workers, store, tuple(unavailable), tuple(why for _, why in skipped))
 
 
 def embedded_config(name: str) -> Path:

@@ -41,6 +41,12 @@ from gtspbench.selection import current_runs, sweep_pairs
 TARGETS = (1.0, 0.1, 0.0)  # gap targets in %; 0.0 = the reference itself
 NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
 LIMIT_TOLERANCE, LIMIT_TOLERANCE_S = 0.05, 0.001  # the promise: done by t + max(1 ms, 5% t)
+
+
+def limit_bound(limit):
+    """When a solve with wall-clock limit ``limit`` (seconds; a number or an array) must have
+    ended: the promise of every anytime solver, t + max(1 ms, 5% t)."""
+    return limit + np.maximum(LIMIT_TOLERANCE_S, LIMIT_TOLERANCE * limit)
 MMFL_POINT = "mmfl:greedy-x8"   # the paper's inference setting: greedy, x8 augmentation
 PAPER_INSTANCES = 30            # the paper's Time is per dataset of 30 instances
 _REF_RTOL = 1e-9
@@ -85,7 +91,7 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
     # the same, less the time the worker was runnable but off a core (machine load)
     timed["net_ratio"] = (timed["wall_s"] - timed["run_queue_wait_s"].fillna(0.0)) / timed["time_limit"]
     timed["overhead_ms"] = 1000 * (timed["harness_wall_s"] - timed["wall_s"])
-    bound = timed["time_limit"] + np.maximum(LIMIT_TOLERANCE_S, LIMIT_TOLERANCE * timed["time_limit"])
+    bound = limit_bound(timed["time_limit"])
     timed["over"] = timed["wall_s"] > bound
     timed["net_over"] = timed["wall_s"] - timed["run_queue_wait_s"].fillna(0.0) > bound
     rows = []

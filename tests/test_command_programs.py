@@ -57,12 +57,15 @@ def test_the_study_skips_absent_programs_with_a_notice(monkeypatch, capsys):
     config = build_config(data)
     assert [s.label for s in config.sweep.solvers] == ["alns", "memetic"]
     assert [s.label for s in config.unavailable] == ["glns-cpp", "glns-jl", "glkh"]
-    notices = [line for line in capsys.readouterr().err.splitlines() if "notice: skipping" in line]
-    assert len(notices) == 3 and all("is not set" in line for line in notices)
+    assert "notice" not in capsys.readouterr().err  # the sweep, not the parser, says it
+    notices = config.skip_notices()
+    assert len(notices) == 3 and all("notice: skipping" in line and "is not set" in line
+                                     for line in notices)
 
 
-def test_a_study_reports_the_stored_rows_of_a_program_absent_here(monkeypatch):
+def test_a_study_reports_the_stored_rows_of_a_program_absent_here(monkeypatch, capsys):
     from gtspbench.studies import load_study
 
     monkeypatch.delenv("GLNS_CPP", raising=False)
     assert ("glns-cpp", "t=360s") in load_study("glns-compare").pairs
+    assert "skipping" not in capsys.readouterr().err  # reported, not skipped

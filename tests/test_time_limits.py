@@ -14,13 +14,10 @@ from gtspbench.families import generate
 from gtspbench.machine import run_queue_wait
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
+from gtspbench.time_to_quality import limit_bound as bound
 
 ANYTIME = ["insertion", "lkh", "alns", "memetic", "pyvrp", "ortools"]
 REPEATS = 5
-
-
-def bound(t: float) -> float:
-    return t + max(0.001, 0.05 * t)
 
 
 @pytest.fixture(scope="module")
