@@ -28,9 +28,8 @@ from gtspbench.studies import COMMITTED, load_study
 
 README_SECTIONS = {"table1": "results/tables/bench/table1_scale.md",  # marker -> generated file
                    "gtsplib": "results/tables/gtsplib/summary.md",
-                   "time-to-quality": "results/time-to-quality/readme.md"}
+                   "time-to-quality": f"{manifest.TIME_TO_QUALITY_DIR}/readme.md"}
 TIME_TO_QUALITY_STUDY = "time-to-quality"
-TIME_TO_QUALITY_DIR = manifest.TIME_TO_QUALITY_DIR
 CLAIMS_STUDY = "bench"
 ROUTES_STUDY = "bench"
 ANYTIME_STUDY = "anytime"
@@ -123,17 +122,17 @@ def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
     from gtspbench.time_to_quality import report, study_runs
 
     if not gtsplib_dir().is_dir():
-        out.skipped.append(f"{TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
+        out.skipped.append(f"{manifest.TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
                            f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)")
-        out.kept.append(TIME_TO_QUALITY_DIR)
+        out.kept.append(manifest.TIME_TO_QUALITY_DIR)
         return []
     sweep = build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep
     behind = study_runs(runs, sweep)
     texts, figs = report(runs, sweep)
     command = f"gtspbench time-to-quality --config {TIME_TO_QUALITY_STUDY}"
-    arts = [Artifact(f"{TIME_TO_QUALITY_DIR}/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
+    arts = [Artifact(f"{manifest.TIME_TO_QUALITY_DIR}/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
             for name, text in texts.items()]
-    arts += [Artifact(f"{TIME_TO_QUALITY_DIR}/{fig.name}.json", fig.sidecar(),
+    arts += [Artifact(f"{manifest.TIME_TO_QUALITY_DIR}/{fig.name}.json", fig.sidecar(),
                       TIME_TO_QUALITY_STUDY, command, behind, fig) for fig in figs]
     return arts
 

@@ -428,16 +428,27 @@ def _eventually(predicate, seconds: float = 10.0) -> bool:
     return True
 
 
-def test_a_solve_while_the_zygote_imports_elkai_sends_nothing_then_spares_are_forked():
+def test_a_solve_whose_zygote_still_imports_elkai_sends_nothing():
+    from solvers.lkh.backends import ElkaiProcess
+
+    class Importing:
+        def wait_ready(self, deadline):
+            return False
+
+        def fork(self):
+            raise AssertionError("forked before elkai was imported")
+
+    child = ElkaiProcess(Importing())
+    assert child.run({"RUNS": 1}, "not sent", 12, 0.0) is None
+    assert child.pid is None and not child.requested and not child.alive()
+
+
+def test_spares_are_forked_ahead_used_once_and_die_with_their_zygote():
     from solvers.lkh.solver import PrestartedElkai
 
     w = np.random.default_rng(3).integers(1, 100, (12, 12))
     text = problem_text(w + w.T, symmetric=True)
     starter = PrestartedElkai(ElkaiBackend())
-    with starter.isolated() as child:  # the zygote was just started: its import takes >10 ms
-        assert not starter.used_spare
-        assert child.run({"RUNS": 1}, text, 12, 0.0) is None
-        assert child.pid is None and not child.requested  # nothing forked, nothing sent
     starter.prestart()
     first, second = starter.spares
     assert first.alive() and second.alive() and first.pid != second.pid
@@ -445,6 +456,5 @@ def test_a_solve_while_the_zygote_imports_elkai_sends_nothing_then_spares_are_fo
         assert child is first and starter.used_spare
         assert sorted(child.run({"RUNS": 1}, text, 12, None)) == list(range(12))
     assert first.conn is None and starter.spares == [second]  # used: killed after its solve
-    zygote = starter.backend.zygote()
-    zygote.close()
+    starter.backend.zygote().close()
     assert _eventually(lambda: not second.alive())  # the children die with the zygote

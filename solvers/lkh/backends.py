@@ -178,6 +178,7 @@ class ElkaiProcess:
     def __init__(self, zygote: ElkaiZygote) -> None:
         self.zygote = zygote
         self.pid: int | None = None
+        self.pidfd: int | None = None  # Linux: signals reach this child even if its pid is reused
         self.conn: socket.socket | None = None
         self.requested = False  # a problem was sent: the child's LKH state is used
 
@@ -211,27 +212,33 @@ class ElkaiProcess:
     def start(self) -> None:
         """Fork the child now (run() does on its first call; a caller may start it ahead)."""
         self.pid, self.conn = self.zygote.fork()
+        try:
+            self.pidfd = os.pidfd_open(self.pid)
+        except (AttributeError, OSError):  # not Linux 5.3+, or it died already
+            self.pidfd = None
 
     def alive(self) -> bool:
-        """Whether the child was forked and still runs (the zygote reaps it when it dies)."""
-        if self.pid is None:
-            return False
-        try:
-            os.kill(self.pid, 0)
-        except ProcessLookupError:
-            return False
-        return True
+        """Whether the child was forked and still serves: an idle child never writes, so a
+        readable socket means it closed (the child died)."""
+        return self.conn is not None and not _readable(self.conn, time.monotonic())
 
     def close(self) -> None:
         """SIGKILL the child (if forked) without waiting for its exit."""
         self.requested = False
         if self.conn is not None:
-            pid, conn, self.pid, self.conn = self.pid, self.conn, None, None
+            pid, pidfd, conn = self.pid, self.pidfd, self.conn
+            self.pid = self.pidfd = self.conn = None
             try:
-                os.kill(pid, signal.SIGKILL)
+                if pidfd is not None:
+                    signal.pidfd_send_signal(pidfd, signal.SIGKILL)
+                elif pid is not None:
+                    os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-            conn.close()
+            finally:
+                if pidfd is not None:
+                    os.close(pidfd)
+                conn.close()
 
 
 def find_executable(path: str | None = None) -> str | None:

@@ -102,8 +102,11 @@ def main() -> None:
     from elkai import _elkai
 
     control = socket.socket(fileno=0)
-    control.sendall(READY)
-    fork_children(control, _elkai.solve_problem, die_with_parent)
+    try:
+        control.sendall(READY)
+        fork_children(control, _elkai.solve_problem, die_with_parent)
+    except (BrokenPipeError, ConnectionResetError):  # the parent is gone: so are we
+        pass
 
 
 if __name__ == "__main__":
