@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import faulthandler
 import fcntl
+import gc
 import os
 import pickle
 import re
@@ -169,6 +170,16 @@ def _one_line(text: str, limit: int = 400) -> str:
     return text if len(text) <= limit else "..." + text[-limit:]
 
 
+def _collect_between_solves() -> None:
+    """Python's cyclic garbage collector runs here, between solves, never inside one: with
+    every solver loaded a worker holds about 460,000 objects, and an automatic collection that
+    fell inside a timed solve took 1-5 ms (young generations) to 200-340 ms (a full one),
+    triggered by the garbage of earlier solves and the harness, not by the solver being timed.
+    What warm-up loads is frozen out of the collector's reach (``gc.freeze``), so this
+    collection walks only what later solves left."""
+    gc.collect()
+
+
 def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent_pid: int) -> None:
     """The child's loop: warm each solver once, then solve tasks until the pipe closes."""
     die_with_parent(parent_pid, oom_first=True)
@@ -196,15 +207,20 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
                 solver = task.solver(**dict(task.options))
                 solver.warm_up()  # untimed: JIT compilation, model loading
                 solvers[key] = solver
+                gc.collect()
+                gc.freeze()  # modules, models and kernels live as long as the worker
         except BaseException as exc:  # noqa: BLE001 - any fault is this run's result
             result = _failed(f"warm-up failed: {type(exc).__name__}: {_one_line(str(exc))}")
         else:
             _write(write_fd, _frame(("started", _cpu_now())))
             waited, solve_started = run_queue_wait(), time.monotonic()
+            gc.disable()  # see _collect_between_solves
             try:
                 result = solvers[key].solve(task.instance, task.budget, task.seed)
             except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt
                 result = _failed(f"{type(exc).__name__}: {_one_line(str(exc))}")
+            finally:
+                gc.enable()
             # time runnable but off a core (load, not the solver): reported beside wall_s
             result.metadata["run_queue_wait_s"] = round(run_queue_wait() - waited, 6)
             result.metadata[_SOLVE_STARTED] = solve_started  # the parent turns it into harness_wall_s
@@ -215,6 +231,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
                 result, tour=None, cost=None, status=Status.FAILED, metadata={},
                 message=f"the solver's result cannot be sent back: {exc}"), environment_info()))
         _write(write_fd, reply)
+        _collect_between_solves()  # while the sweep stores the result
 
 
 # --- the parent's side -------------------------------------------------------------------

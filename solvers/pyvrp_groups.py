@@ -8,7 +8,8 @@ late-acceptance hill climbing (it replaced the hybrid genetic search of earlier 
 The route must close on a real vertex: a zero-cost dummy depot would optimise a Hamiltonian
 path.  With a depot (the paper's families) it is PyVRP's depot, in one run.  Without one, the
 vertices of the smallest cluster each become the depot of one run (that cluster's other
-vertices left out) and the budget is split evenly over the runs; the best tour wins.  A single
+vertices left out) and the budget is split evenly over the runs (under a tight time limit,
+over as many as can search: :data:`RUN_SHARE`); the best tour wins.  A single
 run with one depot and one vehicle type per vertex of that cluster, and a fixed vehicle cost
 above any tour so that one route wins, was tried: PyVRP 0.14 cannot bound the number of routes,
 and that model ended worse (22pr107 27901 and 28101 against 27898, 39rat195 859 against 854 at
@@ -149,6 +150,10 @@ def read_tour(solution: Solution, depot: int, client_vertex: np.ndarray) -> list
 
 # Seconds kept free after PyVRP's return for reading its tour, validating and recording it.
 AFTER_RETURN_S = 0.0007
+# A run through one more depot is made only if every run then gets this many times its
+# predicted set-up, first iteration and return (at 20 ms, 30ch150's two runs each got 9.5 ms,
+# set up in 7 ms, and ended without a single iteration).
+RUN_SHARE = 2.0
 
 
 class _Deadline:
@@ -249,8 +254,8 @@ class PyVRPSolver(Solver):
         first_iteration = _FIRST_ITERATION_RATE.predict(instance.n ** 2)
         finish = _RETURN_RATE.predict(instance.n * neighbours) + AFTER_RETURN_S
         for i, depot in enumerate(depots):
-            predicted = _SETUP_RATE.predict(instance.n ** 2)
-            if best.stop_before(predicted + first_iteration + finish):
+            run_cost = _SETUP_RATE.predict(instance.n ** 2) + first_iteration + finish
+            if best.stop_before(run_cost):
                 skipped = len(depots) - i
                 break
             criteria: list[StoppingCriterion] = []
@@ -259,8 +264,13 @@ class PyVRPSolver(Solver):
                 criteria.append(MaxIterations(max(1, share)))
             setup = time.perf_counter()
             data, client_vertex = group_model(instance, depot, int_costs)
-            if best.deadline is not None:  # what is left, over the runs left
-                run_clock = Incumbent(Budget((best.left() or 0.0) / (len(depots) - i)))
+            if best.deadline is not None:
+                # what is left, over the runs left, but over no more runs than can each have
+                # RUN_SHARE x their set-up, first iteration and return: fewer runs that
+                # search rather than many that only set up (the later ones are skipped)
+                left = best.left() or 0.0
+                runs_left = min(len(depots) - i, max(1, int(left // (RUN_SHARE * run_cost))))
+                run_clock = Incumbent(Budget(left / runs_left))
                 # PyVRP's return, reading its tour and validation come after its last
                 # iteration: kept free before the deadline
                 run_clock.deadline = min(run_clock.deadline, best.deadline - finish)
