@@ -364,29 +364,36 @@ def _cmd_datasets(args) -> int:
 
 def _cmd_solve(args) -> int:
     """One solve, in the same isolated worker and under the same hard limit as a sweep's."""
-    from gtspbench.execution import LocalBackend, Task
+    from gtspbench.execution import Isolation, Task, WorkerProcess
     from gtspbench.gtsplib import read_gtsplib
     from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
+    from gtspbench.scratch import remove_orphaned_scratch
 
-    with _stdout_on_stderr(args.json):
+    with _stdout_on_stderr(args.json) as write, WorkerProcess(Isolation(), "local") as worker:
+        # the worker starts (about 0.2 s) while the input is read and checked
         instance = read_gtsplib(args.file)
         spec = SolverSpec.parse(args.solver)
-        spec.build()  # unknown solver, bad option: one line, before a worker starts
+        spec.build()  # unknown solver, bad option: one line, and the worker is stopped
         sweep = Sweep([instance], [spec], [args.seed], [BudgetSpec(
             args.time_limit, args.time_per_cluster, args.work_limit)])
         spec, instance, seed, bspec = next(sweep.tasks())
-        task = Task(0, spec.solver_class(), spec.options, instance, seed, bspec.resolve(instance))
-        ((_, outcome, _),) = list(LocalBackend(1).run([task]))
+        remove_orphaned_scratch()  # left by a sweep that was killed (SIGKILL) with its workers
+        outcome = worker.run(Task(0, spec.solver_class(), spec.options, instance, seed,
+                                  bspec.resolve(instance)))
+        write(_solution_line(args.json, instance.name, spec.label, bspec.label, outcome))
+        # written before the worker is stopped: the user does not wait for its exit
+    return 0 if outcome.solution.status.has_tour else 1
+
+
+def _solution_line(as_json: bool, instance: str, solver: str, budget: str, outcome) -> str:
     sol = outcome.solution
-    if args.json:
-        doc = {"instance": instance.name, "solver": spec.label, "budget": bspec.label,
+    if as_json:
+        doc = {"instance": instance, "solver": solver, "budget": budget,
                **sol.to_dict(), "worker": outcome.worker}
-        print(json.dumps(_json_safe(doc), default=str, allow_nan=False))
-    else:
-        cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
-        print(f"{instance.name} {spec.label}: {sol.status.value} cost {cost} "
-              f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}".rstrip())
-    return 0 if sol.status.has_tour else 1
+        return json.dumps(_json_safe(doc), default=str, allow_nan=False)
+    cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
+    return (f"{instance} {solver}: {sol.status.value} cost {cost} "
+            f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}").rstrip()
 
 
 def _json_safe(value):
@@ -403,16 +410,26 @@ def _json_safe(value):
 @contextmanager
 def _stdout_on_stderr(active: bool):
     """With ``--json``, whatever is printed inside (by Python, or by a library's C code at the
-    file-descriptor level) goes to stderr, so stdout holds only the one JSON document."""
+    file-descriptor level) goes to stderr, so stdout holds only the one JSON document.  It
+    yields the function that writes a line to the real stdout."""
     if not active:
-        yield
+        yield lambda line: print(line, flush=True)
         return
-    sys.stdout.flush()
+    stdout = sys.stdout
+    stdout.flush()
     saved = os.dup(1)
     os.dup2(2, 1)
+
+    def write(line: str) -> None:
+        os.dup2(saved, 1)
+        try:
+            print(line, file=stdout, flush=True)
+        finally:
+            os.dup2(2, 1)
+
     try:
         with redirect_stdout(sys.stderr):
-            yield
+            yield write
     finally:
         sys.stderr.flush()
         os.dup2(saved, 1)

@@ -275,6 +275,7 @@ class WorkerProcess:
         self.machine: dict[str, str] = {}
         self.environment: dict[str, Any] = {}
         self.closed = False
+        self._greeted = False  # its "hello" came: it started and can take a task
         self._to = self._from = self._log = -1
         self._lock = threading.Lock()
 
@@ -283,7 +284,28 @@ class WorkerProcess:
     def alive(self) -> bool:
         return self.proc is not None and self._from >= 0 and self.proc.poll() is None
 
+    def __enter__(self) -> WorkerProcess:
+        """Spawn the child now, so that its interpreter start and imports run while the
+        caller still reads and checks its input (``gtspbench solve``)."""
+        self.spawn()
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None:  # interrupted, or the input was refused: nothing to finish
+            self.kill()
+        self.close()
+
+    def spawn(self) -> None:
+        """Start the child without waiting for its greeting (the first task waits for it)."""
+        if self.proc is None or not self.alive:
+            self._spawn()
+
     def _start(self) -> None:
+        self._spawn()
+        self._greet()
+
+    def _spawn(self) -> None:
+        self._greeted = False
         child_read, self._to = os.pipe()
         self._from, child_write = os.pipe()
         try:  # big instances (a 1000-vertex matrix is 8 MB) pass in fewer round trips
@@ -306,6 +328,8 @@ class WorkerProcess:
         finally:
             os.close(child_read)
             os.close(child_write)
+
+    def _greet(self) -> None:
         msg = self._receive(self.isolation.startup_limit_s)
         if msg is None or msg[0] != "hello":
             _, returncode, tail = self._stop(kill=True)
@@ -313,6 +337,7 @@ class WorkerProcess:
                    else _death_reason(returncode) + " while starting")
             raise _HarnessFault(f"worker process {why}" + (f"; last output: {tail}" if tail else ""))
         _, self.machine, self.environment = msg
+        self._greeted = True
 
     def _receive(self, timeout: float) -> Any:
         """The child's next message; None after ``timeout`` seconds, _GONE if it died."""
@@ -416,6 +441,8 @@ class WorkerProcess:
                 if self.proc is not None and self._from >= 0:
                     self._stop(kill=True)
                 self._start()
+            elif not self._greeted:  # spawned ahead (spawn())
+                self._greet()
             os.ftruncate(self._log, 0)
             try:
                 _write(self._to, data)

@@ -95,6 +95,20 @@ def test_a_worker_is_kept_alive_and_warms_up_once():
     assert len({o.worker for o in outs}) == 1
 
 
+def test_a_worker_spawned_ahead_takes_its_task_and_is_stopped_when_its_block_fails():
+    """``gtspbench solve`` spawns its worker before it reads its input: a worker spawned ahead
+    greets before its first task, and one whose caller gave up is killed and reaped."""
+    inst = load_collection("n20-m4", "0")[0]
+    with WorkerProcess(Isolation()) as worker:
+        assert worker.alive and worker.machine == {}  # started, not yet greeted
+        out = worker.run(Task(0, FirstVertex, (), inst, 0, Budget()))
+        assert out.solution.status.value == "ok" and worker.machine["cpu"]
+    assert worker.proc.returncode == 0  # closed: it read the end of its input and exited
+    with pytest.raises(ValueError), WorkerProcess(Isolation()) as refused:
+        raise ValueError("the input was refused")
+    assert refused.proc.returncode is not None and not refused.alive
+
+
 def test_a_worker_replaced_after_a_crash_warms_up_again(tmp_path):
     inst = load_collection("n20-m4", "0-1")
     sweep = Sweep(inst, [SolverSpec("fault-first-vertex"), SolverSpec("fault-abort"),
