@@ -56,15 +56,18 @@ class RunConfig:
     sweep: Sweep
     workers: int
     store: Path
-    # external programs this machine lacks: not run here, but their stored runs are still rows
-    # of the study's tables (a clone without the C++ GLNS reports its committed runs)
-    unavailable: tuple[SolverSpec, ...] = ()
-    unavailable_reasons: tuple[str, ...] = ()  # why, one per unavailable spec
+    # (spec, why) of the external programs this machine lacks: not run here, but their stored
+    # runs are still rows of the study's tables (a clone without the C++ GLNS reports its
+    # committed runs)
+    unavailable: tuple[tuple[SolverSpec, str], ...] = ()
+
+    @property
+    def unavailable_specs(self) -> list[SolverSpec]:
+        return [spec for spec, _ in self.unavailable]
 
     def skip_notices(self) -> list[str]:
         """What a sweep of this config tells the user about the solvers it cannot run."""
-        return [f"gtspbench: notice: skipping {spec.label}: {why}"
-                for spec, why in zip(self.unavailable, self.unavailable_reasons)]
+        return [f"gtspbench: notice: skipping {spec.label}: {why}" for spec, why in self.unavailable]
 
 
 MAX_CONFIG_BYTES = 1 << 20  # a sweep file is a page of settings, not data
@@ -308,9 +311,8 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         for loc, item in _items(raw, "solvers"):
             with _at(where(loc)):
                 solvers += _solver(item, skipped)
-        unavailable = [spec for spec, _ in skipped]
         with _at(where("solvers")):
-            if not solvers and not unavailable:
+            if not solvers and not skipped:
                 raise ConfigError("solvers: the list is empty")
         overrides = data.get("solver_budgets") or {}
         with _at(where("solver_budgets")):
@@ -319,12 +321,12 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         solver_budgets = {}
         for name, value in overrides.items():
             with _at(where(f"solver_budgets.{name}")):
-                if name not in registry.names() and name not in {s.name for s in solvers + unavailable}:
+                if name not in registry.names() and name not in {
+                        s.name for s in solvers + [spec for spec, _ in skipped]}:
                     raise ConfigError(f"solver_budgets: unknown solver {name!r}")
                 solver_budgets[name] = _budget(value)
-        solvers, unavailable = ([SolverSpec(s.name, s.options, s.label, solver_budgets[s.name])
-                                 if s.name in solver_budgets and s.budget is None else s
-                                 for s in specs] for specs in (solvers, unavailable))
+        solvers = [_with_budget(s, solver_budgets) for s in solvers]
+        skipped = [(_with_budget(s, solver_budgets), why) for s, why in skipped]
         with _at(where("workers")):
             workers = data.get("workers", 1)
             if (isinstance(workers, bool) or not str(workers).isdigit()
@@ -341,7 +343,14 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         raise ConfigError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
     store = Path(data.get("store") or default_store())
     return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order),
-                     workers, store, tuple(unavailable), tuple(why for _, why in skipped))
+                     workers, store, tuple(skipped))
+
+
+def _with_budget(spec: SolverSpec, solver_budgets: dict[str, BudgetSpec]) -> SolverSpec:
+    """``spec`` with its ``solver_budgets`` entry, unless the spec names a budget itself."""
+    if spec.name not in solver_budgets or spec.budget is not None:
+        return spec
+    return SolverSpec(spec.name, spec.options, spec.label, solver_budgets[spec.name])
 
 
 def embedded_config(name: str) -> Path:

@@ -170,18 +170,15 @@ def _one_line(text: str, limit: int = 400) -> str:
     return text if len(text) <= limit else "..." + text[-limit:]
 
 
-def _collect_between_solves() -> None:
-    """Python's cyclic garbage collector runs here, between solves, never inside one: with
-    every solver loaded a worker holds about 460,000 objects, and an automatic collection that
-    fell inside a timed solve took 1-5 ms (young generations) to 200-340 ms (a full one),
-    triggered by the garbage of earlier solves and the harness, not by the solver being timed.
-    What warm-up loads is frozen out of the collector's reach (``gc.freeze``), so this
-    collection walks only what later solves left."""
-    gc.collect()
-
-
 def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent_pid: int) -> None:
-    """The child's loop: warm each solver once, then solve tasks until the pipe closes."""
+    """The child's loop: warm each solver once, then solve tasks until the pipe closes.
+
+    Python's cyclic garbage collector runs between solves, never inside one: with every
+    solver loaded a worker holds about 460,000 objects, and an automatic collection that fell
+    inside a timed solve took 1-5 ms (young generations) to 200-340 ms (a full one), triggered
+    by the garbage of earlier solves and the harness, not by the solver being timed.  What a
+    warm-up loads is frozen out of the collector's reach (``gc.freeze``), so the collection
+    after each reply walks only what later solves left."""
     die_with_parent(parent_pid, oom_first=True)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the sweep's to handle: it kills us
     faulthandler.enable()  # a segfault prints the Python frame it happened in
@@ -214,7 +211,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
         else:
             _write(write_fd, _frame(("started", _cpu_now())))
             waited, solve_started = run_queue_wait(), time.monotonic()
-            gc.disable()  # see _collect_between_solves
+            gc.disable()
             try:
                 result = solvers[key].solve(task.instance, task.budget, task.seed)
             except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt
@@ -231,7 +228,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
                 result, tour=None, cost=None, status=Status.FAILED, metadata={},
                 message=f"the solver's result cannot be sent back: {exc}"), environment_info()))
         _write(write_fd, reply)
-        _collect_between_solves()  # while the sweep stores the result
+        gc.collect()  # while the sweep stores the result
 
 
 # --- the parent's side -------------------------------------------------------------------

@@ -64,7 +64,7 @@ def load_study(name: str) -> Study:
     data["families"], data["instances"] = ["n20-m4"], "0"  # instances do not matter here
     cfg = build_config(data)
     # an external program absent here still has its stored rows in the study's tables
-    pairs = sweep_pairs(replace(cfg.sweep, solvers=[*cfg.sweep.solvers, *cfg.unavailable]))
+    pairs = sweep_pairs(replace(cfg.sweep, solvers=[*cfg.sweep.solvers, *cfg.unavailable_specs]))
     return Study(path.stem, path, frozenset(pairs), families, names,
                  None if tables is None else tuple(tables))
 

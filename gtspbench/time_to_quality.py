@@ -41,15 +41,15 @@ from gtspbench.selection import current_runs, sweep_pairs
 TARGETS = (1.0, 0.1, 0.0)  # gap targets in %; 0.0 = the reference itself
 NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
 LIMIT_TOLERANCE, LIMIT_TOLERANCE_S = 0.05, 0.001  # the promise: done by t + max(1 ms, 5% t)
+MMFL_POINT = "mmfl:greedy-x8"   # the paper's inference setting: greedy, x8 augmentation
+PAPER_INSTANCES = 30            # the paper's Time is per dataset of 30 instances
+_REF_RTOL = 1e-9
 
 
 def limit_bound(limit):
     """When a solve with wall-clock limit ``limit`` (seconds; a number or an array) must have
     ended: the promise of every anytime solver, t + max(1 ms, 5% t)."""
     return limit + np.maximum(LIMIT_TOLERANCE_S, LIMIT_TOLERANCE * limit)
-MMFL_POINT = "mmfl:greedy-x8"   # the paper's inference setting: greedy, x8 augmentation
-PAPER_INSTANCES = 30            # the paper's Time is per dataset of 30 instances
-_REF_RTOL = 1e-9
 
 
 def _meta(text) -> dict:

@@ -56,7 +56,7 @@ def test_the_study_skips_absent_programs_with_a_notice(monkeypatch, capsys):
     data.update(families=["n20-m4"], instances="0")
     config = build_config(data)
     assert [s.label for s in config.sweep.solvers] == ["alns", "memetic"]
-    assert [s.label for s in config.unavailable] == ["glns-cpp", "glns-jl", "glkh"]
+    assert [s.label for s in config.unavailable_specs] == ["glns-cpp", "glns-jl", "glkh"]
     assert "notice" not in capsys.readouterr().err  # the sweep, not the parser, says it
     notices = config.skip_notices()
     assert len(notices) == 3 and all("notice: skipping" in line and "is not set" in line
