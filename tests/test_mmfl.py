@@ -254,10 +254,11 @@ def random_checkpoints(tmp_path_factory):
 @pytest.mark.parametrize("cls", [MMFLSolver, MMFLNoFusionSolver, POMOSolver])
 def test_solver_loads_committed_checkpoint_and_solves(cls):
     found = committed_models(cls.variant)
-    assert {(20, 4), (50, 10), (100, 20)} <= set(found), f"committed checkpoints in {COMMITTED_DIR}"
+    assert {(20, 4), (50, 10), (100, 20), (150, 30), (200, 40)} <= set(found), \
+        f"committed checkpoints in {COMMITTED_DIR}"
     solver = cls(augment=1)
     solver.warm_up()
-    inst = generate("n150-m30", 0)
+    inst = generate("random", 0)  # 100 points and a depot: nearest to the n100-m20 model
     sol = solver.solve(inst, Budget(), seed=0)
     assert sol.status is Status.OK, sol.message
     inst.validate(sol.tour)
