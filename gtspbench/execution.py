@@ -294,7 +294,7 @@ class WorkerProcess:
 
     def spawn(self) -> None:
         """Start the child without waiting for its greeting (the first task waits for it)."""
-        if self.proc is None or not self.alive:
+        if not self.alive:  # alive is False before the first spawn too
             self._spawn()
 
     def _start(self) -> None:
