@@ -42,7 +42,7 @@ from typing import Any, Iterable, Iterator
 import cloudpickle
 
 from gtspbench.child_process import die_with_parent
-from gtspbench.environment import environment_info
+from gtspbench.environment import THREAD_VARIABLES, environment_info
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.machine import machine_info, run_queue_wait
@@ -63,6 +63,11 @@ class Isolation:
     solver in a worker gets ``warmup_limit_s``; starting a worker gets ``startup_limit_s``.
     ``memory_limit_mb`` caps each worker's data segment (RLIMIT_DATA), so a runaway solver
     fails with MemoryError instead of waking the kernel's out-of-memory killer.
+
+    ``threads_per_worker`` is what each worker's OpenMP, BLAS and numba thread pools get
+    unless the user's environment already sets them (``THREAD_VARIABLES``): one slot is one
+    core.  Without it torch took every core in every worker, and two workers on two cores
+    timed MMFL's n20-m4 greedy x8 at 1.18 s per instance instead of 0.05 s.
     """
 
     factor: float = 1.5
@@ -71,6 +76,14 @@ class Isolation:
     warmup_limit_s: float = 600.0
     startup_limit_s: float = 120.0
     memory_limit_mb: int | None = None
+    threads_per_worker: int = 1
+
+    def worker_environment(self) -> dict[str, str]:
+        """This process's environment, with each unset thread variable set to the slot's."""
+        env = dict(os.environ)
+        for variable in THREAD_VARIABLES:
+            env.setdefault(variable, str(self.threads_per_worker))
+        return env
 
     def hard_limit(self, budget: Budget) -> float:
         if budget.time_limit is None:
@@ -320,6 +333,7 @@ class WorkerProcess:
         try:
             self.proc = subprocess.Popen([sys.executable, "-c", code],
                                          pass_fds=(child_read, child_write),
+                                         env=self.isolation.worker_environment(),
                                          stdin=subprocess.DEVNULL, stdout=self._log,
                                          stderr=self._log)
         finally:

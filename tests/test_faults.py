@@ -109,6 +109,22 @@ def test_a_worker_spawned_ahead_takes_its_task_and_is_stopped_when_its_block_fai
     assert refused.proc.returncode is not None and not refused.alive
 
 
+def test_a_worker_gets_one_thread_per_pool_unless_the_user_set_it(monkeypatch):
+    """One slot is one core: torch, BLAS and numba in a worker start one thread each, and a
+    thread variable the user set reaches the worker unchanged."""
+    inst = load_collection("n20-m4", "0")[0]
+    for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        monkeypatch.delenv(variable, raising=False)
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
+    with WorkerProcess(Isolation()) as worker:
+        threads = worker.run(Task(0, FirstVertex, (), inst, 0, Budget())).environment["threads"]
+    assert threads["OMP_NUM_THREADS"] == threads["MKL_NUM_THREADS"] == "1"
+    assert threads["NUMBA_NUM_THREADS"] == "1" and threads["OPENBLAS_NUM_THREADS"] == "3"
+    with WorkerProcess(Isolation(threads_per_worker=2)) as worker:
+        threads = worker.run(Task(0, FirstVertex, (), inst, 0, Budget())).environment["threads"]
+    assert threads["OMP_NUM_THREADS"] == "2"
+
+
 def test_a_worker_replaced_after_a_crash_warms_up_again(tmp_path):
     inst = load_collection("n20-m4", "0-1")
     sweep = Sweep(inst, [SolverSpec("fault-first-vertex"), SolverSpec("fault-abort"),
