@@ -36,7 +36,7 @@ from solvers.alns.insertion import (
 from solvers.alns.localopt import improves, moveopt_random, opt_cycle, reopt
 from solvers.alns.modes import parameters
 from solvers.alns.removal import apply_removal
-from solvers.alns.selection import roulette
+from solvers.alns.selection import below, roulette
 from solvers.kernels import tour_length
 
 INSTANCES = ("31pr152,40d198,45tsp225,53gil262,60pr299,64lin318,80rd400,89pcb442,107att532,"
@@ -60,7 +60,7 @@ def cycles(typingctx):
 
 
 @njit
-def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values, offsets,
+def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, values, offsets,
                         weights, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
                         iwork, fwork, opt_iwork, opt_fwork):
     """``n`` in-trial iterations of :func:`solvers.alns.search.advance` (steps of
@@ -70,47 +70,47 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
     fast = ip[S.Q_FAST] == 1
     for _ in range(n):
         t0 = cycles()
-        shift = np.random.randint(0, m)
+        shift = below(rng, m)
         trial[:m - shift] = cur[shift:]
         trial[m - shift:] = cur[:shift]
-        num = np.random.randint(ip[S.Q_MIN_REM], ip[S.Q_MAX_REM] + 1)
+        num = ip[S.Q_MIN_REM] + below(rng, ip[S.Q_MAX_REM] - ip[S.Q_MIN_REM] + 1)
         w = weights[ist[S.PHASE]]
         removed = iwork[S.REMOVED]
-        rem = roulette(w, offsets[0], offsets[1])
+        rem = roulette(rng, w, offsets[0], offsets[1])
         t1 = cycles()
         clock[ROTATE] += t1 - t0
-        k = apply_removal(kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
+        k = apply_removal(rng, kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
                           fwork[S.FBUF], iwork[S.REMOVED_V], fwork[S.SCRATCH])
         t2 = cycles()
         slot = R_WORST + kinds[rem]
         clock[slot] += t2 - t1
         calls[slot] += 1
-        shuffle_clusters(verts, ptr, removed, num)
-        ins = roulette(w, offsets[1], offsets[2])
-        noi = roulette(w, offsets[2], offsets[3])
+        shuffle_clusters(rng, verts, ptr, removed, num)
+        ins = roulette(rng, w, offsets[1], offsets[2])
+        noi = roulette(rng, w, offsets[2], offsets[3])
         t3 = cycles()
         clock[SHUFFLE] += t3 - t2
         if kinds[ins] == CHEAPEST:
-            cheapest_insertion(trial, k, removed, num, costs, ptr, verts, from_set, to_set,
+            cheapest_insertion(rng, trial, k, removed, num, costs, ptr, verts, from_set, to_set,
                                fwork[S.CH_COST], iwork[S.CH_V], iwork[S.CH_TAIL],
                                fwork[S.EDGES])
             slot = I_CHEAP
         else:
-            randpdf_insertion(trial, k, removed, num, values[ins], values[noi], costs, ptr,
+            randpdf_insertion(rng, trial, k, removed, num, values[ins], values[noi], costs, ptr,
                               verts, from_set, to_set, near_set, fwork[S.FBUF],
                               fwork[S.EDGES], fwork[S.SCRATCH])
             slot = I_PDF
         t4 = cycles()
         clock[slot] += t4 - t3
         calls[slot] += 1
-        if np.random.random() < fp[S.P_REOPT]:  # opt_cycle(partial=True), step by step
+        if rng.random() < fp[S.P_REOPT]:  # opt_cycle(partial=True), step by step
             cost = tour_length(trial, m, costs)
             t5 = cycles()
             reopt(trial, m, costs, cluster_of, ptr, verts, opt_iwork, opt_fwork)
             t6 = cycles()
             cost = tour_length(trial, m, costs)
             t7 = cycles()
-            moveopt_random(trial, m, ip[S.Q_MAX_REM], costs, cluster_of, ptr, verts,
+            moveopt_random(rng, trial, m, ip[S.Q_MAX_REM], costs, cluster_of, ptr, verts,
                            from_set, to_set, opt_iwork, opt_fwork)
             t8 = cycles()
             cost = tour_length(trial, m, costs)
@@ -126,13 +126,13 @@ def profiled_iterations(n, clock, calls, ist, fst, ip, fp, tours, kinds, values,
             clock[LENGTH] += t9 - t4
         current = fst[S.CUR]
         score = 100.0 * max(current - cost, 0.0) / current if current > 0.0 else 0.0
-        if accept(cost, fst[S.CUR], fst[S.TEMP], fp[S.P_ACCEPT]):
+        if accept(rng, cost, fst[S.CUR], fst[S.TEMP], fp[S.P_ACCEPT]):
             cur[:] = trial
             fst[S.CUR] = cost
         t10 = cycles()
         clock[ACCEPT] += t10 - t9
         if improves(fst[S.CUR], fst[S.BEST]):
-            fst[S.CUR] = opt_cycle(cur, m, False, fast, ip[S.Q_MAX_REM], costs, cluster_of,
+            fst[S.CUR] = opt_cycle(rng, cur, m, False, fast, ip[S.Q_MAX_REM], costs, cluster_of,
                                    ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
             best[:] = cur
             fst[S.BEST] = fst[S.CUR]
@@ -153,7 +153,7 @@ def snapshot(state: S.SearchState) -> dict[str, np.ndarray]:
 def restore(state: S.SearchState, saved: dict[str, np.ndarray], seed: int) -> None:
     for k, v in saved.items():
         getattr(state, k)[...] = v
-    S.seed_rng(seed)
+    state.rng = S.make_rng(seed)
 
 
 def in_trial_state(path: Path, warm: int) -> S.SearchState:
@@ -180,9 +180,9 @@ def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
         clock[:] = 0
         calls[:] = 0
         c0 = time.process_time()
-        profiled_iterations(iters, clock, calls, s.ist, s.fst, s.ip, s.fp, s.tours, s.kinds,
-                            s.values, s.offsets, s.weights, s.costs, s.cluster_of, s.ptr,
-                            s.verts, s.from_set, s.to_set, s.near_set, s.iwork, s.fwork,
+        profiled_iterations(s.rng, iters, clock, calls, s.ist, s.fst, s.ip, s.fp, s.tours,
+                            s.kinds, s.values, s.offsets, s.weights, s.costs, s.cluster_of,
+                            s.ptr, s.verts, s.from_set, s.to_set, s.near_set, s.iwork, s.fwork,
                             s.opt_iwork, s.opt_fwork)
         instrumented = min(instrumented, time.process_time() - c0)
         fastest = np.minimum(fastest, clock)

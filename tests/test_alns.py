@@ -19,11 +19,19 @@ from solvers.alns.insertion import (
     randpdf_insertion,
     remove_vertex,
 )
-from solvers.alns.localopt import best_reinsertion, moveopt_random, opt_cycle, reopt, work_arrays
+from solvers.alns.localopt import (
+    MAX_MOVES,
+    best_reinsertion,
+    moveopt,
+    moveopt_random,
+    opt_cycle,
+    reopt,
+    work_arrays,
+)
 from solvers.alns.modes import parameters
 from solvers.alns.removal import DISTANCE, SEGMENT, WORST, apply_removal
 from solvers.alns.search import SearchState
-from solvers.alns.selection import kth_smallest, pdf_select, seed_rng
+from solvers.alns.selection import below, kth_smallest, make_rng, pdf_select
 from solvers.alns.weights import INSERTION_POWERS, NOISES, REMOVAL_POWERS
 from solvers.kernels import best_cluster_insertion, cluster_optimise, insert_at, removal_delta
 
@@ -79,8 +87,7 @@ def test_removal_keeps_a_valid_partial_tour(kind, power, data, seed, n, m, symme
     original = tour.copy()
     num = data.draw(st.integers(1, inst.m - 1))
     removed = np.zeros(inst.m, dtype=np.int64)
-    seed_rng(seed)
-    k = apply_removal(kind, power, tour, inst.m, num, p.costs, p.cluster_of, removed,
+    k = apply_removal(make_rng(seed), kind, power, tour, inst.m, num, p.costs, p.cluster_of, removed,
                       np.zeros(inst.m), np.zeros(inst.m, dtype=np.int64), np.zeros(inst.m))
     assert k == inst.m - num
     kept = inst.cluster_of[tour[:k]]
@@ -104,13 +111,12 @@ def test_insertion_completes_a_valid_tour(power, noise, cheapest, data, seed, n,
     kept = tour[:k].copy()
     missing = np.array(sorted(set(range(inst.m)) - set(inst.cluster_of[kept])), dtype=np.int64)
     r = len(missing)
-    seed_rng(seed)
     if cheapest:
-        k = cheapest_insertion(tour, k, missing, r, p.costs, p.ptr, p.verts, p.from_set,
+        k = cheapest_insertion(make_rng(seed), tour, k, missing, r, p.costs, p.ptr, p.verts, p.from_set,
                                p.to_set, np.zeros(r), np.zeros(r, dtype=np.int64),
                                np.zeros(r, dtype=np.int64), np.zeros(inst.m))
     else:
-        k = randpdf_insertion(tour, k, missing, r, power, noise, p.costs, p.ptr, p.verts,
+        k = randpdf_insertion(make_rng(seed), tour, k, missing, r, power, noise, p.costs, p.ptr, p.verts,
                               p.from_set, p.to_set, p.near_set, np.zeros(r), np.zeros(inst.m),
                               np.zeros(r))
     assert k == inst.m
@@ -130,8 +136,8 @@ def test_cheapest_insertion_equals_the_naive_global_cheapest(seed, n, m, symmetr
     fast = np.zeros(inst.m, dtype=np.int64)
     fast[0] = start[0]
     r = len(missing)
-    cheapest_insertion(fast, 1, missing.copy(), r, p.costs, p.ptr, p.verts, p.from_set,
-                       p.to_set, np.zeros(r), np.zeros(r, dtype=np.int64),
+    cheapest_insertion(make_rng(seed), fast, 1, missing.copy(), r, p.costs, p.ptr, p.verts,
+                       p.from_set, p.to_set, np.zeros(r), np.zeros(r, dtype=np.int64),
                        np.zeros(r, dtype=np.int64), np.zeros(inst.m))
     naive = np.zeros(inst.m, dtype=np.int64)
     naive[0] = start[0]
@@ -155,14 +161,13 @@ def test_local_optimisation_keeps_tours_valid_and_never_worsens(partial, fast, s
     p = problem(inst)
     tour = random_tour(inst, np.random.default_rng(seed))
     before = inst.tour_cost(tour)
-    seed_rng(seed)
-    cost = opt_cycle(tour, inst.m, partial, fast, 3, p.costs, p.cluster_of, p.ptr, p.verts,
+    cost = opt_cycle(make_rng(seed), tour, inst.m, partial, fast, 3, p.costs, p.cluster_of, p.ptr, p.verts,
                      p.from_set, p.to_set, p.opt_iwork, p.opt_fwork)
     inst.validate(tour)
     assert np.isclose(cost, inst.tour_cost(tour))
     assert cost <= before + 1e-9
     moved = tour.copy()
-    moveopt_random(moved, inst.m, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set,
+    moveopt_random(make_rng(seed), moved, inst.m, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set,
                    p.to_set, p.opt_iwork, p.opt_fwork)
     inst.validate(moved)
     assert inst.tour_cost(moved) <= cost + 1e-9
@@ -185,9 +190,69 @@ def test_reinsertion_scan_equals_removing_and_scanning(data, seed, n, m, symmetr
                                p.from_set, p.to_set)
         short, short_edges = tour.copy(), edges.copy()
         k1 = remove_vertex(short, short_edges, k, i, p.costs)
-        want = best_insertion(short, short_edges, k1, inst.cluster_of[tour[i]], 0.0, tour[i], i,
-                              saving, p.costs, p.ptr, p.verts, p.from_set, p.to_set)
+        want = best_insertion(make_rng(0), short, short_edges, k1, inst.cluster_of[tour[i]],
+                              0.0, tour[i], i, saving, p.costs, p.ptr, p.verts, p.from_set,
+                              p.to_set)
         assert got == want[:2]
+
+
+def glns_moveopt(tour: list[int], costs: np.ndarray, members: list[list[int]],
+                 cluster_of: np.ndarray) -> tuple[list[int], int]:
+    """GLNS's moveopt as GLNS.jl writes it (remove, scan every position, insert), on lists and
+    without bounds; returns the tour and its number of moves."""
+    moves, start, improved = 0, 0, True
+    while improved and moves < MAX_MOVES:
+        improved = False
+        for i in range(start, len(tour)):
+            v0 = tour[i]
+            a, b = tour[i - 1], tour[(i + 1) % len(tour)]
+            delete = costs[a, v0] + costs[v0, b] - costs[a, b]
+            short = tour[:i] + tour[i + 1:]
+            best_v, best_pos, best = v0, i, delete
+            for pos in range(len(short)):
+                x, y = short[pos - 1], short[pos]
+                for v in members[cluster_of[v0]]:
+                    d = costs[x, v] + costs[v, y] - costs[x, y]
+                    if d < best:
+                        best_v, best_pos, best = v, pos, d
+            short.insert(best_pos, best_v)
+            tour = short
+            if best < delete:
+                moves, start, improved = moves + 1, min(best_pos, i), True
+                break
+    return tour, moves
+
+
+@settings(max_examples=60, deadline=None)
+@given(**sizes)
+def test_moveopt_is_glns_moveopt(seed, n, m, symmetric):
+    """The bounded, in-place moveopt makes GLNS's moves, in GLNS's order, and no more than
+    ``MAX_MOVES`` of them: the same tour as the plain transcription above."""
+    inst = random_instance(seed, n, min(m, n), symmetric)
+    p = problem(inst)
+    members = [list(p.verts[p.ptr[c]:p.ptr[c + 1]]) for c in range(inst.m)]
+    for trial in range(3):
+        tour = random_tour(inst, np.random.default_rng([seed, trial]))
+        want, _ = glns_moveopt(list(tour), inst.costs, members, inst.cluster_of)
+        moveopt(tour, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set,
+                p.opt_fwork)
+        assert list(tour) == want
+
+
+def test_moveopt_stops_after_its_tenth_move():
+    """A tour far from a local optimum: moveopt stops at ``MAX_MOVES`` moves, where the shared
+    move_opt (memetic's) goes on to a local optimum."""
+    inst = random_instance(3, 60, 30, symmetric=True)
+    p = problem(inst)
+    members = [list(p.verts[p.ptr[c]:p.ptr[c + 1]]) for c in range(inst.m)]
+    tour = random_tour(inst, np.random.default_rng(3))
+    want, moves = glns_moveopt(list(tour), inst.costs, members, inst.cluster_of)
+    assert moves == MAX_MOVES
+    moveopt(tour, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set,
+            p.opt_fwork)
+    assert list(tour) == want
+    _, more = glns_moveopt(want, inst.costs, members, inst.cluster_of)
+    assert more > 0  # not a local optimum yet
 
 
 @settings(max_examples=40, deadline=None)
@@ -211,32 +276,41 @@ def test_kth_smallest_and_rank_selection(values, data):
     a = np.array(values, dtype=np.float64)
     k = data.draw(st.integers(0, len(a) - 1))
     assert kth_smallest(a.copy(), len(a), k) == np.sort(a)[k]
-    seed_rng(k)
+    rng = make_rng(k)
     scratch = np.zeros(len(a))
-    assert a[pdf_select(a, len(a), 10.0, scratch)] == a.max()
-    assert a[pdf_select(a, len(a), -10.0, scratch)] == a.min()
+    assert a[pdf_select(rng, a, len(a), 10.0, scratch)] == a.max()
+    assert a[pdf_select(rng, a, len(a), -10.0, scratch)] == a.min()
     for power in INSERTION_POWERS:
-        assert 0 <= pdf_select(a, len(a), power, scratch) < len(a)
+        assert 0 <= pdf_select(rng, a, len(a), power, scratch) < len(a)
 
 
 def test_rank_selection_favours_the_end_its_power_points_to():
     a = np.arange(20, dtype=np.float64)
-    seed_rng(1)
+    rng = make_rng(1)
     scratch = np.zeros(20)
-    high = [a[pdf_select(a, 20, 1.0, scratch)] for _ in range(2000)]
-    low = [a[pdf_select(a, 20, -1.0, scratch)] for _ in range(2000)]
+    high = [a[pdf_select(rng, a, 20, 1.0, scratch)] for _ in range(2000)]
+    low = [a[pdf_select(rng, a, 20, -1.0, scratch)] for _ in range(2000)]
     # power 1: the largest about half the time, the next a quarter, ...
     assert 0.45 < np.mean(np.array(high) == 19) < 0.55
     assert 0.45 < np.mean(np.array(low) == 0) < 0.55
     assert 0.2 < np.mean(np.array(high) == 18) < 0.3
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 1000, 2**31 - 1])
+def test_below_draws_every_integer_under_n_and_none_else(n):
+    rng = make_rng(n)
+    draws = np.array([below(rng, n) for _ in range(4000)])
+    assert draws.min() >= 0 and draws.max() < n
+    if n <= 7:
+        assert set(draws) == set(range(n))
+        assert np.allclose(np.bincount(draws) / len(draws), 1 / n, atol=0.04)
+
+
 def test_initial_tour_is_valid():
     inst = random_instance(3, 30, 8, symmetric=False)
     p = problem(inst)
     tour = np.zeros(inst.m, dtype=np.int64)
-    seed_rng(0)
-    random_insertion_tour(tour, inst.m, p.costs, p.ptr, p.verts, p.from_set, p.to_set)
+    random_insertion_tour(make_rng(0), tour, inst.m, p.costs, p.ptr, p.verts, p.from_set, p.to_set)
     inst.validate(tour)
 
 

@@ -15,16 +15,17 @@ INV_LN2 = 1.0 / math.log(2.0)
 
 
 @njit(cache=True, inline="always")
-def accept(trial: float, current: float, temperature: float, prob_accept: float) -> bool:
+def accept(rng: np.random.Generator, trial: float, current: float, temperature: float,
+           prob_accept: float) -> bool:
     """Take a trial no worse than the current tour; a worse one with probability
     ``prob_accept``, or else ``exp(-(trial - current) / T)``."""
     if trial <= current:
         return True
-    if np.random.random() < prob_accept:
+    if rng.random() < prob_accept:
         return True
     if temperature <= 0.0:
         return False
-    return np.random.random() < math.exp((current - trial) / temperature)
+    return rng.random() < math.exp((current - trial) / temperature)
 
 
 @njit(cache=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from solvers.alns.selection import pdf_select
+from solvers.alns.selection import below, pdf_select
 from solvers.kernels import insert_at, remove_at
 
 RANDPDF, CHEAPEST = 0, 1
@@ -57,7 +57,7 @@ def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
     k = insert_at(tour, k, pos - 1, v)
     insert_at(edges, k - 1, pos - 1, 0.0)
     edges[pos] = costs[tour[pos - 1] if pos > 0 else tour[k - 1], v]
-    nxt = (pos + 1) % k
+    nxt = pos + 1 if pos + 1 < k else 0
     edges[nxt] = costs[v, tour[nxt]]
     return k
 
@@ -69,16 +69,16 @@ def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int,
     k = remove_at(tour, k, pos)
     remove_at(edges, k + 1, pos)
     if k > 0:
-        j = pos % k
+        j = pos if pos < k else 0
         edges[j] = costs[tour[j - 1] if j > 0 else tour[k - 1], tour[j]]
     return k
 
 
 @njit(cache=True)
-def best_insertion(tour: np.ndarray, edges: np.ndarray, k: int, c: int, noise: float,
-                   best_v: int, best_pos: int, best_cost: float, costs: np.ndarray,
-                   ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray,
-                   to_set: np.ndarray) -> tuple[int, int, float]:
+def best_insertion(rng: np.random.Generator, tour: np.ndarray, edges: np.ndarray, k: int,
+                   c: int, noise: float, best_v: int, best_pos: int, best_cost: float,
+                   costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
+                   from_set: np.ndarray, to_set: np.ndarray) -> tuple[int, int, float]:
     """Cheapest (vertex, position, cost) of cluster ``c`` in ``tour[:k]`` if it beats the
     given best; each cost gets ``noise * U(0,1) * |cost|`` added (GLNS's additive noise)."""
     to_c, from_c = to_set[c], from_set[c]
@@ -92,7 +92,7 @@ def best_insertion(tour: np.ndarray, edges: np.ndarray, k: int, c: int, noise: f
                 v = verts[j]
                 d = costs[a, v] + costs[v, b] - dab
                 if noise > 0.0:
-                    d += noise * np.random.random() * abs(d)
+                    d += noise * rng.random() * abs(d)
                 if d < best_cost:
                     best_cost = d
                     best_v = v
@@ -102,10 +102,11 @@ def best_insertion(tour: np.ndarray, edges: np.ndarray, k: int, c: int, noise: f
 
 
 @njit(cache=True)
-def randpdf_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, power: float,
-                      noise: float, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                      from_set: np.ndarray, to_set: np.ndarray, near_set: np.ndarray,
-                      buf: np.ndarray, edges: np.ndarray, scratch: np.ndarray) -> int:
+def randpdf_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: np.ndarray,
+                      r: int, power: float, noise: float, costs: np.ndarray, ptr: np.ndarray,
+                      verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
+                      near_set: np.ndarray, buf: np.ndarray, edges: np.ndarray,
+                      scratch: np.ndarray) -> int:
     """GLNS's unified insertion: pick the next cluster of ``sets[:r]`` by rank of its distance
     to the tour (power < 0 nearest first, 0 random, > 0 farthest first) and insert its best
     vertex at its best (noisy) position; returns the new length.  ``sets`` is consumed;
@@ -126,9 +127,9 @@ def randpdf_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, power:
                 x = near_set[sets[i], last]
                 if x < buf[i]:
                     buf[i] = x
-        idx = pdf_select(buf, r, power, scratch)
-        v, pos, _ = best_insertion(tour, edges, k, sets[idx], noise, -1, 0, np.inf, costs, ptr,
-                                   verts, from_set, to_set)
+        idx = pdf_select(rng, buf, r, power, scratch)
+        v, pos, _ = best_insertion(rng, tour, edges, k, sets[idx], noise, -1, 0, np.inf, costs,
+                                   ptr, verts, from_set, to_set)
         k = insert_vertex(tour, edges, k, pos, v, costs)
         last = v
         for i in range(idx, r - 1):
@@ -139,20 +140,21 @@ def randpdf_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, power:
 
 
 @njit(cache=True)
-def cheapest_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, costs: np.ndarray,
-                       ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray,
-                       to_set: np.ndarray, best_cost: np.ndarray, best_v: np.ndarray,
-                       best_tail: np.ndarray, edges: np.ndarray) -> int:
+def cheapest_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: np.ndarray,
+                       r: int, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
+                       from_set: np.ndarray, to_set: np.ndarray, best_cost: np.ndarray,
+                       best_v: np.ndarray, best_tail: np.ndarray, edges: np.ndarray) -> int:
     """Insert, at each step, the globally cheapest (cluster, vertex, position) of ``sets[:r]``.
 
     Each cluster's best insertion is cached by the tail vertex of its edge: inserting v into
     edge (a, b) only invalidates clusters whose best edge was (a, b); the others just compare
-    the two new edges (a, v) and (v, b).  ``best_*`` are work arrays of length >= r.
+    the two new edges (a, v) and (v, b).  ``best_*`` are work arrays of length >= r.  No
+    noise: ``rng`` is never drawn from.
     """
     fill_edges(tour, k, costs, edges)
     for i in range(r):
-        v, pos, d = best_insertion(tour, edges, k, sets[i], 0.0, -1, 0, np.inf, costs, ptr,
-                                   verts, from_set, to_set)
+        v, pos, d = best_insertion(rng, tour, edges, k, sets[i], 0.0, -1, 0, np.inf, costs,
+                                   ptr, verts, from_set, to_set)
         best_cost[i] = d
         best_v[i] = v
         best_tail[i] = tour[pos - 1] if pos > 0 else tour[k - 1]
@@ -166,15 +168,15 @@ def cheapest_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, costs
         while tour[p] != a:
             p += 1
         k = insert_vertex(tour, edges, k, p + 1, v, costs)
-        b = tour[(p + 2) % k]
+        b = tour[p + 2 if p + 2 < k else p + 2 - k]
         r -= 1
         sets[idx], best_cost[idx] = sets[r], best_cost[r]
         best_v[idx], best_tail[idx] = best_v[r], best_tail[r]
         for i in range(r):
             c = sets[i]
             if best_tail[i] == a:
-                u, pos, d = best_insertion(tour, edges, k, c, 0.0, -1, 0, np.inf, costs, ptr,
-                                           verts, from_set, to_set)
+                u, pos, d = best_insertion(rng, tour, edges, k, c, 0.0, -1, 0, np.inf, costs,
+                                           ptr, verts, from_set, to_set)
                 best_cost[i] = d
                 best_v[i] = u
                 best_tail[i] = tour[pos - 1] if pos > 0 else tour[k - 1]
@@ -196,37 +198,40 @@ def cheapest_insertion(tour: np.ndarray, k: int, sets: np.ndarray, r: int, costs
 
 
 @njit(cache=True)
-def random_insertion_tour(tour: np.ndarray, m: int, costs: np.ndarray, ptr: np.ndarray,
-                          verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray) -> None:
+def random_insertion_tour(rng: np.random.Generator, tour: np.ndarray, m: int,
+                          costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
+                          from_set: np.ndarray, to_set: np.ndarray) -> None:
     """GLNS's initial tour: clusters in random order, each inserted with its best vertex at its
     best position under noise 0.75 (the first one a random vertex)."""
-    order = np.random.permutation(m)
+    order = rng.permutation(m)
     c = order[0]
-    tour[0] = verts[ptr[c] + np.random.randint(0, ptr[c + 1] - ptr[c])]
+    tour[0] = verts[ptr[c] + below(rng, ptr[c + 1] - ptr[c])]
     k = 1
     edges = np.zeros(m)
     for i in range(1, m):
-        v, pos, _ = best_insertion(tour, edges, k, order[i], 0.75, -1, 0, np.inf, costs, ptr,
-                                   verts, from_set, to_set)
+        v, pos, _ = best_insertion(rng, tour, edges, k, order[i], 0.75, -1, 0, np.inf, costs,
+                                   ptr, verts, from_set, to_set)
         k = insert_vertex(tour, edges, k, pos, v, costs)
 
 
 @njit(cache=True)
-def random_tour(tour: np.ndarray, m: int, ptr: np.ndarray, verts: np.ndarray) -> None:
+def random_tour(rng: np.random.Generator, tour: np.ndarray, m: int, ptr: np.ndarray,
+                verts: np.ndarray) -> None:
     """A random cluster order with a random vertex of each cluster."""
-    order = np.random.permutation(m)
+    order = rng.permutation(m)
     for i in range(m):
         c = order[i]
-        tour[i] = verts[ptr[c] + np.random.randint(0, ptr[c + 1] - ptr[c])]
+        tour[i] = verts[ptr[c] + below(rng, ptr[c + 1] - ptr[c])]
 
 
 @njit(cache=True)
-def shuffle_clusters(verts: np.ndarray, ptr: np.ndarray, sets: np.ndarray, r: int) -> None:
+def shuffle_clusters(rng: np.random.Generator, verts: np.ndarray, ptr: np.ndarray,
+                     sets: np.ndarray, r: int) -> None:
     """Shuffle the vertex order inside the clusters ``sets[:r]`` so that first-minimum ties
     are broken at random (GLNS's randomize_sets)."""
     for i in range(r):
         c = sets[i]
         lo, hi = ptr[c], ptr[c + 1]
         for j in range(hi - 1, lo, -1):
-            t = lo + np.random.randint(0, j - lo + 1)
+            t = lo + below(rng, j - lo + 1)
             verts[j], verts[t] = verts[t], verts[j]

@@ -1,10 +1,12 @@
 """GLNS's local optimisation of a complete tour: re-opt alternated with moveopt.
 
 re-opt is the shared exact :func:`solvers.kernels.cluster_optimise_into` (best vertex of every
-cluster for the tour's cluster order); the full moveopt is the shared
-:func:`solvers.kernels.move_opt`; the partial one (after a repair, and in fast mode) tries
-``iters`` random positions once each.  Nothing here allocates: the work arrays are the rows
-of ``iwork`` (int64) and ``fwork`` (float64), each of length >= n (:func:`work_arrays`).
+cluster for the tour's cluster order).  moveopt is GLNS's own, not the shared
+:func:`solvers.kernels.move_opt` that runs to a local optimum: at most ``MAX_MOVES`` first
+improvements, each scan resumed where the last move changed the tour, the set-vertex bounds
+pruning the positions (:func:`moveopt`); the partial one (after a repair, and in fast mode)
+tries ``iters`` random positions once each.  Nothing here allocates: the work arrays are the
+rows of ``iwork`` (int64) and ``fwork`` (float64), each of length >= n (:func:`work_arrays`).
 """
 from __future__ import annotations
 
@@ -12,9 +14,11 @@ import numpy as np
 from numba import njit
 
 from solvers.alns.insertion import fill_edges, insert_vertex, remove_vertex
-from solvers.kernels import cluster_optimise_into, move_opt, removal_delta, tour_length
+from solvers.alns.selection import below
+from solvers.kernels import cluster_optimise_into, removal_delta, tour_length
 
 IMPROVEMENT_TOL = 1e-9  # relative: smaller cost changes are rounding, not improvement
+MAX_MOVES = 10  # GLNS's moveopt stops after this many moves, improving or not
 ORDER, ROT, PRED, NEW, POS = range(5)  # rows of iwork
 DIST, EDGES = range(2)                 # rows of fwork
 
@@ -81,10 +85,10 @@ def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving
 
 
 @njit(cache=True)
-def moveopt_random(tour: np.ndarray, k: int, iters: int, costs: np.ndarray,
-                   cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                   from_set: np.ndarray, to_set: np.ndarray, iwork: np.ndarray,
-                   fwork: np.ndarray) -> None:
+def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: int,
+                   costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
+                   verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
+                   iwork: np.ndarray, fwork: np.ndarray) -> None:
     """At ``iters`` distinct random positions: take the vertex out and put the best vertex of
     its cluster at its best position (it stays unless that is strictly cheaper).  The tour
     changes only when a move is found (:func:`best_reinsertion`)."""
@@ -93,7 +97,7 @@ def moveopt_random(tour: np.ndarray, k: int, iters: int, costs: np.ndarray,
         positions[i] = i
     fill_edges(tour, k, costs, edges)
     for it in range(min(iters, k)):
-        j = it + np.random.randint(0, k - it)
+        j = it + below(rng, k - it)
         positions[it], positions[j] = positions[j], positions[it]
         i = positions[it]
         v = tour[i]
@@ -106,8 +110,35 @@ def moveopt_random(tour: np.ndarray, k: int, iters: int, costs: np.ndarray,
 
 
 @njit(cache=True)
-def opt_cycle(tour: np.ndarray, m: int, partial: bool, fast: bool, moveopt_iters: int,
-              costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
+def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
+            ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
+            fwork: np.ndarray) -> None:
+    """GLNS's moveopt: scan the positions from ``start`` on; at the first one whose vertex is
+    better replaced (the best vertex of its cluster at its best position,
+    :func:`best_reinsertion`), make that move and rescan from where the tour changed; stop
+    after ``MAX_MOVES`` moves or a scan without one."""
+    edges = fwork[EDGES]
+    fill_edges(tour, k, costs, edges)
+    start, moves, moved = 0, 0, True
+    while moved and moves < MAX_MOVES:
+        moved = False
+        for i in range(start, k):
+            v = tour[i]
+            saving = removal_delta(tour, k, i, costs)
+            bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts,
+                                        from_set, to_set)
+            if bv != v or bpos != i:
+                k1 = remove_vertex(tour, edges, k, i, costs)
+                insert_vertex(tour, edges, k1, bpos, bv, costs)
+                moves += 1
+                start = min(bpos, i)
+                moved = True
+                break
+
+
+@njit(cache=True)
+def opt_cycle(rng: np.random.Generator, tour: np.ndarray, m: int, partial: bool, fast: bool,
+              moveopt_iters: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
               verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray, iwork: np.ndarray,
               fwork: np.ndarray) -> float:
     """Up to 5 rounds re-opt / moveopt / re-opt ... while they improve (partial: one re-opt
@@ -118,10 +149,10 @@ def opt_cycle(tour: np.ndarray, m: int, partial: bool, fast: bool, moveopt_iters
         if i % 2 == 1:
             reopt(tour, m, costs, cluster_of, ptr, verts, iwork, fwork)
         elif partial or fast:
-            moveopt_random(tour, m, moveopt_iters, costs, cluster_of, ptr, verts, from_set,
+            moveopt_random(rng, tour, m, moveopt_iters, costs, cluster_of, ptr, verts, from_set,
                            to_set, iwork, fwork)
         else:
-            move_opt(tour, m, costs, cluster_of, ptr, verts)
+            moveopt(tour, m, costs, cluster_of, ptr, verts, from_set, to_set, fwork)
         cost = tour_length(tour, m, costs)
         if i > 1 and (partial or not improves(cost, prev)):
             return cost

@@ -8,48 +8,50 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from solvers.alns.selection import pdf_select
+from solvers.alns.selection import below, pdf_select
 from solvers.kernels import removal_delta, remove_at
 
 WORST, DISTANCE, SEGMENT = 0, 1, 2
 
 
 @njit(cache=True)
-def worst_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np.ndarray,
-                  cluster_of: np.ndarray, removed: np.ndarray, buf: np.ndarray,
-                  scratch: np.ndarray) -> int:
+def worst_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int, power: float,
+                  costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
+                  buf: np.ndarray, scratch: np.ndarray) -> int:
     """Remove vertices one at a time, picked by rank of the cost they add to the tour
     (power > 0 favours the costliest, 0 is uniform, < 0 favours the cheapest)."""
     for i in range(k):
         buf[i] = removal_delta(tour, k, i, costs)
     for r in range(num):
-        idx = pdf_select(buf, k, power, scratch)
+        idx = pdf_select(rng, buf, k, power, scratch)
         removed[r] = cluster_of[tour[idx]]
         k = remove_at(tour, k, idx)
         remove_at(buf, k + 1, idx)  # only the two neighbours' savings change
         if k > 0:
-            prev = (idx - 1 + k) % k
+            prev = idx - 1 if idx > 0 else k - 1
+            nxt = idx if idx < k else 0
             buf[prev] = removal_delta(tour, k, prev, costs)
-            buf[idx % k] = removal_delta(tour, k, idx % k, costs)
+            buf[nxt] = removal_delta(tour, k, nxt, costs)
     return k
 
 
 @njit(cache=True)
-def distance_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np.ndarray,
-                     cluster_of: np.ndarray, removed: np.ndarray, buf: np.ndarray,
-                     removed_vertices: np.ndarray, scratch: np.ndarray) -> int:
+def distance_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int,
+                     power: float, costs: np.ndarray, cluster_of: np.ndarray,
+                     removed: np.ndarray, buf: np.ndarray, removed_vertices: np.ndarray,
+                     scratch: np.ndarray) -> int:
     """Remove a random vertex, then vertices picked by rank of their distance (either
     direction) to a random already-removed vertex (power < 0 favours the nearest)."""
-    idx = np.random.randint(0, k)
+    idx = below(rng, k)
     removed_vertices[0] = tour[idx]
     removed[0] = cluster_of[tour[idx]]
     k = remove_at(tour, k, idx)
     for r in range(1, num):
-        s = removed_vertices[np.random.randint(0, r)]
+        s = removed_vertices[below(rng, r)]
         for i in range(k):
             t = tour[i]
             buf[i] = min(costs[s, t], costs[t, s])
-        idx = pdf_select(buf, k, power, scratch)
+        idx = pdf_select(rng, buf, k, power, scratch)
         removed_vertices[r] = tour[idx]
         removed[r] = cluster_of[tour[idx]]
         k = remove_at(tour, k, idx)
@@ -57,10 +59,10 @@ def distance_removal(tour: np.ndarray, k: int, num: int, power: float, costs: np
 
 
 @njit(cache=True)
-def segment_removal(tour: np.ndarray, k: int, num: int, cluster_of: np.ndarray,
-                    removed: np.ndarray) -> int:
+def segment_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int,
+                    cluster_of: np.ndarray, removed: np.ndarray) -> int:
     """Remove ``num`` consecutive vertices of the cycle from a random start."""
-    i = np.random.randint(0, k)
+    i = below(rng, k)
     for r in range(num):
         if i >= k:
             i = 0
@@ -70,13 +72,13 @@ def segment_removal(tour: np.ndarray, k: int, num: int, cluster_of: np.ndarray,
 
 
 @njit(cache=True)
-def apply_removal(kind: int, power: float, tour: np.ndarray, k: int, num: int,
-                  costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
+def apply_removal(rng: np.random.Generator, kind: int, power: float, tour: np.ndarray, k: int,
+                  num: int, costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
                   buf: np.ndarray, removed_vertices: np.ndarray, scratch: np.ndarray) -> int:
     """Dispatch on the operator ``kind`` (WORST, DISTANCE, SEGMENT)."""
     if kind == WORST:
-        return worst_removal(tour, k, num, power, costs, cluster_of, removed, buf, scratch)
+        return worst_removal(rng, tour, k, num, power, costs, cluster_of, removed, buf, scratch)
     if kind == DISTANCE:
-        return distance_removal(tour, k, num, power, costs, cluster_of, removed, buf,
+        return distance_removal(rng, tour, k, num, power, costs, cluster_of, removed, buf,
                                 removed_vertices, scratch)
-    return segment_removal(tour, k, num, cluster_of, removed)
+    return segment_removal(rng, tour, k, num, cluster_of, removed)

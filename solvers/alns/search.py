@@ -27,7 +27,7 @@ from solvers.alns.insertion import (
 from solvers.alns.localopt import improves, opt_cycle, work_arrays
 from solvers.alns.modes import Parameters
 from solvers.alns.removal import apply_removal
-from solvers.alns.selection import roulette, seed_rng
+from solvers.alns.selection import below, make_rng, roulette
 from solvers.alns.weights import EARLY, LATE, MID, operator_table, record, update_weights
 from solvers.anytime import Incumbent
 from solvers.kernels import tour_length
@@ -52,36 +52,37 @@ BATCH_SECONDS = 0.02  # wall time of one numba call: bounds the overshoot of a t
 
 
 @njit(cache=True)
-def remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores, counts,
-                  costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork,
+def remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
+                  counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork,
                   fwork, opt_iwork, opt_fwork) -> float:
     """One GLNS iteration's trial: rotate the current tour at random, remove 2..max_removals
     vertices, re-insert their clusters, maybe re-optimise; score the three operators used.
     Returns the trial's cost (the trial is ``tours[TRIAL]``)."""
     m = tours.shape[1]
     cur, trial = tours[CURRENT], tours[TRIAL]
-    shift = np.random.randint(0, m)
+    shift = below(rng, m)
     trial[:m - shift] = cur[shift:]
     trial[m - shift:] = cur[:shift]
-    num = np.random.randint(ip[Q_MIN_REM], ip[Q_MAX_REM] + 1)
+    num = ip[Q_MIN_REM] + below(rng, ip[Q_MAX_REM] - ip[Q_MIN_REM] + 1)
     phase = ist[PHASE]
     w = weights[phase]
     removed = iwork[REMOVED]
-    rem = roulette(w, offsets[0], offsets[1])
-    k = apply_removal(kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
+    rem = roulette(rng, w, offsets[0], offsets[1])
+    k = apply_removal(rng, kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
                       fwork[FBUF], iwork[REMOVED_V], fwork[SCRATCH])
-    shuffle_clusters(verts, ptr, removed, num)
-    ins = roulette(w, offsets[1], offsets[2])
-    noi = roulette(w, offsets[2], offsets[3])
+    shuffle_clusters(rng, verts, ptr, removed, num)
+    ins = roulette(rng, w, offsets[1], offsets[2])
+    noi = roulette(rng, w, offsets[2], offsets[3])
     if kinds[ins] == CHEAPEST:
-        cheapest_insertion(trial, k, removed, num, costs, ptr, verts, from_set, to_set,
+        cheapest_insertion(rng, trial, k, removed, num, costs, ptr, verts, from_set, to_set,
                            fwork[CH_COST], iwork[CH_V], iwork[CH_TAIL], fwork[EDGES])
     else:
-        randpdf_insertion(trial, k, removed, num, values[ins], values[noi], costs, ptr, verts,
-                          from_set, to_set, near_set, fwork[FBUF], fwork[EDGES], fwork[SCRATCH])
-    if np.random.random() < fp[P_REOPT]:
-        cost = opt_cycle(trial, m, True, ip[Q_FAST] == 1, ip[Q_MAX_REM], costs, cluster_of,
-                         ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+        randpdf_insertion(rng, trial, k, removed, num, values[ins], values[noi], costs, ptr,
+                          verts, from_set, to_set, near_set, fwork[FBUF], fwork[EDGES],
+                          fwork[SCRATCH])
+    if rng.random() < fp[P_REOPT]:
+        cost = opt_cycle(rng, trial, m, True, ip[Q_FAST] == 1, ip[Q_MAX_REM], costs,
+                         cluster_of, ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
     else:
         cost = tour_length(trial, m, costs)
     current = fst[CUR]
@@ -93,8 +94,8 @@ def remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scor
 
 
 @njit(cache=True)
-def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores, counts,
-            costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork, fwork,
+def advance(rng, max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
+            counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork, fwork,
             opt_iwork, opt_fwork) -> int:
     """Run the search for at most ``max_iters`` iterations; returns the number run.  Stage
     changes (new trials) are free and happen before the budget is checked, so the first call
@@ -111,10 +112,10 @@ def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
             if ist[COLD] > ip[Q_COLD]:
                 ist[STAGE] = DONE
                 break
-            if ip[Q_RAND_INIT] == 1 and ist[COLD] > 1 and np.random.random() < 0.5:
-                random_tour(best, m, ptr, verts)
+            if ip[Q_RAND_INIT] == 1 and ist[COLD] > 1 and rng.random() < 0.5:
+                random_tour(rng, best, m, ptr, verts)
             else:
-                random_insertion_tour(best, m, costs, ptr, verts, from_set, to_set)
+                random_insertion_tour(rng, best, m, costs, ptr, verts, from_set, to_set)
             fst[BEST] = tour_length(best, m, costs)
             if fst[BEST] < fst[LOWEST]:
                 lowest[:] = best
@@ -154,13 +155,13 @@ def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
             break
         if ist[ITER] > fp[P_NUM_ITER] / 2.0 and ist[PHASE] == EARLY:
             ist[PHASE] = MID
-        cost = remove_insert(ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
-                             counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
-                             iwork, fwork, opt_iwork, opt_fwork)
-        if accept(cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
+        cost = remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
+                             scores, counts, costs, cluster_of, ptr, verts, from_set, to_set,
+                             near_set, iwork, fwork, opt_iwork, opt_fwork)
+        if accept(rng, cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
             if slow:
-                cost = opt_cycle(trial, m, False, False, ip[Q_MAX_REM], costs, cluster_of, ptr,
-                                 verts, from_set, to_set, opt_iwork, opt_fwork)
+                cost = opt_cycle(rng, trial, m, False, False, ip[Q_MAX_REM], costs, cluster_of,
+                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
             cur[:] = trial
             fst[CUR] = cost
         if improves(fst[CUR], fst[BEST]):
@@ -168,8 +169,8 @@ def advance(max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
             ist[FIRST] = 1
             if ist[COLD] > 1 and ist[WARM] > 1:
                 ist[WARM] = 1
-            fst[CUR] = opt_cycle(cur, m, False, fast, ip[Q_MAX_REM], costs, cluster_of, ptr,
-                                 verts, from_set, to_set, opt_iwork, opt_fwork)
+            fst[CUR] = opt_cycle(rng, cur, m, False, fast, ip[Q_MAX_REM], costs, cluster_of,
+                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
             best[:] = cur
             fst[BEST] = fst[CUR]
         else:
@@ -191,9 +192,8 @@ class SearchResult:
 
 
 class SearchState:
-    """The arrays of one GLNS run on ``instance`` (m >= 2).  Creating it seeds numba's global
-    generator, so run one state at a time per thread.  Every work array of the iteration
-    loop is allocated here, none in the loop."""
+    """The generator and the arrays of one GLNS run on ``instance`` (m >= 2).  Every work
+    array of the iteration loop is allocated here, none in the loop."""
 
     def __init__(self, instance: Instance, params: Parameters, seed: int):
         m, n = instance.m, instance.n
@@ -225,15 +225,15 @@ class SearchState:
         self.iwork = np.zeros((4, m), dtype=np.int64)
         self.fwork = np.zeros((4, m))
         self.opt_iwork, self.opt_fwork = work_arrays(n)
-        seed_rng(seed % 2**32)
+        self.rng = make_rng(seed)
 
     def advance(self, max_iters: int) -> int:
         """Run at most ``max_iters`` more iterations; returns how many ran."""
-        return advance(max_iters, self.ist, self.fst, self.ip, self.fp, self.tours, self.kinds,
-                       self.values, self.offsets, self.weights, self.scores, self.counts,
-                       self.costs, self.cluster_of, self.ptr, self.verts, self.from_set,
-                       self.to_set, self.near_set, self.iwork, self.fwork, self.opt_iwork,
-                       self.opt_fwork)
+        return advance(self.rng, max_iters, self.ist, self.fst, self.ip, self.fp, self.tours,
+                       self.kinds, self.values, self.offsets, self.weights, self.scores,
+                       self.counts, self.costs, self.cluster_of, self.ptr, self.verts,
+                       self.from_set, self.to_set, self.near_set, self.iwork, self.fwork,
+                       self.opt_iwork, self.opt_fwork)
 
     @property
     def converged(self) -> bool:

@@ -1,7 +1,10 @@
 """Random choices biased by rank: GLNS's power-law selection of the k-th smallest value.
 
-All randomness comes from numba's generator (seeded by :func:`seed_rng`), so a run is a
-function of its seed and its iteration count, whatever the Python loop around it does.
+All randomness comes from one NumPy ``Generator`` (PCG64, :func:`make_rng`) that the search
+passes to every kernel that draws, so a run is a function of its seed and its iteration
+count, whatever the Python loop around it does.  A numba kernel calls the generator directly
+(about 4 ns a draw); numba's legacy ``np.random`` functions look up a thread-local state on
+every draw and took about twice as long.
 """
 from __future__ import annotations
 
@@ -9,18 +12,25 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def seed_rng(seed: int) -> None:
-    """Seed numba's generator (it is separate from NumPy's)."""
-    np.random.seed(seed)
+def make_rng(seed: int) -> np.random.Generator:
+    """The generator of one search."""
+    return np.random.Generator(np.random.PCG64(seed))
 
 
 @njit(cache=True, inline="always")
-def select_rank(num: int, power: float) -> int:
+def below(rng: np.random.Generator, n: int) -> int:
+    """A uniform integer in 0..n-1, as floor(U n): for the n of a search (at most a few
+    thousand) its bias is below n / 2^53, and numba's ``Generator.integers`` costs about 15
+    times as much."""
+    return int(rng.random() * n)
+
+
+@njit(cache=True, inline="always")
+def select_rank(rng: np.random.Generator, num: int, power: float) -> int:
     """A rank in 1..num from a geometric law of ratio 2^-|power|: power > 0 favours rank num
     (the largest), power < 0 rank 1 (the smallest); each step away halves (power 1) the odds."""
     base = 0.5 ** abs(power)
-    r = (1.0 - base ** num) / (1.0 - base) * np.random.random()
+    r = (1.0 - base ** num) / (1.0 - base) * rng.random()
     weight = 1.0
     for k in range(1, num + 1):
         if r < weight:
@@ -31,13 +41,14 @@ def select_rank(num: int, power: float) -> int:
 
 
 @njit(cache=True, inline="always")
-def random_index_of(values: np.ndarray, n: int, target: float) -> int:
+def random_index_of(rng: np.random.Generator, values: np.ndarray, n: int,
+                    target: float) -> int:
     """A uniformly random index i < n with values[i] == target (ties are broken at random)."""
     count = 0
     for i in range(n):
         if values[i] == target:
             count += 1
-    pick = np.random.randint(0, count)
+    pick = below(rng, count)
     for i in range(n):
         if values[i] == target:
             if pick == 0:
@@ -72,34 +83,35 @@ def kth_smallest(a: np.ndarray, n: int, k: int) -> float:
 
 
 @njit(cache=True)
-def pdf_select(values: np.ndarray, n: int, power: float, scratch: np.ndarray) -> int:
+def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: float,
+               scratch: np.ndarray) -> int:
     """Index into ``values[:n]`` of a value drawn by rank: power 0 uniform, |power| > 9 the
     extreme itself (max for positive, min for negative), otherwise :func:`select_rank`.
     ``scratch`` (length >= n) holds the copy that quickselect reorders."""
     if power == 0.0:
-        return np.random.randint(0, n)
+        return below(rng, n)
     if power > 9.0:
-        return random_index_of(values, n, values[:n].max())
+        return random_index_of(rng, values, n, values[:n].max())
     if power < -9.0:
-        return random_index_of(values, n, values[:n].min())
-    k = select_rank(n, power)
+        return random_index_of(rng, values, n, values[:n].min())
+    k = select_rank(rng, n, power)
     if k == 1:
-        return random_index_of(values, n, values[:n].min())
+        return random_index_of(rng, values, n, values[:n].min())
     if k == n:
-        return random_index_of(values, n, values[:n].max())
+        return random_index_of(rng, values, n, values[:n].max())
     scratch[:n] = values[:n]
-    return random_index_of(values, n, kth_smallest(scratch, n, k - 1))
+    return random_index_of(rng, values, n, kth_smallest(scratch, n, k - 1))
 
 
 @njit(cache=True, inline="always")
-def roulette(weights: np.ndarray, lo: int, hi: int) -> int:
+def roulette(rng: np.random.Generator, weights: np.ndarray, lo: int, hi: int) -> int:
     """Index in [lo, hi) drawn with probability proportional to ``weights``."""
     total = 0.0
     for i in range(lo, hi):
         total += weights[i]
     if total <= 0.0:
-        return lo + np.random.randint(0, hi - lo)
-    r = np.random.random() * total
+        return lo + below(rng, hi - lo)
+    r = rng.random() * total
     for i in range(lo, hi):
         if r < weights[i]:
             return i

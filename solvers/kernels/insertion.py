@@ -2,7 +2,9 @@
 
 Inserting vertex v after position p of the cycle ``tour[:k]`` costs
 ``c[a, v] + c[v, b] - c[a, b]`` with a = tour[p], b = tour[p + 1]; the same formula serves the
-insertion baseline, the ALNS repair operators and the memetic local search.
+insertion baseline, the ALNS repair operators and the memetic local search.  Neighbours on
+the cycle are found by a comparison, not ``%``: a 64-bit division made the scans 2.5 times
+slower.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ def best_position(tour: np.ndarray, k: int, v: int, costs: np.ndarray) -> tuple[
     bd = np.inf
     for p in range(k):
         a = tour[p]
-        b = tour[(p + 1) % k]
+        b = tour[p + 1] if p + 1 < k else tour[0]
         d = costs[a, v] + costs[v, b] - costs[a, b]
         if d < bd:
             bd = d
@@ -64,9 +66,9 @@ def remove_at(tour: np.ndarray, k: int, p: int) -> int:
 @njit(cache=True)
 def removal_delta(tour: np.ndarray, k: int, p: int, costs: np.ndarray) -> float:
     """Cost saved by removing position ``p`` of the cycle ``tour[:k]`` (k >= 2)."""
-    a = tour[(p - 1 + k) % k]
+    a = tour[p - 1] if p > 0 else tour[k - 1]
     v = tour[p]
-    b = tour[(p + 1) % k]
+    b = tour[p + 1] if p + 1 < k else tour[0]
     return costs[a, v] + costs[v, b] - costs[a, b]
 
 
