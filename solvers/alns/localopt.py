@@ -84,14 +84,30 @@ def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving
     return best_v, best_pos
 
 
+@njit(cache=True, inline="always")
+def move_vertex(tour: np.ndarray, edges: np.ndarray, k: int, i: int, costs: np.ndarray,
+                cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
+                from_set: np.ndarray, to_set: np.ndarray) -> int:
+    """Take ``tour[i]`` out and put the best vertex of its cluster at its best position, if
+    that is strictly cheaper (:func:`best_reinsertion`); returns the position it went to, or
+    -1 when the tour is unchanged."""
+    v = tour[i]
+    saving = removal_delta(tour, k, i, costs)
+    bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts,
+                                from_set, to_set)
+    if bv == v and bpos == i:
+        return -1
+    k1 = remove_vertex(tour, edges, k, i, costs)
+    insert_vertex(tour, edges, k1, bpos, bv, costs)
+    return bpos
+
+
 @njit(cache=True)
 def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: int,
                    costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
                    verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
                    iwork: np.ndarray, fwork: np.ndarray) -> None:
-    """At ``iters`` distinct random positions: take the vertex out and put the best vertex of
-    its cluster at its best position (it stays unless that is strictly cheaper).  The tour
-    changes only when a move is found (:func:`best_reinsertion`)."""
+    """:func:`move_vertex` at ``iters`` distinct random positions, once each."""
     positions, edges = iwork[POS], fwork[EDGES]
     for i in range(k):
         positions[i] = i
@@ -99,39 +115,28 @@ def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: in
     for it in range(min(iters, k)):
         j = it + below(rng, k - it)
         positions[it], positions[j] = positions[j], positions[it]
-        i = positions[it]
-        v = tour[i]
-        saving = removal_delta(tour, k, i, costs)
-        bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts,
-                                    from_set, to_set)
-        if bv != v or bpos != i:
-            k1 = remove_vertex(tour, edges, k, i, costs)
-            insert_vertex(tour, edges, k1, bpos, bv, costs)
+        move_vertex(tour, edges, k, positions[it], costs, cluster_of, ptr, verts, from_set,
+                    to_set)
 
 
 @njit(cache=True)
 def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
             ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
             fwork: np.ndarray) -> None:
-    """GLNS's moveopt: scan the positions from ``start`` on; at the first one whose vertex is
-    better replaced (the best vertex of its cluster at its best position,
-    :func:`best_reinsertion`), make that move and rescan from where the tour changed; stop
-    after ``MAX_MOVES`` moves or a scan without one."""
+    """GLNS's moveopt: scan the positions from the start; at the first one whose vertex moves
+    (:func:`move_vertex`), rescan from where the tour changed; stop after ``MAX_MOVES`` moves
+    or a scan without one."""
     edges = fwork[EDGES]
     fill_edges(tour, k, costs, edges)
     start, moves, moved = 0, 0, True
     while moved and moves < MAX_MOVES:
         moved = False
         for i in range(start, k):
-            v = tour[i]
-            saving = removal_delta(tour, k, i, costs)
-            bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts,
-                                        from_set, to_set)
-            if bv != v or bpos != i:
-                k1 = remove_vertex(tour, edges, k, i, costs)
-                insert_vertex(tour, edges, k1, bpos, bv, costs)
+            pos = move_vertex(tour, edges, k, i, costs, cluster_of, ptr, verts, from_set,
+                              to_set)
+            if pos >= 0:
                 moves += 1
-                start = min(bpos, i)
+                start = min(pos, i)
                 moved = True
                 break
 

@@ -82,6 +82,18 @@ def kth_smallest(a: np.ndarray, n: int, k: int) -> float:
     return a[k]
 
 
+@njit(cache=True, inline="always")
+def extreme(values: np.ndarray, n: int, largest: bool) -> float:
+    """The largest (or smallest) of ``values[:n]``, by a loop: a slice's ``max()`` builds an
+    array view, reference-counted, on every one of the search's many draws."""
+    best = values[0]
+    for i in range(1, n):
+        x = values[i]
+        if (x > best) if largest else (x < best):
+            best = x
+    return best
+
+
 @njit(cache=True)
 def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: float,
                scratch: np.ndarray) -> int:
@@ -91,15 +103,16 @@ def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: floa
     if power == 0.0:
         return below(rng, n)
     if power > 9.0:
-        return random_index_of(rng, values, n, values[:n].max())
+        return random_index_of(rng, values, n, extreme(values, n, True))
     if power < -9.0:
-        return random_index_of(rng, values, n, values[:n].min())
+        return random_index_of(rng, values, n, extreme(values, n, False))
     k = select_rank(rng, n, power)
     if k == 1:
-        return random_index_of(rng, values, n, values[:n].min())
+        return random_index_of(rng, values, n, extreme(values, n, False))
     if k == n:
-        return random_index_of(rng, values, n, values[:n].max())
-    scratch[:n] = values[:n]
+        return random_index_of(rng, values, n, extreme(values, n, True))
+    for i in range(n):
+        scratch[i] = values[i]
     return random_index_of(rng, values, n, kth_smallest(scratch, n, k - 1))
 
 

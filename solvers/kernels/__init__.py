@@ -1,7 +1,8 @@
 """Numba-compiled kernels shared by every heuristic solver (one copy each, imported by all).
 
 Data layout used by every kernel:
-- ``costs``: float64 (n, n), arc i -> j; asymmetric allowed, diagonal zero;
+- ``costs``: (n, n), arc i -> j; asymmetric allowed, diagonal zero; float64, or int32 when
+  every cost is an integer (:func:`solvers.kernels.matrix.compact_costs`, exact either way);
 - clusters in CSR form ``ptr, verts``: cluster c holds ``verts[ptr[c]:ptr[c + 1]]``
   (:attr:`gtspbench.instance.Instance.cluster_csr`);
 - a (partial) tour is an int64 buffer ``tour`` of which the first ``k`` entries are used,
