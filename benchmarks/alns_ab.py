@@ -24,13 +24,16 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instance import Instance
+from gtspbench.paths import gtsplib_dir
+
 INSTANCES = "31pr152,40d198,45tsp225,53gil262,60pr299,64lin318,80rd400,89pcb442,107att532,131p654"
-GTSPLIB_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "gtsplib"
 
 
 def serve(solver_name: str, folder: Path) -> None:
-    """Read 'NAME SEED' lines; solve; print 'cost cpu_s' (this tree's code, imported here)."""
-    from gtspbench.gtsplib import read_gtsplib
+    """Read 'NAME SEED' lines; solve; print 'cost cpu_s' (this tree's code: the variant's
+    ``PYTHONPATH`` puts its ``gtspbench`` and ``solvers`` first)."""
     from gtspbench.registry import get
     from gtspbench.solver_api import Budget
     from solvers.alns.modes import parameters
@@ -43,24 +46,32 @@ def serve(solver_name: str, folder: Path) -> None:
 
     solve(read_gtsplib(folder / "11eil51.gtsp"), 0)  # compile or load every kernel
     print("ready", flush=True)
+    instances: dict[str, Instance] = {}
     for line in sys.stdin:
         name, seed = line.split()
-        inst = read_gtsplib(folder / f"{name}.gtsp")
+        if name not in instances:
+            instances[name] = read_gtsplib(folder / f"{name}.gtsp")
+        inst = instances[name]
         start = time.process_time()
         cost = solve(inst, int(seed))
         print(f"{cost} {time.process_time() - start}", flush=True)
 
 
-def run_glns_cpp(program: str, path: Path, seed: str) -> tuple[float, float]:
-    """(cost, child CPU s) of one default-mode run of the C++ GLNS."""
+def run_glns_cpp(program: str, path: Path, inst: Instance, seed: str) -> tuple[float, float]:
+    """(cost, child CPU s) of one default-mode run of the C++ GLNS; its tour is read and
+    validated as the ``command`` solver does, and its cost recomputed."""
+    from solvers.command import read_tour_file
+
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "tour.txt"
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         subprocess.run([program, str(path), "-mode=default", f"-seed={seed}", "-verbose=0",
                         f"-output={out}"], check=True, capture_output=True)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cost = float(out.read_text().split("Tour Cost")[1].split(":")[1].split()[0])
-    return cost, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        tour = read_tour_file(out, inst.n)
+    inst.validate(tour)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return inst.tour_cost(tour), cpu
 
 
 def main() -> None:
@@ -71,7 +82,7 @@ def main() -> None:
     ap.add_argument("--instances", default=INSTANCES)
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--dir", default=str(GTSPLIB_DIR), help="folder of the .gtsp files")
+    ap.add_argument("--dir", default=str(gtsplib_dir()), help="folder of the .gtsp files")
     ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     folder = Path(args.dir)
@@ -89,11 +100,13 @@ def main() -> None:
     best: dict[tuple[str, str, str], tuple[float, float]] = {}
     names, seeds = args.instances.split(","), args.seeds.split(",")
     for name in names:
+        path = folder / f"{name}.gtsp"
+        inst = read_gtsplib(path)
         for seed in seeds:
             for _ in range(args.repeats):
                 for label in labels:
                     if label == "glns-cpp":
-                        cost, cpu = run_glns_cpp(args.glns_cpp, folder / f"{name}.gtsp", seed)
+                        cost, cpu = run_glns_cpp(args.glns_cpp, path, inst, seed)
                     else:
                         procs[label].stdin.write(f"{name} {seed}\n")
                         procs[label].stdin.flush()
