@@ -428,6 +428,28 @@ def test_the_iteration_loop_allocates_nothing():
     assert few == many
 
 
+# the only njit functions of the search that may allocate: they run once per trial or run
+NEEDS_THE_RUNTIME = {"advance", "random_insertion_tour", "random_tour", "set_vertex_distances"}
+
+
+def test_every_kernel_of_the_iteration_loop_is_allocation_free():
+    """Every other compiled function of alns is :func:`allocation_free`, so the compiler, not
+    only the counter above, rules out an allocation in the loop."""
+    import importlib
+
+    from numba.core.registry import CPUDispatcher
+
+    kernels = {}
+    for module in ("acceptance", "insertion", "localopt", "removal", "search", "selection",
+                   "weights"):
+        for name, obj in vars(importlib.import_module(f"solvers.alns.{module}")).items():
+            if isinstance(obj, CPUDispatcher) and obj.py_func.__module__.startswith("solvers."):
+                kernels[name] = obj
+    assert NEEDS_THE_RUNTIME < set(kernels) and len(kernels) > 25
+    free = {name for name, k in kernels.items() if k.targetoptions.get("_nrt") is False}
+    assert free == set(kernels) - NEEDS_THE_RUNTIME
+
+
 @pytest.mark.parametrize("symmetric", [True, False])
 def test_integral_costs_are_searched_as_int32_on_the_float64_path(symmetric, monkeypatch):
     """Integral costs are stored as int32 (half the cache footprint, as the C++ GLNS does);

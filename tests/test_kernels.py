@@ -98,3 +98,29 @@ def test_compact_costs_are_int32_exactly_when_every_cost_is_an_integer_that_fits
     assert np.array_equal(compact_costs(integral), integral)
     assert compact_costs(integral + 0.5).dtype == np.float64
     assert compact_costs(np.array([[0.0, INT32_MAX + 1.0], [1.0, 0.0]])).dtype == np.float64
+
+
+def test_an_allocation_free_kernel_is_compiled_without_the_runtime():
+    """numba honours the switch: an allocation that plain ``njit`` compiles is refused, and a
+    kernel that allocates nothing (a row view is not an allocation) runs."""
+    import numba
+    import pytest
+
+    from solvers.kernels.jit import allocation_free
+
+    @allocation_free
+    def allocates(n):
+        return np.zeros(n)[0]
+
+    @allocation_free
+    def row_sum(a, r):
+        row = a[r]
+        total = 0.0
+        for x in row:
+            total += x
+        return total
+
+    assert numba.njit(allocates.py_func)(3) == 0.0
+    with pytest.raises(numba.core.errors.NumbaError):
+        allocates(3)
+    assert row_sum(np.arange(6.0).reshape(2, 3), 1) == 12.0

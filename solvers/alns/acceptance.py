@@ -9,12 +9,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from solvers.kernels.jit import allocation_free
 
 INV_LN2 = 1.0 / math.log(2.0)
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def accept(rng: np.random.Generator, trial: float, current: float, temperature: float,
            prob_accept: float) -> bool:
     """Take a trial no worse than the current tour; a worse one with probability
@@ -28,7 +29,7 @@ def accept(rng: np.random.Generator, trial: float, current: float, temperature: 
     return rng.random() < math.exp((current - trial) / temperature)
 
 
-@njit(cache=True)
+@allocation_free
 def schedule(best: float, lowest: float, accept_percentage: float, num_iterations: float,
              warm: bool) -> tuple[float, float]:
     """(initial temperature, cooling rate per iteration) of a trial starting from ``best``;

@@ -17,6 +17,7 @@ from numba import njit
 
 from solvers.alns.selection import below, pdf_select
 from solvers.kernels import insert_at, remove_at
+from solvers.kernels.jit import allocation_free
 
 RANDPDF, CHEAPEST = 0, 1
 
@@ -43,14 +44,14 @@ def set_vertex_distances(costs: np.ndarray, cluster_of: np.ndarray,
     return from_set, to_set, near_set
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def fill_edges(tour: np.ndarray, k: int, costs: np.ndarray, edges: np.ndarray) -> None:
     """``edges[i] = costs[tour[i - 1], tour[i]]`` for the cycle ``tour[:k]``."""
     for i in range(k):
         edges[i] = costs[tour[i - 1] if i > 0 else tour[k - 1], tour[i]]
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
                   costs: np.ndarray) -> int:
     """Insert ``v`` at position ``pos`` (0..k) and update ``edges``; returns the new length."""
@@ -62,7 +63,7 @@ def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
     return k
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int,
                   costs: np.ndarray) -> int:
     """Remove position ``pos`` and update ``edges``; returns the new length."""
@@ -74,7 +75,7 @@ def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int,
     return k
 
 
-@njit(cache=True)
+@allocation_free
 def best_insertion(rng: np.random.Generator, tour: np.ndarray, edges: np.ndarray, k: int,
                    c: int, noise: float, best_v: int, best_pos: int, best_cost: float,
                    costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
@@ -101,7 +102,7 @@ def best_insertion(rng: np.random.Generator, tour: np.ndarray, edges: np.ndarray
     return best_v, best_pos, best_cost
 
 
-@njit(cache=True)
+@allocation_free
 def randpdf_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: np.ndarray,
                       r: int, power: float, noise: float, costs: np.ndarray, ptr: np.ndarray,
                       verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
@@ -139,7 +140,7 @@ def randpdf_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: 
     return k
 
 
-@njit(cache=True)
+@allocation_free
 def cheapest_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: np.ndarray,
                        r: int, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
                        from_set: np.ndarray, to_set: np.ndarray, best_cost: np.ndarray,
@@ -224,7 +225,7 @@ def random_tour(rng: np.random.Generator, tour: np.ndarray, m: int, ptr: np.ndar
         tour[i] = verts[ptr[c] + below(rng, ptr[c + 1] - ptr[c])]
 
 
-@njit(cache=True)
+@allocation_free
 def shuffle_clusters(rng: np.random.Generator, verts: np.ndarray, ptr: np.ndarray,
                      sets: np.ndarray, r: int) -> None:
     """Shuffle the vertex order inside the clusters ``sets[:r]`` so that first-minimum ties

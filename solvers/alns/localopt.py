@@ -5,17 +5,18 @@ cluster for the tour's cluster order).  moveopt is GLNS's own, not the shared
 :func:`solvers.kernels.move_opt` that runs to a local optimum: at most ``MAX_MOVES`` first
 improvements, each scan resumed where the last move changed the tour, the set-vertex bounds
 pruning the positions (:func:`moveopt`); the partial one (after a repair, and in fast mode)
-tries ``iters`` random positions once each.  Nothing here allocates: the work arrays are the
-rows of ``iwork`` (int64) and ``fwork`` (float64), each of length >= n (:func:`work_arrays`).
+tries ``iters`` random positions once each.  Nothing here allocates (every kernel is
+:func:`solvers.kernels.jit.allocation_free`): the work arrays are the rows of ``iwork``
+(int64) and ``fwork`` (float64), each of length >= n (:func:`work_arrays`).
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from solvers.alns.insertion import fill_edges, insert_vertex, remove_vertex
 from solvers.alns.selection import below
 from solvers.kernels import cluster_optimise_into, removal_delta, tour_length
+from solvers.kernels.jit import allocation_free
 
 IMPROVEMENT_TOL = 1e-9  # relative: smaller cost changes are rounding, not improvement
 MAX_MOVES = 10  # GLNS's moveopt stops after this many moves, improving or not
@@ -28,13 +29,13 @@ def work_arrays(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros((5, n), dtype=np.int64), np.zeros((2, n))
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def improves(new: float, old: float) -> bool:
     """``new`` is a real improvement on ``old`` (not a floating-point rounding difference)."""
     return new < old - IMPROVEMENT_TOL * abs(old)
 
 
-@njit(cache=True)
+@allocation_free
 def reopt(tour: np.ndarray, m: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
           verts: np.ndarray, iwork: np.ndarray, fwork: np.ndarray) -> None:
     """Replace the vertices of ``tour[:m]`` by the best ones for its cluster order, if better."""
@@ -44,10 +45,11 @@ def reopt(tour: np.ndarray, m: int, costs: np.ndarray, cluster_of: np.ndarray, p
     cost = cluster_optimise_into(order, m, costs, ptr, verts, iwork[ROT], fwork[DIST],
                                  iwork[PRED], new)
     if improves(cost, tour_length(tour, m, costs)):
-        tour[:m] = new[:m]
+        for i in range(m):
+            tour[i] = new[i]
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving: float,
                      costs: np.ndarray, cluster_of: np.ndarray,
                      ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray,
@@ -84,7 +86,7 @@ def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving
     return best_v, best_pos
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def move_vertex(tour: np.ndarray, edges: np.ndarray, k: int, i: int, costs: np.ndarray,
                 cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
                 from_set: np.ndarray, to_set: np.ndarray) -> int:
@@ -102,7 +104,7 @@ def move_vertex(tour: np.ndarray, edges: np.ndarray, k: int, i: int, costs: np.n
     return bpos
 
 
-@njit(cache=True)
+@allocation_free
 def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: int,
                    costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
                    verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
@@ -119,7 +121,7 @@ def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: in
                     to_set)
 
 
-@njit(cache=True)
+@allocation_free
 def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
             ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
             fwork: np.ndarray) -> None:
@@ -141,7 +143,7 @@ def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
                 break
 
 
-@njit(cache=True)
+@allocation_free
 def opt_cycle(rng: np.random.Generator, tour: np.ndarray, m: int, partial: bool, fast: bool,
               moveopt_iters: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
               verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray, iwork: np.ndarray,

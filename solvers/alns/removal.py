@@ -6,15 +6,15 @@ length.  ``buf`` and ``scratch`` are float work arrays of length >= k.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from solvers.alns.selection import below, pdf_select
 from solvers.kernels import removal_delta, remove_at
+from solvers.kernels.jit import allocation_free
 
 WORST, DISTANCE, SEGMENT = 0, 1, 2
 
 
-@njit(cache=True)
+@allocation_free
 def worst_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int, power: float,
                   costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
                   buf: np.ndarray, scratch: np.ndarray) -> int:
@@ -35,7 +35,7 @@ def worst_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int, 
     return k
 
 
-@njit(cache=True)
+@allocation_free
 def distance_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int,
                      power: float, costs: np.ndarray, cluster_of: np.ndarray,
                      removed: np.ndarray, buf: np.ndarray, removed_vertices: np.ndarray,
@@ -58,7 +58,7 @@ def distance_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: in
     return k
 
 
-@njit(cache=True)
+@allocation_free
 def segment_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int,
                     cluster_of: np.ndarray, removed: np.ndarray) -> int:
     """Remove ``num`` consecutive vertices of the cycle from a random start."""
@@ -71,7 +71,7 @@ def segment_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int
     return k
 
 
-@njit(cache=True)
+@allocation_free
 def apply_removal(rng: np.random.Generator, kind: int, power: float, tour: np.ndarray, k: int,
                   num: int, costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
                   buf: np.ndarray, removed_vertices: np.ndarray, scratch: np.ndarray) -> int:

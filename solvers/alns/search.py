@@ -31,6 +31,7 @@ from solvers.alns.selection import below, make_rng, roulette
 from solvers.alns.weights import EARLY, LATE, MID, operator_table, record, update_weights
 from solvers.anytime import Incumbent
 from solvers.kernels import tour_length
+from solvers.kernels.jit import allocation_free
 from solvers.kernels.matrix import compact_costs
 
 # integer state
@@ -51,7 +52,7 @@ FBUF, CH_COST, EDGES, SCRATCH = range(4)
 BATCH_SECONDS = 0.02  # wall time of one numba call: bounds the overshoot of a time limit
 
 
-@njit(cache=True)
+@allocation_free
 def remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
                   counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork,
                   fwork, opt_iwork, opt_fwork) -> float:
@@ -61,8 +62,9 @@ def remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
     m = tours.shape[1]
     cur, trial = tours[CURRENT], tours[TRIAL]
     shift = below(rng, m)
-    trial[:m - shift] = cur[shift:]
-    trial[m - shift:] = cur[:shift]
+    for i in range(m):
+        j = i + shift
+        trial[i] = cur[j - m if j >= m else j]
     num = ip[Q_MIN_REM] + below(rng, ip[Q_MAX_REM] - ip[Q_MIN_REM] + 1)
     phase = ist[PHASE]
     w = weights[phase]
@@ -93,16 +95,72 @@ def remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
     return cost
 
 
+@allocation_free(inline=True)
+def copy_tour(src: np.ndarray, dst: np.ndarray, m: int) -> None:
+    for i in range(m):
+        dst[i] = src[i]
+
+
+@allocation_free
+def trial_iterations(rng, budget, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
+                     scores, counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
+                     iwork, fwork, opt_iwork, opt_fwork) -> int:
+    """Iterations of the trial in progress until it ends (no improvement for too long: the
+    stage becomes NEW_WARM, before the budget is checked) or ``budget`` have run; returns
+    the number run."""
+    m = tours.shape[1]
+    fast, slow = ip[Q_FAST] == 1, ip[Q_SLOW] == 1
+    cur, best, trial = tours[CURRENT], tours[BEST_T], tours[TRIAL]
+    done = 0
+    while True:
+        limit = fp[P_LATEST] if ist[FIRST] == 1 else fp[P_FIRST]
+        if ist[LATEST] > limit:
+            ist[WARM] += 1
+            ist[LATEST] = 1
+            ist[FIRST] = 0
+            ist[STAGE] = NEW_WARM
+            return done
+        if done >= budget:
+            return done
+        if ist[ITER] > fp[P_NUM_ITER] / 2.0 and ist[PHASE] == EARLY:
+            ist[PHASE] = MID
+        cost = remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
+                             scores, counts, costs, cluster_of, ptr, verts, from_set, to_set,
+                             near_set, iwork, fwork, opt_iwork, opt_fwork)
+        if accept(rng, cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
+            if slow:
+                cost = opt_cycle(rng, trial, m, False, False, ip[Q_MAX_REM], costs, cluster_of,
+                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+            copy_tour(trial, cur, m)
+            fst[CUR] = cost
+        if improves(fst[CUR], fst[BEST]):
+            ist[LATEST] = 1
+            ist[FIRST] = 1
+            if ist[COLD] > 1 and ist[WARM] > 1:
+                ist[WARM] = 1
+            fst[CUR] = opt_cycle(rng, cur, m, False, fast, ip[Q_MAX_REM], costs, cluster_of,
+                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+            copy_tour(cur, best, m)
+            fst[BEST] = fst[CUR]
+        else:
+            ist[LATEST] += 1
+        fst[TEMP] *= fst[COOL]
+        ist[ITER] += 1
+        ist[TOTAL] += 1
+        done += 1
+
+
 @njit(cache=True)
 def advance(rng, max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
             counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork, fwork,
             opt_iwork, opt_fwork) -> int:
     """Run the search for at most ``max_iters`` iterations; returns the number run.  Stage
     changes (new trials) are free and happen before the budget is checked, so the first call
-    always builds an initial tour.  ``ist[STAGE] == DONE`` once every cold trial has ended."""
+    always builds an initial tour.  ``ist[STAGE] == DONE`` once every cold trial has ended.
+    It builds the initial tours, which allocate; the iterations run allocation-free
+    (:func:`trial_iterations`)."""
     m = tours.shape[1]
-    fast, slow = ip[Q_FAST] == 1, ip[Q_SLOW] == 1
-    cur, best, lowest, trial = tours[CURRENT], tours[BEST_T], tours[LOWEST_T], tours[TRIAL]
+    cur, best, lowest = tours[CURRENT], tours[BEST_T], tours[LOWEST_T]
     done = 0
     while True:
         stage = ist[STAGE]
@@ -144,41 +202,12 @@ def advance(rng, max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, wei
                 ist[PHASE] = LATE
             ist[STAGE] = IN_TRIAL
             continue
-        limit = fp[P_LATEST] if ist[FIRST] == 1 else fp[P_FIRST]
-        if ist[LATEST] > limit:  # the trial ends: no improvement for too long
-            ist[WARM] += 1
-            ist[LATEST] = 1
-            ist[FIRST] = 0
-            ist[STAGE] = NEW_WARM
-            continue
-        if done >= max_iters:
+        done += trial_iterations(rng, max_iters - done, ist, fst, ip, fp, tours, kinds, values,
+                                 offsets, weights, scores, counts, costs, cluster_of, ptr,
+                                 verts, from_set, to_set, near_set, iwork, fwork, opt_iwork,
+                                 opt_fwork)
+        if ist[STAGE] == IN_TRIAL:  # the budget ran out
             break
-        if ist[ITER] > fp[P_NUM_ITER] / 2.0 and ist[PHASE] == EARLY:
-            ist[PHASE] = MID
-        cost = remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
-                             scores, counts, costs, cluster_of, ptr, verts, from_set, to_set,
-                             near_set, iwork, fwork, opt_iwork, opt_fwork)
-        if accept(rng, cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
-            if slow:
-                cost = opt_cycle(rng, trial, m, False, False, ip[Q_MAX_REM], costs, cluster_of,
-                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
-            cur[:] = trial
-            fst[CUR] = cost
-        if improves(fst[CUR], fst[BEST]):
-            ist[LATEST] = 1
-            ist[FIRST] = 1
-            if ist[COLD] > 1 and ist[WARM] > 1:
-                ist[WARM] = 1
-            fst[CUR] = opt_cycle(rng, cur, m, False, fast, ip[Q_MAX_REM], costs, cluster_of,
-                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
-            best[:] = cur
-            fst[BEST] = fst[CUR]
-        else:
-            ist[LATEST] += 1
-        fst[TEMP] *= fst[COOL]
-        ist[ITER] += 1
-        ist[TOTAL] += 1
-        done += 1
     return done
 
 
@@ -193,7 +222,8 @@ class SearchResult:
 
 class SearchState:
     """The generator and the arrays of one GLNS run on ``instance`` (m >= 2).  Every work
-    array of the iteration loop is allocated here, none in the loop."""
+    array of the iteration loop is allocated here, none in the loop (its kernels are
+    :func:`solvers.kernels.jit.allocation_free`, so the compiler would refuse one)."""
 
     def __init__(self, instance: Instance, params: Parameters, seed: int):
         m, n = instance.m, instance.n

@@ -9,7 +9,8 @@ every draw and took about twice as long.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from solvers.kernels.jit import allocation_free
 
 
 def make_rng(seed: int) -> np.random.Generator:
@@ -17,7 +18,7 @@ def make_rng(seed: int) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(seed))
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def below(rng: np.random.Generator, n: int) -> int:
     """A uniform integer in 0..n-1, as floor(U n): for the n of a search (at most a few
     thousand) its bias is below n / 2^53, and numba's ``Generator.integers`` costs about 15
@@ -25,7 +26,7 @@ def below(rng: np.random.Generator, n: int) -> int:
     return int(rng.random() * n)
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def select_rank(rng: np.random.Generator, num: int, power: float) -> int:
     """A rank in 1..num from a geometric law of ratio 2^-|power|: power > 0 favours rank num
     (the largest), power < 0 rank 1 (the smallest); each step away halves (power 1) the odds."""
@@ -40,7 +41,7 @@ def select_rank(rng: np.random.Generator, num: int, power: float) -> int:
     return num if power >= 0 else 1
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def random_index_of(rng: np.random.Generator, values: np.ndarray, n: int,
                     target: float) -> int:
     """A uniformly random index i < n with values[i] == target (ties are broken at random)."""
@@ -57,7 +58,7 @@ def random_index_of(rng: np.random.Generator, values: np.ndarray, n: int,
     return -1
 
 
-@njit(cache=True)
+@allocation_free
 def kth_smallest(a: np.ndarray, n: int, k: int) -> float:
     """The k-th smallest (0-based) of ``a[:n]`` by quickselect; reorders ``a[:n]``."""
     lo, hi = 0, n - 1
@@ -82,10 +83,10 @@ def kth_smallest(a: np.ndarray, n: int, k: int) -> float:
     return a[k]
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def extreme(values: np.ndarray, n: int, largest: bool) -> float:
-    """The largest (or smallest) of ``values[:n]``, by a loop: a slice's ``max()`` builds an
-    array view, reference-counted, on every one of the search's many draws."""
+    """The largest (or smallest) of ``values[:n]``, by a loop (a slice's ``max()`` would
+    be a view, and an allocation-free kernel takes none it does not need)."""
     best = values[0]
     for i in range(1, n):
         x = values[i]
@@ -94,7 +95,7 @@ def extreme(values: np.ndarray, n: int, largest: bool) -> float:
     return best
 
 
-@njit(cache=True)
+@allocation_free
 def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: float,
                scratch: np.ndarray) -> int:
     """Index into ``values[:n]`` of a value drawn by rank: power 0 uniform, |power| > 9 the
@@ -116,7 +117,7 @@ def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: floa
     return random_index_of(rng, values, n, kth_smallest(scratch, n, k - 1))
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def roulette(rng: np.random.Generator, weights: np.ndarray, lo: int, hi: int) -> int:
     """Index in [lo, hi) drawn with probability proportional to ``weights``."""
     total = 0.0

@@ -8,10 +8,10 @@ operators it used; after each cold trial a weight moves half-way (epsilon) to it
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from solvers.alns.insertion import CHEAPEST, RANDPDF
 from solvers.alns.removal import DISTANCE, SEGMENT, WORST
+from solvers.kernels.jit import allocation_free
 
 EARLY, MID, LATE = 0, 1, 2
 REMOVAL_POWERS = (-0.5, 0.0, 0.5, 1.0, 10.0)
@@ -34,13 +34,13 @@ def operator_table(use_cheapest: bool) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return kinds, values, offsets
 
 
-@njit(cache=True, inline="always")
+@allocation_free(inline=True)
 def record(scores: np.ndarray, counts: np.ndarray, phase: int, op: int, score: float) -> None:
     scores[phase, op] += score
     counts[phase, op] += 1
 
 
-@njit(cache=True)
+@allocation_free
 def update_weights(weights: np.ndarray, scores: np.ndarray, counts: np.ndarray,
                    epsilon: float) -> None:
     """Move each used operator's weight towards its mean score; reset scores and counts."""

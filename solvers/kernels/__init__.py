@@ -7,6 +7,9 @@ Data layout used by every kernel:
   (:attr:`gtspbench.instance.Instance.cluster_csr`);
 - a (partial) tour is an int64 buffer ``tour`` of which the first ``k`` entries are used,
   read as a cycle.
+
+Kernels that never allocate are compiled :func:`solvers.kernels.jit.allocation_free`, without
+numba's reference counting.
 """
 from solvers.kernels.cluster_opt import cluster_optimise, cluster_optimise_into, tour_length
 from solvers.kernels.insertion import (

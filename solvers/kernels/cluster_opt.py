@@ -10,8 +10,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from solvers.kernels.jit import allocation_free
 
-@njit(cache=True)
+
+@allocation_free
 def tour_length(tour: np.ndarray, k: int, costs: np.ndarray) -> float:
     """Length of the cycle ``tour[:k]`` (summed in tour order, closing arc last)."""
     if k == 0:
@@ -38,7 +40,7 @@ def cluster_optimise(order: np.ndarray, costs: np.ndarray, ptr: np.ndarray,
     return best_tour, cost
 
 
-@njit(cache=True)
+@allocation_free
 def cluster_optimise_into(order: np.ndarray, m: int, costs: np.ndarray, ptr: np.ndarray,
                           verts: np.ndarray, rot: np.ndarray, dist: np.ndarray,
                           pred: np.ndarray, best_tour: np.ndarray) -> float:

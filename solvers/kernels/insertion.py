@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from solvers.kernels.jit import allocation_free
 
-@njit(cache=True)
+
+@allocation_free
 def best_position(tour: np.ndarray, k: int, v: int, costs: np.ndarray) -> tuple[int, float]:
     """Cheapest place for ``v`` in the cycle ``tour[:k]``: (insert after position p, delta)."""
     if k == 0:
@@ -29,7 +31,7 @@ def best_position(tour: np.ndarray, k: int, v: int, costs: np.ndarray) -> tuple[
     return bp, bd
 
 
-@njit(cache=True)
+@allocation_free
 def best_cluster_insertion(tour: np.ndarray, k: int, cluster: int, ptr: np.ndarray,
                            verts: np.ndarray, costs: np.ndarray) -> tuple[int, int, float]:
     """Best (vertex, position, delta) to insert one vertex of ``cluster`` into ``tour[:k]``."""
@@ -46,7 +48,7 @@ def best_cluster_insertion(tour: np.ndarray, k: int, cluster: int, ptr: np.ndarr
     return bv, bp, bd
 
 
-@njit(cache=True)
+@allocation_free
 def insert_at(tour: np.ndarray, k: int, p: int, v: int) -> int:
     """Insert ``v`` after position ``p`` (p = -1: at the front); returns the new length."""
     for i in range(k, p + 1, -1):
@@ -55,7 +57,7 @@ def insert_at(tour: np.ndarray, k: int, p: int, v: int) -> int:
     return k + 1
 
 
-@njit(cache=True)
+@allocation_free
 def remove_at(tour: np.ndarray, k: int, p: int) -> int:
     """Remove the entry at position ``p``; returns the new length."""
     for i in range(p, k - 1):
@@ -63,7 +65,7 @@ def remove_at(tour: np.ndarray, k: int, p: int) -> int:
     return k - 1
 
 
-@njit(cache=True)
+@allocation_free
 def removal_delta(tour: np.ndarray, k: int, p: int, costs: np.ndarray) -> float:
     """Cost saved by removing position ``p`` of the cycle ``tour[:k]`` (k >= 2)."""
     a = tour[p - 1] if p > 0 else tour[k - 1]

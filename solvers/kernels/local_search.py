@@ -6,14 +6,14 @@ vertex out and put the best vertex of its cluster at its best position, while th
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from solvers.kernels.insertion import best_cluster_insertion, insert_at, removal_delta, remove_at
+from solvers.kernels.jit import allocation_free
 
 IMPROVEMENT_EPS = 1e-9
 
 
-@njit(cache=True)
+@allocation_free
 def move_opt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
              ptr: np.ndarray, verts: np.ndarray) -> float:
     """Improve the cycle ``tour[:k]`` in place by cluster re-insertion until no move improves;
