@@ -6,7 +6,7 @@ Keys: ``families`` (names, ``all``, ``gtsplib``), ``instances`` (``0-29``), ``gt
 ``available`` for every loadable solver), ``seeds``, ``budget`` (``time_limit``,
 ``time_per_cluster``, ``work_limit``; or a list of such), ``solver_budgets`` (solver name ->
 budget, overriding ``budget`` for that solver, e.g. the exact solver), ``order`` (``solver``,
-the default, or ``limit``: see :attr:`gtspbench.runner.Sweep.order`), ``workers``, ``store``,
+the default, ``limit`` or ``instance``: see :attr:`gtspbench.runner.Sweep.order`), ``workers``, ``store``,
 ``tables`` (the report's tables, keys of :data:`gtspbench.paper_layout.TABLES`; the sweep ignores it).
 Unknown keys, duplicate keys and bad values are errors that name the file and line.
 """

@@ -122,7 +122,7 @@ class BudgetSpec:
         return Budget(t, self.work_limit)
 
 
-ORDERS = ("solver", "limit")
+ORDERS = ("solver", "limit", "instance")
 
 
 @dataclass
@@ -132,7 +132,9 @@ class Sweep:
     ``order`` is the order of the runs: ``solver`` (each solver's runs together), or
     ``limit`` (every solver at the shortest time limit, then at the next, ...; budgets without
     a fixed time limit last, in the order given), so that a long study stopped part-way has
-    whole columns of a time-to-quality table rather than whole solvers."""
+    whole columns of a time-to-quality table rather than whole solvers, or ``instance``
+    (each instance and seed on every solver in turn), so that the machine's drift over a
+    timed side-by-side study falls on every solver alike rather than on whichever ran last."""
 
     instances: list[Instance]
     solvers: list[SolverSpec]
@@ -155,6 +157,12 @@ class Sweep:
         if self.order == "limit":  # a stable sort: solvers keep their order within a limit
             pairs.sort(key=lambda pair: math.inf if pair[1].time_limit is None
                        else pair[1].time_limit)
+        if self.order == "instance":
+            for inst in self.instances:
+                for seed in self.seeds:
+                    for spec, budget in pairs:
+                        yield spec, inst, seed, budget
+            return
         for spec, budget in pairs:
             for inst in self.instances:
                 for seed in self.seeds:

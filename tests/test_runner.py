@@ -94,7 +94,14 @@ def test_limit_order_runs_every_solver_at_each_limit_before_the_next(tmp_path):
                                   "budget": [{"time_limit": 1}, {"time_limit": 0.01}]}
                                  ).sweep.tasks()]
     assert solver_major == ["insertion", "insertion", "alns", "alns"]
-    with pytest.raises(ConfigError, match="order must be one of solver, limit"):
+    side_by_side = [(inst.name, seed, spec.label) for spec, inst, seed, _ in
+                    build_config({"families": ["n20-m4"], "instances": "0-1", "seeds": [1, 2],
+                                  "order": "instance", "solvers": ["insertion", "alns"]}
+                                 ).sweep.tasks()]
+    names = sorted({name for name, *_ in side_by_side})
+    assert side_by_side == [(name, seed, label) for name in names for seed in (1, 2)
+                            for label in ("insertion", "alns")]
+    with pytest.raises(ConfigError, match="order must be one of solver, limit, instance"):
         build_config({"families": ["n20-m4"], "order": "budget"})
 
 

@@ -2,6 +2,9 @@
 # instances from 31pr152 to 207si1032, seeds 1-3, each solver in its default mode and with its
 # own stopping rule (the time limit is only GLNS's default max_time, a safety net; memetic gets
 # no limit, since with one it would use the whole budget: GK's rule ends its run).
+# Runs go instance by instance (`order: instance`): each (instance, seed) on every solver in
+# turn, so the machine's drift over the study is shared; run it with one worker (the default)
+# for CPU times that a neighbour's work does not inflate.
 # An external program is named by an environment variable; when it is unset or names no
 # program, its row is skipped with a notice. How to build them: README, "External GTSP
 # programs as rows".
@@ -25,4 +28,5 @@ solvers:
     options:
       run: "$GLKH_RUN {instance} {tour} {time_limit} {seed}"
 seeds: [1, 2, 3]
+order: instance
 budget: {time_limit: 360}
