@@ -34,13 +34,16 @@ class Study:
     families: tuple[str, ...]
     instances: frozenset[str] | None  # None: every stored instance of the families
     tables: tuple[str, ...] | None  # None: every table the runs have data for
+    seeds: frozenset[int] = frozenset({0})
 
     def select(self, runs: pd.DataFrame) -> pd.DataFrame:
         """The current runs (:func:`gtspbench.selection.current_runs`) of this study's rows,
-        families and instances."""
+        families, instances and seeds: another study's extra seeds of the same solver and
+        budget (glns-compare's seeds 4-10 on two instances) are not this study's runs."""
         keep = [(s, b) in self.pairs and f in self.families
                 for s, b, f in zip(runs["solver"], runs["budget"], runs["family"])]
         chosen = runs[keep]
+        chosen = chosen[chosen["seed"].isin(self.seeds)]
         if self.instances is not None:
             chosen = chosen[chosen["instance"].isin(self.instances)]
         return current_runs(chosen)
@@ -66,7 +69,7 @@ def load_study(name: str) -> Study:
     # an external program absent here still has its stored rows in the study's tables
     pairs = sweep_pairs(replace(cfg.sweep, solvers=[*cfg.sweep.solvers, *cfg.unavailable_specs]))
     return Study(path.stem, path, frozenset(pairs), families, names,
-                 None if tables is None else tuple(tables))
+                 None if tables is None else tuple(tables), frozenset(cfg.sweep.seeds))
 
 
 def _instance_names(data: dict, families: tuple[str, ...]) -> frozenset[str] | None:

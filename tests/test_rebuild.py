@@ -1,4 +1,5 @@
 """`gtspbench rebuild`: every artifact from the run export, and a check that names what differs."""
+import pandas as pd
 import pytest
 
 from gtspbench import rebuild
@@ -138,3 +139,16 @@ def test_without_gtsplib_the_time_to_quality_folder_is_kept_and_no_manifest_writ
     rebuild.write(built, tmp_path, draw=False)
     assert committed.exists()  # left as committed, not removed as stale
     assert not any("time-to-quality" in p for p in rebuild.differences(built, tmp_path))
+
+
+def test_a_study_counts_only_its_own_seeds(runs):
+    """glns runs seeds 0-9 and glns-compare 1-3 with the same solver and budget; each
+    study's tables count only the seeds it runs."""
+    stored, _ = runs
+    study = load_study("bench")
+    assert study.seeds == {0}
+    extra = stored.assign(seed=7, id=stored["id"] + 10_000)
+    both = study.select(pd.concat([stored, extra], ignore_index=True))
+    assert set(both["seed"]) == {0} and len(both) == len(study.select(stored))
+    assert load_study("glns").seeds == set(range(10))
+    assert load_study("glns-compare").seeds == {1, 2, 3}
