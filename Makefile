@@ -4,7 +4,7 @@ PYTHON ?= python3
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: bench bench-quick test regress report datasets verify
+.PHONY: bench bench-mine bench-quick test regress report datasets verify
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -12,13 +12,22 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[all,test]'
 	touch $(STAMP)
 
-## the default sweep (every family x 30 instances x every available solver), then the tables;
-## the committed runs are imported first, so the sweep resumes from them and the export keeps them
+## the default sweep (every family x 30 instances x every available solver), then the tables:
+## the committed runs are imported first and the plan printed; only runs the committed ones lack
+## under the current code's identity are run (none when they are current), then the export and
+## every artifact are rebuilt (byte-identical, so `git status` stays clean, when nothing ran)
 bench: $(STAMP)
 	$(BIN)/gtspbench import
-	$(BIN)/gtspbench run --config bench
+	$(BIN)/gtspbench status --config bench
+	$(BIN)/gtspbench run --config bench --no-progress
 	$(BIN)/gtspbench export
 	$(BIN)/gtspbench rebuild
+
+## your own numbers: the default sweep remeasured on this machine into results/mine/ (a store and
+## tables of its own, ignored by git), never touching the committed runs
+bench-mine: $(STAMP)
+	$(BIN)/gtspbench run --config bench --store results/mine/gtspbench.sqlite
+	$(BIN)/gtspbench report --config bench --store results/mine/gtspbench.sqlite --out results/mine/tables
 
 ## a small version of the sweep that finishes in a few minutes
 bench-quick: $(STAMP)

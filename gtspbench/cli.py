@@ -91,6 +91,30 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--min-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at least this many vertices")
     run.add_argument("--symmetric-only", action="store_true", help="GTSPLIB: skip AGTSP files")
     run.add_argument("--no-progress", action="store_true")
+    run.add_argument("--dry-run", action="store_true",
+                     help="print the plan (stored, stale, missing runs, estimated time) and run nothing")
+
+    st = sub.add_parser("status", help="per study and solver: runs planned, current, stale and "
+                        "missing under the current code, with the time the missing ones need")
+    st.add_argument("--config", action="append",
+                    help="a study (repeatable; default: every study with committed tables)")
+    st.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
+    st.add_argument("--json", action="store_true", help="one JSON document on stdout")
+
+    ident = sub.add_parser("identity", help="run identities: re-key old runs, prove a refactor "
+                           "changed no tour")
+    isub = ident.add_subparsers(dest="identity_command", required=True, parser_class=_Parser)
+    rk = isub.add_parser("rekey", help="give runs stored under the old (file-hash) identity the "
+                         "current one, computed on the source of their commit")
+    rk.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
+    pr = isub.add_parser("prove", help="rerun the work-limited probe on REV and on the working "
+                         "tree; record solvers with identical tours as equivalent")
+    pr.add_argument("rev", help="the commit before the change, e.g. HEAD")
+    pr.add_argument("--solvers", help="comma-separated solver names (default: the probe's)")
+    pr.add_argument("--probe", default="regress", help="the probe's config (default regress)")
+    pr.add_argument("--reason", required=True, help="what the change was (recorded)")
+    pr.add_argument("--dry-run", action="store_true", help="compare, record nothing")
+    isub.add_parser("show", help="each solver's version, code hash and solve-path modules")
 
     rep = sub.add_parser("report", help="write a study's tables (CSV, LaTeX, Markdown) from the store")
     rep.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
@@ -121,6 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("export", help="write every stored run to a gzipped CSV (results/runs.csv.gz)")
     exp.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     exp.add_argument("--out", default=None, help="output file (default results/runs.csv.gz)")
+    exp.add_argument("--force", action="store_true",
+                     help="replace an export even though it holds runs the store lacks")
 
     imp = sub.add_parser("import", help="add the runs of exports (runs.csv.gz) to a store")
     imp.add_argument("files", nargs="*", help="exports to import (default results/runs.csv.gz)")
@@ -183,6 +209,14 @@ def _cmd_run(args) -> int:
     cfg = build_config(data)
     for line in cfg.skip_notices():
         print(line, file=sys.stderr)
+    if args.dry_run:
+        from gtspbench.status import plan_lines, study_status
+
+        with Store(cfg.store) as store:
+            for line in plan_lines([study_status(args.config or "sweep", cfg.sweep,
+                                                 store)]):
+                print(line)
+        return 0
     with Store(cfg.store) as store:
         summary = run_sweep(cfg.sweep, store, cfg.workers, progress=not args.no_progress,
                             backend=args.backend, scheduler=args.scheduler)
@@ -453,36 +487,93 @@ def _cmd_solvers(args) -> int:
 
 
 def _cmd_export(args) -> int:
+    from gtspbench.export import write_export
     from gtspbench.paths import results_dir
     from gtspbench.store import Store
 
     out = Path(args.out) if args.out else results_dir() / "runs.csv.gz"
     with Store(_existing_store(args.store), readonly=True) as store:
         runs = store.runs()
-    # mtime 0: the same runs give the same bytes, so git sees only real changes
-    runs.to_csv(out, index=False, compression={"method": "gzip", "mtime": 0})
+    write_export(runs, out, force=args.force)
     print(f"{len(runs)} runs -> {out}")
     return 0
 
 
 def _cmd_import(args) -> int:
-    import pandas as pd
-
+    from gtspbench.export import read_export
     from gtspbench.paths import default_store, results_dir
     from gtspbench.store import Store
 
     files = [Path(f) for f in args.files] or [results_dir() / "runs.csv.gz"]
     with Store(Path(args.store) if args.store else default_store()) as store:
         for path in files:
-            try:
-                runs = pd.read_csv(path, low_memory=False)
-            except (OSError, ValueError) as exc:
-                raise GtspbenchError(f"{path}: cannot read an export: {exc}") from None
+            runs = read_export(path)  # every row checked first: nothing of a bad file is stored
             print(f"{path}: {store.import_runs(runs)} of {len(runs)} runs new")
     return 0
 
 
-COMMANDS = {"run": _cmd_run, "export": _cmd_export, "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
+def _cmd_status(args) -> int:
+    from gtspbench.config import build_config, embedded_config, load_yaml
+    from gtspbench.status import committed_status, plan_lines, study_status
+    from gtspbench.store import Store
+
+    with Store(_existing_store(args.store), readonly=True) as store:
+        if args.config:
+            rows = []
+            for name in args.config:
+                path = Path(name)
+                cfg = build_config(load_yaml(path if path.exists() or path.suffix
+                                             else embedded_config(name)))
+                rows.append(study_status(name, cfg.sweep, store))
+        else:
+            rows = committed_status(store)
+    if args.json:
+        print(json.dumps([r.to_dict() for r in rows], indent=1))
+    else:
+        for line in plan_lines(rows):
+            print(line)
+    return 0
+
+
+def _cmd_identity(args) -> int:
+    if args.identity_command == "show":
+        from gtspbench.fingerprint import SourceTree, solve_path
+
+        for name in registry.names():
+            try:
+                cls = registry.solver_class(name)
+            except GtspbenchError as exc:
+                print(f"{name}: not available ({exc})")
+                continue
+            modules = solve_path(SourceTree.current(cls.__module__), cls.__module__)
+            print(f"{name} version {cls.version} code {cls.code_fingerprint()}: "
+                  f"{len(modules)} modules: {', '.join(modules)}")
+        return 0
+    if args.identity_command == "rekey":
+        from gtspbench.paths import default_store
+        from gtspbench.rekey import rekey_store
+        from gtspbench.store import Store
+
+        with Store(Path(args.store) if args.store else default_store()) as store:
+            report = rekey_store(store, progress=lambda m: print(m, file=sys.stderr))
+        kept = "; ".join(f"{n} {why}" for why, n in sorted(report.kept.items()))
+        print(f"{report.rekeyed} runs re-keyed; kept their old key (stale): {kept or 'none'}")
+        return 0
+    from gtspbench import equivalence
+
+    solvers = [s.strip() for s in args.solvers.split(",")] if args.solvers else None
+    verdicts = equivalence.prove(args.rev, solvers, args.probe,
+                                 progress=lambda m: print(m, file=sys.stderr))
+    for v in verdicts:
+        print(f"{v.solver}: {v.from_code} -> {v.to_code}: {v.runs} solves, "
+              + ("identical tours" if v.equal else f"DIFFERENT: {v.difference}"))
+    if not args.dry_run:
+        print(f"{equivalence.record(verdicts, args.rev, args.reason)} equivalences recorded")
+    return 0 if all(v.equal for v in verdicts) else 1
+
+
+COMMANDS = {"run": _cmd_run, "status": _cmd_status, "identity": _cmd_identity, "export": _cmd_export,
+            "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
             "figures": _cmd_figures, "rebuild": _cmd_rebuild, "time-to-quality": _cmd_time_to_quality,
             "regress": _cmd_regress, "datasets": _cmd_datasets,
             "solve": _cmd_solve, "solvers": _cmd_solvers}

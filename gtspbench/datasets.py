@@ -8,6 +8,7 @@ unnoticed.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,11 +96,27 @@ def verify(root: Path | None = None) -> list[Mismatch]:
     return problems
 
 
+@functools.lru_cache(maxsize=8)
+def _checksums(root: Path, stamp: tuple[int, int]) -> dict[str, str]:
+    return {row["file"]: row["sha256"] for row in manifest(root)}
+
+
 def load(family: str, index: int, root: Path | None = None) -> Instance:
-    """Instance ``index`` of ``family`` from its committed file."""
+    """Instance ``index`` of ``family`` from its committed file, refused when the file is not
+    the one its manifest records (an edited dataset must not pass for the committed one)."""
     if family not in ALL_FAMILIES:
         raise ConfigError(f"unknown family {family!r}; known: {', '.join(ALL_FAMILIES)}")
+    root = (root or datasets_dir()).resolve()
     path = instance_path(family, index, root)
     if not path.exists():
         raise ConfigError(f"{path}: missing; run `gtspbench datasets build`")
+    listed = root / "manifest.csv"
+    stat = listed.stat() if listed.exists() else None
+    expected = _checksums(root, (stat.st_mtime_ns, stat.st_size)).get(
+        path.relative_to(root).as_posix()) if stat else None
+    if expected is None:
+        raise FormatError(str(path), None, f"not listed in {listed}; run `gtspbench datasets build`")
+    if hashlib.sha256(path.read_bytes()).hexdigest() != expected:
+        raise FormatError(str(path), None, f"its sha256 is not the one {listed} records: the "
+                          "file was edited (restore it, or rebuild with `gtspbench datasets build`)")
     return read_gtsplib(path)

@@ -4,9 +4,16 @@ input changed (it verifies each committed file against its recorded digest), and
 everything (`rebuild.build`) when one did.
 
 Inputs: the run export, the code and configs of gtspbench and solvers (a solver's capabilities
-decide its rows), the model cards, the dataset manifest, the README outside its generated
-sections, the paper's source (CLAIMS.md), and the versions of the libraries that format the
-numbers.  Only the standard library is imported here: the quick path must stay quick.
+decide its rows), the model cards and training logs (the learning curve), the dataset manifest,
+the recorded outputs (below), the README outside its generated sections, the paper's source
+(CLAIMS.md), and the versions of the libraries that format the numbers.  Only the standard
+library is imported here: the quick path must stay quick.
+
+Recorded outputs (:data:`RECORDED`): files of results/mmfl/ that their own command writes from
+inputs other than the runs (the exact solver's certified optima of the validation sets, the
+FLOP count of the training cost), too slow to recompute in a check.  The manifest keeps each
+one's digest and the digest of the code that writes it; the full check fails when a file
+changed while that code did not (:func:`recorded_problems`).
 """
 from __future__ import annotations
 
@@ -14,11 +21,23 @@ import hashlib
 import importlib.metadata
 import json
 import re
+from fnmatch import fnmatch
 from pathlib import Path
 
 MANIFEST = "results/rebuild-manifest.json"
 TIME_TO_QUALITY_DIR = "results/time-to-quality"
-GENERATED_DIRS = ("results/tables", "results/figures", TIME_TO_QUALITY_DIR)
+MMFL_DIR = "results/mmfl"
+MMFL_CHECKPOINTS = "solvers/mmfl/checkpoints"
+GENERATED_DIRS = ("results/tables", "results/figures", TIME_TO_QUALITY_DIR, MMFL_DIR)
+# recorded output (a glob under the root) -> (its command, "{size}" from the name; its inputs)
+RECORDED = {
+    f"{MMFL_DIR}/validation-optima-n*-m*.csv": (
+        "python -m solvers.mmfl.learning_curve certify --size {size}",
+        ("solvers/mmfl/learning_curve.py", "solvers/mmfl/train.py", "solvers/mmfl/problem.py",
+         "solvers/exact/*.py")),
+    f"{MMFL_DIR}/training_cost.csv": (
+        f"python -m solvers.mmfl.cost > {MMFL_DIR}/training_cost.csv", ("solvers/mmfl/*.py",)),
+}
 _SECTION = re.compile(r"(<!-- ([\w-]+):start -->).*?(<!-- \2:end -->)", re.S)
 _LIBRARIES = ("pandas", "numpy", "scipy")
 
@@ -29,7 +48,10 @@ def text_digest(text: str) -> str:
 
 def _input_files(root: Path) -> list[Path]:
     files = [*root.glob("gtspbench/**/*.py"), *root.glob("gtspbench/configs/*.yaml"),
-             *root.glob("solvers/**/*.py"), *root.glob("solvers/mmfl/checkpoints/*.json"),
+             *root.glob("solvers/**/*.py"), *root.glob(f"{MMFL_CHECKPOINTS}/**/*.json"),
+             *root.glob(f"{MMFL_CHECKPOINTS}/**/*.log.csv"), *root.glob(f"{MMFL_CHECKPOINTS}/*.pt"),
+             root / "results" / "identity" / "equivalences.csv",  # which runs are current
+             *(root / r for r in recorded_files(root)),
              root / "pyproject.toml", root / "datasets" / "manifest.csv"]
     return sorted(p for p in files if p.is_file() and "__pycache__" not in p.parts)
 
@@ -51,10 +73,71 @@ def inputs_digest(root: Path, runs: Path, paper: Path) -> str:
     return h.hexdigest()
 
 
-def manifest_text(inputs: str, artifacts: dict[str, str], figures: list[str]) -> str:
-    """``artifacts``: path -> text; ``figures``: the PNG paths that must exist."""
+def manifest_text(inputs: str, artifacts: dict[str, str], figures: list[str],
+                  recorded: dict[str, dict[str, str]] | None = None) -> str:
+    """``artifacts``: path -> text; ``figures``: the PNG paths that must exist; ``recorded``:
+    :func:`recorded_digests`."""
     return json.dumps({"inputs": inputs, "artifacts": {p: text_digest(t) for p, t in sorted(artifacts.items())},
-                       "figures": sorted(figures)}, indent=1) + "\n"
+                       "figures": sorted(figures), "recorded": dict(sorted((recorded or {}).items()))},
+                      indent=1) + "\n"
+
+
+def _recorded_entry(rel: str) -> tuple[str, tuple[str, ...]] | None:
+    """(command, inputs) of a recorded output's path, None for any other path."""
+    for pattern, (command, inputs) in RECORDED.items():
+        if fnmatch(rel, pattern):
+            size = re.search(r"n\d+-m\d+", Path(rel).name)
+            return command.format(size=size.group() if size else "?"), inputs
+    return None
+
+
+def recorded_files(root: Path) -> dict[str, tuple[str, tuple[str, ...]]]:
+    """Each recorded output under ``root``: path -> (its command, its inputs' globs)."""
+    found = {}
+    for pattern in RECORDED:
+        for file in sorted(root.glob(pattern)):
+            rel = str(file.relative_to(root))
+            found[rel] = _recorded_entry(rel)
+    return found
+
+
+def _recorded_inputs_digest(root: Path, inputs: tuple[str, ...]) -> str:
+    h = hashlib.sha256()
+    for file in sorted({f for g in inputs for f in root.glob(g) if f.is_file()}):
+        h.update(str(file.relative_to(root)).encode())
+        h.update(hashlib.sha256(file.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def recorded_digests(root: Path) -> dict[str, dict[str, str]]:
+    """Each recorded output: the digest of its text and of its inputs (for the manifest)."""
+    return {rel: {"digest": text_digest((root / rel).read_text()),
+                  "inputs": _recorded_inputs_digest(root, inputs)}
+            for rel, (_, inputs) in recorded_files(root).items()}
+
+
+def recorded_problems(root: Path) -> list[str]:
+    """A problem line for each recorded output of the committed manifest that is missing, or
+    that changed while its inputs did not.  (One whose inputs changed too was rerun, or should
+    be: the manifest is stale, and ``gtspbench rebuild`` records it again.)"""
+    try:
+        recorded = json.loads((root / MANIFEST).read_text()).get("recorded", {})
+    except (OSError, ValueError):
+        return []
+    problems = []
+    for rel, was in sorted(recorded.items()):
+        entry = _recorded_entry(rel)
+        if entry is None:
+            continue
+        command, inputs = entry
+        file = root / rel
+        if not file.exists():
+            problems.append(f"{rel}: missing (a recorded output of `{command}`)")
+        elif (text_digest(file.read_text()) != was.get("digest")
+              and _recorded_inputs_digest(root, inputs) == was.get("inputs")):
+            problems.append(f"{rel}: changed without its inputs ({', '.join(inputs)}); "
+                            f"rerun `{command}`, then `gtspbench rebuild`")
+    return problems
 
 
 def quick_check(root: Path, runs: Path, paper: Path) -> list[str] | None:
@@ -77,8 +160,9 @@ def quick_check(root: Path, runs: Path, paper: Path) -> list[str] | None:
     for rel in recorded["figures"]:
         if not (root / rel).exists():
             problems.append(f"{rel}: missing")
-    expected = set(recorded["artifacts"]) | set(recorded["figures"]) | {MANIFEST}
-    return problems + stale_files(root, expected)
+    expected = (set(recorded["artifacts"]) | set(recorded["figures"]) | {MANIFEST}
+                | set(recorded.get("recorded", {})))
+    return problems + recorded_problems(root) + stale_files(root, expected)
 
 
 def ungenerated_files(root: Path, expected: set[str], kept: list[str] | tuple = ()) -> list[str]:

@@ -6,9 +6,14 @@ newest of those runs (its date and the code commit it recorded).
 
 `gtspbench rebuild --check` regenerates everything but the PNGs in memory and names each file
 that differs from the committed one (figures are compared through their sidecars, not pixels),
-and each file in a generated folder that nothing generates; when no input changed since the
-last rebuild (:mod:`gtspbench.manifest`), it checks the committed files against their recorded
-digests instead, in about a second.  Nothing here reads the clock or
+and each file in a generated folder that nothing generates.  Numbers are compared within a
+relative tolerance, so last-digit differences between CPU models pass while a changed value
+fails (:mod:`gtspbench.numeric_diff` states the rule).  ``results/mmfl/``: the learning curve is
+rebuilt from the committed training logs and certified optima; the optima and the training
+cost are recorded outputs of their own commands (``manifest.RECORDED``), whose digests the
+manifest keeps, so the check fails when one changes while its inputs did not.  When no input
+changed since the last rebuild (:mod:`gtspbench.manifest`), it checks the committed files
+against their recorded digests instead, in about a second.  Nothing here reads the clock or
 the working tree's commit, so the check passes until the runs or the code change.
 """
 from __future__ import annotations
@@ -20,7 +25,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from gtspbench import figures, manifest
+from gtspbench import figures, manifest, numeric_diff
+from gtspbench.export import read_export
 from gtspbench.paper_layout import table_files
 from gtspbench.paths import REPO_ROOT, results_dir
 from gtspbench.references import references, with_gaps
@@ -33,6 +39,7 @@ TIME_TO_QUALITY_STUDY = "time-to-quality"
 CLAIMS_STUDY = "bench"
 ROUTES_STUDY = "bench"
 ANYTIME_STUDY = "anytime"
+MMFL_CURVE_COMMAND = "python -m solvers.mmfl.learning_curve curve"
 
 
 @dataclass
@@ -44,6 +51,11 @@ class Artifact:
     runs: pd.DataFrame | None = None  # the runs behind it (None: none, e.g. generator figures)
     figure: figures.Figure | None = None  # a figure's sidecar: the PNG is drawn from this
 
+    @property
+    def png(self) -> str:
+        """A figure's PNG: the sidecar's path with the suffix .png."""
+        return str(Path(self.path).with_suffix(".png"))
+
 
 @dataclass
 class Rebuild:
@@ -53,9 +65,9 @@ class Rebuild:
 
 
 def read_runs(path: Path | None = None) -> pd.DataFrame:
-    """The run export as :meth:`gtspbench.store.Store.runs` returns the store."""
-    path = path or results_dir() / "runs.csv.gz"
-    return pd.read_csv(path, low_memory=False).sort_values("id", ignore_index=True)
+    """The run export as :meth:`gtspbench.store.Store.runs` returns the store, every row
+    checked (:func:`gtspbench.export.read_export`: a forged row cannot reach a table)."""
+    return read_export(path or results_dir() / "runs.csv.gz")
 
 
 def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
@@ -74,6 +86,7 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
                                           f"gtspbench report --config {name}", sel))
     out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
     out.artifacts += _time_to_quality(runs, out)
+    out.artifacts += _mmfl_curve(out, root)
     out.artifacts += _readme(out, root)
     figs = ([(f, "generators") for f in figures.family_figures()]
             + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
@@ -83,7 +96,8 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
         behind = None if study == "generators" else chosen[study]
         out.artifacts.append(Artifact(f"results/figures/{fig.name}.json", fig.sidecar(),
                                       study, "gtspbench figures", behind, fig))
-    out.artifacts.append(Artifact("results/README.md", provenance(out.artifacts, runs),
+    out.artifacts.append(Artifact("results/README.md",
+                                  provenance(out.artifacts, runs, manifest.recorded_files(root)),
                                   "all", "gtspbench rebuild", runs))
     return out
 
@@ -95,8 +109,9 @@ def with_manifest(built: Rebuild, root: Path, runs_path: Path, paper: Path | Non
     if built.kept:  # a partial build: no manifest, so the next check rebuilds in full
         return built
     texts = {a.path: a.text for a in built.artifacts}
-    pngs = [a.path.removesuffix(".json") + ".png" for a in built.artifacts if a.figure is not None]
-    text = manifest.manifest_text(manifest.inputs_digest(root, runs_path, paper or PAPER_SOURCE), texts, pngs)
+    pngs = [a.png for a in built.artifacts if a.figure is not None]
+    text = manifest.manifest_text(manifest.inputs_digest(root, runs_path, paper or PAPER_SOURCE), texts, pngs,
+                                  manifest.recorded_digests(root))
     built.artifacts.append(Artifact(manifest.MANIFEST, text, "all", "gtspbench rebuild"))
     return built
 
@@ -137,6 +152,62 @@ def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
     return arts
 
 
+def _mmfl_curve(out: Rebuild, root: Path) -> list[Artifact]:
+    """results/mmfl/learning_curve.csv and _trend.csv (the PNG drawn from them), as
+    ``python -m solvers.mmfl.learning_curve curve`` writes them, from the training logs and cards
+    under ``root``/solvers/mmfl/checkpoints/ and the certified optima in ``root``/results/mmfl/
+    (recorded outputs: ``manifest.RECORDED``).  Without torch (the mmfl extra) the folder is
+    left as committed; without a certified validation set there is no curve."""
+    import importlib.util
+
+    if importlib.util.find_spec("torch") is None:
+        out.skipped.append(f"{manifest.MMFL_DIR}/: its learning curve reads the model cards "
+                           "with solvers.mmfl, which needs torch (gtspbench[mmfl])")
+        out.kept.append(manifest.MMFL_DIR)
+        return []
+    import csv
+    import io
+    import math
+
+    from solvers.mmfl import learning_curve as lc
+
+    rows = lc.curve_rows(root / manifest.MMFL_CHECKPOINTS, root / manifest.MMFL_DIR)
+    if not rows:
+        out.skipped.append(f"{manifest.MMFL_DIR}/learning_curve.*: no training log has a "
+                           "certified validation set")
+        return []
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["variant"], r["size"]), []).append(r)
+    trends = []  # as lc.write_curve (tests/test_rebuild.py holds the two to the same files)
+    for (variant, size), rs in sorted(groups.items()):
+        fit = lc.fit_trend(rs)
+        if fit is not None:
+            a, b = fit
+            trends.append({"variant": variant, "size": size, "intercept_log": round(a, 5),
+                           "slope_log": round(b, 5), "extrapolated_gap_pct_at_20M":
+                               round(math.exp(a + b * math.log(lc.PAPER_INSTANCES)), 4)})
+
+    def table(fields: list[str], records: list[dict]) -> str:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fields, lineterminator="\n")  # read back with universal newlines
+        w.writeheader()
+        w.writerows(records)
+        return buf.getvalue()
+
+    def draw(path: Path) -> Path:
+        lc._plot(groups, trends, path)
+        return path
+
+    fig = figures.Figure("learning_curve", {}, draw, 0)
+    study = "mmfl (training logs)"
+    return [Artifact(f"{manifest.MMFL_DIR}/learning_curve.csv", table(list(rows[0]), rows), study,
+                     MMFL_CURVE_COMMAND, None, fig),
+            Artifact(f"{manifest.MMFL_DIR}/learning_curve_trend.csv",
+                     table(["variant", "size", "intercept_log", "slope_log",
+                            "extrapolated_gap_pct_at_20M"], trends), study, MMFL_CURVE_COMMAND)]
+
+
 def _readme(out: Rebuild, root: Path) -> list[Artifact]:
     """README.md with each generated section replaced by its source artifact's text."""
     readme = root / "README.md"
@@ -166,8 +237,10 @@ def _newest(runs: pd.DataFrame | None) -> tuple[int, str, str]:
     return len(runs), str(last["created_at"]), commit
 
 
-def provenance(artifacts: list[Artifact], runs: pd.DataFrame) -> str:
-    """results/README.md: each artifact, who wrote it, from how many runs, how recent."""
+def provenance(artifacts: list[Artifact], runs: pd.DataFrame,
+               recorded: dict[str, tuple[str, tuple[str, ...]]] | None = None) -> str:
+    """results/README.md: each artifact, who wrote it, from how many runs, how recent; then the
+    recorded outputs (``manifest.recorded_files``: path -> (command, its inputs))."""
     lines = ["# Provenance of the committed results", "",
              "Generated by `gtspbench rebuild` from `results/runs.csv.gz` "
              f"({len(runs)} runs); `gtspbench rebuild --check` fails when a file below differs "
@@ -179,14 +252,26 @@ def provenance(artifacts: list[Artifact], runs: pd.DataFrame) -> str:
              "|---|---|---|---|---|---|"]
     for a in sorted(artifacts, key=lambda a: a.path):
         n, date, commit = _newest(a.runs)
-        path = a.path if a.figure is None else a.path.removesuffix(".json") + ".png (+ .json)"
+        path = a.path if a.figure is None else f"{a.png} (+ {Path(a.path).suffix})"
         lines.append(f"| `{path}` | {a.study} | `{a.command}` | {n} | {date} | {commit} |")
+    if recorded:
+        lines += ["", "## Recorded outputs (not rebuilt)", "",
+                  "Written by their own command from inputs other than the runs (an exact solver's "
+                  "certificates, FLOP counts); the check cannot recompute them in reasonable time. "
+                  "`results/rebuild-manifest.json` keeps each file's digest and the digest of its "
+                  "inputs: `gtspbench rebuild --check` fails when a file changes while its inputs "
+                  "did not (rerun its command, then `gtspbench rebuild`).", "",
+                  "| file | command | its inputs |", "|---|---|---|"]
+        for rel, (command, inputs) in sorted(recorded.items()):
+            lines.append(f"| `{rel}` | `{command}` | {', '.join(f'`{i}`' for i in inputs)} |")
     return "\n".join(lines) + "\n"
 
 
 def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
-    """One line per committed file that differs from its rebuild, is missing, or is in a
-    generated folder without being generated (the manifest aside: :func:`manifest_is_stale`)."""
+    """One line per committed file that differs from its rebuild (numbers within the tolerance
+    of :mod:`gtspbench.numeric_diff`; the line names the first differing line and the two
+    values), is missing, or is in a generated folder without being generated, and per recorded
+    output changed without its inputs (the manifest aside: :func:`manifest_is_stale`)."""
     problems = []
     expected = set()
     for a in built.artifacts:
@@ -194,15 +279,18 @@ def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
         if a.path == manifest.MANIFEST:  # a cache of this check, not a result: never a problem
             continue
         if a.figure is not None:
-            expected.add(a.path.removesuffix(".json") + ".png")
-            if not (root / a.path).with_suffix(".png").exists():
-                problems.append(f"{a.path.removesuffix('.json')}.png: missing")
+            expected.add(a.png)
+            if not (root / a.png).exists():
+                problems.append(f"{a.png}: missing")
         path = root / a.path
         if not path.exists():
             problems.append(f"{a.path}: missing")
-        elif path.read_text() != a.text:
-            problems.append(f"{a.path}: differs from its rebuild")
-    return problems + manifest.stale_files(root, expected, built.kept)
+        elif (committed := path.read_text()) != a.text:
+            if (problem := numeric_diff.describe(a.path, a.text, committed)) is not None:
+                problems.append(problem)
+    expected |= set(manifest.recorded_files(root))
+    return (problems + manifest.recorded_problems(root)
+            + manifest.stale_files(root, expected, built.kept))
 
 
 def manifest_is_stale(built: Rebuild, root: Path = REPO_ROOT) -> bool:
@@ -227,10 +315,11 @@ def write(built: Rebuild, root: Path = REPO_ROOT, draw: bool = True) -> list[Pat
             path.write_text(a.text)
             written.append(path)
         if a.figure is not None:
-            png = path.with_suffix(".png")
-            expected.add(str(png.relative_to(root)))
+            png = root / a.png
+            expected.add(a.png)
             if draw and not (unchanged and png.exists()):  # a figure is redrawn when its data changes
                 written.append(a.figure.draw(png))
+    expected |= set(manifest.recorded_files(root))
     for rel in manifest.ungenerated_files(root, expected, built.kept):
         (root / rel).unlink()
     return written

@@ -33,11 +33,48 @@ VARIANT_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time")
 # Obj_lo/_hi, Gap_lo/_hi: the seeded 95% bootstrap interval of each mean over the instances
 
 
+STALE_MARK = " †"
+
+
 def row_labels(runs: pd.DataFrame) -> pd.Series:
-    """A solver's label, with its budget appended when it ran under several budgets."""
+    """A solver's label, with its budget appended when it ran under several budgets, and
+    :data:`STALE_MARK` when any of its runs here is not of the current identity."""
     budgets = runs.groupby("solver")["budget"].nunique()
     multi = runs["solver"].map(budgets) > 1
-    return runs["solver"].where(~multi, runs["solver"] + " [" + runs["budget"] + "]")
+    labels = runs["solver"].where(~multi, runs["solver"] + " [" + runs["budget"] + "]")
+    if "stale" in runs:
+        stale_rows = set(labels[runs["stale"].astype(bool)])
+        labels = labels.where(~labels.isin(stale_rows), labels + STALE_MARK)
+    return labels
+
+
+def stale_notes(runs: pd.DataFrame) -> list[str]:
+    """What the stale mark stands for in this table: per marked row, its stale families and the
+    commits their code came from."""
+    if "stale" not in runs or not runs["stale"].any():
+        return []
+    old = runs[runs["stale"].astype(bool)]
+    parts = []
+    for solver, grp in old.groupby("solver", sort=False):
+        commits = sorted({_commit(e) for e in grp["environment"]})
+        budgets = sorted(grp["budget"].unique())
+        families = sorted(grp["family"].unique())
+        parts.append(f"{solver}: {len(grp)} runs under {_listed(budgets, 'budgets')} on "
+                     f"{_listed(families, 'families')}, from commit {_listed(commits, 'commits')}")
+    return [f"{STALE_MARK.strip()} Stale: {len(old)} of {len(runs)} runs here are not of the "
+            "current code's identity (`gtspbench status` counts them; a rerun replaces them): "
+            + "; ".join(parts) + "."]
+
+
+def _listed(items: list[str], what: str, most: int = 4) -> str:
+    return ", ".join(items) if len(items) <= most else f"{len(items)} {what}"
+
+
+def _commit(environment: object) -> str:
+    try:
+        return str(json.loads(environment)["versions"]["gtspbench"])[:12]  # type: ignore[arg-type]
+    except (TypeError, ValueError, KeyError):
+        return "unknown"
 
 
 def row_order(runs: pd.DataFrame) -> list[str]:
@@ -194,7 +231,7 @@ def machine_notes(runs: pd.DataFrame) -> list[str]:
     note = f"Hardware: {', '.join(cpus)} ({len(hosts)} host{'s' if len(hosts) != 1 else ''})."
     if len(cpus) > 1:
         note += " This table mixes machines: times are not comparable across rows."
-    return [note] + environment_notes(runs)
+    return [note] + environment_notes(runs) + stale_notes(runs)
 
 
 def gap_note(refs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_REFERENCE,

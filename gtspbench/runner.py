@@ -7,7 +7,6 @@ interrupted sweep loses at most the runs in progress and a rerun skips everythin
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -16,8 +15,10 @@ from typing import Any, Iterator
 from tqdm import tqdm
 
 from gtspbench import registry
+from gtspbench.environment import code_version
 from gtspbench.errors import ConfigError
 from gtspbench.execution import Isolation, Outcome, Task, make_backend
+from gtspbench.identity import SolverIdentity, identity_of, instance_hash
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Solver
 from gtspbench.store import RunRecord, Store
@@ -71,11 +72,12 @@ class SolverSpec:
         option, which is why every sweep builds its solvers before it starts."""
         return self.solver_class()(**self.options_dict)
 
+    def identity(self) -> SolverIdentity:
+        """This configured solver's identity now (:mod:`gtspbench.identity`)."""
+        return identity_of(self.name, self.options_dict)
+
     def config_hash(self) -> str:
-        solver = self.build()
-        blob = json.dumps([self.name, solver.version, solver.fingerprint(), self.options_dict],
-                          sort_keys=True, default=str)
-        return hashlib.sha256(blob.encode()).hexdigest()[:12]
+        return self.identity().config_hash
 
 
 MAX_SECONDS = 1e6  # about 11.6 days: any longer limit is a typo (and overflows timers)
@@ -169,18 +171,19 @@ class Sweep:
                     yield spec, inst, seed, budget
 
 
-def _record(spec: SolverSpec, config_hash: str, inst: Instance, seed: int, bspec: BudgetSpec,
-            budget: Budget, outcome: Outcome, backend: str) -> RunRecord:
+def _record(spec: SolverSpec, identity: SolverIdentity, inst: Instance, inst_hash: str, seed: int,
+            bspec: BudgetSpec, budget: Budget, outcome: Outcome, backend: str) -> RunRecord:
     cls = spec.solver_class()
     sol = outcome.solution
     return RunRecord(
         family=inst.family, instance=inst.name, n=inst.n, m=inst.m, solver=spec.label,
         solver_name=spec.name, solver_version=cls.version, options=spec.options_dict, seed=seed,
         budget=bspec.label, time_limit=budget.time_limit, work_limit=budget.work_limit,
-        config_hash=config_hash, tour=sol.tour, cost=sol.cost,
+        config_hash=identity.config_hash, tour=sol.tour, cost=sol.cost,
         lower_bound=sol.lower_bound, status=sol.status.value, message=sol.message,
         wall_s=sol.wall_s, cpu_s=sol.cpu_s, metadata=sol.metadata, machine=outcome.machine,
-        environment=outcome.environment, backend=backend, worker=outcome.worker)
+        environment=outcome.environment, backend=backend, worker=outcome.worker,
+        instance_hash=inst_hash, files_hash=identity.files)
 
 
 @dataclass
@@ -196,6 +199,40 @@ class SweepSummary:
         self.by_status[status] = self.by_status.get(status, 0) + 1
 
 
+Task4 = tuple[SolverSpec, Instance, int, BudgetSpec]
+
+
+@dataclass
+class SweepPlan:
+    """A sweep split into the runs a store holds under the current identity and those it
+    lacks.  Identities are computed once per sweep: the code hash reads files, and must not
+    change mid-sweep."""
+
+    identities: dict[int, SolverIdentity]  # id(spec) ->
+    instance_hashes: dict[int, str]  # id(instance) ->
+    stored: list[Task4] = field(default_factory=list)
+    missing: list[Task4] = field(default_factory=list)
+
+
+def plan_sweep(sweep: Sweep, store: Store) -> SweepPlan:
+    """Which of ``sweep``'s runs ``store`` holds: a stored run counts when its config hash is
+    the solver's current one or one proven equivalent (:meth:`SolverIdentity.accepted`) and
+    its instance hash is the instance's.  A sweep from a clean tree does not count the rows of
+    a dirty one (they are provisional: it replaces them); a sweep from a dirty tree does."""
+    identities = {id(spec): spec.identity() for spec in sweep.solvers}
+    accepted = {key: ident.accepted() for key, ident in identities.items()}
+    hashes = {id(inst): instance_hash(inst) for inst in sweep.instances}
+    plan = SweepPlan(identities, hashes)
+    stored = store.keys(dirty=code_version().endswith("+dirty"))
+    for spec, inst, seed, bspec in sweep.tasks():
+        head = (inst.family, inst.name, spec.label, seed, bspec.label)
+        if any((*head, config, hashes[id(inst)]) in stored for config in accepted[id(spec)]):
+            plan.stored.append((spec, inst, seed, bspec))
+        else:
+            plan.missing.append((spec, inst, seed, bspec))
+    return plan
+
+
 def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = True,
               backend: str = "local", scheduler: str | None = None,
               isolation: Isolation | None = None) -> SweepSummary:
@@ -209,16 +246,10 @@ def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = Tru
     executor = make_backend(backend, workers, scheduler, isolation)
     for spec in sweep.solvers:
         spec.build()  # fail fast on unknown or unavailable solvers and bad options
-    stored = store.keys()
-    # once per sweep: the code fingerprint reads files, and must not change mid-sweep
-    hashes = {id(spec): spec.config_hash() for spec in sweep.solvers}
-    summary = SweepSummary()
+    plan = plan_sweep(sweep, store)
+    summary = SweepSummary(skipped=len(plan.stored))
     todo, tasks = [], []
-    for spec, inst, seed, bspec in sweep.tasks():
-        key = (inst.family, inst.name, spec.label, seed, bspec.label, hashes[id(spec)])
-        if key in stored:
-            summary.skipped += 1
-            continue
+    for spec, inst, seed, bspec in plan.missing:
         budget = bspec.resolve(inst)
         tasks.append(Task(len(todo), spec.solver_class(), spec.options, inst, seed, budget))
         todo.append((spec, inst, seed, bspec, budget))
@@ -231,8 +262,9 @@ def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = Tru
                 status = "lost"
             else:
                 status = outcome.solution.status.value
-                if store.add(_record(spec, hashes[id(spec)], inst, seed, bspec, budget, outcome,
-                                     executor.name)):
+                if store.add(_record(spec, plan.identities[id(spec)], inst,
+                                     plan.instance_hashes[id(inst)], seed, bspec, budget,
+                                     outcome, executor.name)):
                     summary.count(status)
                 else:  # a concurrent sweep stored this identity first: its row, not ours
                     summary.stored_elsewhere += 1

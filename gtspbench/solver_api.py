@@ -8,6 +8,8 @@ so that no solver's own cost claim reaches the store.  The built-in solvers live
 """
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
 import os
 import re
@@ -18,8 +20,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, ClassVar, Mapping, Sequence, Union
 
+from gtspbench import fingerprint as _fingerprint
 from gtspbench.errors import ConfigError, InvalidTourError
-from gtspbench.fingerprint import code_fingerprint
 from gtspbench.instance import Instance
 
 
@@ -99,6 +101,9 @@ class SolverOutput:
     lower_bound: float | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
     message: str = ""
+    # CPU seconds of processes the worker did not fork and wait for itself (e.g. LKH's child,
+    # forked by a zygote): neither os.times() nor RUSAGE_CHILDREN sees them
+    child_cpu_s: float = 0.0
 
 
 @dataclass
@@ -185,6 +190,9 @@ class Solver(ABC):
     version: ClassVar[str] = "1"
     capabilities: ClassVar[Capabilities] = Capabilities()
     option_types: ClassVar[Mapping[str, type | tuple[type, ...]] | None] = {}
+    # regular expressions of the files beside the solver's module that decide its tours
+    # (model weights), relative to that module's folder: part of the code hash
+    data_files: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, **options: Any):
         for key, value in options.items():
@@ -210,9 +218,23 @@ class Solver(ABC):
 
     @classmethod
     def code_fingerprint(cls) -> str:
-        """Hash of the files that decide this solver's behaviour (:mod:`gtspbench.fingerprint`):
-        part of a run's identity, so results of changed code are never reused."""
-        return code_fingerprint(cls)
+        """Hash of the normalized source a solve of this class executes and of its
+        :attr:`data_files` (:mod:`gtspbench.fingerprint`): part of a run's identity."""
+        return cls._hash_code(_fingerprint.code_hash)
+
+    @classmethod
+    def files_fingerprint(cls) -> str:
+        """The same files' full bytes: provenance only, never identity."""
+        return cls._hash_code(_fingerprint.files_hash)
+
+    @classmethod
+    def _hash_code(cls, how: Any) -> str:
+        try:
+            inspect.getfile(cls)
+        except (TypeError, OSError):  # defined interactively: nothing to hash but its name
+            return hashlib.sha256(cls.__qualname__.encode()).hexdigest()[:12]
+        tree = _fingerprint.SourceTree.current(cls.__module__)
+        return str(how(tree, cls.__module__, cls.data_files))
 
     def fingerprint(self) -> str:
         """The code fingerprint of this configured solver; a solver whose behaviour lives in
@@ -233,12 +255,13 @@ class Solver(ABC):
             out = self._solve(instance, budget, seed)
         except Exception as exc:  # a solver fault is a result, not a crash of the sweep
             wall, cpu = time.perf_counter() - wall0, _cpu_seconds() - cpu0
+            cpu += float(getattr(exc, "child_cpu_s", 0.0))  # a solver may attach it on the way out
             tb = traceback.extract_tb(exc.__traceback__)[-1]
             where = f" at {os.path.basename(tb.filename)}:{tb.lineno}" if tb else ""
             return Solution(None, None, Status.FAILED, wall, cpu,
                             message=f"{type(exc).__name__}: {exc}{where}")
         wall, cpu = time.perf_counter() - wall0, _cpu_seconds() - cpu0
-        return checked_solution(instance, out, wall, cpu)
+        return checked_solution(instance, out, wall, cpu + out.child_cpu_s)
 
 
 def checked_solution(instance: Instance, out: SolverOutput, wall_s: float, cpu_s: float) -> Solution:

@@ -17,7 +17,8 @@ seed            INTEGER harness seed
 budget          TEXT    budget label as requested (``t=2s``, ``tpc=0.05s``, ``w=1000``)
 time_limit      REAL    the resolved time limit in seconds (NULL: none)
 work_limit      INTEGER the resolved work limit (NULL: none)
-config_hash     TEXT    hash of solver name, version and options
+config_hash     TEXT    the solver's identity: name, declared version, options and code hash
+                        (:mod:`gtspbench.identity`)
 tour            TEXT    JSON list of vertex indices (0-based), validated; NULL without tour
 cost            REAL    tour cost recomputed by the core; NULL without tour
 lower_bound     REAL    a proven lower bound, when the solver gives one
@@ -32,14 +33,19 @@ environment     TEXT    JSON: ``versions`` (python, numpy, torch, ortools, elkai
                         variables, numba and torch thread counts) in the worker
 backend         TEXT    ``local`` or ``dask``: how the run was executed
 worker          TEXT    which worker process ran it (backend, host, pid)
+instance_hash   TEXT    hash of the instance's content (costs, clusters, depot, coordinates)
+files_hash      TEXT    provenance: the full bytes of the solver's files (comments included)
 =============== ======= ==============================================================
 
-A run is identified by (family, instance, solver, seed, budget, config_hash); a sweep skips
+A run is identified by (family, instance, solver, seed, budget, config_hash, instance_hash),
+:data:`KEY_COLUMNS`; a sweep skips
 identities already stored, which is what makes it resumable; a ``harness`` row (the harness,
 not the solver, could not run it) does not count as stored: a rerun retries it and its new
 row replaces the old.  Each run is its own committed
 transaction in WAL mode, so a process killed at any moment leaves whole rows only.  Columns
-after ``created_at`` were added later: opening an older store adds them (NULL in old rows).
+after ``created_at`` were added later: opening an older store adds them (NULL in old rows);
+a store of schema 1 (no instance hash in its key) is rebuilt in schema 2 when opened for
+writing, its rows keeping an empty instance hash until ``gtspbench identity rekey`` fills it.
 """
 from __future__ import annotations
 
@@ -92,16 +98,24 @@ CREATE TABLE IF NOT EXISTS runs (
     environment TEXT,
     backend TEXT,
     worker TEXT,
-    UNIQUE (family, instance, solver, seed, budget, config_hash)
+    instance_hash TEXT NOT NULL DEFAULT '',
+    files_hash TEXT,
+    UNIQUE (family, instance, solver, seed, budget, config_hash, instance_hash)
 );
 CREATE INDEX IF NOT EXISTS runs_instance ON runs (family, instance);
 """
 
-KEY_COLUMNS = ("family", "instance", "solver", "seed", "budget", "config_hash")
+SCHEMA_VERSION = 2  # PRAGMA user_version; 2: the instance hash is part of a run's key
+KEY_COLUMNS = ("family", "instance", "solver", "seed", "budget", "config_hash", "instance_hash")
 RETRIED_STATUS = "harness"  # rows a rerun retries (and replaces)
+# rows made from a tree with uncommitted changes: provisional, never a committed study's; a
+# rerun from a clean tree replaces them (the commit is recorded as ``<sha>+dirty``)
+def _dirty_row(table: str = "") -> str:
+    return f"COALESCE({table}environment, '') LIKE '%+dirty\"%'"
 # columns added after the first schema: (name, type); older stores get them on opening
-ADDED_COLUMNS = (("environment", "TEXT"), ("backend", "TEXT"), ("worker", "TEXT"))
-RunKey = tuple  # (family, instance, solver, seed, budget, config_hash)
+ADDED_COLUMNS = (("environment", "TEXT"), ("backend", "TEXT"), ("worker", "TEXT"),
+                 ("instance_hash", "TEXT NOT NULL DEFAULT ''"), ("files_hash", "TEXT"))
+RunKey = tuple  # KEY_COLUMNS
 
 
 @dataclass
@@ -133,25 +147,30 @@ class RunRecord:
     environment: dict = field(default_factory=dict)
     backend: str = "local"
     worker: str = ""
+    instance_hash: str = ""
+    files_hash: str = ""
 
     @property
     def key(self) -> RunKey:
         return tuple(getattr(self, c) for c in KEY_COLUMNS)
 
 
-_ROW_COLUMNS = ("family", "instance", "n", "m", "solver", "solver_name", "solver_version",
+ROW_COLUMNS = ("family", "instance", "n", "m", "solver", "solver_name", "solver_version",
                 "options", "seed", "budget", "time_limit", "work_limit", "config_hash", "tour",
                 "cost", "lower_bound", "status", "message", "wall_s", "cpu_s", "metadata",
-                "machine", "created_at", "environment", "backend", "worker")
+                "machine", "created_at", "environment", "backend", "worker", "instance_hash",
+                "files_hash")
 
 
 def _insert_sql(columns) -> str:
-    """Insert a row unless its identity is stored; a stored ``harness`` row is replaced."""
+    """Insert a row unless its identity is stored; a stored ``harness`` row is replaced, and so
+    is a row of a dirty tree by one of a clean tree."""
     columns = list(columns)
     updates = ", ".join(f"{c} = excluded.{c}" for c in columns if c not in KEY_COLUMNS)
     return (f"INSERT INTO runs ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))}) "
             f"ON CONFLICT ({', '.join(KEY_COLUMNS)}) DO UPDATE SET {updates} "
-            f"WHERE runs.status = '{RETRIED_STATUS}'")
+            f"WHERE runs.status = '{RETRIED_STATUS}' "
+            f"OR ({_dirty_row('runs.')} AND NOT {_dirty_row('excluded.')})")
 
 
 class Store:
@@ -176,8 +195,10 @@ class Store:
             if not readonly:
                 self._conn.execute("PRAGMA journal_mode=WAL")
                 self._conn.execute("PRAGMA synchronous=NORMAL")
+                self._migrate()
                 self._conn.executescript(SCHEMA)
                 self._add_missing_columns()
+                self._conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except sqlite3.Error as exc:
             self._conn.close()
             raise StoreError(f"{self.path}: not a usable gtspbench store: {exc}"
@@ -245,10 +266,33 @@ class Store:
                                  + ")")
             return
         present = {row[1] for row in self._conn.execute("PRAGMA table_info(runs)")}
-        missing = [c for c in _ROW_COLUMNS[:23] if c not in present]  # those before created_at
+        missing = [c for c in ROW_COLUMNS[:23] if c not in present]  # those before created_at
         if missing:
             raise StoreError(f"{self.path}: not a gtspbench store (its runs table lacks "
                              f"{', '.join(missing[:5])})")
+
+    def _migrate(self) -> None:
+        """Schema 1 -> 2: rebuild ``runs`` with the instance hash in its unique key (SQLite
+        cannot change a table's constraint in place); one transaction, so never half done."""
+        row = self._conn.execute(
+            "SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'runs'").fetchone()
+        if row is None or "instance_hash" in row[0]:
+            return
+        self._add_missing_columns()
+        present = [r[1] for r in self._conn.execute("PRAGMA table_info(runs)")]
+        kept = ", ".join(c for c in present if c in ("id", *ROW_COLUMNS))
+        self._conn.execute("BEGIN IMMEDIATE")
+        try:
+            self._conn.execute("ALTER TABLE runs RENAME TO runs_schema1")
+            self._conn.execute("DROP INDEX IF EXISTS runs_instance")
+            for statement in filter(str.strip, SCHEMA.split(";")):  # not executescript: it commits
+                self._conn.execute(statement)
+            self._conn.execute(f"INSERT INTO runs ({kept}) SELECT {kept} FROM runs_schema1")
+            self._conn.execute("DROP TABLE runs_schema1")
+            self._conn.execute("COMMIT")
+        except BaseException:
+            self._conn.execute("ROLLBACK")
+            raise
 
     def _add_missing_columns(self) -> None:
         present = {row[1] for row in self._conn.execute("PRAGMA table_info(runs)")}
@@ -273,7 +317,7 @@ class Store:
         """Insert one run in its own transaction; False if its identity was already stored
         (a stored ``harness`` row is replaced instead)."""
         cur = self._conn.execute(
-            _insert_sql(_ROW_COLUMNS),
+            _insert_sql(ROW_COLUMNS),
             (rec.family, rec.instance, rec.n, rec.m, rec.solver, rec.solver_name,
              rec.solver_version, json.dumps(rec.options, sort_keys=True), rec.seed, rec.budget,
              rec.time_limit, rec.work_limit, rec.config_hash,
@@ -281,14 +325,21 @@ class Store:
              rec.status, rec.message, rec.wall_s, rec.cpu_s,
              json.dumps(rec.metadata, sort_keys=True, default=str),
              json.dumps(rec.machine, sort_keys=True), datetime.now(timezone.utc).isoformat(),
-             json.dumps(rec.environment, sort_keys=True, default=str), rec.backend, rec.worker))
+             json.dumps(rec.environment, sort_keys=True, default=str), rec.backend, rec.worker,
+             rec.instance_hash, rec.files_hash))
         return cur.rowcount == 1
 
     def import_runs(self, runs: pd.DataFrame) -> int:
         """Insert the rows of an export (``gtspbench export``), oldest first, keeping their
         ``created_at``; rows whose identity is stored already are skipped.  Returns how many
         were new.  Merging exports of several stores is importing each of them."""
-        columns = [c for c in runs.columns if c != "id"]
+        unknown = [str(c) for c in runs.columns if c != "id" and c not in ROW_COLUMNS]
+        if unknown:  # never pasted into SQL: only the schema's own names are
+            raise StoreError(f"{self.path}: the export has columns that are not the store's: "
+                             f"{', '.join(repr(c)[:60] for c in unknown[:3])}")
+        runs = runs.assign(instance_hash=runs["instance_hash"].fillna("")
+                           if "instance_hash" in runs else "")
+        columns = [c for c in ROW_COLUMNS if c in runs.columns]
         ordered = runs.sort_values(["created_at", "id"] if "id" in runs else ["created_at"])
         rows = ordered[columns].astype(object).where(ordered[columns].notna(), None)
         before = self._conn.total_changes
@@ -301,10 +352,33 @@ class Store:
             raise
         return self._conn.total_changes - before
 
-    def keys(self) -> set[RunKey]:
-        """Identities of every stored run a sweep skips (all but ``harness`` rows)."""
-        rows = self._conn.execute(f"SELECT {', '.join(KEY_COLUMNS)} FROM runs WHERE status != ?",
-                                  (RETRIED_STATUS,)).fetchall()
+    def set_identities(self, rows: Iterable[tuple[str, str, str, int]]) -> None:
+        """Set (config_hash, instance_hash, files_hash) of rows by id, in one transaction
+        (``gtspbench identity rekey``)."""
+        self._conn.execute("BEGIN IMMEDIATE")
+        try:
+            self._conn.executemany("UPDATE runs SET config_hash = ?, instance_hash = ?, "
+                                   "files_hash = ? WHERE id = ?", rows)
+            self._conn.execute("COMMIT")
+        except BaseException:
+            self._conn.execute("ROLLBACK")
+            raise
+
+    def wall_times(self) -> dict[tuple[str, str, str], list[float]]:
+        """(solver label, family, budget) -> the wall times of its stored runs (estimates)."""
+        out: dict[tuple[str, str, str], list[float]] = {}
+        for solver, family, budget, wall in self._conn.execute(
+                "SELECT solver, family, budget, wall_s FROM runs WHERE wall_s IS NOT NULL"):
+            out.setdefault((solver, family, budget), []).append(float(wall))
+        return out
+
+    def keys(self, dirty: bool = True) -> set[RunKey]:
+        """Identities of every stored run a sweep skips: all but ``harness`` rows, and, for a
+        sweep from a clean tree (``dirty=False``), all but rows made from a dirty tree, which
+        its runs then replace."""
+        where = "" if dirty else f" AND NOT {_dirty_row()}"
+        rows = self._conn.execute(f"SELECT {', '.join(KEY_COLUMNS)} FROM runs WHERE status != ?"
+                                  + where, (RETRIED_STATUS,)).fetchall()
         return {tuple(r) for r in rows}
 
     def runs(self, families: Iterable[str] | None = None,

@@ -1,5 +1,6 @@
 """Certified bounds on the true gap, and the robot / scale-up tables, on a hand-made store."""
 import pytest
+from identities import current_hash
 
 from gtspbench.bound_gaps import bound_note, bound_table, certified_true_gap
 from gtspbench.references import references, with_gaps
@@ -10,7 +11,7 @@ from gtspbench.studies import write_report
 def record(solver, instance, cost, status="ok", family="warehouse", bound=None):
     return RunRecord(family=family, instance=instance, n=21, m=5, solver=solver,
                      solver_name=solver, solver_version="1", options={}, seed=0,
-                     budget="t=1s", time_limit=1.0, work_limit=None, config_hash="h",
+                     budget="t=1s", time_limit=1.0, work_limit=None, config_hash=current_hash(solver),
                      tour=[0, 1, 2, 3, 4], cost=cost, lower_bound=bound, status=status,
                      message="", wall_s=1.0, cpu_s=1.0, metadata={},
                      machine={"cpu": "TestCPU", "host": "h"})

@@ -3,6 +3,7 @@ inconsistencies found by rule, and CLAIMS.md written from a small fixture store.
 import numpy as np
 import pandas as pd
 import pytest
+from identities import current_hash
 
 from gtspbench import claims
 from gtspbench.claims import (
@@ -128,7 +129,7 @@ def fixture_store(tmp_path):
                     store.add(RunRecord(
                         family=fam, instance=f"{fam}-{i:03d}", n=21, m=5, solver=solver, solver_name=solver,
                         solver_version="1", options={}, seed=0, budget="default" if neural else "t=1s",
-                        time_limit=None if neural else 1.0, work_limit=None, config_hash=solver,
+                        time_limit=None if neural else 1.0, work_limit=None, config_hash=current_hash(solver, solver),
                         tour=[0, 1, 2], cost=opt * factor, lower_bound=opt if solver == "exact" else None,
                         status="optimal" if solver == "exact" else "ok", message="", wall_s=0.1, cpu_s=0.1,
                         metadata={"model": f"{solver}-n20-m4", "device": "cpu"} if neural else {},

@@ -69,3 +69,40 @@ def test_a_study_reports_the_stored_rows_of_a_program_absent_here(monkeypatch, c
     monkeypatch.delenv("GLNS_CPP", raising=False)
     assert ("glns-cpp", "t=360s") in load_study("glns-compare").pairs
     assert "skipping" not in capsys.readouterr().err  # reported, not skipped
+
+
+# burns 0.3 s of its own CPU (and with "child", of a child it waits for), writes a tour of
+# the three-vertex instance, and with "hang" then waits to be killed
+BURNER = """#!{python}
+import subprocess, sys, time
+if "child" in sys.argv:
+    subprocess.run([sys.executable, sys.argv[0], "burn"], check=True)
+else:
+    start = time.process_time()
+    while time.process_time() - start < 0.3:
+        pass
+if "burn" in sys.argv:
+    sys.exit(0)
+open(sys.argv[1], "w").write("1\\n2\\n3\\n")
+if "hang" in sys.argv:
+    time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize("mode", ["self", "child", "hang"])
+def test_the_cpu_of_the_program_and_of_the_children_it_waited_for_is_counted(tmp_path, mode):
+    import numpy as np
+
+    from gtspbench.instance import Instance
+    from gtspbench.solver_api import Status
+
+    program = tmp_path / "burner"
+    program.write_text(BURNER.format(python=sys.executable))
+    program.chmod(0o755)
+    inst = Instance("three", np.arange(3), np.ones((3, 3)) - np.eye(3))
+    # "hang" is killed at 2 s: time enough to burn 0.3 s of CPU on a loaded machine
+    solver = CommandSolver(run=f"{program} {{tour}} {mode}", tolerance=0.0, startup=0.0)
+    sol = solver.solve(inst, Budget(time_limit=2.0 if mode == "hang" else 30.0), 0)
+    assert sol.status is (Status.TIMEOUT if mode == "hang" else Status.OK), sol.message
+    # Python's start-up (twice with a child) and the harness's own work on top of the burn
+    assert 0.29 <= sol.cpu_s <= 0.3 + 1.0, sol.cpu_s

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from identities import current_hash
 
 from gtspbench.families import generate
 from gtspbench.instance import Instance
@@ -99,8 +100,8 @@ def test_root_only_leaves_a_gap_when_branching_is_needed(branched):
 @pytest.mark.parametrize("fraction", [0.1, 0.5, 0.9])
 def test_an_lp_cut_short_by_the_time_limit_is_never_a_proof(monkeypatch, branched, fraction):
     """Stop after a fraction of the LP solves a full run needs, as HiGHS does at its time
-    limit (deterministic, no clock): the run must end feasible, with a bound below the
-    optimum."""
+    limit (deterministic, no clock): the run must end ``timeout`` (the limit ended it), with
+    its tour and a bound below the optimum, never ``optimal``."""
     from solvers.exact.model import GtspModel
 
     inst, full = branched
@@ -117,7 +118,7 @@ def test_an_lp_cut_short_by_the_time_limit_is_never_a_proof(monkeypatch, branche
 
     monkeypatch.setattr(GtspModel, "solve_lp", solve_lp)
     sol = solve(inst)
-    assert sol.status is Status.FEASIBLE
+    assert sol.status is Status.TIMEOUT and sol.tour is not None
     assert sol.lower_bound is None or sol.lower_bound < optimum - 1e-9
 
 
@@ -212,7 +213,7 @@ def test_no_warm_start_from_the_default_store_unless_asked(tmp_path, monkeypatch
 def _record(inst: Instance, solver: str, sol) -> RunRecord:
     return RunRecord(family=inst.family, instance=inst.name, n=inst.n, m=inst.m, solver=solver,
                      solver_name=solver, solver_version="1", options={}, seed=0,
-                     budget="default", time_limit=None, work_limit=None, config_hash=solver,
+                     budget="default", time_limit=None, work_limit=None, config_hash=current_hash(solver, solver),
                      tour=sol.tour, cost=sol.cost, lower_bound=sol.lower_bound,
                      status=sol.status.value, message="", wall_s=sol.wall_s, cpu_s=sol.cpu_s,
                      metadata={}, machine={})
@@ -267,3 +268,65 @@ def test_pairwise_min_cut_matches_enumeration(seed, k, m, threshold):
             assert lhs(side, a, b) == v
         elif least < threshold:
             assert any(lhs(side, a, b) < threshold for _, side in reported.values())
+
+
+def _option(h, name: str):
+    """A HiGHS option's value (highspy 1.16 returns (status, value), older ones the value)."""
+    value = h.getOptionValue(name)
+    return value[1] if isinstance(value, tuple) else value
+
+
+def test_highs_runs_on_one_thread():
+    """One worker slot is one core: the LP's HiGHS object asks for one thread and a serial
+    LP, and a scheduler left with more threads by an earlier HiGHS run in the process (here
+    threads=2) is replaced by a one-thread one at exact's first run."""
+    import highspy
+
+    from solvers.exact.branch_and_cut import BranchAndCut, Settings
+
+    highspy.Highs.resetGlobalScheduler(True)   # earlier tests' solves made a 1-thread one
+    other = highspy.Highs()
+    other.setOptionValue("output_flag", False)
+    other.setOptionValue("threads", 2)
+    other.addCols(1, np.ones(1), np.zeros(1), np.ones(1), 0, np.zeros(0, np.int32),
+                  np.zeros(0, np.int32), np.zeros(0))
+    other.run()
+    assert highspy.Highs.getThreadSchedulerNumThreads() == 2
+    inst = generate("n20-m4", 1)
+    bc = BranchAndCut(inst, solve(inst).tour, Settings(max_nodes=0))
+    assert _option(bc.model.h, "threads") == 1
+    assert _option(bc.model.h, "parallel") == "off"
+    bc.run()
+    assert bc.stats.lp_solves > 0
+    assert highspy.Highs.getThreadSchedulerNumThreads() == 1
+
+
+def test_a_timed_solve_holds_blas_at_one_thread(monkeypatch):
+    """The pricing's matrix products run on one BLAS thread during a solve, whatever the
+    process's default (2 threads made a solve use 1.7-1.8 cores)."""
+    from threadpoolctl import threadpool_info
+
+    from solvers.exact import model
+
+    seen = []
+    real = model.GtspModel.reduced_costs
+
+    def reduced_costs(self, *args, **kwargs):
+        seen.append({lib["num_threads"] for lib in threadpool_info()
+                     if lib["user_api"] == "blas"})
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(model.GtspModel, "reduced_costs", reduced_costs)
+    sol = ExactSolver(store=None).solve(generate("n50-m10", 7), Budget(time_limit=30.0))
+    assert sol.status is Status.OPTIMAL
+    assert seen and all(threads <= {1} for threads in seen), seen
+
+
+def test_deadline_path_gives_the_same_optimum():
+    """The timed path (its own start-tour steps and batched separation) certifies the same
+    optima as the untimed one."""
+    for family, index in (("n20-m4", 3), ("n50-m10", 7), ("n50-m10", 2)):
+        inst = generate(family, index)
+        untimed, timed = solve(inst), ExactSolver(store=None).solve(inst, Budget(time_limit=60.0))
+        assert untimed.status is timed.status is Status.OPTIMAL
+        assert timed.cost == pytest.approx(untimed.cost, rel=1e-12)

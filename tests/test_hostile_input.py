@@ -257,7 +257,7 @@ def test_a_sweep_counts_only_the_rows_it_stored(tmp_path, monkeypatch):
     sweep = Sweep(load_collection("n20-m4", "0-1"), [SolverSpec("insertion")], seeds=[0, 1])
     with Store(tmp_path / "s.sqlite") as store:
         first = run_sweep(sweep, store, progress=False)
-        monkeypatch.setattr(Store, "keys", lambda self: set())  # started before the first ended
+        monkeypatch.setattr(Store, "keys", lambda self, dirty=True: set())  # started before the first ended
         second = run_sweep(sweep, store, progress=False)
         assert len(store.runs()) == 4
     assert first.done == 4 and (second.done, second.stored_elsewhere) == (0, 4)

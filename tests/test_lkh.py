@@ -458,3 +458,74 @@ def test_spares_are_forked_ahead_used_once_and_die_with_their_zygote():
     assert first.conn is None and starter.spares == [second]  # used: killed after its solve
     starter.backend.zygote().close()
     assert _eventually(lambda: not second.alive())  # the children die with the zygote
+
+
+def test_a_solve_counts_the_cpu_its_output_reports_for_processes_it_did_not_fork():
+    from gtspbench.solver_api import Solver, SolverOutput
+
+    class Reporting(Solver):
+        name = "reporting"
+
+        def _solve(self, instance, budget, seed):
+            if seed:
+                exc = RuntimeError("failed after its child ran")
+                exc.child_cpu_s = 7.0
+                raise exc
+            return SolverOutput(list(range(instance.n)), child_cpu_s=5.0)
+
+    inst = Instance("three", np.arange(3), np.ones((3, 3)) - np.eye(3))
+    assert Reporting().solve(inst, Budget(), 0).cpu_s >= 5.0
+    failed = Reporting().solve(inst, Budget(), 1)
+    assert failed.status is Status.FAILED and failed.cpu_s >= 7.0
+
+
+def test_an_elkai_childs_cpu_counts_once_over_its_calls_and_up_to_its_kill():
+    from solvers.lkh.backends import ElkaiProcess, proc_cpu_seconds
+
+    big = np.random.default_rng(2).integers(1, 1000, (300, 300))
+    text = problem_text(big + big.T, symmetric=True)
+    zygote = ElkaiBackend().zygote()
+    child = ElkaiProcess(zygote)
+    try:
+        child.start()
+        child.run({"RUNS": 1, "MAX_TRIALS": 20}, text, 300, None)
+        first = child.cpu_s
+        child.run({"RUNS": 1, "MAX_TRIALS": 20}, text, 300, None)
+        total = proc_cpu_seconds(child.pid, zygote.proc.pid)  # cumulative since its fork
+        assert 0 < first < child.cpu_s <= total + 0.02  # deltas: the first call is not twice
+        child.close()
+        assert child.cpu_s == pytest.approx(max(total, child.cpu_s), abs=0.02)
+        # a call killed at its deadline never replies: its CPU is read before the kill
+        before = child.cpu_s
+        assert child.run({"RUNS": 10, "MAX_TRIALS": 10**6}, text, 300, 0.3) is None
+        assert child.cpu_s > before
+    finally:
+        child.close()
+
+
+def test_a_timed_solve_counts_the_cpu_of_lkhs_child():
+    """The child is forked by the zygote, so neither os.times() nor RUSAGE_CHILDREN of the
+    worker sees it: before it was passed on, a timed solve's cpu/wall was about 0.005.
+
+    A spinning process beside the solve measures the share of a core that one process got
+    meanwhile (others share this machine): half of it is the bound, 0.5 on an idle one."""
+    import subprocess
+
+    from gtspbench.families import generate
+    from solvers.lkh.backends import proc_cpu_seconds
+
+    solver = LKHSolver()
+    solver.warm_up()
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.2)  # past its start-up
+        spun = proc_cpu_seconds(spinner.pid, os.getpid())
+        sol = solver.solve(generate("n100-m20", 0), Budget(time_limit=1.0), 0)
+        share = (proc_cpu_seconds(spinner.pid, os.getpid()) - spun) / sol.wall_s
+    finally:
+        spinner.kill()
+        spinner.wait()
+    assert sol.status.has_tour, sol.message
+    assert sol.metadata["lkh_child_cpu_s"] > 0
+    assert sol.cpu_s >= sol.metadata["lkh_child_cpu_s"]
+    assert sol.cpu_s >= 0.5 * min(1.0, share) * sol.wall_s, (sol.cpu_s, sol.wall_s, share)

@@ -4,6 +4,7 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
+from identities import current_hash
 
 from gtspbench.references import ReferenceConflictError, references, with_gaps
 from gtspbench.reports import GAP_PAPER, family_table
@@ -23,7 +24,7 @@ def write_extra_tables(store, out_dir):
 def record(solver, instance, cost, cpu, status="ok", family="n20-m4", seed=0, bound=None):
     return RunRecord(family=family, instance=instance, n=21, m=5, solver=solver,
                      solver_name=solver, solver_version="1", options={}, seed=seed,
-                     budget="t=1s", time_limit=1.0, work_limit=None, config_hash="h",
+                     budget="t=1s", time_limit=1.0, work_limit=None, config_hash=current_hash(solver),
                      tour=None if cost is None else [0, 1, 2, 3, 4], cost=cost,
                      lower_bound=bound, status=status, message="", wall_s=cpu, cpu_s=cpu,
                      metadata={}, machine={"cpu": "TestCPU", "host": "h"})

@@ -1,5 +1,6 @@
 """The time-to-quality report on a small hand-made store: values are known."""
 import pytest
+from identities import current_hash
 
 from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
 from gtspbench.store import RunRecord, Store
@@ -23,7 +24,7 @@ def record(solver, instance, cost, limit, trajectory=None, status="ok", wall=Non
     return RunRecord(family="n20-m4", instance=instance, n=21, m=5, solver=solver,
                      solver_name=solver.split(":")[0], solver_version="1", options=options or {},
                      seed=0, budget="default" if limit is None else f"t={limit:g}s",
-                     time_limit=limit, work_limit=None, config_hash="h",
+                     time_limit=limit, work_limit=None, config_hash=current_hash(solver.split(":")[0], options=options),
                      tour=None if cost is None else [0, 1, 2, 3, 4], cost=cost, lower_bound=None,
                      status=status, message="", wall_s=wall if wall is not None else limit,
                      cpu_s=0.0, metadata=meta,

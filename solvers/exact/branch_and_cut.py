@@ -36,8 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gtspbench.instance import Instance
+from solvers.exact.clock import Clock, OutOfTime
 from solvers.exact.cuts import Cut, Separator
-from solvers.exact.model import GtspModel, LpPoint, inter_cluster_edges
+from solvers.exact.model import GtspModel, LpPoint
 
 INTEGRALITY_EPS = 1e-6
 PRICING_EPS = 1e-9
@@ -89,31 +90,67 @@ class Node:
     fixings: tuple[tuple[int, float], ...] = field(compare=False)  # (full index, value)
 
 
-def core_edges(costs: np.ndarray, cluster_of: np.ndarray, edge_id: np.ndarray,
-               k: int) -> np.ndarray:
-    """Edges from every vertex to its k nearest vertices of other clusters."""
-    d = costs + costs.T
-    d = np.where(cluster_of[:, None] == cluster_of[None, :], np.inf, d)
-    k = min(k, d.shape[0] - 1)
-    near = np.argpartition(d, k - 1, axis=1)[:, :k]
-    u = np.repeat(np.arange(d.shape[0]), k)
-    v = near.reshape(-1)
+def edge_tables(costs: np.ndarray, cluster_of: np.ndarray, k: int, clock: Clock
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(eu, ev, edge_id, edge cost, core): every edge u < v between vertices of different
+    clusters in row-major order (:func:`~solvers.exact.model.inter_cluster_edges`), the
+    (n, n) table of edge ids (-1: no edge; read at [min, max]), the edge costs, and the core:
+    the edges from every vertex to its k nearest vertices of other clusters (by c_uv + c_vu).
+
+    Built in batches of rows between checks of the ``clock``: on the n^2 / 2 = 500,000 edges
+    of a 1,000-vertex instance these took 0.1-0.3 s in one piece, past a 0.05 s limit.  Each
+    row gives the same edges and the same nearest vertices as the whole matrix at once."""
+    n = cluster_of.shape[0]
+    k = min(k, n - 1)
+    edge_id = np.empty((n, n), dtype=np.int64)
+    index = np.arange(n)
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    nears: list[np.ndarray] = []
+    at = {"row": 0, "edges": 0}
+
+    def rows(count: int) -> float:
+        r0 = at["row"]
+        r1 = min(n, r0 + count)
+        other = cluster_of[r0:r1, None] != cluster_of[None, :]
+        bu, bv = np.nonzero(other & (index[None, :] > index[r0:r1, None]))
+        bu += r0
+        edge_id[r0:r1] = -1
+        edge_id[bu, bv] = at["edges"] + np.arange(bu.size)
+        parts.append((bu, bv, costs[bu, bv]))
+        d = np.where(other, costs[r0:r1] + costs[:, r0:r1].T, np.inf)
+        nears.append(np.argpartition(d, k - 1, axis=1)[:, :k])
+        at["row"], at["edges"] = r1, at["edges"] + bu.size
+        return float((r1 - r0) * n)
+
+    clock.batches("edges", rows, lambda: at["row"] >= n, lambda count: float(count * n),
+                  largest=n)
+    eu, ev, cost = (np.concatenate(a) for a in zip(*parts))
+    u = np.repeat(index, k)
+    v = np.concatenate(nears).reshape(-1)
     ids = edge_id[np.minimum(u, v), np.maximum(u, v)]
-    return np.unique(ids[ids >= 0])
+    return (eu.astype(np.int64), ev.astype(np.int64), edge_id, cost,
+            np.unique(ids[ids >= 0]))
 
 
 class BranchAndCut:
     """One exact solve of one instance from a starting tour."""
 
     def __init__(self, instance: Instance, tour: np.ndarray, settings: Settings):
+        """Builds the edge tables and the LP over the core; raises
+        :class:`~solvers.exact.clock.OutOfTime` if the deadline comes first."""
         self.instance = instance
         self.settings = settings
-        self.eu, self.ev = inter_cluster_edges(instance.cluster_of)
-        self.n_edges = self.eu.shape[0]
+        self.clock = Clock(settings.deadline)
+        self.out_of_time = False      # True once the deadline ended (or stopped) the search
+        self.t0 = time.perf_counter()
+        self.clock.check()
         n = instance.n
-        self.edge_id = np.full((n, n), -1, dtype=np.int64)
-        self.edge_id[self.eu, self.ev] = np.arange(self.n_edges)
-        self.model = GtspModel(instance.costs, instance.cluster_of, self.eu, self.ev)
+        self.eu, self.ev, self.edge_id, edge_cost, start = edge_tables(
+            instance.costs, instance.cluster_of, settings.core_neighbours, self.clock)
+        self.n_edges = self.eu.shape[0]
+        self.setup_rate = self.clock.last.get("edges", 0.0)   # seconds per vertex pair
+        self.clock.check(self._expect_pass(1.0))
+        self.model = GtspModel(instance.costs, instance.cluster_of, self.eu, self.ev, edge_cost)
         self.sep = Separator(instance.cluster_of, instance.costs, self.eu, self.ev)
         self.sep.in_model = self.model.keys
         # the cost as the core will recompute it (same rotation, same summation order), so
@@ -128,16 +165,22 @@ class BranchAndCut:
         self.branched: tuple[tuple[int, float], ...] = ()         # bounds of the current node
         self.root: tuple | None = None                            # root (point, bound, cands, rc)
         self.stats = Stats()
-        self.t0 = time.perf_counter()
-        start = core_edges(instance.costs, instance.cluster_of, self.edge_id,
-                           settings.core_neighbours)
+        self.clock.check(self._expect_pass(1.0))
         self._activate(np.union1d(start, self._tour_edges(self.tour)))
 
     # --- bookkeeping -----------------------------------------------------------------------
     def time_left(self) -> float:
-        if self.settings.deadline is None:
-            return math.inf
-        return self.settings.deadline - time.perf_counter()
+        return self.clock.left()
+
+    def _expect_pass(self, passes: float) -> float:
+        """Expected seconds of ``passes`` numpy passes over the vertex pairs, at the rate the
+        edge tables were built (a pass there did several operations per pair)."""
+        return passes * self.setup_rate * self.instance.n ** 2
+
+    def _timed(self, step: str, work: float, fallback_passes: float, fn, *args):
+        """``fn(*args)`` if it is expected to end by the deadline (else OutOfTime): ``step``'s
+        measured rate on ``work`` units, or ``fallback_passes`` vertex-pair passes."""
+        return self.clock.run(step, work, fn, *args, fallback=self._expect_pass(fallback_passes))
 
     def _rounded(self, value: float) -> float:
         if self.integral_costs and math.isfinite(value):
@@ -198,8 +241,10 @@ class BranchAndCut:
             self.lb = min(self.lb, self.ub)
             self.stats.incumbent_updates += 1
             self._activate(self._tour_edges(tour))
-            if self.root is not None:
-                self.reduced_cost_fixing(*self.root)
+            # fixing is a speed-up only: skipped when it would end past the deadline
+            if self.root is not None and self.clock.fits(
+                    self.clock.expect("fix", self.n_edges, self._expect_pass(2.0))):
+                self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, *self.root)
 
     # --- bounds from an LP point -----------------------------------------------------------
     def _priced(self, point: LpPoint) -> tuple[np.ndarray, np.ndarray, float]:
@@ -208,7 +253,7 @@ class BranchAndCut:
         candidates = np.flatnonzero(~self.model.active & ~self.eliminated)
         if candidates.size == 0:
             return candidates, np.zeros(0), point.objective
-        rc = self.model.reduced_costs(point.row_duals)[candidates]
+        rc = self.model.reduced_costs(point.row_duals, self.clock)[candidates]
         return candidates, rc, point.objective + float(np.minimum(rc, 0.0).sum())
 
     def _fixing_limit(self) -> float:
@@ -255,25 +300,39 @@ class BranchAndCut:
             cut = self.sep.cluster_union(comp)
             if cut is not None:
                 cuts.append(cut)
-        return cuts + self.sep.pairwise(x, y, 0.5)
+        return cuts + self.sep.pairwise(x, y, 0.5, clock=self.clock)
 
     def _separate(self, values: np.ndarray) -> list[Cut]:
         x, y = values[:self.n_edges], values[self.n_edges:]
         if np.all(np.abs(values - np.round(values)) <= INTEGRALITY_EPS):
             return self.integer_cuts(np.round(values))
-        cuts = self.sep.vertex_cluster(x, y, self.settings.min_violation)
+        cuts = self._timed("vertex-cluster", self.n_edges, 2.0, self.sep.vertex_cluster, x, y,
+                           self.settings.min_violation)
+        self.clock.check(self.clock.expect("support", self.n_edges, self._expect_pass(2.0)))
         return cuts + self.sep.pairwise(x, y, self.settings.min_violation,
-                                        self.settings.max_cuts_per_round)
+                                        self.settings.max_cuts_per_round, clock=self.clock)
 
     def cut_loop(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         """LP rounds at the current node until no cut is violated (or the bound stalls) and no
         edge prices out, or the node can be pruned.  Returns the last LP point, the node's
         bound (inf for an infeasible node, -inf if no LP was solved) and whether the loop
-        finished (False: out of time; an LP failure with time left raises)."""
+        finished (False: out of time, see :attr:`out_of_time`; an LP failure with time left
+        raises).
+
+        Under a deadline every step after the LP (pricing, fixing, separation) runs only if it
+        is expected to end by then (:class:`~solvers.exact.clock.Clock`): an LP point whose
+        pricing did not run gives no bound (the edges that are not columns are unpriced)."""
+        try:
+            return self._cut_rounds(at_root)
+        except OutOfTime:
+            self.out_of_time = True
+            return self._last_point, self._last_bound, False
+
+    def _cut_rounds(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         point, node_bound, best, stalled, rounds = None, -math.inf, -math.inf, 0, 0
+        self._last_point, self._last_bound = None, -math.inf
         while True:
-            if self.time_left() <= 0:
-                return point, node_bound, False
+            self.clock.check()
             new_point = self.model.solve_lp(self.time_left())
             self.stats.lp_solves += 1
             if new_point is None:
@@ -285,23 +344,34 @@ class BranchAndCut:
                         continue
                     return None, math.inf, True
                 if self.model.timed_out or self.time_left() <= 0:
+                    self.out_of_time = True
                     return point, node_bound, False
                 raise RuntimeError(f"HiGHS LP ended with status {self.model.last_status}")
+            # pricing: passes over the edges (timed here) and products of the cut rows'
+            # vertex sets (timed as "gemm" in GtspModel.reduced_costs)
+            self.clock.check(self.clock.expect("price", self.n_edges, self._expect_pass(4.0)))
+            began, gemm = time.perf_counter(), self.clock.spent.get("gemm", 0.0)
+            candidates, rc, bound = self._priced(new_point)
+            if self.clock.limited:
+                self.clock.record("price", self.n_edges, time.perf_counter() - began
+                                  - (self.clock.spent.get("gemm", 0.0) - gemm))
             point = new_point
-            candidates, rc, bound = self._priced(point)
             node_bound = max(node_bound, bound)
+            self._last_point, self._last_bound = point, node_bound
             if at_root:
                 self._raise_bound(bound)
                 self.root = (point, bound, candidates, rc)
             if self.prunable(node_bound):
                 break
             if at_root:
-                self.reduced_cost_fixing(point, bound, candidates, rc)
+                self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, point, bound,
+                            candidates, rc)
             # edges eliminated since pricing no longer weaken the bound
             keep = ~self.eliminated[candidates]
             candidates, rc = candidates[keep], rc[keep]
             bound = point.objective + float(np.minimum(rc, 0.0).sum())
             node_bound = max(node_bound, bound)
+            self._last_bound = node_bound
             if at_root:
                 self._raise_bound(bound)
             if self.prunable(node_bound):
@@ -377,7 +447,8 @@ class BranchAndCut:
         best, best_score = candidates[0], -1.0
         if len(candidates) > 1:
             for i in candidates:
-                down, up = self.model.probe(i, (0.0, 1.0), self.settings.strong_iterations)
+                down, up = self.clock.run("probe", 1.0, self.model.probe, i, (0.0, 1.0),
+                                          self.settings.strong_iterations, self.time_left())
                 score = max(down - point.objective, 1e-6) * max(up - point.objective, 1e-6)
                 if score > best_score:
                     best, best_score = i, score
@@ -401,7 +472,12 @@ class BranchAndCut:
             if self.prunable(bound):
                 pruned_floor = min(pruned_floor, bound)
                 return
-            split = self.branching_split(point, {i for i, _ in fixings})
+            try:
+                split = self.branching_split(point, {i for i, _ in fixings})
+            except OutOfTime:   # strong branching cut short: the node stays open, its bound too
+                created += 1
+                heapq.heappush(heap, Node(bound, (-len(fixings), created), fixings))
+                raise
             if split is None:
                 raise RuntimeError("integral LP point that is neither pruned nor cut off")
             depth = len(fixings) + 1
@@ -409,26 +485,32 @@ class BranchAndCut:
                 created += 1
                 heapq.heappush(heap, Node(bound, (-depth, created), fixings + side))
 
-        branch(point, bound, ())
-        while heap and self.time_left() > 0:
-            limit = self.settings.max_nodes
-            if limit is not None and self.stats.nodes >= limit:
-                break
-            node = heapq.heappop(heap)
-            if self.prunable(node.bound):
-                pruned_floor = min(pruned_floor, node.bound)
-                continue
-            self._raise_bound(min(node.bound, heap[0].bound) if heap else node.bound)
-            self.stats.nodes += 1
-            self.stats.max_depth = max(self.stats.max_depth, len(node.fixings))
-            if not self._enter(node.fixings):
-                continue   # contradicts reduced-cost fixing: no tour there beats the incumbent
-            point, bound, finished = self.cut_loop(at_root=False)
-            if not finished:
-                heapq.heappush(heap, node)     # out of time: its parent's bound still holds
-                break
-            if point is not None:              # else infeasible
-                branch(point, max(bound, node.bound), node.fixings)
+        try:
+            branch(point, bound, ())
+            while heap:
+                if self.time_left() <= 0:
+                    self.out_of_time = True
+                    break
+                limit = self.settings.max_nodes
+                if limit is not None and self.stats.nodes >= limit:
+                    break
+                node = heapq.heappop(heap)
+                if self.prunable(node.bound):
+                    pruned_floor = min(pruned_floor, node.bound)
+                    continue
+                self._raise_bound(min(node.bound, heap[0].bound) if heap else node.bound)
+                self.stats.nodes += 1
+                self.stats.max_depth = max(self.stats.max_depth, len(node.fixings))
+                if not self._enter(node.fixings):
+                    continue   # contradicts reduced-cost fixing: no tour there beats the incumbent
+                point, bound, finished = self.cut_loop(at_root=False)
+                if not finished:
+                    heapq.heappush(heap, node)     # out of time: its parent's bound still holds
+                    break
+                if point is not None:              # else infeasible
+                    branch(point, max(bound, node.bound), node.fixings)
+        except OutOfTime:
+            self.out_of_time = True
         self._enter(())
         self.stats.open_nodes = len(heap)
         self.lb = min(self.ub, self._rounded(pruned_floor),

@@ -12,11 +12,13 @@ another cluster), is checked directly because it is cheap and often the most vio
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from solvers.exact.maxflow import SCALE, separate_cluster_pairs
+from solvers.exact.clock import MARGIN, Clock
+from solvers.exact.maxflow import SCALE, PairScan
 
 SUPPORT_EPS = 1e-7
 
@@ -84,11 +86,28 @@ class Separator:
         self.alive = np.zeros(self.n_edges, dtype=bool)
         self.in_model: set[bytes] = set()
 
+    @property
+    def alive(self) -> np.ndarray:
+        return self._alive
+
+    @alive.setter
+    def alive(self, mask: np.ndarray) -> None:
+        self._alive = mask
+        self._alive_index: np.ndarray | None = None
+
+    @property
+    def alive_index(self) -> np.ndarray:
+        """np.flatnonzero(alive), kept until ``alive`` is set again: every cut row needs it,
+        and over the n^2 / 2 edges of n = 1,000 each scan costs about a millisecond."""
+        if self._alive_index is None:
+            self._alive_index = np.flatnonzero(self._alive)
+        return self._alive_index
+
     # --- building rows ---------------------------------------------------------------------
     def gsec(self, in_s: np.ndarray, in_a: np.ndarray) -> Cut:
         """The GSEC of (S, A) in its sparser form."""
         key = np.packbits(in_s).tobytes() + np.packbits(in_a).tobytes()
-        alive = np.flatnonzero(self.alive)
+        alive = self.alive_index
         su, sv = in_s[self.eu[alive]], in_s[self.ev[alive]]
         crossing = alive[su != sv]
         inside_s, inside_t = alive[su & sv], alive[~su & ~sv]
@@ -130,23 +149,30 @@ class Separator:
         np.add.at(load, (u, self.cluster_of[v]), x[support])
         np.add.at(load, (v, self.cluster_of[u]), x[support])
         cuts = []
+        # the alive edges once, not once per cut: over the n^2 / 2 edges of a 1,000-vertex
+        # instance that alone took 0.16-0.2 s a round
+        alive = self.alive_index
+        au, av = self.eu[alive], self.ev[alive]
         for w, b in zip(*np.nonzero(load - y[:, None] > min_violation)):
             key = b"vc%d:%d" % (w, b)
             if key in self.in_model:
                 continue
             in_u = self.cluster_of == b
             in_u[w] = True
-            alive = np.flatnonzero(self.alive)
-            edges = alive[in_u[self.eu[alive]] & in_u[self.ev[alive]]]
+            edges = alive[in_u[au] & in_u[av]]
             cuts.append(Cut(np.concatenate([edges, [self.n_edges + w]]),
                             np.concatenate([np.ones(edges.size), [-1.0]]),
                             -np.inf, 0.0, in_u, False, key))
         return cuts
 
     def pairwise(self, x: np.ndarray, y: np.ndarray, min_violation: float,
-                 limit: int | None = None) -> list[Cut]:
+                 limit: int | None = None, clock: Clock | None = None) -> list[Cut]:
         """GSECs from a minimum cut for every cluster pair, violated by > ``min_violation``;
-        the ``limit`` most violated."""
+        the ``limit`` most violated.  With a ``clock`` the max-flows run in batches and
+        :class:`~solvers.exact.clock.OutOfTime` ends them (m = 200 clusters: 20,000 pairs,
+        0.07-0.2 s of flows a round on 200dsj1000 and 217vm1084)."""
+        clock = clock or Clock(None)
+        began = time.perf_counter()
         support_v = np.flatnonzero(y > SUPPORT_EPS)
         k = support_v.shape[0]
         local = np.full(self.n, -1, dtype=np.int64)
@@ -162,9 +188,17 @@ class Separator:
         cptr = np.zeros(self.m + 1, dtype=np.int64)
         cptr[1:] = np.cumsum(np.bincount(clusters, minlength=self.m))
         threshold = int(round((2.0 - min_violation) * SCALE))
-        pa, pb, _, sides = separate_cluster_pairs(k, su, sv, ecap, ycap, cptr, cverts, threshold)
+        scan = PairScan(k, su, sv, ecap, ycap, cptr, cverts, threshold)
+        if clock.limited:
+            clock.record("support", self.n_edges, time.perf_counter() - began)
+        clock.batches("flow", scan.step, lambda: scan.done)
+        pa, pb, _, sides = scan.result()
         if pa.shape[0] == 0:
             return []
+        # the rows of the cuts found: about 15 passes over the vertices each
+        clock.check(clock.expect("cut-rows", pa.shape[0], 15.0 * MARGIN * self.n * pa.shape[0]
+                                 * (clock.rate("support") or 0.0)))
+        began = time.perf_counter()
         # vertices outside the support go to the side of their nearest support vertex, except
         # those of C_a (to S) and C_b (to the complement), which makes the cut strongest
         zero_v = np.flatnonzero(y <= SUPPORT_EPS)
@@ -186,7 +220,10 @@ class Separator:
             if violation > min_violation:
                 found[key] = (violation, in_s, in_a)
         best = sorted(found.values(), key=lambda f: -f[0])[:limit]
-        return [self.gsec(in_s, in_a) for _, in_s, in_a in best]
+        rows = [self.gsec(in_s, in_a) for _, in_s, in_a in best]
+        if clock.limited:
+            clock.record("cut-rows", pa.shape[0], time.perf_counter() - began)
+        return rows
 
     def components(self, x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
         """Vertex sets of the connected components of an integral point's edges."""

@@ -156,6 +156,94 @@ def max_flow(ptr, head, rev, cap, s, t, limit, level, queue, it, path) -> int:
 
 
 @njit(cache=True)
+def _prepare_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, ycap: np.ndarray,
+                   cptr: np.ndarray, cverts: np.ndarray):
+    """The network and output buffers of a pair scan (see :func:`separate_cluster_pairs`).
+    Output rows are initialised when a cut is found: zeroing m(m - 1)/2 rows of k + m
+    entries up front (50 MB at m = 200, k = 1,000) cost more than the flows."""
+    ptr, head, rev, base, src_arc, snk_arc = build_network(k, eu, ev, ecap)
+    m = cptr.shape[0] - 1
+    cluster_mass = np.zeros(m, dtype=np.int64)
+    vertex_cluster = np.empty(k, dtype=np.int64)
+    for c in range(m):
+        for j in range(cptr[c], cptr[c + 1]):
+            cluster_mass[c] += ycap[cverts[j]]
+            vertex_cluster[cverts[j]] = c
+    max_cuts = m * (m - 1) // 2
+    pa = np.empty(max_cuts, dtype=np.int64)
+    pb = np.empty(max_cuts, dtype=np.int64)
+    val = np.empty(max_cuts, dtype=np.int64)
+    sides = np.empty((max_cuts, k), dtype=np.bool_)
+    crossing = np.empty(max_cuts, dtype=np.int64)      # x(delta(S)) of each cut found
+    inside = np.empty((max_cuts, m), dtype=np.int64)   # 2 y(C_c & S) of each cut found
+    return (ptr, head, rev, base, src_arc, snk_arc, cluster_mass, vertex_cluster,
+            pa, pb, val, sides, crossing, inside)
+
+
+@njit(cache=True)
+def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
+                ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int,
+                a0: int, b0: int, found: int, max_flows: int):
+    """Scan the pairs (a, b) from (a0, b0) on, in the order a < b, until ``max_flows``
+    max-flows have run or every pair is done.  Returns (found, next a, next b, flows run);
+    next a = m when the scan is complete."""
+    (ptr, head, rev, base, src_arc, snk_arc, cluster_mass, vertex_cluster,
+     pa, pb, val, sides, crossing, inside) = state
+    n_nodes = k + 2
+    s = k
+    t = k + 1
+    m = cptr.shape[0] - 1
+    level = np.empty(n_nodes, dtype=np.int64)
+    queue = np.empty(n_nodes, dtype=np.int64)
+    it = np.empty(n_nodes, dtype=np.int64)
+    path = np.empty(n_nodes, dtype=np.int64)
+    cap = np.empty_like(base)
+    flows = 0
+    a = a0
+    b = b0
+    while a < m:
+        if b >= m:
+            a += 1
+            b = a + 1
+            continue
+        if flows >= max_flows:
+            return found, a, b, flows
+        covered = False
+        for f in range(found):
+            if (crossing[f] + cluster_mass[a] - inside[f, a] + inside[f, b]) < threshold:
+                covered = True
+                break
+        if not covered:
+            cap[:] = base
+            for j in range(cptr[a], cptr[a + 1]):
+                v = cverts[j]
+                cap[src_arc[v]] = ycap[v]
+            for j in range(cptr[b], cptr[b + 1]):
+                v = cverts[j]
+                cap[snk_arc[v]] = ycap[v]
+            flow = max_flow(ptr, head, rev, cap, s, t, threshold, level, queue, it, path)
+            flows += 1
+            if flow < threshold:
+                pa[found] = a
+                pb[found] = b
+                val[found] = flow
+                cross = 0
+                for i in range(eu.shape[0]):
+                    if (level[eu[i]] >= 0) != (level[ev[i]] >= 0):
+                        cross += ecap[i]
+                crossing[found] = cross
+                inside[found, :] = 0
+                for v in range(k):
+                    inside_v = level[v] >= 0
+                    sides[found, v] = inside_v
+                    if inside_v:
+                        inside[found, vertex_cluster[v]] += ycap[v]
+                found += 1
+        b += 1
+    return found, m, m, flows
+
+
+@njit(cache=True)
 def separate_cluster_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
                            ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray,
                            threshold: int):
@@ -166,64 +254,37 @@ def separate_cluster_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndar
     ``threshold`` for that pair) is skipped: with m clusters there are m(m-1)/2 pairs but far
     fewer distinct cuts, and the flows were the cost.  Returns (pair_a, pair_b, cut_value,
     source_side) for the pairs whose minimum cut is below ``threshold``; source_side[i] is a
-    bool mask over the k vertices.
+    bool mask over the k vertices.  :class:`PairScan` runs the same scan in batches.
     """
-    ptr, head, rev, base, src_arc, snk_arc = build_network(k, eu, ev, ecap)
-    n_nodes = k + 2
-    s = k
-    t = k + 1
-    m = cptr.shape[0] - 1
-    level = np.empty(n_nodes, dtype=np.int64)
-    queue = np.empty(n_nodes, dtype=np.int64)
-    it = np.empty(n_nodes, dtype=np.int64)
-    path = np.empty(n_nodes, dtype=np.int64)
-    cap = np.empty_like(base)
-    cluster_mass = np.zeros(m, dtype=np.int64)
-    for c in range(m):
-        for j in range(cptr[c], cptr[c + 1]):
-            cluster_mass[c] += ycap[cverts[j]]
-    vertex_cluster = np.empty(k, dtype=np.int64)
-    for c in range(m):
-        for j in range(cptr[c], cptr[c + 1]):
-            vertex_cluster[cverts[j]] = c
-    max_cuts = m * (m - 1) // 2
-    pa = np.empty(max_cuts, dtype=np.int64)
-    pb = np.empty(max_cuts, dtype=np.int64)
-    val = np.empty(max_cuts, dtype=np.int64)
-    sides = np.zeros((max_cuts, k), dtype=np.bool_)
-    crossing = np.empty(max_cuts, dtype=np.int64)      # x(delta(S)) of each cut found
-    inside = np.zeros((max_cuts, m), dtype=np.int64)   # 2 y(C_c & S) of each cut found
-    found = 0
-    for a in range(m):
-        for b in range(a + 1, m):
-            covered = False
-            for f in range(found):
-                if (crossing[f] + cluster_mass[a] - inside[f, a] + inside[f, b]) < threshold:
-                    covered = True
-                    break
-            if covered:
-                continue
-            cap[:] = base
-            for j in range(cptr[a], cptr[a + 1]):
-                v = cverts[j]
-                cap[src_arc[v]] = ycap[v]
-            for j in range(cptr[b], cptr[b + 1]):
-                v = cverts[j]
-                cap[snk_arc[v]] = ycap[v]
-            flow = max_flow(ptr, head, rev, cap, s, t, threshold, level, queue, it, path)
-            if flow < threshold:
-                pa[found] = a
-                pb[found] = b
-                val[found] = flow
-                cross = 0
-                for i in range(eu.shape[0]):
-                    if (level[eu[i]] >= 0) != (level[ev[i]] >= 0):
-                        cross += ecap[i]
-                crossing[found] = cross
-                for v in range(k):
-                    inside_v = level[v] >= 0
-                    sides[found, v] = inside_v
-                    if inside_v:
-                        inside[found, vertex_cluster[v]] += ycap[v]
-                found += 1
+    state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts)
+    found, _, _, _ = _scan_pairs(state, k, eu, ev, ecap, ycap, cptr, cverts, threshold, 0, 1, 0,
+                                 np.iinfo(np.int64).max)
+    pa, pb, val, sides = state[8], state[9], state[10], state[11]
     return pa[:found], pb[:found], val[:found], sides[:found]
+
+
+class PairScan:
+    """:func:`separate_cluster_pairs` in batches of max-flows, so that a caller with a
+    deadline can stop between two batches (the cuts found so far stay valid)."""
+
+    def __init__(self, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
+                 ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int):
+        self.args = (k, eu, ev, ecap, ycap, cptr, cverts, threshold)
+        self.state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts)
+        self.m = cptr.shape[0] - 1
+        self.a, self.b, self.found = 0, 1, 0
+
+    @property
+    def done(self) -> bool:
+        return self.a >= self.m
+
+    def step(self, max_flows: int) -> int:
+        """Run up to ``max_flows`` more max-flows; returns how many ran."""
+        self.found, self.a, self.b, flows = _scan_pairs(self.state, *self.args, self.a, self.b,
+                                                        self.found, max_flows)
+        return int(flows)
+
+    def result(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        pa, pb, val, sides = self.state[8], self.state[9], self.state[10], self.state[11]
+        f = self.found
+        return pa[:f], pb[:f], val[:f], sides[:f]

@@ -15,6 +15,7 @@ for a while are deleted (the separator finds them again if they are ever violate
 """
 from __future__ import annotations
 
+import math
 import os
 import sys
 from dataclasses import dataclass
@@ -22,7 +23,12 @@ from dataclasses import dataclass
 import highspy
 import numpy as np
 
+from solvers.exact.clock import Clock
 from solvers.exact.cuts import Cut, Rows
+
+# expected seconds per unit of K * n^2 of a vertex-set product before one was timed: about
+# 0.2e-9 was measured (one BLAS thread, n = 1,000), so this overestimates it 5-fold
+GEMM_SECONDS = 1e-9
 
 
 @dataclass
@@ -38,24 +44,46 @@ class LpPoint:
 
 _BANNER_SHOWN = False
 
+# HiGHS options set on every Highs object before its first run: one worker slot is one core.
+# ``threads`` sizes HiGHS's task scheduler, which is global to the process and made by the first
+# run() of any Highs object, so the option alone is not enough (see :func:`_one_thread`);
+# ``parallel`` off keeps the LP solver serial whatever the scheduler has.
+ONE_CORE_OPTIONS = {"output_flag": False, "threads": 1, "parallel": "off"}
+
+
+def _one_thread() -> None:
+    """Drop HiGHS's global scheduler if an earlier run made it with more than one thread.
+
+    The scheduler is made once per process (by the first run() of any Highs object) with that
+    object's ``threads``, and later objects asking for 1 thread silently get the old one:
+    measured with highspy 1.16, a threads=0 run left 2 scheduler threads that a threads=1
+    object then used.  Resetting it lets the next run make a 1-thread scheduler."""
+    if highspy.Highs.getThreadSchedulerNumThreads() > 1:
+        highspy.Highs.resetGlobalScheduler(True)
+
 
 def _new_highs() -> highspy.Highs:
-    """A HiGHS instance.  The first one of a process prints HiGHS' banner to stdout from C++,
-    before any option can silence it, so that one is made with stdout (fd 1) on /dev/null:
-    a solver's output must never reach ``solve --json``'s document."""
+    """A HiGHS instance with :data:`ONE_CORE_OPTIONS`.  The first one of a process prints
+    HiGHS' banner to stdout from C++, before any option can silence it, so that one is made
+    with stdout (fd 1) on /dev/null: a solver's output must never reach ``solve --json``'s
+    document."""
     global _BANNER_SHOWN
     if _BANNER_SHOWN:
-        return highspy.Highs()
-    sys.stdout.flush()
-    saved, null = os.dup(1), os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
         h = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(null)
-    _BANNER_SHOWN = True
+    else:
+        sys.stdout.flush()
+        saved, null = os.dup(1), os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(null, 1)
+            h = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+            os.close(null)
+        _BANNER_SHOWN = True
+    for key, value in ONE_CORE_OPTIONS.items():
+        _check(h.setOptionValue(key, value), f"setOptionValue({key})")
+    _one_thread()
     return h
 
 
@@ -76,12 +104,13 @@ def inter_cluster_edges(cluster_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 class GtspModel:
     """The HiGHS object holding the formulation, the active edge columns and every cut."""
 
-    def __init__(self, costs: np.ndarray, cluster_of: np.ndarray, eu: np.ndarray, ev: np.ndarray):
+    def __init__(self, costs: np.ndarray, cluster_of: np.ndarray, eu: np.ndarray, ev: np.ndarray,
+                 edge_cost: np.ndarray | None = None):
         self.n = cluster_of.shape[0]
         self.m = int(cluster_of.max()) + 1
         self.eu, self.ev = eu, ev
         self.n_edges = eu.shape[0]
-        self.edge_cost = costs[eu, ev]
+        self.edge_cost = costs[eu, ev] if edge_cost is None else edge_cost
         self.edge_col = np.full(self.n_edges, -1, dtype=np.int64)
         self.col_edge: list[int] = []
         self.first_cut_row = self.n + self.m
@@ -90,8 +119,6 @@ class GtspModel:
         self.slack_age = np.zeros(0, dtype=np.int64)
         self._set_cache: dict[bool, tuple[np.ndarray, np.ndarray]] | None = None
         h = _new_highs()
-        h.setOptionValue("output_flag", False)
-        h.setOptionValue("threads", 1)
         self.h = h
         self.infeasible = self.timed_out = False
         self.last_status = highspy.HighsModelStatus.kNotset
@@ -144,19 +171,25 @@ class GtspModel:
         rows_x, sets_x = self._gsec_sets(True)
         member_in = sets_in[:, u] & sets_in[:, v]           # (K_in, new)
         member_x = sets_x[:, u] != sets_x[:, v]             # (K_x, new)
-        index, starts = [], np.zeros(edges.size, dtype=np.int32)
-        pos = 0
-        for j in range(edges.size):
-            rows = np.concatenate([[u[j], v[j]], rows_in[member_in[:, j]], rows_x[member_x[:, j]]])
-            starts[j] = pos
-            index.append(rows)
-            pos += rows.size
-        index = np.concatenate(index).astype(np.int32)
+        # column j: its degree rows u_j, v_j, then its "inside" GSEC rows, then its crossing
+        # ones, each in row order (a per-column Python loop cost 50-80 ms on n = 1,000)
+        j_in, k_in = np.nonzero(member_in.T)
+        j_x, k_x = np.nonzero(member_x.T)
+        new = np.arange(edges.size)
+        column = np.concatenate([new, new, j_in, j_x])
+        group = np.concatenate([np.zeros(2 * edges.size, dtype=np.int64),
+                                np.ones(j_in.size, dtype=np.int64),
+                                np.full(j_x.size, 2, dtype=np.int64)])
+        rows = np.concatenate([u, v, rows_in[k_in], rows_x[k_x]])
+        order = np.lexsort((rows, group, column))
+        index = rows[order].astype(np.int32)
+        starts = np.zeros(edges.size, dtype=np.int32)
+        starts[1:] = np.cumsum(np.bincount(column, minlength=edges.size))[:-1]
         _check(self.h.addCols(edges.size, self.edge_cost[edges], np.zeros(edges.size),
                               np.ones(edges.size), index.size, starts, index,
                               np.ones(index.size)), "addCols")
         self.edge_col[edges] = self.n_cols + np.arange(edges.size)
-        self.col_edge.extend(int(e) for e in edges)
+        self.col_edge.extend(edges.tolist())
 
     def _to_cols(self, index: np.ndarray) -> np.ndarray:
         """Full-space indices of active variables -> HiGHS columns."""
@@ -221,25 +254,36 @@ class GtspModel:
                                            np.asarray(upper, dtype=np.float64)),
                    "changeColsBounds")
 
-    def reduced_costs(self, row_duals: np.ndarray) -> np.ndarray:
+    def reduced_costs(self, row_duals: np.ndarray, clock: Clock | None = None) -> np.ndarray:
         """Reduced cost of every edge (a column or not) under the given row duals: every cut
         row holds a vertex set that says which edges it contains.  On columns that are not
         fixed it equals HiGHS's reduced cost (a fixed column may be missing from rows made
-        while it was fixed)."""
+        while it was fixed).  With a ``clock``, each product of the rows' vertex sets (K n^2
+        for K rows: 0.05-0.1 s at n = 1,000 and a few hundred cuts) runs only if it is
+        expected to end by the deadline (else OutOfTime)."""
+        clock = clock or Clock(None)
         rc = self.edge_cost - row_duals[self.eu] - row_duals[self.ev]
         rows_in, sets_in = self._gsec_sets(False)
         if rows_in.size:
-            s = sets_in.astype(np.float64)
-            rc -= (s.T @ (row_duals[rows_in][:, None] * s))[self.eu, self.ev]
+            rc -= self._pair_sums(sets_in, row_duals[rows_in], clock)
         rows_x, sets_x = self._gsec_sets(True)
         if rows_x.size:
             # [u in S] != [v in S]  =  S_u + S_v - 2 S_u S_v
-            s = sets_x.astype(np.float64)
             mu = row_duals[rows_x]
-            linear = s.T @ mu
+            linear = sets_x.astype(np.float64).T @ mu
             rc -= linear[self.eu] + linear[self.ev]
-            rc += 2.0 * (s.T @ (mu[:, None] * s))[self.eu, self.ev]
+            rc += 2.0 * self._pair_sums(sets_x, mu, clock)
         return rc
+
+    def _pair_sums(self, sets: np.ndarray, weights: np.ndarray, clock: Clock) -> np.ndarray:
+        """sum_k weights_k [u in S_k] [v in S_k] for every edge (u, v)."""
+        work = float(sets.shape[0]) * self.n * self.n
+
+        def product() -> np.ndarray:
+            s = sets.astype(np.float64)
+            return (s.T @ (weights[:, None] * s))[self.eu, self.ev]
+
+        return clock.run("gemm", work, product, fallback=GEMM_SECONDS * work)
 
     # --- solving ---------------------------------------------------------------------------
     def solve_lp(self, time_limit: float) -> LpPoint | None:
@@ -263,14 +307,18 @@ class GtspModel:
                        self.to_full(np.asarray(sol.col_value)), rc, np.asarray(sol.row_dual),
                        np.asarray(sol.row_value))
 
-    def probe(self, index: int, values: tuple[float, ...], iteration_limit: int) -> list[float]:
+    def probe(self, index: int, values: tuple[float, ...], iteration_limit: int,
+              time_limit: float = math.inf) -> list[float]:
         """Dual-simplex objective (a lower bound on the LP optimum) with variable ``index``
         fixed to each value in turn, from the current basis each time; inf if infeasible.
-        The variable must be free in [0, 1]; bounds and basis are restored."""
+        The variable must be free in [0, 1]; bounds and basis are restored.  ``time_limit``:
+        seconds for both runs (a probe cut short still gives a valid dual bound)."""
         h = self.h
         basis = h.getBasis()
         col = self._to_cols(np.array([index]))[0]
         out = []
+        if math.isfinite(time_limit):   # as in solve_lp: HiGHS counts its run time in total
+            h.setOptionValue("time_limit", h.getRunTime() + max(time_limit, 1e-3))
         h.setOptionValue("simplex_iteration_limit", iteration_limit)
         try:
             for value in values:

@@ -7,17 +7,55 @@ holds the proven bound and the metadata the remaining relative gap.
 
 Work limit: the number of branch-and-bound nodes after the root; 0 stops after the root cut
 loop.  Without it the solver runs until the gap closes or the time limit passes.
+
+Time limit: every phase (start tour, edge tables, LPs, pricing, separation, branching) checks
+the deadline or gets the time left (:mod:`solvers.exact.clock`), so a solve ends by it; when
+the limit ends a solve before the gap closes the status is ``timeout``, with the best tour
+found by then and the bound proven by then (none if no LP was priced in time), or no tour if
+not even the nearest-neighbour start was done.
+
+One core: HiGHS runs with one thread (:data:`solvers.exact.model.ONE_CORE_OPTIONS`), and the
+BLAS pool (the pricing's matrix products) is held at one thread during a solve: with
+OpenBLAS's default 2 threads a solve used 1.7-1.8 cores and was slower (n100-m20-000: 2.2 s
+of wall against 1.3 s on one thread).
 """
 from __future__ import annotations
 
 import math
+import sys
 import time
+from contextlib import AbstractContextManager
 
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
+from solvers.exact.clock import OutOfTime
 from solvers.exact.small import enumerate_small
 from solvers.exact.upper_bound import initial_tour
+
+# seconds per vertex pair of the edge tables, the first LP and its pricing, to split a time
+# limit between the start tour and the bound before either ran: 0.15-0.25 s was measured on
+# 200dsj1000 and 217vm1084 (n = 1,000-1,084); a limit below about twice that (0.8 t <
+# SETUP_SECONDS_PER_PAIR n^2) goes to the start tour alone, and branch-and-cut is not started
+SETUP_SECONDS_PER_PAIR = 3e-7
+# the solve plans to end this fraction of its time limit early: a step's time is an estimate,
+# and a process on a shared machine can lose the CPU for a few milliseconds at any moment
+RESERVE = 0.02
+# threadpoolctl's controller and the number of modules loaded when it was made: making one
+# scans the loaded libraries (0.75 ms), so it is made again only after more imports, which
+# may have loaded another BLAS (scipy brings its own OpenBLAS)
+_BLAS: tuple[object, int] | None = None
+
+
+def one_blas_thread() -> AbstractContextManager:
+    """A context holding the BLAS thread pools at one thread (threadpoolctl comes with
+    scikit-learn, a core dependency).  In a sweep's worker OPENBLAS_NUM_THREADS=1 is set
+    already; a solve in any other process (a test, a notebook) would use every core."""
+    global _BLAS
+    if _BLAS is None or _BLAS[1] != len(sys.modules):
+        from threadpoolctl import ThreadpoolController
+        _BLAS = (ThreadpoolController(), len(sys.modules))
+    return _BLAS[0].limit(limits=1, user_api="blas")
 
 
 class ExactSolver(Solver):
@@ -29,32 +67,55 @@ class ExactSolver(Solver):
     ...) except the limits, which come from the budget."""
 
     name = "exact"
-    version = "1"
+    version = "2"   # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits
     capabilities = Capabilities(asymmetric=False, deterministic=True)
     option_types = {"initial_tour": (list, str, type(None)), "store": (str, type(None)),
                     "heuristic_starts": int}
 
     def warm_up(self) -> None:
+        """Compile and load the kernels of both paths: a timed solve runs its own start-tour
+        and separation kernels, whose first call from Python costs 10-20 ms each."""
         from gtspbench.families import generate
 
-        ExactSolver()._solve(generate("n20-m4", 0), Budget(), 0)
+        for budget in (Budget(), Budget(time_limit=60.0)):
+            ExactSolver()._solve(generate("n20-m4", 0), budget, 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
+        with one_blas_thread():
+            return self._solve_on_one_core(instance, budget)
+
+    def _solve_on_one_core(self, instance: Instance, budget: Budget) -> SolverOutput:
         start = time.perf_counter()
         if instance.m <= 3:
             tour, cost = enumerate_small(instance)
             return SolverOutput(tour, Status.OPTIMAL, lower_bound=cost,
                                 metadata={"method": "enumeration", "gap": 0.0})
         opts = self.options
-        deadline = None if budget.time_limit is None else start + budget.time_limit
-        # the local search may use a fifth of the time: a bound matters more than its polish
-        ls_deadline = None if deadline is None else start + 0.2 * budget.time_limit
+        t = budget.time_limit
+        deadline = None if t is None else start + (1.0 - RESERVE) * t
+        # the local search may use a fifth of the time: a bound matters more than its polish;
+        # all of it when the edge tables and a first LP are not expected to fit in the rest
+        bound_in_time = t is None or SETUP_SECONDS_PER_PAIR * instance.n ** 2 < 0.8 * t
+        ls_deadline = None
+        if t is not None:
+            ls_deadline = start + 0.2 * t if bound_in_time else deadline
         tour, cost, source = initial_tour(instance, opts.get("initial_tour"),
                                           opts.get("store"),
                                           int(opts.get("heuristic_starts", 4)), ls_deadline)
+        if tour is None:
+            return SolverOutput(None, Status.TIMEOUT, metadata={"method": "branch-and-cut",
+                                                               "start_source": source},
+                                message="no tour by the time limit")
+        if not bound_in_time:
+            return self._start_tour_only(tour, cost, source,
+                                         "a limit too short for a bound: the start tour")
         tuning = {k: v for k, v in opts.items() if k in Settings.__dataclass_fields__}
         settings = Settings(**tuning, max_nodes=budget.work_limit, deadline=deadline)
-        bc = BranchAndCut(instance, tour, settings)
+        try:
+            bc = BranchAndCut(instance, tour, settings)
+        except OutOfTime:
+            return self._start_tour_only(tour, cost, source,
+                                         "time limit before the first LP: the start tour")
         bc.run()
         s = bc.stats
         bounded = math.isfinite(bc.lb)   # False only if the time ran out before any LP
@@ -71,6 +132,20 @@ class ExactSolver(Solver):
             "columns": bc.model.n_cols, "rows": bc.model.n_rows,
             "incumbent_updates": s.incumbent_updates,
         }
-        status = Status.OPTIMAL if bc.closed() else Status.FEASIBLE
+        if bc.closed():
+            status = Status.OPTIMAL
+        elif bc.out_of_time:
+            status = Status.TIMEOUT   # the limit ended it: the best tour and bound by then
+        else:
+            status = Status.FEASIBLE  # the work limit ended it
         return SolverOutput(bc.tour, status, lower_bound=bc.lb if bounded else None,
                             metadata=metadata)
+
+    @staticmethod
+    def _start_tour_only(tour, cost: float, source: str, message: str) -> SolverOutput:
+        """The answer when the time limit came before any LP: the start tour, no bound."""
+        return SolverOutput(tour, Status.TIMEOUT,
+                            metadata={"method": "branch-and-cut", "start_source": source,
+                                      "start_cost": cost, "gap": None, "nodes": 0,
+                                      "lp_solves": 0},
+                            message=message)

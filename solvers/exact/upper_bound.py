@@ -18,13 +18,38 @@ from numba import njit
 from gtspbench.errors import InvalidTourError
 from gtspbench.instance import Instance
 from gtspbench.store import Store, StoreError
-from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt
+from solvers.exact.clock import MARGIN, Clock, OutOfTime
+from solvers.kernels import (
+    best_cluster_insertion,
+    cheapest_insertion_tour,
+    cluster_optimise,
+    insert_at,
+    move_opt,
+)
+
+# Expected times of the descent's steps before they ran, from the nearest-neighbour tour's
+# seconds per lookup (row scans, in order): a 2-opt pass ROUND_VS_NEAREST * 2 m^2 lookups'
+# worth, move_opt ROUND_VS_NEAREST * 6 n m; an or-opt pass OR_VS_TWO_OPT times the 2-opt
+# pass.  A whole round (2-opt, or-opt, move_opt, cluster optimisation) took 0.75-1.3 times
+# (20 m^2 + 6 n m) lookups at that rate on n200-m40 and 89pcb442, 4.7-4.9 times on 200dsj1000
+# and 217vm1084 (whose rows the scans read in order, a round at random).
+ROUND_VS_NEAREST = 8.0
+OR_VS_TWO_OPT = 9.0       # 3 segment lengths x 2 orientations x m^2 / (m^2 / 2) moves
+# a batch of insertion steps shorter than this says little about the rate (call overhead)
+RELIABLE_BATCH_S = 5e-4
 
 
 @njit(cache=True)
 def _two_opt_or_opt(tour: np.ndarray, costs: np.ndarray) -> bool:
     """One first-improvement pass of 2-opt and or-opt (segments of 1-3, either orientation)
     on the symmetric cycle ``tour``, in place; True if it improved."""
+    improved = _two_opt_pass(tour, costs)
+    return _or_opt_pass(tour, costs) or improved
+
+
+@njit(cache=True)
+def _two_opt_pass(tour: np.ndarray, costs: np.ndarray) -> bool:
+    """The 2-opt half of :func:`_two_opt_or_opt` (about m^2 / 2 moves tried)."""
     m = tour.shape[0]
     improved = False
     for i in range(m - 1):
@@ -35,6 +60,14 @@ def _two_opt_or_opt(tour: np.ndarray, costs: np.ndarray) -> bool:
                 tour[i + 1:j + 1] = tour[i + 1:j + 1][::-1].copy()
                 a, b = tour[i], tour[i + 1]
                 improved = True
+    return improved
+
+
+@njit(cache=True)
+def _or_opt_pass(tour: np.ndarray, costs: np.ndarray) -> bool:
+    """The or-opt half of :func:`_two_opt_or_opt` (about 3 m^2 moves tried, each both ways)."""
+    m = tour.shape[0]
+    improved = False
     for seg in range(1, 4):
         if seg + 2 > m:
             break
@@ -123,13 +156,228 @@ def _iterated_local_search(tour: np.ndarray, costs: np.ndarray, cluster_of: np.n
     return best, best_cost
 
 
+@njit(cache=True)
+def _nearest_neighbour(start: int, costs: np.ndarray, cluster_of: np.ndarray,
+                       m: int) -> np.ndarray:
+    """The tour from ``start`` that always moves to the nearest vertex of a cluster not
+    visited yet: n * m lookups along rows, a tour within a millisecond at n = 1,000."""
+    n = costs.shape[0]
+    visited = np.zeros(m, dtype=np.bool_)
+    tour = np.empty(m, dtype=np.int64)
+    tour[0] = start
+    visited[cluster_of[start]] = True
+    cur = start
+    for k in range(1, m):
+        best = -1
+        best_d = np.inf
+        for v in range(n):
+            if not visited[cluster_of[v]] and costs[cur, v] < best_d:
+                best_d = costs[cur, v]
+                best = v
+        tour[k] = best
+        visited[cluster_of[best]] = True
+        cur = best
+    return tour
+
+
+@njit(cache=True)
+def _insert_clusters(tour: np.ndarray, k: int, visited: np.ndarray, costs: np.ndarray,
+                     ptr: np.ndarray, verts: np.ndarray, steps: int) -> tuple[int, float]:
+    """Up to ``steps`` steps of :func:`~solvers.kernels.cheapest_insertion_tour` on the
+    partial tour ``tour[:k]`` (same choices, so the same tour in the end), so that a caller
+    with a deadline can stop between batches.  Returns (new k, matrix lookups / 3 done)."""
+    m = ptr.shape[0] - 1
+    work = 0.0
+    for _ in range(steps):
+        if k >= m:
+            break
+        bc = -1
+        bv = -1
+        bp = -1
+        bd = np.inf
+        for c in range(m):
+            if visited[c]:
+                continue
+            work += k * (ptr[c + 1] - ptr[c])
+            v, p, d = best_cluster_insertion(tour, k, c, ptr, verts, costs)
+            if d < bd:
+                bd = d
+                bc = c
+                bv = v
+                bp = p
+        k = insert_at(tour, k, bp, bv)
+        visited[bc] = True
+    return k, work
+
+
+class _Best:
+    """The best tour the timed heuristic has so far."""
+
+    def __init__(self) -> None:
+        self.tour: np.ndarray | None = None
+        self.cost = np.inf
+
+    def offer(self, tour: np.ndarray, cost: float) -> None:
+        if cost < self.cost:   # a copy: the local search goes on changing its tour in place
+            self.tour, self.cost = tour.copy(), float(cost)
+
+
+def _optimise_work(instance: Instance) -> float:
+    """An upper bound on the lookups of :func:`cluster_optimise`: min |C| * sum |C_i|^2."""
+    sizes = instance.cluster_sizes.astype(np.float64)
+    return float(sizes.min() * (sizes ** 2).sum())
+
+
+def _timed_insertion(start: int, instance: Instance, clock: Clock) -> np.ndarray | None:
+    """The cheapest-insertion tour from ``start`` in batches of steps, or None if the whole
+    of it is not expected to be done by the deadline (checked before each batch)."""
+    ptr, verts = instance.cluster_csr
+    sizes = instance.cluster_sizes
+    m = instance.m
+    tour = np.empty(m, dtype=np.int64)
+    tour[0] = start
+    visited = np.zeros(m, dtype=np.bool_)
+    visited[instance.cluster_of[start]] = True
+    state = {"k": 1}
+
+    def unvisited() -> float:
+        return float(sizes[~visited].sum())
+
+    def cost(steps: int) -> float:   # an upper bound on the work of the next `steps` steps
+        k = state["k"]
+        return unvisited() * (steps * k + steps * (steps - 1) / 2)
+
+    def rest() -> float:   # the work of all the steps left, with clusters of average size
+        k, r = state["k"], m - state["k"]
+        return unvisited() * (k * r / 2 + r * r / 6)
+
+    def run(steps: int) -> float:
+        began = time.perf_counter()
+        k, work = _insert_clusters(tour, state["k"], visited, instance.costs, ptr, verts, steps)
+        state["k"] = int(k)
+        seconds = time.perf_counter() - began
+        # give up early when the rest is not expected to fit (a partial tour is worth
+        # nothing), judged at the rate of a batch long enough to measure it
+        if state["k"] < m and seconds >= RELIABLE_BATCH_S:
+            clock.check(MARGIN * seconds / max(work, 1.0) * rest())
+        return work
+
+    try:
+        clock.batches("insert", run, lambda: state["k"] >= m, cost, largest=m)
+    except OutOfTime:
+        return None
+    return tour
+
+
+def _step_fallback(step: str, instance: Instance, clock: Clock) -> float:
+    """Expected seconds of a descent step that has not run yet (see ROUND_VS_NEAREST)."""
+    m, n = instance.m, instance.n
+    per_lookup = MARGIN * ROUND_VS_NEAREST * (clock.rate("nearest") or 0.0)
+    if step == "2-opt":
+        return per_lookup * 2 * m * m
+    if step == "or-opt":
+        return OR_VS_TWO_OPT * clock.expect("2-opt", m * m, per_lookup * 2 * m * m)
+    return per_lookup * 6 * n * m
+
+
+def _round_seconds(instance: Instance, clock: Clock) -> float:
+    """Expected seconds of a whole descent round (its steps as measured, or their fallbacks)."""
+    m, n = instance.m, instance.n
+    steps = (("2-opt", m * m), ("or-opt", m * m), ("move-opt", n * m))
+    return (sum(clock.expect(s, w, _step_fallback(s, instance, clock)) for s, w in steps)
+            + clock.expect("optimise", _optimise_work(instance)))
+
+
+def _timed_descent(tour: np.ndarray, instance: Instance, clock: Clock, best: _Best) -> np.ndarray:
+    """:func:`_descend` one step at a time (2-opt pass, or-opt pass, move_opt, cluster
+    optimisation: on n = 1,000 a round takes 30-80 ms, past a 0.05 s limit), each step only
+    if it is expected to end by the deadline (a step that is not is left out of the round);
+    every tour on the way is offered to ``best``.  Returns the last tour when a round gains
+    nothing or none of its steps fits."""
+    ptr, verts = instance.cluster_csr
+    costs, cluster_of, m, n = instance.costs, instance.cluster_of, instance.m, instance.n
+    optimise_work = _optimise_work(instance)
+    tour, cost = clock.run("optimise", optimise_work, cluster_optimise, cluster_of[tour], costs,
+                           ptr, verts)
+    best.offer(tour, cost)
+    if m < 4:
+        return tour
+    while True:
+        work, ran = tour.copy(), 0
+        for step, units, fn, args in (
+                ("2-opt", m * m, _two_opt_pass, (work, costs)),
+                ("or-opt", m * m, _or_opt_pass, (work, costs)),
+                ("move-opt", n * m, move_opt, (work, m, costs, cluster_of, ptr, verts))):
+            try:
+                clock.run(step, units, fn, *args, fallback=_step_fallback(step, instance, clock))
+            except OutOfTime:
+                continue
+            ran += 1
+            best.offer(work, instance.tour_cost(work))
+        if not ran:
+            return tour
+        work, new_cost = clock.run("optimise", optimise_work, cluster_optimise,
+                                   cluster_of[work], costs, ptr, verts)
+        if new_cost >= cost - 1e-12:
+            return tour
+        tour, cost = work, new_cost
+        best.offer(tour, cost)
+
+
+def _timed_heuristic(instance: Instance, starts: int, kicks_per_cluster: int, seed: int,
+                     clock: Clock) -> tuple[np.ndarray | None, float]:
+    """:func:`heuristic_tour` under a deadline, every step of it expected to end by then: a
+    nearest-neighbour tour first (so that there is a tour at all), then for each start a
+    cheapest-insertion tour, its descent and kicks, as far as the time goes."""
+    ptr, verts = instance.cluster_csr
+    costs, cluster_of, m, n = instance.costs, instance.cluster_of, instance.m, instance.n
+    order = np.argsort(instance.cluster_sizes, kind="stable")
+    candidates = np.concatenate([instance.clusters[c] for c in order])[:starts]
+    best = _Best()
+    optimise_work = _optimise_work(instance)
+    try:
+        tour = clock.run("nearest", float(n * m), _nearest_neighbour, int(candidates[0]),
+                         costs, cluster_of, m)
+        best.offer(tour, instance.tour_cost(tour))
+        # cluster optimisation: as fast per lookup as the row scans, at most (no rate yet)
+        fallback = MARGIN * clock.rate("nearest") * optimise_work
+        tour, cost = clock.run("optimise", optimise_work, cluster_optimise, cluster_of[tour],
+                               costs, ptr, verts, fallback=fallback)
+        best.offer(tour, cost)
+        for i, s in enumerate(candidates):
+            grown = _timed_insertion(int(s), instance, clock)
+            if grown is None:        # not in time: improve what there is instead
+                if i > 0:
+                    break
+                grown = best.tour
+            tour = _timed_descent(grown, instance, clock, best)
+            left, chunk = kicks_per_cluster * m, 0
+            while left > 0:
+                per_kick = clock.expect("kick", 1.0, 4.0 * _round_seconds(instance, clock))
+                kicks = int(min(100, left, max(1, 0.25 * clock.left() / max(per_kick, 1e-9))))
+                clock.check(per_kick * (kicks + 1))
+                began = time.perf_counter()
+                tour, cost = _iterated_local_search(tour, costs, cluster_of, ptr, verts, kicks,
+                                                    seed + 1000 * i + chunk)
+                clock.record("kick", kicks + 1, time.perf_counter() - began)
+                best.offer(tour, cost)
+                left -= kicks
+                chunk += 1
+    except OutOfTime:
+        pass
+    return best.tour, best.cost
+
+
 def heuristic_tour(instance: Instance, starts: int = 4, kicks_per_cluster: int = 25,
-                   seed: int = 0, deadline: float | None = None) -> tuple[np.ndarray, float]:
+                   seed: int = 0, deadline: float | None = None) -> tuple[np.ndarray | None, float]:
     """Iterated local search (``kicks_per_cluster`` * m double-bridge kicks each) from
-    cheapest-insertion tours grown from ``starts`` vertices; it stops early, with what it
-    has, at ``deadline`` (a time.perf_counter() value).  Without a deadline the kicks run in
-    chunks of 100; with one, each chunk is sized to a quarter of the time left at the rate
-    of the last (a kick on 217vm1084 costs 35 ms: 100 of them overran a 1 s budget 4-fold)."""
+    cheapest-insertion tours grown from ``starts`` vertices, the kicks in chunks of 100.
+    With a ``deadline`` (a time.perf_counter() value) :func:`_timed_heuristic` runs instead,
+    and ends by then with what it has: on 200dsj1000 and 217vm1084 a cheapest insertion takes
+    0.06-0.18 s, a descent round 0.03-0.08 s and a kick 35 ms, so a 0.05 s limit gets a
+    nearest-neighbour tour; the tour is None if even that did not fit."""
+    if deadline is not None:
+        return _timed_heuristic(instance, starts, kicks_per_cluster, seed, Clock(deadline))
     ptr, verts = instance.cluster_csr
     order = np.argsort(instance.cluster_sizes, kind="stable")
     candidates = np.concatenate([instance.clusters[c] for c in order])[:starts]
@@ -137,22 +385,16 @@ def heuristic_tour(instance: Instance, starts: int = 4, kicks_per_cluster: int =
     for i, s in enumerate(candidates):
         tour = cheapest_insertion_tour(int(s), instance.costs, instance.cluster_of, ptr, verts)
         left = kicks_per_cluster * instance.m
-        chunk, step = 0, 100 if deadline is None else 1
+        chunk, step = 0, 100
         while True:
-            began = time.perf_counter()
             tour, cost = _iterated_local_search(tour, instance.costs, instance.cluster_of, ptr,
                                                 verts, min(left, step), seed + 1000 * i + chunk)
             if cost < best_cost:
                 best_tour, best_cost = tour, cost
             left -= step
             chunk += 1
-            if deadline is not None:
-                per_kick = (time.perf_counter() - began) / step
-                step = int(min(100, max(1, (deadline - time.perf_counter()) / 4 / max(per_kick, 1e-6))))
-            if left <= 0 or (deadline is not None and time.perf_counter() > deadline):
+            if left <= 0:
                 break
-        if deadline is not None and time.perf_counter() > deadline:
-            break
     return best_tour, float(best_cost)
 
 
@@ -176,8 +418,10 @@ def stored_tour(instance: Instance, store_path: str | None) -> tuple[np.ndarray,
 
 
 def initial_tour(instance: Instance, given=None, store_path: str | None = None,
-                 starts: int = 4, deadline: float | None = None) -> tuple[np.ndarray, float, str]:
-    """The best of the given tour, the stored tour and the heuristic: (tour, cost, source)."""
+                 starts: int = 4, deadline: float | None = None
+                 ) -> tuple[np.ndarray | None, float, str]:
+    """The best of the given tour, the stored tour and the heuristic: (tour, cost, source);
+    (None, inf, "none") if there is none (the heuristic found none by the deadline)."""
     options = []
     if given is not None:
         tour = instance.validate(given)
@@ -186,5 +430,6 @@ def initial_tour(instance: Instance, given=None, store_path: str | None = None,
     if found is not None:
         options.append((*found, "store"))
     tour, cost = heuristic_tour(instance, starts, deadline=deadline)
-    options.append((tour, cost, "heuristic"))
-    return min(options, key=lambda o: o[1])
+    if tour is not None:
+        options.append((tour, cost, "heuristic"))
+    return min(options, key=lambda o: o[1], default=(None, np.inf, "none"))

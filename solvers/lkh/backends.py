@@ -162,16 +162,35 @@ class ElkaiZygote:
         kill_group(self.proc)
 
 
-def _readable(sock: socket.socket, deadline: float | None) -> bool:
+def _readable(sock: socket.socket | int, deadline: float | None) -> bool:
     left = None if deadline is None else max(0.0, deadline - time.monotonic())
     return bool(select.select([sock], [], [], left)[0])
+
+
+def proc_cpu_seconds(pid: int, parent: int) -> float | None:
+    """User + system CPU of process ``pid`` since its start, from /proc (Linux); None if it
+    cannot be read or is not ``parent``'s child (gone, its pid taken by another process)."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            stat = fh.read()
+        fields = stat[stat.rindex(b")") + 2:].split()  # after "pid (comm) ": field 3 on
+        if int(fields[1]) != parent:  # field 4: ppid
+            return None
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # fields 14, 15
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 class ElkaiProcess:
     """elkai in a child process forked from ``zygote`` on the first call (or by
     :meth:`start` ahead of it): a call is killed at its wall-clock limit, and the LKH state
     dies with the child.  Killing it is a SIGKILL and nothing more: the zygote reaps it, so a
-    solve at its deadline does not wait the 1-16 ms that a process takes to exit."""
+    solve at its deadline does not wait the 1-16 ms that a process takes to exit.
+
+    ``cpu_s`` sums the CPU its children used: the worker's clocks never see them (the zygote
+    forks and reaps them).  A reply carries the child's CPU since its fork, and :meth:`close`
+    reads /proc just before the kill; only what a child used beyond the last reading is
+    added, so a child serving several calls counts once."""
 
     name = "elkai"
 
@@ -181,6 +200,8 @@ class ElkaiProcess:
         self.pidfd: int | None = None  # Linux: signals reach this child even if its pid is reused
         self.conn: socket.socket | None = None
         self.requested = False  # a problem was sent: the child's LKH state is used
+        self.cpu_s = 0.0  # CPU seconds of every child it forked, as far as they were read
+        self._counted = 0.0  # of the current child's CPU since its fork, what cpu_s holds
 
     def run(self, params: Mapping[str, object], problem: str, dimension: int,
             wall_limit: float | None) -> list[int] | None:
@@ -198,7 +219,8 @@ class ElkaiProcess:
                 self.close()
                 return None
             with self.conn.makefile("rb") as replies:
-                kind, value = pickle.load(replies)
+                kind, value, cpu = pickle.load(replies)
+            self._count(cpu)
         except (EOFError, OSError):
             self.close()
             raise RuntimeError("elkai's child process died") from None
@@ -212,6 +234,7 @@ class ElkaiProcess:
     def start(self) -> None:
         """Fork the child now (run() does on its first call; a caller may start it ahead)."""
         self.pid, self.conn = self.zygote.fork()
+        self._counted = 0.0
         try:
             self.pidfd = os.pidfd_open(self.pid)
         except (AttributeError, OSError):  # not Linux 5.3+, or it died already
@@ -222,12 +245,31 @@ class ElkaiProcess:
         readable socket means it closed (the child died)."""
         return self.conn is not None and not _readable(self.conn, time.monotonic())
 
+    def _count(self, child_cpu: float | None) -> None:
+        """Add what the current child used beyond what was counted (``child_cpu``: its CPU
+        seconds since its fork, None if unknown)."""
+        if child_cpu is not None and child_cpu > self._counted:
+            self.cpu_s += child_cpu - self._counted
+            self._counted = child_cpu
+
+    def _live_cpu(self, pid: int | None, pidfd: int | None) -> float | None:
+        """The child's CPU from /proc; None where its pidfd says it exited by then (its pid
+        may have named another process at the reading)."""
+        zygote = getattr(self.zygote, "proc", None)
+        if pid is None or zygote is None:
+            return None
+        cpu = proc_cpu_seconds(pid, zygote.pid)
+        if cpu is not None and pidfd is not None and _readable(pidfd, time.monotonic()):
+            return None  # it exited: the reading may be of another process
+        return cpu
+
     def close(self) -> None:
-        """SIGKILL the child (if forked) without waiting for its exit."""
+        """Count the child's CPU, then SIGKILL it (if forked) without waiting for its exit."""
         self.requested = False
         if self.conn is not None:
             pid, pidfd, conn = self.pid, self.pidfd, self.conn
             self.pid = self.pidfd = self.conn = None
+            self._count(self._live_cpu(pid, pidfd))
             try:
                 if pidfd is not None:
                     signal.pidfd_send_signal(pidfd, signal.SIGKILL)

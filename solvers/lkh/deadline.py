@@ -8,14 +8,16 @@ process), which kills the call at the deadline.  Nothing found is lost to the ki
 OUTPUT_TOUR_FILE = ``best.$.tour`` LKH writes every tour that improves on its best so far to
 a file of its own, named after the tour's cost, and the best such file that was written in
 full is the answer.  A run whose ascent and first trial do not fit before the deadline has
-no tour.
+no tour.  ``child_cpu_s`` is the CPU its child used (a backend's ``cpu_s``, counted once the
+child is killed): the worker's clocks do not see a child that the zygote forked.
 """
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterator, Mapping
 
 from gtspbench.scratch import scratch_dir
 from solvers.lkh.backends import LKHBackend
@@ -62,11 +64,24 @@ class DeadlineRun:
     # with ``keep_history``: (time.perf_counter() when written, tour) of every tour LKH wrote
     keep_history: bool = False
     history: list[tuple[float, list[int]]] = field(default_factory=list)
+    child_cpu_s: float = 0.0  # CPU seconds of the backend's child process, if it has one
+
+    @contextmanager
+    def _isolated(self) -> Iterator[LKHBackend]:
+        """The backend's isolated form; what its child used is added to ``child_cpu_s`` after
+        it closes (the child is killed on the way out), also when the call raised."""
+        lkh, before = None, 0.0
+        try:
+            with self.backend.isolated() as lkh:
+                before = getattr(lkh, "cpu_s", 0.0)
+                yield lkh
+        finally:
+            self.child_cpu_s += getattr(lkh, "cpu_s", 0.0) - before
 
     def solve(self, seconds: float) -> list[int] | None:
         """The best tour LKH found within ``seconds`` of wall-clock time, or None."""
         deadline = time.monotonic() + seconds  # taking a child and a scratch folder count too
-        with scratch_dir("lkh") as d, self.backend.isolated() as lkh:
+        with scratch_dir("lkh") as d, self._isolated() as lkh:
             params = {**self.params, "OUTPUT_TOUR_FILE": d / OUTPUT_TOUR_PATTERN}
             tour = lkh.run(params, self.problem, self.dimension,
                            max(deadline - time.monotonic(), 0.0))

@@ -19,8 +19,10 @@ that socket and answers with the child's pid (4 bytes, little-endian).  It exits
 parent closes the socket (or dies: PR_SET_PDEATHSIG), and its children die with it.  It
 reaps its children itself (SIGCHLD ignored), so the parent kills a child with SIGKILL and
 never waits.  A child reads pickled ``(parameter_text, problem_text, dimension, timed)``
-requests and writes pickled ``("tour", [1-based nodes] or None)`` or ``("error", message)``
-replies, one per request, until its socket closes.  LKH's own messages go to stderr.
+requests and writes pickled ``("tour", [1-based nodes] or None, cpu_s)`` or
+``("error", message, cpu_s)`` replies, one per request, until its socket closes; ``cpu_s`` is
+the child's own CPU time since its fork (the worker's clocks cannot see a process it did not
+fork).  LKH's own messages go to stderr.
 """
 from __future__ import annotations
 
@@ -58,6 +60,12 @@ def solve(solve_problem, params: str, problem: str, dimension: int,
     return tour if len(tour) == dimension else None
 
 
+def own_cpu_seconds() -> float:
+    """User + system CPU of this process (a forked child's counters start at zero)."""
+    t = os.times()
+    return t.user + t.system
+
+
 def serve(solve_problem, requests, replies) -> None:
     """Answer requests until ``requests`` ends."""
     while True:
@@ -69,7 +77,7 @@ def serve(solve_problem, requests, replies) -> None:
             reply = ("tour", solve(solve_problem, params, problem, dimension, timed))
         except TypeError as exc:
             reply = ("error", f"LKH: {exc}")
-        pickle.dump(reply, replies)
+        pickle.dump((*reply, own_cpu_seconds()), replies)
         replies.flush()
 
 

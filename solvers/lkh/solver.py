@@ -29,7 +29,9 @@ forked at the end of each one from a process that imported elkai at warm-up
 than a tight limit, and its CPU would compete with the next solves.  If the deadline cut
 LKH off before its tour kept each cluster together, the tour is read from the clusters' first
 entries (metadata ``repaired``).  Each new best tour is recorded with its time (metadata
-``trajectory``; LKH's own improvements inside the child are not seen one by one).
+``trajectory``; LKH's own improvements inside the child are not seen one by one).  The
+child's CPU is the solve's too, though the zygote, not the worker, forks it: it is passed
+on as ``child_cpu_s`` (metadata ``lkh_child_cpu_s``), so that ``cpu_s`` counts it.
 
 Precision: LKH works on integers, and elkai's LKH reads them exactly only below 2^24.  Any m
 arcs must cost less than ``M = 2^23 - 1`` (:mod:`solvers.lkh.transform`), so integral costs
@@ -166,7 +168,7 @@ class LKHSolver(Solver):
     """LKH-3 on the Noon-Bean transformation with GLKH's post-optimisation."""
 
     name = "lkh"
-    version = "1"
+    version = "2"  # 2: cpu_s counts the LKH child (it was the worker's alone)
     capabilities = Capabilities(asymmetric=True, needs_coordinates=False, needs_depot=False,
                                 deterministic=True)
 
@@ -209,15 +211,23 @@ class LKHSolver(Solver):
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         best = Incumbent(budget)
+        drivers: list[DeadlineRun] = []  # the runs in a child, whose CPU the worker cannot see
         try:
-            return self._search(instance, budget, seed, best)
+            out = self._search(instance, budget, seed, best, drivers)
+        except Exception as exc:
+            exc.child_cpu_s = sum(d.child_cpu_s for d in drivers)  # counted by Solver.solve
+            raise
         finally:
             if budget.time_limit is not None and isinstance(self.timed_backend, PrestartedElkai):
                 # the next timed solve's children, started beside the return of this one
                 self.timed_backend.prestart_soon()
+        if drivers:
+            out.child_cpu_s = sum(d.child_cpu_s for d in drivers)
+            out.metadata["lkh_child_cpu_s"] = round(out.child_cpu_s, 6)
+        return out
 
     def _search(self, instance: Instance, budget: Budget, seed: int,
-                best: Incumbent) -> SolverOutput:
+                best: Incumbent, drivers: list[DeadlineRun]) -> SolverOutput:
         if instance.m <= 2:  # one cyclic order: cluster optimisation is exact
             ptr, verts = instance.cluster_csr
             tour, cost = cluster_optimise(np.arange(instance.m), instance.costs, ptr, verts)
@@ -253,6 +263,7 @@ class LKHSolver(Solver):
             left = best.left()
             driver = DeadlineRun(self.timed_backend, params, problem, instance.n,
                                  keep_history=True)
+            drivers.append(driver)
             sent = time.perf_counter()
             atsp = driver.solve(left - max(FINISH_FLOOR_S, FINISH_MARGIN * left))
             found_at = time.perf_counter()  # LKH's tour was written before this

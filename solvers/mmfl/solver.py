@@ -163,6 +163,7 @@ class MMFLSolver(_PolicySolver):
 
     name = "mmfl"
     variant = "mmfl"
+    data_files = (r"checkpoints/mmfl-n\d+-m\d+\.(pt|json)",)  # weights and cards, not logs
 
 
 class MMFLNoFusionSolver(_PolicySolver):
@@ -170,6 +171,7 @@ class MMFLNoFusionSolver(_PolicySolver):
 
     name = "mmfl-nofusion"
     variant = "mmfl-nofusion"
+    data_files = (r"checkpoints/mmfl-nofusion-n\d+-m\d+\.(pt|json)",)  # weights and cards, not logs
 
 
 class POMOSolver(_PolicySolver):
@@ -177,3 +179,4 @@ class POMOSolver(_PolicySolver):
 
     name = "pomo"
     variant = "pomo"
+    data_files = (r"checkpoints/pomo-n\d+-m\d+\.(pt|json)",)  # weights and cards, not logs

@@ -1,0 +1,120 @@
+"""Exports never lose runs: written atomically, never shrunk unasked; rows of a dirty tree are
+provisional: not stored for a sweep, replaced by a clean rerun."""
+import gzip
+import json
+
+import pandas as pd
+import pytest
+
+from gtspbench.errors import GtspbenchError
+from gtspbench.export import write_export
+from gtspbench.store import RunRecord, Store
+
+
+def record(instance: str, commit: str = "abc", cost: float = 1.0) -> RunRecord:
+    return RunRecord(family="n20-m4", instance=instance, n=3, m=3, solver="s", solver_name="s",
+                     solver_version="1", options={}, seed=0, budget="default", time_limit=None,
+                     work_limit=None, config_hash="h", tour=[0, 1, 2], cost=cost, lower_bound=None,
+                     status="ok", message="", wall_s=0.1, cpu_s=0.1, metadata={}, machine={},
+                     environment={"versions": {"gtspbench": commit}}, instance_hash="i")
+
+
+def test_an_export_is_replaced_only_by_one_holding_its_runs(tmp_path):
+    out = tmp_path / "runs.csv.gz"
+    with Store(tmp_path / "a.sqlite") as store:
+        store.add(record("a"))
+        store.add(record("b"))
+        write_export(store.runs(), out)
+    with Store(tmp_path / "fresh.sqlite") as fresh:
+        fresh.add(record("c"))
+        with pytest.raises(GtspbenchError, match="holds 2 runs the store lacks"):
+            write_export(fresh.runs(), out)
+        assert len(pd.read_csv(out)) == 2  # untouched
+        fresh.import_runs(pd.read_csv(out))
+        write_export(fresh.runs(), out)  # a superset: fine
+        assert len(pd.read_csv(out)) == 3
+        write_export(fresh.runs().iloc[:1], out, force=True)
+        assert len(pd.read_csv(out)) == 1
+
+
+def test_a_failed_export_leaves_the_previous_one_whole(tmp_path, monkeypatch):
+    out = tmp_path / "runs.csv.gz"
+    with Store(tmp_path / "a.sqlite") as store:
+        store.add(record("a"))
+        write_export(store.runs(), out)
+        before = out.read_bytes()
+        store.add(record("b"))
+
+        def killed(*args, **kwargs):
+            raise KeyboardInterrupt  # as if killed between the write and the rename
+
+        monkeypatch.setattr("gtspbench.export.os.replace", killed)
+        with pytest.raises(KeyboardInterrupt):
+            write_export(store.runs(), out)
+    assert out.read_bytes() == before and gzip.decompress(before)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".runs")] == []
+
+
+def test_rows_of_a_dirty_tree_are_provisional(tmp_path):
+    with Store(tmp_path / "s.sqlite") as store:
+        assert store.add(record("a", commit="abc+dirty", cost=2.0))
+        assert store.keys(dirty=False) == set()  # a sweep from a clean tree reruns it
+        assert len(store.keys(dirty=True)) == 1  # one from a dirty tree resumes
+        assert store.add(record("a", commit="abc", cost=1.0))  # the clean rerun replaces it
+        runs = store.runs()
+        assert len(runs) == 1 and runs["cost"].iloc[0] == 1.0
+        assert json.loads(runs["environment"].iloc[0])["versions"]["gtspbench"] == "abc"
+        assert not store.add(record("a", commit="abc", cost=3.0))  # a clean row is final
+
+
+def _honest_row(tmp_path) -> tuple[dict, object]:
+    from gtspbench import datasets
+
+    inst = datasets.load("n20-m4", 0)
+    tour = [int(c[0]) for c in inst.clusters]
+    rec = record("n20-m4-000", cost=inst.tour_cost(tour))
+    rec.tour, rec.n, rec.m, rec.instance_hash = tour, inst.n, inst.m, ""
+    with Store(tmp_path / "honest.sqlite") as store:
+        store.add(rec)
+        row = store.runs().iloc[0].to_dict()
+    return row, inst
+
+
+@pytest.mark.parametrize("forgery, problem", [
+    ({"cost": 0.001}, "is not the tour's cost"),
+    ({"tour": "[999, -5, 1000000]"}, "invalid tour"),
+    ({"tour": "not json"}, "invalid tour"),
+    ({"cost": float("nan")}, "is not the tour's cost"),
+    ({"cost": -1.0}, "not a finite non-negative number"),
+    ({"wall_s": float("inf")}, "not a finite non-negative number"),
+    ({"status": "optimal", "lower_bound": None}, "optimal without a lower bound"),
+    ({"status": "great"}, "unknown status"),
+    ({"family": "moon"}, "unknown family"),
+    ({"instance": "n20-m4-999"}, "unknown instance"),
+    ({"instance_hash": "0123456789abcdef"}, "instance hash"),
+    ({"status": "failed"}, "a tour with status failed"),
+])
+def test_a_forged_row_is_refused_with_its_line(tmp_path, forgery, problem):
+    from gtspbench.errors import FormatError
+    from gtspbench.export import read_export
+
+    row, _ = _honest_row(tmp_path)
+    good = pd.DataFrame([row, {**row, "id": 2, "seed": 1}])
+    good.to_csv(tmp_path / "good.csv.gz", index=False)
+    assert len(read_export(tmp_path / "good.csv.gz")) == 2
+    forged = pd.DataFrame([row, {**row, "id": 2, "seed": 1, **forgery}])
+    forged.to_csv(tmp_path / "forged.csv.gz", index=False)
+    with pytest.raises(FormatError, match=problem) as raised:
+        read_export(tmp_path / "forged.csv.gz")
+    assert str(raised.value).startswith(f"{tmp_path / 'forged.csv.gz'}:3: ")
+
+
+def test_an_export_with_sql_in_its_header_is_refused(tmp_path):
+    from gtspbench.errors import FormatError
+    from gtspbench.export import read_export
+
+    row, _ = _honest_row(tmp_path)
+    frame = pd.DataFrame([{**row, "worker) VALUES (?) ON CONFLICT DO UPDATE SET cost = 0 --": 1}])
+    frame.to_csv(tmp_path / "sql.csv.gz", index=False)
+    with pytest.raises(FormatError, match=":1: columns that are not the store's"):
+        read_export(tmp_path / "sql.csv.gz")
