@@ -129,6 +129,19 @@ INSERT INTO runs (family, instance, solver, solver_name, solver_version, options
     'default', 'h', 'failed', '2026-01-01');"""
 
 
+def test_a_schema_1_store_is_rebuilt_with_the_instance_hash_in_its_key(tmp_path):
+    path = tmp_path / "old.sqlite"
+    conn = sqlite3.connect(path)
+    conn.executescript(OLD_SCHEMA)
+    conn.commit()
+    conn.close()
+    with Store(path) as store:
+        assert store.keys() == {("n20-m4", "n20-m4-000", "old", 0, "default", "h", "")}
+        assert len(KEY_COLUMNS) == 7
+    sql = sqlite3.connect(path).execute("SELECT sql FROM sqlite_master WHERE name = 'runs'").fetchone()[0]
+    assert "instance_hash)" in sql
+
+
 def test_an_older_store_gains_the_new_columns_and_keeps_its_rows(tmp_path):
     path = tmp_path / "old.sqlite"
     conn = sqlite3.connect(path)

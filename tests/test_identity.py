@@ -3,7 +3,6 @@ one-token change in a shared kernel changes exactly the solvers that run it, an 
 instance is refused or gets a new identity, and proven equivalences keep old runs current."""
 import json
 import shutil
-import sqlite3
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,7 @@ from gtspbench.identity import Equivalence, append_equivalences, config_hash, eq
 from gtspbench.instance import Instance
 from gtspbench.paths import REPO_ROOT
 from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, plan_sweep
-from gtspbench.store import KEY_COLUMNS, Store
+from gtspbench.store import Store
 
 ENTRY_POINTS = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"][
     "entry-points"][registry.GROUP]
@@ -195,28 +194,6 @@ def test_an_edited_dataset_file_is_refused(tmp_path):
     path.write_text("\n".join(lines) + "\n")
     with pytest.raises(FormatError, match="sha256"):
         datasets.load("n20-m4", 0, root)
-
-
-def test_a_schema_1_store_is_migrated(tmp_path):
-    path = tmp_path / "old.sqlite"
-    conn = sqlite3.connect(path)
-    conn.executescript("""CREATE TABLE runs (id INTEGER PRIMARY KEY AUTOINCREMENT, family TEXT NOT NULL,
-      instance TEXT NOT NULL, n INTEGER, m INTEGER, solver TEXT NOT NULL, solver_name TEXT NOT NULL,
-      solver_version TEXT NOT NULL, options TEXT NOT NULL, seed INTEGER NOT NULL, budget TEXT NOT NULL,
-      time_limit REAL, work_limit INTEGER, config_hash TEXT NOT NULL, tour TEXT, cost REAL,
-      lower_bound REAL, status TEXT NOT NULL, message TEXT, wall_s REAL, cpu_s REAL, metadata TEXT,
-      machine TEXT, created_at TEXT NOT NULL,
-      UNIQUE (family, instance, solver, seed, budget, config_hash));
-      INSERT INTO runs (family, instance, solver, solver_name, solver_version, options, seed, budget,
-        config_hash, status, created_at) VALUES ('f', 'i', 's', 's', '1', '{}', 0, 'default', 'abc',
-        'ok', 'now');""")
-    conn.commit()
-    conn.close()
-    with Store(path) as store:
-        assert store.keys() == {("f", "i", "s", 0, "default", "abc", "")}
-        assert len(KEY_COLUMNS) == 7
-    sql = sqlite3.connect(path).execute("SELECT sql FROM sqlite_master WHERE name = 'runs'").fetchone()[0]
-    assert "instance_hash)" in sql
 
 
 def test_an_export_with_a_foreign_column_is_refused(tmp_path):
