@@ -15,7 +15,7 @@ from pathlib import Path
 
 from gtspbench.errors import ConfigError, FormatError
 from gtspbench.families import ALL_FAMILIES, generate
-from gtspbench.gtsplib import format_gtsplib, read_gtsplib
+from gtspbench.gtsplib import format_gtsplib, parse_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.paths import datasets_dir
 
@@ -116,7 +116,8 @@ def load(family: str, index: int, root: Path | None = None) -> Instance:
         path.relative_to(root).as_posix()) if stat else None
     if expected is None:
         raise FormatError(str(path), None, f"not listed in {listed}; run `gtspbench datasets build`")
-    if hashlib.sha256(path.read_bytes()).hexdigest() != expected:
+    data = path.read_bytes()  # read once: hashed, then parsed
+    if hashlib.sha256(data).hexdigest() != expected:
         raise FormatError(str(path), None, f"its sha256 is not the one {listed} records: the "
                           "file was edited (restore it, or rebuild with `gtspbench datasets build`)")
-    return read_gtsplib(path)
+    return parse_gtsplib(data.decode("utf-8"), str(path), name=path.stem)
