@@ -18,6 +18,7 @@ the working tree's commit, so the check passes until the runs or the code change
 """
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import re
 from dataclasses import dataclass, field
@@ -39,7 +40,7 @@ TIME_TO_QUALITY_STUDY = "time-to-quality"
 CLAIMS_STUDY = "bench"
 ROUTES_STUDY = "bench"
 ANYTIME_STUDY = "anytime"
-MMFL_CURVE_COMMAND = "python -m solvers.mmfl.learning_curve curve"
+ARTIFACT_GROUP = "gtspbench.artifacts"
 
 
 @dataclass
@@ -86,7 +87,7 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
                                           f"gtspbench report --config {name}", sel))
     out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
     out.artifacts += _time_to_quality(runs, out)
-    out.artifacts += _mmfl_curve(out, root)
+    out.artifacts += _plugin_artifacts(out, root)
     out.artifacts += _readme(out, root)
     figs = ([(f, "generators") for f in figures.family_figures()]
             + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
@@ -152,60 +153,24 @@ def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
     return arts
 
 
-def _mmfl_curve(out: Rebuild, root: Path) -> list[Artifact]:
-    """results/mmfl/learning_curve.csv and _trend.csv (the PNG drawn from them), as
-    ``python -m solvers.mmfl.learning_curve curve`` writes them, from the training logs and cards
-    under ``root``/solvers/mmfl/checkpoints/ and the certified optima in ``root``/results/mmfl/
-    (recorded outputs: ``manifest.RECORDED``).  Without torch (the mmfl extra) the folder is
-    left as committed; without a certified validation set there is no curve."""
-    import importlib.util
-
-    if importlib.util.find_spec("torch") is None:
-        out.skipped.append(f"{manifest.MMFL_DIR}/: its learning curve reads the model cards "
-                           "with solvers.mmfl, which needs torch (gtspbench[mmfl])")
-        out.kept.append(manifest.MMFL_DIR)
-        return []
-    import csv
-    import io
-    import math
-
-    from solvers.mmfl import learning_curve as lc
-
-    rows = lc.curve_rows(root / manifest.MMFL_CHECKPOINTS, root / manifest.MMFL_DIR)
-    if not rows:
-        out.skipped.append(f"{manifest.MMFL_DIR}/learning_curve.*: no training log has a "
-                           "certified validation set")
-        return []
-    groups: dict[tuple[str, str], list[dict]] = {}
-    for r in rows:
-        groups.setdefault((r["variant"], r["size"]), []).append(r)
-    trends = []  # as lc.write_curve (tests/test_rebuild.py holds the two to the same files)
-    for (variant, size), rs in sorted(groups.items()):
-        fit = lc.fit_trend(rs)
-        if fit is not None:
-            a, b = fit
-            trends.append({"variant": variant, "size": size, "intercept_log": round(a, 5),
-                           "slope_log": round(b, 5), "extrapolated_gap_pct_at_20M":
-                               round(math.exp(a + b * math.log(lc.PAPER_INSTANCES)), 4)})
-
-    def table(fields: list[str], records: list[dict]) -> str:
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fields, lineterminator="\n")  # read back with universal newlines
-        w.writeheader()
-        w.writerows(records)
-        return buf.getvalue()
-
-    def draw(path: Path) -> Path:
-        lc._plot(groups, trends, path)
-        return path
-
-    fig = figures.Figure("learning_curve", {}, draw, 0)
-    study = "mmfl (training logs)"
-    return [Artifact(f"{manifest.MMFL_DIR}/learning_curve.csv", table(list(rows[0]), rows), study,
-                     MMFL_CURVE_COMMAND, None, fig),
-            Artifact(f"{manifest.MMFL_DIR}/learning_curve_trend.csv",
-                     table(["variant", "size", "intercept_log", "slope_log",
-                            "extrapolated_gap_pct_at_20M"], trends), study, MMFL_CURVE_COMMAND)]
+def _plugin_artifacts(out: Rebuild, root: Path) -> list[Artifact]:
+    """Artifacts that installed packages build (entry point group :data:`ARTIFACT_GROUP`: a
+    name X and a function ``(root) -> (artifacts, notes)`` writing under results/X/, such as
+    mmfl's learning curve), so the core never imports a solver.  A builder that cannot be
+    loaded here (its extra is not installed) leaves its folder as committed."""
+    arts: list[Artifact] = []
+    for entry in sorted(importlib.metadata.entry_points(group=ARTIFACT_GROUP), key=lambda e: e.name):
+        folder = f"results/{entry.name}"
+        try:
+            builder = entry.load()
+        except ImportError as exc:
+            out.skipped.append(f"{folder}/: built by {entry.value}, which needs {exc.name} here")
+            out.kept.append(folder)
+            continue
+        built, notes = builder(root)
+        arts += built
+        out.skipped += notes
+    return arts
 
 
 def _readme(out: Rebuild, root: Path) -> list[Artifact]:

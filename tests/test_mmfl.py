@@ -441,7 +441,8 @@ def test_warm_started_export_counts_instances_per_size_and_archives(tmp_path):
 
 def test_learning_curve_gaps_and_trend(tmp_path):
     from solvers.mmfl.checkpoints import write_card
-    from solvers.mmfl.learning_curve import curve_rows, fit_trend, optima_path
+    from solvers.mmfl.learning_curve import curve_rows, fit_trend
+    from solvers.mmfl.validation import optima_path
 
     ck, opt = tmp_path / "ck", tmp_path / "opt"
     ck.mkdir()

@@ -310,3 +310,16 @@ def test_a_recorded_output_that_changes_without_its_inputs_fails_the_check(tmp_p
     assert manifest.recorded_problems(root) == [
         "results/mmfl/validation-optima-n20-m4.csv: missing (a recorded output of "
         "`python -m solvers.mmfl.learning_curve certify --size n20-m4`)"]
+
+
+def test_an_artifact_plugin_that_cannot_load_here_leaves_its_folder_as_committed(monkeypatch, tmp_path):
+    import importlib.metadata
+
+    broken = importlib.metadata.EntryPoint("example", "no_such_package.artifacts:build", rebuild.ARTIFACT_GROUP)
+    monkeypatch.setattr(importlib.metadata, "entry_points",
+                        lambda group: [broken] if group == rebuild.ARTIFACT_GROUP else [])
+    out = rebuild.Rebuild()
+    assert rebuild._plugin_artifacts(out, tmp_path) == []
+    assert out.kept == ["results/example"]
+    assert out.skipped == ["results/example/: built by no_such_package.artifacts:build, "
+                           "which needs no_such_package here"]

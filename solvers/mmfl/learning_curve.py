@@ -1,6 +1,6 @@
 """Learning curve of the trained models: validation gap to certified optima vs training instances.
 
-The validation set of a size (``train.validation_batch``: 256 scale-family instances from seed
+The validation set of a size (:mod:`solvers.mmfl.validation`: 256 scale-family instances from seed
 ``VALIDATION_SEED + n``, drawn apart from the training stream and from the benchmark families)
 is certified once with ``exact`` (``certify``: results/mmfl/validation-optima-nN-mM.csv).  Every
 training log (committed ``checkpoints/*.log.csv`` and the logs of replaced models kept in
@@ -20,39 +20,23 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from gtspbench.distances import cost_matrix
-from gtspbench.instance import Instance
+from gtspbench.figures import Figure
+from gtspbench.manifest import MMFL_CHECKPOINTS, MMFL_DIR
+from gtspbench.rebuild import Artifact
 from solvers.mmfl.checkpoints import COMMITTED_DIR, read_card, training_budget
+from solvers.mmfl.validation import RESULTS, mean_optimum, optima_path, parse_size, validation_instances
 
-RESULTS = Path("results/mmfl")
 PAPER_INSTANCES = 20_000_000
-VALIDATION_SIZE = 256
-
-
-def validation_instances(n: int, m: int, count: int = VALIDATION_SIZE) -> list[Instance]:
-    """The trainer's validation set as instances (coordinates exactly as the model sees them)."""
-    from solvers.mmfl.train import validation_batch
-
-    batch = validation_batch(n, m, count)
-    out = []
-    for i in range(count):
-        xy = batch.coords[i].double().numpy()
-        out.append(Instance(f"val-n{n}-m{m}-{i:03d}", batch.labels[i].numpy(),
-                            cost_matrix(xy, "EXACT_2D"), coords=xy, depot=0,
-                            edge_weight_type="EXACT_2D",
-                            source={"validation": f"n{n}-m{m}", "index": i}))
-    return out
-
-
-def optima_path(n: int, m: int, directory: Path = RESULTS) -> Path:
-    return directory / f"validation-optima-n{n}-m{m}.csv"
+CURVE_COMMAND = "python -m solvers.mmfl.learning_curve curve"
 
 
 def certify(n: int, m: int, time_limit: float) -> int:
@@ -83,17 +67,6 @@ def certify(n: int, m: int, time_limit: float) -> int:
     print(f"{path}: {len(rows) - len(missing)} of {len(rows)} optimal"
           + (f"; not proven: {missing}" if missing else ""))
     return 0 if not missing else 1
-
-
-def mean_optimum(n: int, m: int, directory: Path = RESULTS) -> float | None:
-    """Mean certified optimum of the validation set, or None unless all are proven."""
-    path = optima_path(n, m, directory)
-    if not path.exists():
-        return None
-    rows = list(csv.DictReader(path.open()))
-    if len(rows) != VALIDATION_SIZE or any(r["status"] != "optimal" for r in rows):
-        return None
-    return float(np.mean([float(r["cost"]) for r in rows]))
 
 
 def log_sources(directory: Path = COMMITTED_DIR) -> list[tuple[Path, Path]]:
@@ -141,14 +114,42 @@ def fit_trend(rows: list[dict]) -> tuple[float, float] | None:
     return float(a), float(b)
 
 
-def write_curve(out_dir: Path = RESULTS, directory: Path = COMMITTED_DIR) -> int:
-    rows = curve_rows(directory, out_dir)
+@dataclass
+class Curve:
+    """The learning curve's two tables: points per (variant, size, epoch) and each stage's trend."""
+
+    rows: list[dict]
+    groups: dict[tuple[str, str], list[dict]]
+    trends: list[dict]
+
+    def csv_text(self) -> str:
+        return _table(list(self.rows[0]), self.rows)
+
+    def trend_text(self) -> str:
+        return _table(TREND_FIELDS, self.trends)
+
+    def plot(self, path: Path) -> Path:
+        _plot(self.groups, self.trends, path)
+        return path
+
+
+TREND_FIELDS = ["variant", "size", "intercept_log", "slope_log", "extrapolated_gap_pct_at_20M"]
+
+
+def _table(fields: list[str], records: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fields, lineterminator="\n")
+    w.writeheader()
+    w.writerows(records)
+    return buf.getvalue()
+
+
+def build_curve(directory: Path = COMMITTED_DIR, optima: Path = RESULTS) -> Curve | None:
+    """The curve from the training logs and cards in ``directory`` and the certified optima in
+    ``optima``; None when no log has a certified validation set."""
+    rows = curve_rows(directory, optima)
     if not rows:
-        print("no training log has a certified validation reference; run `certify` first",
-              file=sys.stderr)
-        return 2
-    out_dir.mkdir(parents=True, exist_ok=True)
-    csv_path = out_dir / "learning_curve.csv"
+        return None
     groups: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
         groups.setdefault((r["variant"], r["size"]), []).append(r)
@@ -160,19 +161,35 @@ def write_curve(out_dir: Path = RESULTS, directory: Path = COMMITTED_DIR) -> int
             trends.append({"variant": variant, "size": size, "intercept_log": round(a, 5),
                            "slope_log": round(b, 5),
                            "extrapolated_gap_pct_at_20M": round(math.exp(a + b * math.log(PAPER_INSTANCES)), 4)})
-    with csv_path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    trend_path = out_dir / "learning_curve_trend.csv"
-    with trend_path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, ["variant", "size", "intercept_log", "slope_log",
-                                "extrapolated_gap_pct_at_20M"])
-        w.writeheader()
-        w.writerows(trends)
-    _plot(groups, trends, out_dir / "learning_curve.png")
+    return Curve(rows, groups, trends)
+
+
+def write_curve(out_dir: Path = RESULTS, directory: Path = COMMITTED_DIR) -> int:
+    curve = build_curve(directory, out_dir)
+    if curve is None:
+        print("no training log has a certified validation reference; run `certify` first",
+              file=sys.stderr)
+        return 2
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path, trend_path = out_dir / "learning_curve.csv", out_dir / "learning_curve_trend.csv"
+    csv_path.write_text(curve.csv_text())
+    trend_path.write_text(curve.trend_text())
+    curve.plot(out_dir / "learning_curve.png")
     print(f"wrote {csv_path}, {trend_path}, {out_dir / 'learning_curve.png'}")
     return 0
+
+
+def rebuild_artifacts(root: Path) -> tuple[list[Artifact], list[str]]:
+    """``gtspbench rebuild``'s hook (entry point ``gtspbench.artifacts``: mmfl): the curve's
+    files under results/mmfl/ as :func:`write_curve` writes them, from the logs and cards under
+    ``root``; with a note instead when no log has a certified validation set."""
+    curve = build_curve(root / MMFL_CHECKPOINTS, root / MMFL_DIR)
+    if curve is None:
+        return [], [f"{MMFL_DIR}/learning_curve.*: no training log has a certified validation set"]
+    fig = Figure("learning_curve", {}, curve.plot, 0)
+    study = "mmfl (training logs)"
+    return [Artifact(f"{MMFL_DIR}/learning_curve.csv", curve.csv_text(), study, CURVE_COMMAND, None, fig),
+            Artifact(f"{MMFL_DIR}/learning_curve_trend.csv", curve.trend_text(), study, CURVE_COMMAND)], []
 
 
 def _plot(groups, trends, path: Path) -> None:
@@ -214,8 +231,6 @@ def _plot(groups, trends, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from solvers.mmfl.train import parse_size
-
     ap = argparse.ArgumentParser(prog="python -m solvers.mmfl.learning_curve",
                                  description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)

@@ -51,17 +51,7 @@ from solvers.mmfl.checkpoints import (
 from solvers.mmfl.model import VARIANTS, MMFLModel, ModelConfig, parameter_count
 from solvers.mmfl.problem import random_scale_batch
 from solvers.mmfl.rollout import construct
-
-VALIDATION_SEED = 20_240_601
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """``n100-m20`` -> (100, 20)."""
-    try:
-        n, m = text.split("-")
-        return int(n.lstrip("n")), int(m.lstrip("m"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size {text!r}: expected nN-mM, e.g. n100-m20") from None
+from solvers.mmfl.validation import VALIDATION_SEED, mean_optimum, parse_size, validation_batch
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -93,10 +83,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the run's weights and card to --export-dir and exit")
     p.add_argument("--export-dir", type=Path, default=COMMITTED_DIR)
     return p
-
-
-def validation_batch(n: int, m: int, size: int):
-    return random_scale_batch(size, n, m, torch.Generator().manual_seed(VALIDATION_SEED + n))
 
 
 @torch.inference_mode()
@@ -176,8 +162,6 @@ def export(args) -> int:
     save_weights(model, weights)
     val = validate(load_weights(weights), validation_batch(n, m, state["args"]["val_size"]), "cpu")
     bpe = state["batches_per_epoch"]
-    from solvers.mmfl.learning_curve import mean_optimum
-
     ref = mean_optimum(n, m) if state["args"]["val_size"] == 256 else None
     card = {
         "variant": args.variant, "n": n, "m": m, "weights": weights.name,
