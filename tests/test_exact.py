@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from hypothesis import strategies as st
 from identities import current_hash
 
 from gtspbench.families import generate
+from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.references import references
 from gtspbench.solver_api import Budget, Status
@@ -165,12 +167,139 @@ def test_integral_costs_give_an_integral_bound():
     assert sol.lower_bound == int(sol.lower_bound)
 
 
-def test_asymmetric_is_unsupported():
-    inst = random_instance(1, 8, 4, "matrix")
-    costs = inst.costs.copy()
-    costs[0, 1] += 1.0
-    asym = Instance(name="asym", cluster_of=inst.cluster_of, costs=costs)
-    assert ExactSolver(store=None).solve(asym, Budget()).status is Status.UNSUPPORTED
+def asymmetric_instance(seed: int, n: int, m: int, integral: bool = False) -> Instance:
+    """Random arc costs: c_uv and c_vu drawn apart, so a tour and its reverse differ."""
+    rng = np.random.default_rng(seed)
+    labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
+    costs = rng.random((n, n)) * 100
+    if integral:
+        costs = np.round(costs)
+    return Instance(name=f"asym-{seed}", cluster_of=labels, costs=costs)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10**6), n=st.integers(6, 9), m=st.integers(3, 5),
+       integral=st.booleans())
+def test_asymmetric_finds_brute_force_optimum(seed, n, m, integral):
+    inst = asymmetric_instance(seed, n, m, integral)
+    assert not inst.is_symmetric
+    sol = solve(inst)
+    opt = brute_force(inst)
+    assert sol.status is Status.OPTIMAL
+    assert sol.cost == pytest.approx(opt, rel=1e-9, abs=1e-9)
+    assert inst.tour_cost(sol.tour) == pytest.approx(sol.cost, rel=1e-12)
+    assert sol.lower_bound <= sol.cost + 1e-9
+    assert sol.cost - sol.lower_bound <= 1e-6 * max(1.0, sol.cost)
+
+
+@pytest.mark.parametrize("m", [2, 3])
+def test_asymmetric_enumeration_of_two_or_three_clusters(m):
+    for seed in range(5):
+        inst = asymmetric_instance(seed, 7, m)
+        sol = solve(inst)
+        assert sol.status is Status.OPTIMAL and sol.metadata["method"] == "enumeration"
+        assert sol.cost == pytest.approx(brute_force(inst), rel=1e-12)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10**6), n=st.integers(7, 9), m=st.integers(4, 5),
+       work=st.sampled_from([0, 1]))
+def test_asymmetric_bound_never_exceeds_optimum_and_status_is_honest(seed, n, m, work):
+    inst = asymmetric_instance(seed, n, m)
+    sol = solve(inst, work_limit=work)
+    opt = brute_force(inst)
+    assert sol.lower_bound <= opt + 1e-9 and sol.cost >= opt - 1e-9
+    if sol.status is Status.OPTIMAL:
+        assert sol.cost - sol.lower_bound <= 1e-6 * max(1.0, sol.cost)
+    else:
+        assert sol.status is Status.FEASIBLE
+        assert sol.metadata["gap"] > 1e-6
+
+
+def one_way_instance() -> Instance:
+    """Clusters 0..4 of two vertices; going up the cluster order costs 1 an arc, every other
+    arc 50, so the optimum runs one way round and its reverse costs about 50 times more."""
+    cluster_of = np.repeat(np.arange(5), 2)
+    up = (cluster_of[None, :] - cluster_of[:, None]) % 5 == 1
+    costs = np.where(up, 1.0, 50.0)
+    costs[cluster_of == 3, :] += 7.0   # vertex choice matters too: leave cluster 3 from 7
+    costs[7, cluster_of == 4] = 1.0
+    return Instance(name="one-way", cluster_of=cluster_of, costs=costs)
+
+
+def test_highly_asymmetric_instance_goes_the_cheap_way_round():
+    inst = one_way_instance()
+    sol = solve(inst)
+    assert sol.status is Status.OPTIMAL
+    assert sol.cost == brute_force(inst) == 5.0
+    assert inst.tour_cost(sol.tour[::-1]) == 4 * 50.0 + 57.0
+    assert 7 in sol.tour
+    assert sol.metadata["method"] == "directed branch-and-cut"
+
+
+def test_asymmetric_gtsplib_4br17_reaches_its_published_optimum(gtsplib_path):
+    """4br17 (Fischetti, Salazar-Gonzalez and Toth 1997): optimum 31."""
+    inst = read_gtsplib(gtsplib_path / "4br17.gtsp")
+    assert not inst.is_symmetric
+    sol = solve(inst)
+    assert sol.status is Status.OPTIMAL
+    assert sol.cost == brute_force(inst) == 31
+    assert sol.lower_bound == 31
+
+
+def test_asymmetric_gtsplib_10ftv47_needs_the_mip_and_meets_brute_force(gtsplib_path):
+    inst = read_gtsplib(gtsplib_path / "10ftv47.gtsp")
+    sol = solve(inst)
+    assert sol.status is Status.OPTIMAL and sol.metadata["mip_solves"] >= 1
+    assert sol.metadata["root_bound"] < sol.cost == brute_force(inst) == sol.lower_bound
+
+
+def test_asymmetric_solves_are_deterministic_and_keep_the_work_limit():
+    """asym-2 (40 vertices, 12 clusters) needs three MIP solves: three nodes leave a gap."""
+    inst = asymmetric_instance(2, 40, 12, integral=True)
+    a, b = solve(inst, work_limit=3), solve(inst, work_limit=3)
+    assert a.tour == b.tour and a.lower_bound == b.lower_bound
+    assert a.metadata["nodes"] == b.metadata["nodes"] <= 3
+    assert a.status is Status.FEASIBLE and a.lower_bound == int(a.lower_bound) < a.cost
+    full = solve(inst)
+    assert full.status is Status.OPTIMAL and full.metadata["mip_solves"] > 1
+    assert a.lower_bound <= full.cost <= a.cost
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10**6), k=st.integers(2, 8), m=st.integers(2, 4),
+       threshold=st.integers(1, 150))
+def test_directed_min_cut_matches_enumeration(seed, k, m, threshold):
+    """With arcs, each reported cut is the least x(delta+(S)) + y(C_a \\ S) + y(C_b & S) over
+    all S, and its S attains it; a skipped pair is violated by a reported cut or has none."""
+    rng = np.random.default_rng(seed)
+    m = min(m, k)
+    clusters = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, k - m)]))
+    tail, head = np.nonzero((clusters[:, None] != clusters[None, :])
+                            & (rng.random((k, k)) < 0.6))
+    tail, head = tail.astype(np.int64), head.astype(np.int64)
+    xcap = rng.integers(0, 50, tail.size).astype(np.int64)
+    ycap = rng.integers(0, 50, k).astype(np.int64)
+    cverts = np.argsort(clusters, kind="stable").astype(np.int64)
+    cptr = np.zeros(m + 1, dtype=np.int64)
+    cptr[1:] = np.cumsum(np.bincount(clusters, minlength=m))
+    pa, pb, val, sides = separate_cluster_pairs(k, tail, head, xcap, ycap, cptr, cverts,
+                                                threshold, directed=True)
+
+    def lhs(mask, a, b):
+        leaving = xcap[mask[tail] & ~mask[head]].sum()
+        return leaving + ycap[(clusters == a) & ~mask].sum() + ycap[(clusters == b) & mask].sum()
+
+    masks = [np.array([(s >> i) & 1 for i in range(k)], dtype=bool) for s in range(2 ** k)]
+    reported = {(a, b): (v, side) for a, b, v, side in zip(pa, pb, val, sides)}
+    for a, b in itertools.combinations(range(m), 2):
+        least = min(lhs(mask, a, b) for mask in masks)
+        if (a, b) in reported:
+            v, side = reported[(a, b)]
+            assert v == least < threshold
+            assert lhs(side, a, b) == v
+        elif least < threshold:
+            assert any(lhs(side, a, b) < threshold for _, side in reported.values())
 
 
 def test_family_instances_and_determinism():
@@ -330,3 +459,20 @@ def test_deadline_path_gives_the_same_optimum():
         untimed, timed = solve(inst), ExactSolver(store=None).solve(inst, Budget(time_limit=60.0))
         assert untimed.status is timed.status is Status.OPTIMAL
         assert timed.cost == pytest.approx(untimed.cost, rel=1e-12)
+
+
+def test_asymmetric_solve_keeps_its_time_limit():
+    """dubins-000 (217 vertices, 28 clusters) needs about a minute: at 3 s HiGHS's MIP is
+    stopped by the deadline callback, with the tour and bound proven by then.  Generous
+    margin for a loaded machine: the time spent waiting for a core is taken off."""
+    from gtspbench.machine import run_queue_wait
+
+    inst = read_gtsplib(Path(__file__).parents[1] / "datasets" / "dubins" / "dubins-000.gtsp")
+    solver = ExactSolver(store=None)
+    solver.warm_up()
+    waited = run_queue_wait()
+    sol = solver.solve(inst, Budget(time_limit=3.0))
+    assert sol.status is Status.TIMEOUT
+    assert sol.wall_s - (run_queue_wait() - waited) <= 4.5
+    assert sol.lower_bound is not None and 0 < sol.lower_bound < sol.cost
+    assert sol.cost == pytest.approx(inst.tour_cost(sol.tour), rel=1e-12)

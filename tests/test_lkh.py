@@ -16,6 +16,7 @@ from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
+from solvers.anytime import Incumbent
 from solvers.kernels import cluster_optimise
 from solvers.lkh import LKHSolver
 from solvers.lkh.backends import ElkaiBackend, find_executable
@@ -42,16 +43,16 @@ def brute_force_optimum(inst: Instance) -> float:
 
 
 def atsp_tour_of(nb: NoonBean, gtsp_tour) -> np.ndarray:
-    """The structured ATSP tour: enter each cluster at the tour's vertex, walk its cycle."""
-    out = []
-    for e in gtsp_tour:
-        v = int(e)
-        while True:
-            out.append(v)
-            v = int(nb.succ[v])
-            if v == e:
-                break
-    return np.array(out)
+    """The structured ATSP tour (what LKH's initial tour is), checked against its definition:
+    each cluster one block, entered at the tour's vertex and walked along ``succ``."""
+    atsp = nb.structured(gtsp_tour)
+    clusters = nb.cluster_of[atsp]
+    starts = np.flatnonzero(np.r_[True, clusters[1:] != clusters[:-1]])
+    assert list(atsp[starts]) == [int(v) for v in gtsp_tour]  # one block per cluster, in order
+    inside = np.ones(len(atsp), dtype=bool)
+    inside[starts - 1] = False  # each block's last vertex leaves its cluster
+    assert np.array_equal(atsp[1:][inside[:-1]], nb.succ[atsp[:-1][inside[:-1]]])
+    return atsp
 
 
 def rotations_equal(a, b) -> bool:
@@ -137,6 +138,19 @@ def test_problem_text_is_a_full_matrix():
     text = problem_text(np.array([[0, 1, 2], [3, 0, 4], [5, 6, 0]]), symmetric=False)
     assert "TYPE : ATSP" in text and "DIMENSION : 3" in text
     assert "EDGE_WEIGHT_SECTION\n0 1 2\n3 0 4\n5 6 0\nEOF" in text
+    wide = np.array([[0, 10, 2], [300, 0, 4], [5, 60, 0]])
+    assert "EDGE_WEIGHT_SECTION\n  0  10   2\n300   0   4\n  5  60   0\nEOF" in problem_text(wide, True)
+    with pytest.raises(ValueError, match="negative"):
+        problem_text(-wide, True)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 30), top=st.sampled_from([1, 9, 10, 2**24]))
+def test_problem_text_reads_back_as_the_matrix(seed, n, top):
+    w = np.random.default_rng(seed).integers(0, top + 1, (n, n))
+    rows = problem_text(w, symmetric=False).split("EDGE_WEIGHT_SECTION\n")[1].split("EOF")[0]
+    assert rows.count("\n") == n
+    assert [list(map(int, line.split())) for line in rows.splitlines()] == w.tolist()
 
 
 # --- the solver ------------------------------------------------------------------------------
@@ -260,6 +274,103 @@ def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them
     assert sorted(ElkaiBackend().run({"RUNS": 1, "MAX_TRIALS": 5}, small, 10, None)) == list(range(10))
 
 
+# --- the timed set-up ------------------------------------------------------------------------
+
+# a loaded 2-core machine's first-tour rate (seconds per n^2, alpha without ascent)
+LOADED_RATE = 1.5e-6
+
+
+def test_the_set_up_fits_the_time_per_vertex():
+    from solvers.lkh.timed_setup import choose_setup
+
+    # 1,000 vertices at 1 s: only nearest neighbours; at 1 s per 20 clusters (10 s): alpha
+    assert choose_setup(1000, 0.8, LOADED_RATE).name == "nearest neighbours"
+    assert choose_setup(1000, 9.5, LOADED_RATE).name == "alpha without ascent"
+    # LKH's ascent only where it costs little of the time
+    assert choose_setup(100, 1.0, LOADED_RATE).name == "alpha without ascent"
+    assert choose_setup(100, 10.0, LOADED_RATE).name == "ascent"
+    assert choose_setup(12, 60, LOADED_RATE).name == "ascent"
+    # nothing's first tour would come: insertion only
+    assert choose_setup(1000, 0.1, LOADED_RATE) is None
+    assert choose_setup(100, 0.0, LOADED_RATE) is None
+    # on a machine ten times faster the ascent fits 1,000 vertices at 100 s
+    assert choose_setup(1000, 100, LOADED_RATE).name == "alpha without ascent"
+    assert choose_setup(1000, 100, LOADED_RATE / 10).name == "ascent"
+    # the cheaper sets start from the insertion tour, and ask LKH for no ascent
+    for n, seconds in ((1000, 0.8), (1000, 9.5)):
+        setup = choose_setup(n, seconds, LOADED_RATE)
+        assert setup.initial_tour and setup.params["SUBGRADIENT"] == "NO"
+
+
+def test_a_users_candidate_set_is_kept_if_it_fits():
+    from solvers.lkh.timed_setup import choose_setup
+
+    for user in ({"SUBGRADIENT": "NO"}, {"INITIAL_PERIOD": 50}, {"CANDIDATE_SET_TYPE": "ALPHA"}):
+        # priced as the ascent, whatever it is: 15 s at 1,000 vertices here
+        chosen = choose_setup(1000, 30, LOADED_RATE, user)
+        assert chosen is not None and chosen.params == {} and not chosen.initial_tour
+        assert choose_setup(1000, 9.5, LOADED_RATE, user) is None
+    assert choose_setup(1000, 9.5, LOADED_RATE, {"MAX_CANDIDATES": 5}).name != "the user's"
+
+
+def test_lkh_from_the_structured_insertion_tour_keeps_the_clusters_together():
+    """One trial on nearest-neighbour candidates from the expanded insertion tour: LKH's tour
+    decodes (every cluster one block) and is no worse than the insertion tour."""
+    from gtspbench.families import generate
+    from solvers.lkh.deadline import DeadlineRun
+    from solvers.lkh.timed_setup import LADDER
+
+    inst = generate("n200-m40", 3)
+    best = Incumbent(Budget(time_limit=600))
+    insertion = LKHSolver()._first_tour(inst, best)
+    nb = NoonBean.build(inst, precision=10)
+    assert rotations_equal(nb.decode(atsp_tour_of(nb, insertion)), insertion)
+    cheapest = LADDER[-1]
+    params = {"RUNS": 1, "MAX_TRIALS": 1, "SEED": 1, "PRECISION": 10, **cheapest.params}
+    run = DeadlineRun(ElkaiBackend(), params, problem_text(nb.matrix, symmetric=False), inst.n,
+                      initial_tour=nb.structured(insertion).tolist())
+    tour = nb.decode(np.asarray(run.solve(600)))
+    assert inst.tour_cost(tour) <= inst.tour_cost(insertion)
+
+
+def test_a_timed_run_records_its_set_up():
+    inst = random_instance(5, n=40, m=10, symmetric=False)
+    sol = LKHSolver().solve(inst, Budget(time_limit=60), 0)
+    assert sol.status is Status.OK and sol.metadata["lkh_setup"] == "ascent"
+    assert "SUBGRADIENT" not in sol.metadata["lkh_params"]
+    assert "lkh_setup" not in LKHSolver().solve(inst, Budget(work_limit=5), 0).metadata
+
+
+def test_with_no_set_up_in_time_the_insertion_tour_is_post_optimised(monkeypatch):
+    import solvers.lkh.solver as lkh_solver
+
+    monkeypatch.setattr(lkh_solver, "choose_setup", lambda *args: None)
+    inst = random_instance(6, n=60, m=15, symmetric=True)
+    insertion = LKHSolver()._first_tour(inst, Incumbent(Budget(time_limit=60)))
+    sol = LKHSolver().solve(inst, Budget(time_limit=60), 0)
+    assert sol.status is Status.OK and sol.metadata["kopt_calls"] >= 1
+    improved = sol.metadata["kopt_improvements"] + sol.metadata["copt_improvements"] > 0
+    assert sol.metadata["method"].startswith("post-optimisation only" if improved
+                                             else "insertion only")
+    assert sol.cost <= inst.tour_cost(insertion) and "lkh_setup" not in sol.metadata
+    assert "lkh_child_cpu_s" in sol.metadata  # its LKH ran in a child (under a clock tick here)
+
+
+def test_post_optimisation_starts_no_step_that_would_end_late():
+    from solvers.lkh.post_optimise import COPT_SECONDS_PER_STEP, PostOptimiser, cluster_optimisation_seconds
+
+    # from the smallest cluster's one vertex, 1*100 + 100*100 + 100*1 steps
+    sizes = np.array([1, 100, 100])
+    assert cluster_optimisation_seconds(np.array([0, 1, 2]), sizes) == pytest.approx(
+        10_200 * COPT_SECONDS_PER_STEP)
+    inst = random_instance(7, n=30, m=8, symmetric=False)
+    tour = np.array([inst.clusters[c][-1] for c in range(inst.m)])
+    post = PostOptimiser(inst, ElkaiBackend(), 10, 10, 1, lambda: 0.0)
+    assert list(post.run(tour)) == list(tour) and post.stats["kopt_calls"] == 0
+    untimed = PostOptimiser(inst, ElkaiBackend(), 10, 10, 1, lambda: None)
+    assert inst.tour_cost(untimed.run(tour)) < inst.tour_cost(tour)
+
+
 # --- parameters ------------------------------------------------------------------------------
 
 def test_work_limit_is_runs_times_max_trials():
@@ -361,14 +472,16 @@ def test_a_timed_run_through_the_executable_writes_its_improvements(fake_lkh):
 
 HANGING_LKH = """\
 #!{python}
-# An "LKH executable" that writes two improving tours (the second cut short) and hangs.
+# An "LKH executable" that writes two improving tours (the second cut short) and hangs
+# (the post-optimisation's calls, which ask for no OUTPUT_TOUR_FILE, it only hangs).
 import sys, time
 params = dict(map(str.strip, l.split("=", 1)) for l in open(sys.argv[1]) if "=" in l)
-out = params["OUTPUT_TOUR_FILE"]
+out = params.get("OUTPUT_TOUR_FILE")
 n = int(open(params["PROBLEM_FILE"]).read().split("DIMENSION :")[1].split()[0])
 tour = "TYPE : TOUR\\nDIMENSION : %d\\nTOUR_SECTION\\n%s\\n-1\\nEOF\\n"
-open(out.replace("$", "900"), "w").write(tour % (n, "\\n".join(map(str, range(1, n + 1)))))
-open(out.replace("$", "800"), "w").write((tour % (n, "\\n".join(map(str, range(n, 0, -1)))))[:30])
+if out:
+    open(out.replace("$", "900"), "w").write(tour % (n, "\\n".join(map(str, range(1, n + 1)))))
+    open(out.replace("$", "800"), "w").write((tour % (n, "\\n".join(map(str, range(n, 0, -1)))))[:30])
 time.sleep(600)
 """
 

@@ -290,3 +290,74 @@ def test_integral_costs_are_searched_as_int32_on_the_float64_path(monkeypatch):
     assert search.clustered_labels(inst)[1].dtype == np.float64
     b = get("memetic").solve(inst, Budget(work_limit=5), seed=3)
     assert a.tour == b.tour and a.cost == b.cost
+
+
+# --- the deadline (issue 31, part 8) ---------------------------------------------------------
+
+def test_the_local_search_stops_at_its_deadline_and_only_there():
+    import math
+    import time
+
+    inst = random_instance(3, 120, 30, True)
+    ptr, verts = inst.cluster_csr
+    near = near_clusters(inst.costs, inst.cluster_of, inst.m, NEAR_CLUSTERS)
+    start = start_tour(inst, 5)
+    tours = {}
+    for name, deadline, slowest in (("none", math.inf, None), ("far", time.perf_counter() + 1e6,
+                                    np.zeros(1)), ("past", -math.inf, np.zeros(1))):
+        tour = start.copy()
+        cost = improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, True, deadline,
+                       slowest)
+        inst.validate(tour)
+        assert np.isclose(cost, inst.tour_cost(tour))
+        tours[name] = tour
+    assert (tours["none"] == tours["far"]).all()  # a deadline not reached changes no move
+    assert (tours["past"] == start).all()  # one passed: not a move, the tour as it came
+    assert inst.tour_cost(tours["none"]) < inst.tour_cost(start)
+
+
+def test_a_move_opt_that_would_end_past_the_deadline_is_not_started():
+    import time
+
+    inst = random_instance(1, 120, 30, True)  # one where move_opt improves on the moves
+    ptr, verts = inst.cluster_csr
+    near = near_clusters(inst.costs, inst.cluster_of, inst.m, NEAR_CLUSTERS)
+    tour = start_tour(inst, 6)  # move_opt said to take 1e6 s: the neighbour-list moves only
+    improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, True, time.perf_counter() + 1e5,
+            np.full(1, 1e6))
+    inst.validate(tour)
+    assert full_pass_gain(inst, tour, near) == 0.0  # a local optimum of those moves
+    assert move_opt(tour.copy(), inst.m, inst.costs, inst.cluster_of, ptr, verts) > 0.0
+
+
+def test_a_search_whose_clock_ran_out_in_set_up_returns_no_tour():
+    import time
+
+    from solvers.anytime import Incumbent
+    from solvers.memetic.search import memetic_search
+
+    inst = random_instance(5, 60, 12, False)
+    clock = Incumbent(Budget(time_limit=0.5), start=time.perf_counter() - 1.0)
+    assert memetic_search(inst, 0, clock) is None and clock.tour is None
+
+
+@pytest.mark.parametrize("name", ["217vm1084", "200dsj1000"])
+def test_keeps_the_bound_at_50_ms_on_1000_vertices(name, shared_gtsplib):
+    """The issue's bound, t + max(1 ms, 5% t); the time spent waiting for a core on a loaded
+    machine (/proc's run-queue wait) is not the solver's, and the median of five solves
+    counts (as tests/test_time_limits.py)."""
+    import statistics
+
+    from gtspbench.machine import run_queue_wait
+    from gtspbench.time_to_quality import limit_bound
+
+    inst = read_gtsplib(shared_gtsplib / f"{name}.gtsp")
+    solver = MemeticSolver()
+    solver.warm_up()
+    net = []
+    for seed in range(5):
+        waited = run_queue_wait()
+        sol = solver.solve(inst, Budget(time_limit=0.05), seed)
+        net.append(sol.wall_s - (run_queue_wait() - waited))
+        assert sol.status in (Status.OK, Status.TIMEOUT), sol.message
+    assert statistics.median(net) <= limit_bound(0.05), net

@@ -11,6 +11,13 @@ C_b: the source side of the cut is S.  It dominates the cut with C_a contracted 
 (Fischetti, Salazar-Gonzalez and Toth 1997): it reduces to x(delta(S)) >= 2 when C_a lies in S
 and C_b outside.
 
+With ``directed`` the support graph's edges are arcs u -> v of capacity x_uv (their reverse
+arcs start empty) and the cut counts only the arcs leaving S: the minimum then gives the
+directed GSEC x(delta+(S)) + y(C_a \\ S) + y(C_b & S) >= 1 when ``ycap`` holds y (not 2 y)
+and the threshold is 1 scaled (:mod:`.directed_cuts`).  One orientation of each pair
+suffices there: with in-degree = out-degree at every vertex, x(delta+(S)) = x(delta-(S)), so
+the cut of (b, a) is that of (a, b) with S complemented.
+
 Capacities are integers (the LP values scaled by :data:`SCALE` and rounded) so the flow is exact
 in its own arithmetic; the caller re-checks every cut in floating point.  Python max-flow was
 the bottleneck of an earlier HiGHS cut loop, and networkx with float capacities gave invalid
@@ -25,11 +32,12 @@ SCALE = 1 << 20
 
 
 @njit(cache=True)
-def build_network(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray):
+def build_network(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, directed: bool):
     """Residual network on support vertices 0..k-1, source k, sink k+1.
 
     Each undirected edge (eu[i], ev[i]) becomes two opposite arcs of capacity ecap[i] that are
-    each other's reverse.  Every vertex v also gets an arc s -> v (index src_arc[v]) and
+    each other's reverse; with ``directed`` the arc eu[i] -> ev[i] has capacity ecap[i] and its
+    reverse none.  Every vertex v also gets an arc s -> v (index src_arc[v]) and
     v -> t (index snk_arc[v]), both of zero base capacity, set per cluster pair.
     Returns (ptr, head, rev, base_cap, src_arc, snk_arc) with arcs grouped by tail (CSR).
     """
@@ -65,7 +73,7 @@ def build_network(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray):
         rev[a] = b
         rev[b] = a
         cap[a] = ecap[i]
-        cap[b] = ecap[i]
+        cap[b] = 0 if directed else ecap[i]
     for v in range(k):
         a = fill[s]
         fill[s] += 1
@@ -157,11 +165,11 @@ def max_flow(ptr, head, rev, cap, s, t, limit, level, queue, it, path) -> int:
 
 @njit(cache=True)
 def _prepare_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, ycap: np.ndarray,
-                   cptr: np.ndarray, cverts: np.ndarray):
+                   cptr: np.ndarray, cverts: np.ndarray, directed: bool):
     """The network and output buffers of a pair scan (see :func:`separate_cluster_pairs`).
     Output rows are initialised when a cut is found: zeroing m(m - 1)/2 rows of k + m
     entries up front (50 MB at m = 200, k = 1,000) cost more than the flows."""
-    ptr, head, rev, base, src_arc, snk_arc = build_network(k, eu, ev, ecap)
+    ptr, head, rev, base, src_arc, snk_arc = build_network(k, eu, ev, ecap, directed)
     m = cptr.shape[0] - 1
     cluster_mass = np.zeros(m, dtype=np.int64)
     vertex_cluster = np.empty(k, dtype=np.int64)
@@ -183,7 +191,7 @@ def _prepare_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, yca
 @njit(cache=True)
 def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
                 ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int,
-                a0: int, b0: int, found: int, max_flows: int):
+                directed: bool, a0: int, b0: int, found: int, max_flows: int):
     """Scan the pairs (a, b) from (a0, b0) on, in the order a < b, until ``max_flows``
     max-flows have run or every pair is done.  Returns (found, next a, next b, flows run);
     next a = m when the scan is complete."""
@@ -229,7 +237,8 @@ def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
                 val[found] = flow
                 cross = 0
                 for i in range(eu.shape[0]):
-                    if (level[eu[i]] >= 0) != (level[ev[i]] >= 0):
+                    tail_in, head_in = level[eu[i]] >= 0, level[ev[i]] >= 0
+                    if tail_in and not head_in or not directed and head_in and not tail_in:
                         cross += ecap[i]
                 crossing[found] = cross
                 inside[found, :] = 0
@@ -246,7 +255,7 @@ def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
 @njit(cache=True)
 def separate_cluster_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
                            ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray,
-                           threshold: int):
+                           threshold: int, directed: bool = False):
     """Minimum GSEC cut for the cluster pairs (a < b) of the support graph.
 
     ``cptr, cverts``: support vertices of each cluster (CSR over 0..k-1); ``ycap[v]`` is
@@ -254,11 +263,12 @@ def separate_cluster_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndar
     ``threshold`` for that pair) is skipped: with m clusters there are m(m-1)/2 pairs but far
     fewer distinct cuts, and the flows were the cost.  Returns (pair_a, pair_b, cut_value,
     source_side) for the pairs whose minimum cut is below ``threshold``; source_side[i] is a
-    bool mask over the k vertices.  :class:`PairScan` runs the same scan in batches.
+    bool mask over the k vertices.  ``directed``: arcs, not edges (see the module docstring).
+    :class:`PairScan` runs the same scan in batches.
     """
-    state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts)
-    found, _, _, _ = _scan_pairs(state, k, eu, ev, ecap, ycap, cptr, cverts, threshold, 0, 1, 0,
-                                 np.iinfo(np.int64).max)
+    state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts, directed)
+    found, _, _, _ = _scan_pairs(state, k, eu, ev, ecap, ycap, cptr, cverts, threshold, directed,
+                                 0, 1, 0, np.iinfo(np.int64).max)
     pa, pb, val, sides = state[8], state[9], state[10], state[11]
     return pa[:found], pb[:found], val[:found], sides[:found]
 
@@ -268,9 +278,10 @@ class PairScan:
     deadline can stop between two batches (the cuts found so far stay valid)."""
 
     def __init__(self, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
-                 ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int):
-        self.args = (k, eu, ev, ecap, ycap, cptr, cverts, threshold)
-        self.state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts)
+                 ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int,
+                 directed: bool = False):
+        self.args = (k, eu, ev, ecap, ycap, cptr, cverts, threshold, directed)
+        self.state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts, directed)
         self.m = cptr.shape[0] - 1
         self.a, self.b, self.found = 0, 1, 0
 

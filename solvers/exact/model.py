@@ -62,7 +62,7 @@ def _one_thread() -> None:
         highspy.Highs.resetGlobalScheduler(True)
 
 
-def _new_highs() -> highspy.Highs:
+def new_highs() -> highspy.Highs:
     """A HiGHS instance with :data:`ONE_CORE_OPTIONS`.  The first one of a process prints
     HiGHS' banner to stdout from C++, before any option can silence it, so that one is made
     with stdout (fd 1) on /dev/null: a solver's output must never reach ``solve --json``'s
@@ -82,12 +82,12 @@ def _new_highs() -> highspy.Highs:
             os.close(null)
         _BANNER_SHOWN = True
     for key, value in ONE_CORE_OPTIONS.items():
-        _check(h.setOptionValue(key, value), f"setOptionValue({key})")
+        check_status(h.setOptionValue(key, value), f"setOptionValue({key})")
     _one_thread()
     return h
 
 
-def _check(status: highspy.HighsStatus, what: str) -> None:
+def check_status(status: highspy.HighsStatus, what: str) -> None:
     """HiGHS reports bad input by status, not by exception: never let one pass silently."""
     if status == highspy.HighsStatus.kError:
         raise RuntimeError(f"HiGHS {what} failed")
@@ -118,7 +118,7 @@ class GtspModel:
         self.keys: set[bytes] = set()           # keys of the cuts in the model
         self.slack_age = np.zeros(0, dtype=np.int64)
         self._set_cache: dict[bool, tuple[np.ndarray, np.ndarray]] | None = None
-        h = _new_highs()
+        h = new_highs()
         self.h = h
         self.infeasible = self.timed_out = False
         self.last_status = highspy.HighsModelStatus.kNotset
@@ -185,7 +185,7 @@ class GtspModel:
         index = rows[order].astype(np.int32)
         starts = np.zeros(edges.size, dtype=np.int32)
         starts[1:] = np.cumsum(np.bincount(column, minlength=edges.size))[:-1]
-        _check(self.h.addCols(edges.size, self.edge_cost[edges], np.zeros(edges.size),
+        check_status(self.h.addCols(edges.size, self.edge_cost[edges], np.zeros(edges.size),
                               np.ones(edges.size), index.size, starts, index,
                               np.ones(index.size)), "addCols")
         self.edge_col[edges] = self.n_cols + np.arange(edges.size)
@@ -215,7 +215,7 @@ class GtspModel:
             return
         rows = Rows.stack(cuts)
         cols = self._to_cols(rows.index).astype(np.int32)
-        _check(self.h.addRows(rows.count, rows.lower, rows.upper, cols.size, rows.starts, cols,
+        check_status(self.h.addRows(rows.count, rows.lower, rows.upper, cols.size, rows.starts, cols,
                               rows.value), "addRows")
         self.cuts.extend(cuts)
         self.keys.update(c.key for c in cuts)
@@ -235,7 +235,7 @@ class GtspModel:
         drop = np.flatnonzero(self.slack_age >= max_age)
         if drop.size == 0:
             return 0
-        _check(self.h.deleteRows(drop.size, (self.first_cut_row + drop).astype(np.int32)),
+        check_status(self.h.deleteRows(drop.size, (self.first_cut_row + drop).astype(np.int32)),
                "deleteRows")
         keep = np.ones(len(self.cuts), dtype=bool)
         keep[drop] = False
@@ -250,7 +250,7 @@ class GtspModel:
         """Bounds of active variables (full index space, no repeats): fixing and branching."""
         if index.size:
             cols = self._to_cols(index).astype(np.int32)
-            _check(self.h.changeColsBounds(cols.size, cols, np.asarray(lower, dtype=np.float64),
+            check_status(self.h.changeColsBounds(cols.size, cols, np.asarray(lower, dtype=np.float64),
                                            np.asarray(upper, dtype=np.float64)),
                    "changeColsBounds")
 
@@ -322,15 +322,15 @@ class GtspModel:
         h.setOptionValue("simplex_iteration_limit", iteration_limit)
         try:
             for value in values:
-                _check(h.changeColBounds(int(col), value, value), "changeColBounds")
+                check_status(h.changeColBounds(int(col), value, value), "changeColBounds")
                 h.run()
                 status = h.getModelStatus()
                 if status == highspy.HighsModelStatus.kInfeasible:
                     out.append(np.inf)
                 else:
                     out.append(h.getInfo().objective_function_value)
-                _check(h.changeColBounds(int(col), 0.0, 1.0), "changeColBounds")
-                _check(h.setBasis(basis), "setBasis")
+                check_status(h.changeColBounds(int(col), 0.0, 1.0), "changeColBounds")
+                check_status(h.setBasis(basis), "setBasis")
         finally:
             h.setOptionValue("simplex_iteration_limit", 2**31 - 1)
         return out

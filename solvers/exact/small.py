@@ -3,7 +3,8 @@
 The integer program assumes a tour uses every edge at most once, which fails for two clusters
 (the tour u -> v -> u uses {u, v} twice), and its subtour cuts say nothing below three.  With
 m <= 3 every tour is a choice of one vertex per cluster (and, for m = 3, one of the two
-orientations), so enumeration is exact and cheap.
+orientations), so enumeration is exact and cheap.  Every cost is read along the tour's
+direction (c[u, v] for the arc u -> v), so it is exact for asymmetric costs too.
 """
 from __future__ import annotations
 

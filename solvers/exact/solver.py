@@ -1,12 +1,20 @@
-"""``exact``: certified optima of symmetric GTSP instances by branch-and-cut.
+"""``exact``: certified optima of GTSP instances by branch-and-cut.
+
+Symmetric instances go to :mod:`solvers.exact.branch_and_cut` (undirected edges, our own
+tree); asymmetric ones to :mod:`solvers.exact.directed` (arcs, a root cut loop, then HiGHS's
+MIP with a subtour loop).  At a 60 s limit (2-core machine shared with others, load 1.1-3)
+it proved the optimum of every asymmetric GTSPLIB file, 4br17 to 35ftv170, in 0.01-1 s; of
+the first five dubins instances (217-321 vertices, 28-41 clusters) two, in 41 and 47 s, the
+others ending with gaps of 0.05-3.3%.
 
 Status ``optimal`` means the lower bound meets the tour's cost: UB - LB <= gap_tolerance *
 max(1, UB), gap_tolerance = 1e-6 by default (with integral costs the bound is rounded up, so
 it must equal the cost).  Otherwise the status is ``feasible``, ``SolverOutput.lower_bound``
 holds the proven bound and the metadata the remaining relative gap.
 
-Work limit: the number of branch-and-bound nodes after the root; 0 stops after the root cut
-loop.  Without it the solver runs until the gap closes or the time limit passes.
+Work limit: the number of branch-and-bound nodes after the root (asymmetric: HiGHS's MIP
+nodes over all its solves); 0 stops after the root cut loop.  Without it the solver runs
+until the gap closes or the time limit passes.
 
 Time limit: every phase (start tour, edge tables, LPs, pricing, separation, branching) checks
 the deadline or gets the time left (:mod:`solvers.exact.clock`), so a solve ends by it; when
@@ -25,11 +33,15 @@ import math
 import sys
 import time
 from contextlib import AbstractContextManager
+from dataclasses import asdict, fields
+
+import numpy as np
 
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
 from solvers.exact.clock import OutOfTime
+from solvers.exact.directed import DirectedBranchAndCut
 from solvers.exact.small import enumerate_small
 from solvers.exact.upper_bound import initial_tour
 
@@ -58,6 +70,18 @@ def one_blas_thread() -> AbstractContextManager:
     return _BLAS[0].limit(limits=1, user_api="blas")
 
 
+# the fields of Settings a user may set (the limits come from the budget), with their ranges:
+# no tolerance or count that stops the search from ending (a 0 violation re-adds a cut forever)
+TUNING_RANGES = {
+    "gap_tolerance": Range(0.0, 1.0), "min_violation": Range(1e-6, 1.0),
+    "stall_rounds": Range(1, 1000), "max_cuts_per_round": Range(1, 10_000),
+    "core_neighbours": Range(1, 1000), "purge_age": Range(1, 1000), "node_rounds": Range(0, 1000),
+    "strong_candidates": Range(1, 1000), "strong_iterations": Range(1, 100_000),
+}
+TUNING_TYPES = {f.name: float if f.type == "float" else int for f in fields(Settings)
+                if f.name in TUNING_RANGES}
+
+
 class ExactSolver(Solver):
     """Options: ``initial_tour`` (a tour to start from), ``store`` (the path of a SQLite store
     whose best tour of the instance is a candidate start: an explicit warm start, off by
@@ -68,17 +92,23 @@ class ExactSolver(Solver):
 
     name = "exact"
     version = "2"   # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits
-    capabilities = Capabilities(asymmetric=False, deterministic=True)
+    capabilities = Capabilities(asymmetric=True, deterministic=True)
     option_types = {"initial_tour": (list, str, type(None)), "store": (str, type(None)),
-                    "heuristic_starts": int}
+                    "heuristic_starts": int, **TUNING_TYPES}
+    option_ranges = {"heuristic_starts": Range(1, 10_000), **TUNING_RANGES}
 
     def warm_up(self) -> None:
         """Compile and load the kernels of both paths: a timed solve runs its own start-tour
         and separation kernels, whose first call from Python costs 10-20 ms each."""
         from gtspbench.families import generate
 
-        for budget in (Budget(), Budget(time_limit=60.0)):
-            ExactSolver()._solve(generate("n20-m4", 0), budget, 0)
+        symmetric = generate("n20-m4", 0)
+        c = symmetric.costs.copy()
+        c[np.triu_indices_from(c, 1)] *= 1.5    # the same vertices, asymmetric costs
+        asymmetric = Instance(name="warm-up", cluster_of=symmetric.cluster_of, costs=c)
+        for inst in (symmetric, asymmetric):
+            for budget in (Budget(), Budget(time_limit=60.0)):
+                ExactSolver()._solve(inst, budget, 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         with one_blas_thread():
@@ -111,6 +141,8 @@ class ExactSolver(Solver):
                                          "a limit too short for a bound: the start tour")
         tuning = {k: v for k, v in opts.items() if k in Settings.__dataclass_fields__}
         settings = Settings(**tuning, max_nodes=budget.work_limit, deadline=deadline)
+        if not instance.is_symmetric:
+            return self._solve_directed(instance, tour, cost, source, settings)
         try:
             bc = BranchAndCut(instance, tour, settings)
         except OutOfTime:
@@ -132,14 +164,35 @@ class ExactSolver(Solver):
             "columns": bc.model.n_cols, "rows": bc.model.n_rows,
             "incumbent_updates": s.incumbent_updates,
         }
-        if bc.closed():
-            status = Status.OPTIMAL
-        elif bc.out_of_time:
-            status = Status.TIMEOUT   # the limit ended it: the best tour and bound by then
-        else:
-            status = Status.FEASIBLE  # the work limit ended it
-        return SolverOutput(bc.tour, status, lower_bound=bc.lb if bounded else None,
-                            metadata=metadata)
+        return SolverOutput(bc.tour, self._status(bc.closed(), bc.out_of_time),
+                            lower_bound=bc.lb if bounded else None, metadata=metadata)
+
+    @staticmethod
+    def _status(closed: bool, out_of_time: bool) -> Status:
+        if closed:
+            return Status.OPTIMAL
+        if out_of_time:
+            return Status.TIMEOUT   # the limit ended it: the best tour and bound by then
+        return Status.FEASIBLE      # the work limit ended it
+
+    def _solve_directed(self, instance: Instance, tour, cost: float, source: str,
+                        settings: Settings) -> SolverOutput:
+        """An asymmetric instance (m >= 4) from its start tour; the tree's settings
+        (core_neighbours, purge_age, node_rounds, strong_*) do not apply to it."""
+        try:
+            bc = DirectedBranchAndCut(instance, tour, settings)
+        except OutOfTime:
+            return self._start_tour_only(tour, cost, source,
+                                         "time limit before the first LP: the start tour")
+        bc.run()
+        bounded = math.isfinite(bc.lb)   # False only if the time ran out before any LP
+        metadata = {
+            "method": "directed branch-and-cut", "start_source": source, "start_cost": cost,
+            "gap": (bc.ub - bc.lb) / max(1.0, abs(bc.ub)) if bounded else None,
+            **asdict(bc.stats), "arcs": bc.model.n_arcs, "rows": bc.model.n_rows,
+        }
+        return SolverOutput(bc.tour, self._status(bc.closed(), bc.out_of_time),
+                            lower_bound=bc.lb if bounded else None, metadata=metadata)
 
     @staticmethod
     def _start_tour_only(tour, cost: float, source: str, message: str) -> SolverOutput:

@@ -8,8 +8,10 @@ process), which kills the call at the deadline.  Nothing found is lost to the ki
 OUTPUT_TOUR_FILE = ``best.$.tour`` LKH writes every tour that improves on its best so far to
 a file of its own, named after the tour's cost, and the best such file that was written in
 full is the answer.  A run whose ascent and first trial do not fit before the deadline has
-no tour.  ``child_cpu_s`` is the CPU its child used (a backend's ``cpu_s``, counted once the
-child is killed): the worker's clocks do not see a child that the zygote forked.
+no tour.  An ``initial_tour`` is written beside LKH's files as its INITIAL_TOUR_FILE (the
+backend's isolated form keeps it from any later call).  ``child_cpu_s`` is the CPU its child
+used (a backend's ``cpu_s``, counted once the child is killed): the worker's clocks do not see
+a child that the zygote forked.
 """
 from __future__ import annotations
 
@@ -21,9 +23,10 @@ from typing import Any, Iterator, Mapping
 
 from gtspbench.scratch import scratch_dir
 from solvers.lkh.backends import LKHBackend
-from solvers.lkh.lkh_text import read_tour_section
+from solvers.lkh.lkh_text import read_tour_section, tour_text
 
 OUTPUT_TOUR_PATTERN = "best.$.tour"  # LKH replaces $ with the tour's cost
+INITIAL_TOUR_NAME = "initial.tour"  # not one of OUTPUT_TOUR_PATTERN's
 _WRITTEN = OUTPUT_TOUR_PATTERN.replace("$", "*")
 
 
@@ -53,23 +56,17 @@ def best_written_tour(directory: Path, dimension: int) -> list[int] | None:
 
 
 @dataclass
-class DeadlineRun:
-    """One time-limited LKH solve of ``problem``; ``stats`` says how it ended."""
+class IsolatedCalls:
+    """Calls through a backend's isolated form (elkai in a child, killed at each call's wall
+    limit), with ``child_cpu_s``: the CPU its children used, which the worker's clocks do not
+    see (added when a child closes, also when a call raised)."""
 
     backend: LKHBackend
-    params: Mapping[str, Any]
-    problem: str
-    dimension: int
-    stats: dict[str, Any] = field(default_factory=dict)
-    # with ``keep_history``: (time.perf_counter() when written, tour) of every tour LKH wrote
-    keep_history: bool = False
-    history: list[tuple[float, list[int]]] = field(default_factory=list)
-    child_cpu_s: float = 0.0  # CPU seconds of the backend's child process, if it has one
+    child_cpu_s: float = field(default=0.0, kw_only=True)
 
     @contextmanager
-    def _isolated(self) -> Iterator[LKHBackend]:
-        """The backend's isolated form; what its child used is added to ``child_cpu_s`` after
-        it closes (the child is killed on the way out), also when the call raised."""
+    def isolated(self) -> Iterator[LKHBackend]:
+        """The backend's isolated form; the child is killed on the way out."""
         lkh, before = None, 0.0
         try:
             with self.backend.isolated() as lkh:
@@ -78,11 +75,28 @@ class DeadlineRun:
         finally:
             self.child_cpu_s += getattr(lkh, "cpu_s", 0.0) - before
 
+
+@dataclass
+class DeadlineRun(IsolatedCalls):
+    """One time-limited LKH solve of ``problem``; ``stats`` says how it ended."""
+
+    params: Mapping[str, Any]
+    problem: str
+    dimension: int
+    stats: dict[str, Any] = field(default_factory=dict)
+    # with ``keep_history``: (time.perf_counter() when written, tour) of every tour LKH wrote
+    keep_history: bool = False
+    history: list[tuple[float, list[int]]] = field(default_factory=list)
+    initial_tour: list[int] | None = None  # 0-based nodes LKH's first trial starts from
+
     def solve(self, seconds: float) -> list[int] | None:
         """The best tour LKH found within ``seconds`` of wall-clock time, or None."""
         deadline = time.monotonic() + seconds  # taking a child and a scratch folder count too
-        with scratch_dir("lkh") as d, self._isolated() as lkh:
+        with scratch_dir("lkh") as d, self.isolated() as lkh:
             params = {**self.params, "OUTPUT_TOUR_FILE": d / OUTPUT_TOUR_PATTERN}
+            if self.initial_tour is not None:
+                (d / INITIAL_TOUR_NAME).write_text(tour_text(self.initial_tour))
+                params["INITIAL_TOUR_FILE"] = d / INITIAL_TOUR_NAME
             tour = lkh.run(params, self.problem, self.dimension,
                            max(deadline - time.monotonic(), 0.0))
             self.stats["stopped_at_deadline"] = tour is None

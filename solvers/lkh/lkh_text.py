@@ -9,10 +9,32 @@ import numpy as np
 def problem_text(matrix: np.ndarray, symmetric: bool, name: str = "gtspbench") -> str:
     """A TSPLIB ``TSP`` or ``ATSP`` problem with an explicit FULL_MATRIX of integer costs."""
     n = matrix.shape[0]
-    rows = "\n".join(" ".join(map(str, row)) for row in matrix.tolist())
     return (f"NAME : {name}\nTYPE : {'TSP' if symmetric else 'ATSP'}\nDIMENSION : {n}\n"
             "EDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
-            f"EDGE_WEIGHT_SECTION\n{rows}\nEOF\n")
+            f"EDGE_WEIGHT_SECTION\n{matrix_rows(matrix)}EOF\n")
+
+
+def matrix_rows(matrix: np.ndarray) -> str:
+    """The rows of a non-negative integer matrix, one line each, every number right-aligned in
+    the width of the largest.
+
+    Written digit by digit in numpy: the Noon-Bean matrix of 1,000 vertices is a million
+    numbers (8 MB of text), which ``" ".join(map(str, row))`` took 0.13-0.29 s to write, too
+    long for a limit of 1 s; LKH reads numbers separated by any white space, so the padding
+    changes nothing it reads."""
+    values = np.asarray(matrix, dtype=np.int64)
+    if values.size and values.min() < 0:
+        raise ValueError("problem_text: negative costs (the transformation makes none)")
+    n_rows, n_cols = values.shape
+    width = len(str(int(values.max()))) if values.size else 1
+    text = np.full((n_rows, n_cols, width + 1), ord(" "), dtype=np.uint8)
+    rest = values.copy()
+    for k in range(width - 1, -1, -1):  # the units first; a leading zero stays a space
+        digit = (rest % 10).astype(np.uint8) + ord("0")
+        text[:, :, k] = digit if k == width - 1 else np.where(rest > 0, digit, ord(" "))
+        rest //= 10
+    text[:, -1, width] = ord("\n")
+    return text.tobytes().decode("ascii")
 
 
 def parameter_text(params: Mapping[str, object]) -> str:

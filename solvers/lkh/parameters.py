@@ -17,7 +17,8 @@ DIMENSION / 2) unless the user sets it: GLKH's costs 5 to 10 times more (1.0 s a
 (``gtspbench run --family n150-m30 --family n200-m40 --family small --instances 0-5
 --time-per-cluster 0.05 --solvers lkh,lkh:ascent_candidates=500:initial_period=1000``), mean
 gap to the best stored cost with LKH's ascent and with GLKH's: n150-m30 0.00% and 0.34%,
-n200-m40 1.62% and 1.93%, small 0.00% and 0.00%.
+n200-m40 1.62% and 1.93%, small 0.00% and 0.00%.  Where even LKH's ascent costs more than a
+small share of the time, a cheaper candidate set replaces it (:mod:`solvers.lkh.timed_setup`).
 
 The harness owns SEED (harness seed + 1: LKH reads 0 as "seed from the clock"), the time
 limits (from the budget) and the file names; a work limit sets RUNS x MAX_TRIALS.
@@ -29,6 +30,7 @@ import re
 from typing import Any, Mapping
 
 from gtspbench.errors import ConfigError
+from gtspbench.solver_api import Range
 
 GLKH_ASCENT = {"ASCENT_CANDIDATES": 500, "INITIAL_PERIOD": 1000}
 _GLKH = {**GLKH_ASCENT, "PRECISION": 10, "MAX_CANDIDATES": 10}
@@ -68,6 +70,25 @@ PATCHING_A PATCHING_C POPULATION_SIZE PRECISION RUNS SUBSEQUENT_MOVE_TYPE
 """.split())
 _YES_NO = frozenset("BACKTRACKING GAIN23 GAIN_CRITERION RESTRICTED_SEARCH SUBGRADIENT "
                     "SUBSEQUENT_PATCHING".split())
+# The numbers LKH survives: its own lower bounds (ReadParameters.c, where a value below one
+# ends the process), and upper bounds far above any useful setting but below what it cannot
+# allocate or finish (MAX_SWAPS = 2^31 - 1 crashed the worker, PRECISION = 2^31 - 1 left no
+# room for costs, INITIAL_PERIOD and POPULATION_SIZE = 2^31 - 1 stalled the warm-up).  Measured
+# at the bounds (10 trials on n100-m20-000, 2 cores): INITIAL_PERIOD 10^4 11 s, MOVE_TYPE 6
+# 2.3 s, PATCHING_C 3 10 s, MAX_CANDIDATES 100 2.8 s; MOVE_TYPE, SUBSEQUENT_MOVE_TYPE and
+# PATCHING_C 10 and INITIAL_PERIOD 10^5 (36 s) took more than 60 s or nearly.
+PARAMETER_RANGES: dict[str, Range] = {
+    "ASCENT_CANDIDATES": Range(2, 1000), "BACKBONE_TRIALS": Range(0, 1000),
+    "EXCESS": Range(0.0, 1e6), "EXTRA_CANDIDATES": Range(0, 100),
+    "INITIAL_PERIOD": Range(0, 10_000), "INITIAL_STEP_SIZE": Range(1, 1000),
+    "KICK_TYPE": Range(4, 20, or_zero=True), "KICKS": Range(0, 1000),
+    "MAX_BREADTH": Range(0, _MAX_INT), "MAX_CANDIDATES": Range(0, 100),
+    "MAX_SWAPS": Range(1, 10_000), "MAX_TRIALS": Range(1, 100_000_000),
+    "MOVE_TYPE": Range(2, 6), "NONSEQUENTIAL_MOVE_TYPE": Range(4, 20),
+    "PATCHING_A": Range(0, 10), "PATCHING_C": Range(0, 3), "POPULATION_SIZE": Range(0, 100),
+    "PRECISION": Range(1, 1000), "RUNS": Range(1, 10_000),
+    "SUBSEQUENT_MOVE_TYPE": Range(2, 6, or_zero=True),
+}
 
 
 def plain_value(key: str, value: Any) -> str:
@@ -120,9 +141,23 @@ def user_parameters(params: Mapping[str, Any] | None) -> dict[str, Any]:
         if k not in USER_KEYWORDS:
             raise ConfigError(f"lkh: unknown LKH parameter {_shown(k)}; "
                               f"known: {', '.join(sorted(USER_KEYWORDS))}")
+        if k in PARAMETER_RANGES:  # first: its message names the range
+            number = (value if isinstance(value, (int, float)) and not isinstance(value, bool)
+                      else _leading_number(str(key), k, plain_value(k, value)))
+            PARAMETER_RANGES[k].check("lkh", str(key), number)
         text = plain_value(k, value)
         out[k] = text if isinstance(value, bool) else value
     return out
+
+
+def _leading_number(key: str, keyword: str, text: str) -> float:
+    """The number an LKH value starts with (``5 SPECIAL``, ``0.5``); YES or NO is none."""
+    word = text.split(" ")[0]
+    try:
+        return float(word) if keyword == "EXCESS" else int(word)
+    except ValueError:
+        raise ConfigError(f"lkh: {key} must be {PARAMETER_RANGES[keyword]}, "
+                          f"got {_shown(text)}") from None
 
 
 def _shown(text: str, limit: int = 40) -> str:

@@ -4,6 +4,10 @@ cluster optimisation (best vertex per cluster for the fixed order) while either 
 Costs are compared in float64 on the instance; LKH sees the m x m sub-matrix scaled to
 integers (:mod:`solvers.lkh.scaling`), listed in the current tour's order, with
 ``OPTIMUM`` set to the current tour's integer cost so that LKH stops once it finds it again.
+Under a time limit each step starts only if it is predicted to end in time: LKH's calls are
+killed at the deadline by the backend, and cluster optimisation, which cannot be stopped, is
+predicted from its work (``min |C| * sum |C_i| |C_i+1|`` steps: 40 ms on 10C1k.0, whose
+clusters hold 100 vertices, at 4e-9 s a step on a loaded 2-core machine).
 """
 from __future__ import annotations
 
@@ -17,6 +21,15 @@ from solvers.kernels import cluster_optimise
 from solvers.lkh.backends import LKHBackend
 from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.scaling import choose_scaling
+
+# Seconds per step of cluster optimisation: 2.5 times the rate measured above.
+COPT_SECONDS_PER_STEP = 1e-8
+
+
+def cluster_optimisation_seconds(order: np.ndarray, sizes: np.ndarray) -> float:
+    """Predicted seconds of :func:`cluster_optimise` for the cyclic cluster ``order``."""
+    s = sizes[order].astype(np.float64)
+    return COPT_SECONDS_PER_STEP * float(s.min() * (s @ np.roll(s, -1)))
 
 
 def _improves(cost: float, best: float) -> bool:
@@ -72,7 +85,12 @@ class PostOptimiser:
             if not improved and not first:
                 break
             first = False
-            cand, _ = cluster_optimise(inst.cluster_of[best], inst.costs, ptr, verts)
+            left = self.time_left()
+            order = inst.cluster_of[best]
+            if left is not None and left < cluster_optimisation_seconds(order,
+                                                                       inst.cluster_sizes):
+                break
+            cand, _ = cluster_optimise(order, inst.costs, ptr, verts)
             cost = inst.tour_cost(cand)
             if not _improves(cost, best_cost):
                 break

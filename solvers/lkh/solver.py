@@ -13,13 +13,17 @@ Options (keyword arguments, or ``lkh:key=value`` on the command line):
 - ``backend``: ``elkai`` (default, in-process) or ``executable`` with ``executable=PATH``
   (or $LKH_EXECUTABLE, or ``LKH`` on the PATH).
 
-Budget: the work limit is the number of LKH trials of the main run, RUNS x MAX_TRIALS
-(RUNS = min(RUNS, work limit), MAX_TRIALS = work limit // RUNS); each post-optimisation
-call runs one run of MAX_TRIALS trials.  The main run is one LKH call, deterministic per
-seed without a time limit.  LKH's own TIME_LIMIT is CPU time, checked only after its ascent,
-so a time limit is met on the wall clock by :mod:`solvers.lkh.deadline`: the same call in a
-child process, killed at the deadline, its best tour read from the files LKH writes at each
-improvement.  A timed run uses LKH's own, cheaper ascent (:mod:`solvers.lkh.parameters`).
+Budget: the work limit is the number of LKH trials of the main run, RUNS x MAX_TRIALS (RUNS
+= min(RUNS, work limit), MAX_TRIALS = work limit // RUNS); each post-optimisation call runs
+one run of MAX_TRIALS trials (in a timed run: in a child killed at the deadline, in the time
+the main run left, or on the insertion tour when no LKH set-up fits).  The main run is one
+LKH call, deterministic per seed without a time limit.  LKH's own TIME_LIMIT is CPU time,
+checked only after its ascent, so a time limit is met on the wall clock by
+:mod:`solvers.lkh.deadline`: the same call in a child process, killed at the deadline, its
+best tour read from the files LKH writes at each improvement.  A timed run uses LKH's own,
+cheaper ascent (:mod:`solvers.lkh.parameters`) where it fits, else a cheaper candidate set
+started from the insertion tour, chosen from its predicted cost
+(:mod:`solvers.lkh.timed_setup`; metadata ``lkh_setup``).
 A timed run's first answer is the shared cheapest insertion kernel's tour, cluster-optimised
 (within a millisecond), until LKH improves on it; LKH's tour counts only if it was found by
 the deadline, so a run ends by its limit with the best tour at it (no tour at all only if even
@@ -48,7 +52,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from typing import Any, Iterator
 
 import numpy as np
@@ -59,7 +63,7 @@ from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
 from solvers.anytime import Incumbent
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise
 from solvers.lkh.backends import ElkaiBackend, ElkaiProcess, make_backend
-from solvers.lkh.deadline import DeadlineRun
+from solvers.lkh.deadline import DeadlineRun, IsolatedCalls
 from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.parameters import (
     USER_KEYWORDS,
@@ -71,6 +75,7 @@ from solvers.lkh.parameters import (
     user_parameters,
 )
 from solvers.lkh.post_optimise import PostOptimiser
+from solvers.lkh.timed_setup import Setup, choose_setup
 from solvers.lkh.transform import BrokenTransformedTour, NoonBean
 from solvers.rates import RecentRate
 
@@ -81,14 +86,18 @@ _OPTIONS = {"preset", "params", "backend", "executable"}
 FINISH_MARGIN = 0.03
 FINISH_FLOOR_S = 0.005
 # Seconds per n^2 that the transformation and its problem text take (the median of the last
-# few; the warm-up sets it); sending the text to the child takes about as long again (SETUP_FACTOR), so a timed run
-# whose set-up would not fit answers with its first tour.
+# few; the warm-up sets it).  Their rate at n = 1,000 was about twice that at n = 200 (memory
+# traffic), and sending the text to the child adds a little: SETUP_FACTOR.
 _SETUP_RATE = RecentRate(3e-7)
 SETUP_FACTOR = 2.0
-# Seconds per n^2 from sending the problem to LKH's first written tour, the fastest seen with
-# a child started ahead (None: not yet seen): a timed run that cannot reach even that answers
-# with its insertion tour instead of waiting for nothing.
-_FIRST_TOUR_RATE: list[float | None] = [None]
+# Solves of fewer vertices teach no rate: their fixed costs (the child's reply, LKH's start)
+# outweigh the n^2 work (at n = 20 the set-up's rate was 13 times that at n = 100).
+MIN_RATE_N = 100
+# Seconds per n^2 from sending the problem to LKH's first written tour with a child started
+# ahead, divided by the set-up's factor (:mod:`solvers.lkh.timed_setup`): it chooses the
+# set-up, and a timed run that cannot reach even the cheapest's answers with its insertion
+# tour instead of waiting for nothing.  The initial value is a loaded 2-core machine's.
+_FIRST_TOUR_RATE = RecentRate(1.5e-6)
 
 
 class PrestartedElkai:
@@ -168,7 +177,9 @@ class LKHSolver(Solver):
     """LKH-3 on the Noon-Bean transformation with GLKH's post-optimisation."""
 
     name = "lkh"
-    version = "2"  # 2: cpu_s counts the LKH child (it was the worker's alone)
+    # 2: cpu_s counts the LKH child (it was the worker's alone); 3: timed runs choose a
+    # cheaper candidate set, started from the insertion tour, where the ascent does not fit
+    version = "3"
     capabilities = Capabilities(asymmetric=True, needs_coordinates=False, needs_depot=False,
                                 deterministic=True)
 
@@ -176,6 +187,9 @@ class LKHSolver(Solver):
 
     def __init__(self, **options: Any):
         super().__init__(**options)
+        if not isinstance(options.get("params") or {}, dict):
+            raise ConfigError("lkh: params must be a mapping of LKH parameters, e.g. "
+                              "{MAX_CANDIDATES: 10}")
         raw = dict(options.get("params") or {})
         for key, value in options.items():
             if key in _OPTIONS:
@@ -196,10 +210,11 @@ class LKHSolver(Solver):
         self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
         self._solve(generate("n20-m4", 0), Budget(time_limit=0.2), 0)  # starts the spare child
         time.sleep(0.3)  # let the spares import elkai
-        # sets _SETUP_RATE and _FIRST_TOUR_RATE
+        # set _SETUP_RATE and _FIRST_TOUR_RATE
         self._solve(generate("n100-m20", 0), Budget(time_limit=0.5), 0)
+        self._solve(generate("n200-m40", 0), Budget(time_limit=1.0), 0)
 
-    def _first_tour(self, instance: Instance, best: Incumbent) -> None:
+    def _first_tour(self, instance: Instance, best: Incumbent) -> np.ndarray:
         """The insertion kernel's tour, cluster-optimised: the answer until LKH beats it."""
         ptr, verts = instance.cluster_csr
         start = (int(instance.depot) if instance.depot is not None
@@ -208,10 +223,11 @@ class LKHSolver(Solver):
                                                             instance.cluster_of, ptr, verts)]
         tour, cost = cluster_optimise(order, instance.costs, ptr, verts)
         best.offer(tour, cost)
+        return tour
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         best = Incumbent(budget)
-        drivers: list[DeadlineRun] = []  # the runs in a child, whose CPU the worker cannot see
+        drivers: list[IsolatedCalls] = []  # calls in a child, whose CPU the worker cannot see
         try:
             out = self._search(instance, budget, seed, best, drivers)
         except Exception as exc:
@@ -227,50 +243,66 @@ class LKHSolver(Solver):
         return out
 
     def _search(self, instance: Instance, budget: Budget, seed: int,
-                best: Incumbent, drivers: list[DeadlineRun]) -> SolverOutput:
+                best: Incumbent, drivers: list[IsolatedCalls]) -> SolverOutput:
         if instance.m <= 2:  # one cyclic order: cluster optimisation is exact
             ptr, verts = instance.cluster_csr
             tour, cost = cluster_optimise(np.arange(instance.m), instance.costs, ptr, verts)
             best.offer(tour, cost)
             return best.output({"method": "cluster optimisation (m <= 2)"})
         timed = budget.time_limit is not None
+        chosen: Setup | None = None
         if timed:
-            self._first_tour(instance, best)
+            insertion = self._first_tour(instance, best)
+            text = SETUP_FACTOR * _SETUP_RATE.predict(instance.n ** 2)
+            # the finish (killing LKH, reading its files) must fit too, or LKH is only killed
+            room = best.left() - text - FINISH_FLOOR_S
+            chosen = choose_setup(instance.n, room, _FIRST_TOUR_RATE.predict(1.0),
+                                  self.user_params)
+            if chosen is None:  # GLKH's post-optimisation of the insertion tour is all
+                trials = int(sized_parameters(self.params, instance.n)["MAX_TRIALS"])
+                tour, stats = self._post_optimise(instance, insertion, best, trials,
+                                                  int(self.params["PRECISION"]), seed, drivers)
+                # "insertion only" marks a construction tour (gtspbench.run_metadata)
+                done = ("post-optimisation only" if stats["kopt_improvements"]
+                        + stats["copt_improvements"] else "insertion only")
+                return best.output({"method": f"{done}: no LKH set-up's first tour would come "
+                                    f"in the {max(room, 0.0):.4f} s left after its problem "
+                                    f"text ({text:.4f} s predicted) and finish", **stats})
 
         setup = time.perf_counter()
-        if timed:
-            predicted = SETUP_FACTOR * _SETUP_RATE.predict(instance.n ** 2)
-            first_tour = 0.8 * (_FIRST_TOUR_RATE[0] or 0.0) * instance.n ** 2
-            # the finish (killing LKH, reading its files) must fit too, or LKH is only killed
-            if best.stop_before(predicted + first_tour + FINISH_FLOOR_S):
-                return best.output({"method": "insertion only: LKH's set-up, first tour and "
-                                    f"finish ({predicted:.4f} + {first_tour:.4f} + "
-                                    f"{FINISH_FLOOR_S} s predicted) would not fit"})
         nb = NoonBean.build(instance, int(self.params["PRECISION"]))
         sized = sized_parameters(self.params, instance.n)
-        if timed:
-            sized = timed_parameters(sized, self.user_params)
+        if chosen is not None:
+            sized = {**timed_parameters(sized, self.user_params), **chosen.params}
         params = {**apply_work_limit(sized, budget.work_limit),
                   "PRECISION": nb.scaling.precision, "SEED": lkh_seed(seed)}
         problem = problem_text(nb.matrix, symmetric=False)
-        _SETUP_RATE.observe(time.perf_counter() - setup, instance.n ** 2)
+        if instance.n >= MIN_RATE_N:
+            _SETUP_RATE.observe(time.perf_counter() - setup, instance.n ** 2)
         metadata: dict[str, Any] = {"backend": self.backend.name, "lkh_params": params,
                                     **nb.scaling.metadata()}
-        if not timed:
+        if chosen is None:  # untimed: in-process, deterministic
             atsp = self.backend.run(params, problem, instance.n, None)
             found_at = None
         else:
+            metadata["lkh_setup"] = chosen.name
             left = best.left()
             driver = DeadlineRun(self.timed_backend, params, problem, instance.n,
-                                 keep_history=True)
+                                 keep_history=True, initial_tour=(
+                                     nb.structured(insertion).tolist() if chosen.initial_tour
+                                     else None))
             drivers.append(driver)
             sent = time.perf_counter()
+            # all of it: keeping 10% or 20% for the post-optimisation did no better at 10 s
+            # on 200dsj1000, 201pr1002 and 212u1060 (its LKH calls rarely improved)
             atsp = driver.solve(left - max(FINISH_FLOOR_S, FINISH_MARGIN * left))
             found_at = time.perf_counter()  # LKH's tour was written before this
             metadata.update(driver.stats)
-            if driver.history and getattr(self.timed_backend, "used_spare", False):
-                rate = (driver.history[0][0] - sent) / instance.n ** 2  # LKH's first tour
-                _FIRST_TOUR_RATE[0] = min(rate, _FIRST_TOUR_RATE[0] or rate)
+            if (driver.history and instance.n >= MIN_RATE_N
+                    and getattr(self.timed_backend, "used_spare", False)):
+                # LKH's first tour, in units of the set-up without ascent
+                _FIRST_TOUR_RATE.observe(driver.history[0][0] - sent,
+                                         chosen.factor * instance.n ** 2)
             for at, written in driver.history:  # LKH's improvements, when it wrote them
                 gtsp = _gtsp_tour(nb, written)
                 best.offer(gtsp, instance.tour_cost(gtsp), at=min(at, found_at))
@@ -292,13 +324,27 @@ class LKHSolver(Solver):
         metadata["lkh_cost"] = instance.tour_cost(tour)
         best.offer(tour, metadata["lkh_cost"], at=found_at)
 
-        def post_left() -> float | None:  # in-process LKH cannot be stopped: keep a reserve
-            left = best.left()
-            return None if left is None else left - max(0.01, 0.2 * budget.time_limit)
-
-        post = PostOptimiser(instance, self.backend, int(params["MAX_TRIALS"]),
-                             nb.scaling.precision, lkh_seed(seed), post_left)
-        tour = post.run(tour)
-        best.offer(tour, instance.tour_cost(tour))
-        metadata.update(post.stats, post_s=best.elapsed() - lkh_s)
+        tour, stats = self._post_optimise(instance, tour, best, int(params["MAX_TRIALS"]),
+                                          nb.scaling.precision, seed, drivers)
+        metadata.update(stats, post_s=best.elapsed() - lkh_s)
         return best.output(metadata)
+
+    def _post_optimise(self, instance: Instance, tour: np.ndarray, best: Incumbent,
+                       max_trials: int, precision: int, seed: int,
+                       drivers: list[IsolatedCalls]) -> tuple[np.ndarray, dict[str, int]]:
+        """GLKH's post-optimisation of ``tour``, offered to ``best``; timed, its LKH calls run
+        in a child killed at the deadline, the finish kept after them."""
+        timed = best.left() is not None
+
+        def post_left() -> float | None:
+            left = best.left()
+            return None if left is None else left - max(FINISH_FLOOR_S, FINISH_MARGIN * left)
+
+        calls = IsolatedCalls(self.timed_backend)
+        if timed:
+            drivers.append(calls)
+        with calls.isolated() if timed else nullcontext(self.backend) as lkh:
+            post = PostOptimiser(instance, lkh, max_trials, precision, lkh_seed(seed), post_left)
+            tour = post.run(tour)
+        best.offer(tour, instance.tour_cost(tour))
+        return tour, post.stats

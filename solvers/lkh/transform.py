@@ -29,7 +29,8 @@ class BrokenTransformedTour(RuntimeError):
 
 
 def cluster_successors(instance: Instance) -> np.ndarray:
-    """``succ[v]``: the next vertex of v's cluster in its zero-cost cycle."""
+    """``succ[v]``: the next vertex of v's cluster in its zero-cost cycle (the order of
+    ``instance.cluster_csr``)."""
     succ = np.empty(instance.n, dtype=np.int64)
     for verts in instance.clusters:
         succ[verts] = np.roll(verts, -1)
@@ -44,6 +45,7 @@ class NoonBean:
     succ: np.ndarray
     scaling: IntegerScaling
     matrix: np.ndarray
+    cycles: tuple[np.ndarray, np.ndarray]  # (ptr, verts): cluster c's cycle is verts[ptr[c]:ptr[c+1]]
 
     @classmethod
     def build(cls, instance: Instance, precision: int) -> "NoonBean":
@@ -56,7 +58,7 @@ class NoonBean:
         matrix[same] = 2 * big
         matrix[np.arange(instance.n), succ] = 0
         np.fill_diagonal(matrix, 0)
-        return cls(instance.cluster_of, succ, scaling, matrix)
+        return cls(instance.cluster_of, succ, scaling, matrix, instance.cluster_csr)
 
     @property
     def offset(self) -> int:
@@ -67,6 +69,21 @@ class NoonBean:
         """The transformed problem's (integer) cost of a closed ATSP tour."""
         tour = np.asarray(atsp_tour, dtype=np.int64)
         return int(self.matrix[tour, np.roll(tour, -1)].sum())
+
+    def structured(self, gtsp_tour: list[int] | np.ndarray) -> np.ndarray:
+        """The ATSP tour of a GTSP tour: each cluster entered at the tour's vertex and walked
+        round its cycle (what :meth:`decode` reads back).  Given to LKH as its initial tour, its
+        first trial starts from clusters kept together, where a trial from scratch on a cheap
+        candidate set left them broken."""
+        tour = np.asarray(gtsp_tour, dtype=np.int64)
+        ptr, verts = self.cycles
+        position = np.empty(len(verts), dtype=np.int64)  # of each vertex in its cycle
+        position[verts] = np.arange(len(verts)) - np.repeat(ptr[:-1], np.diff(ptr))
+        clusters = self.cluster_of[tour]
+        sizes = ptr[clusters + 1] - ptr[clusters]
+        step = np.arange(sizes.sum()) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+        along = (np.repeat(position[tour], sizes) + step) % np.repeat(sizes, sizes)
+        return verts[np.repeat(ptr[clusters], sizes) + along]
 
     def _entries(self, tour: np.ndarray) -> np.ndarray:
         """The vertices through which the tour enters a cluster, in tour order."""

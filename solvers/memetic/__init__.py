@@ -30,7 +30,7 @@ class MemeticSolver(Solver):
     """Work limit: generations (deterministic with a seed and no time limit)."""
 
     name = "memetic"
-    version = "1"
+    version = "2"  # 2: the deadline is checked in set-up and inside the local search
     capabilities = Capabilities(asymmetric=True, deterministic=True)
 
 

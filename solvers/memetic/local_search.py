@@ -25,32 +25,63 @@ has one of them among its near clusters: when no cluster is dirty, no move impro
 is applied only when it lowers the cost by more than ``IMPROVEMENT_EPS``, so the search
 ends.  Tours are int64 arrays of m vertices, one per cluster, read as a cycle; ``pos[c]`` is
 the position of cluster c.
+
+Under a time limit the search takes a ``deadline`` (``time.perf_counter()`` seconds): it
+looks at the clock every ``CLOCK_EVERY`` examined clusters and before each exact kernel, and
+stops there, its tour a valid, partly improved one.  Without it (``inf``) the clock is never
+read, and the moves, hence the tours, are the same as with a deadline not yet reached.
 """
 from __future__ import annotations
 
+import math
+import time
+
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from solvers.kernels import cluster_optimise, move_opt, tour_length
 from solvers.kernels.local_search import IMPROVEMENT_EPS
 
 OR_OPT_MAX_LEN = 3
 NEAR_CLUSTERS = 16
+CLOCK_EVERY = 32  # examined clusters between two looks at the clock (about 0.5 us each)
+
+
+@njit(cache=True)
+def _clock(deadline: float) -> float:
+    """``time.perf_counter()``; 0 without a deadline (the clock is then never read)."""
+    if deadline == math.inf:
+        return 0.0
+    with objmode(now="float64"):
+        now = time.perf_counter()
+    return now
+
+
+@njit(cache=True)
+def _past(deadline: float) -> bool:
+    """Whether ``deadline`` has passed."""
+    return deadline != math.inf and _clock(deadline) >= deadline
 
 
 @njit(cache=True)
 def near_clusters(costs: np.ndarray, cluster_of: np.ndarray, m: int, k: int) -> np.ndarray:
     """For every cluster, its ``k`` closest other clusters (distance: the cheapest arc either
-    way between their vertices), closest first; shape (m, min(k, m - 1))."""
+    way between their vertices), closest first; shape (m, min(k, m - 1)).  The matrix is read
+    row by row (a column walk costs a cache miss per entry at 1,000 vertices): the cheapest
+    arc from each cluster to each, then the cheaper of the two directions."""
     n = costs.shape[0]
     dist = np.full((m, m), np.inf)
     for u in range(n):
         cu = cluster_of[u]
         for v in range(n):
             cv = cluster_of[v]
-            d = min(costs[u, v], costs[v, u])
-            if d < dist[cu, cv]:
-                dist[cu, cv] = d
+            if costs[u, v] < dist[cu, cv]:
+                dist[cu, cv] = costs[u, v]
+    for a in range(m):
+        for b in range(a + 1, m):
+            d = min(dist[a, b], dist[b, a])
+            dist[a, b] = d
+            dist[b, a] = d
     k = min(k, m - 1)
     near = np.empty((m, k), dtype=np.int64)
     for c in range(m):
@@ -353,22 +384,28 @@ def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 @njit(cache=True)
 def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
                      cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                     near: np.ndarray, symmetric: bool, dirty: np.ndarray) -> float:
-    """Apply the neighbour-list moves at dirty clusters until none is dirty; a cluster whose
-    moves all fail is cleaned.  After a move, the clusters at the arcs it changed and those
-    that have one of them as a near cluster are dirty again.  Returns the total gain."""
+                     near: np.ndarray, symmetric: bool, dirty: np.ndarray,
+                     deadline: float = math.inf) -> float:
+    """Apply the neighbour-list moves at dirty clusters until none is dirty (or the deadline
+    passes); a cluster whose moves all fail is cleaned.  After a move, the clusters at the
+    arcs it changed and those that have one of them as a near cluster are dirty again.
+    Returns the total gain."""
     m = tour.shape[0]
     buf = np.empty(m, dtype=np.int64)
     changed = np.zeros(m, dtype=np.bool_)
     rev_ptr, rev = reverse_near(near)
     total = 0.0
     busy = True
+    examined = 0
     while busy:
         busy = False
         for c in range(m):
             if not dirty[c]:
                 continue
             busy = True
+            examined += 1
+            if examined % CLOCK_EVERY == 0 and _past(deadline):
+                return total
             dirty[c] = False
             g = 0.0
             if symmetric:
@@ -393,28 +430,45 @@ def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 
 @njit(cache=True)
 def improve(tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-            verts: np.ndarray, near: np.ndarray, symmetric: bool) -> float:
-    """Improve ``tour`` in place until no move improves it; returns its cost.
+            verts: np.ndarray, near: np.ndarray, symmetric: bool,
+            deadline: float = math.inf, slowest=None) -> float:
+    """Improve ``tour`` in place until no move improves it, or until ``deadline``; returns
+    its cost.
 
     The neighbour-list moves run to exhaustion, then cluster optimisation, then the full
     cluster insertion (``move_opt``); whenever one of these exact kernels improves, every
-    cluster is examined again."""
+    cluster is examined again.  ``move_opt`` cannot be interrupted (up to 14 ms at 1,000
+    vertices): ``slowest[0]``, when given, holds the longest one of this solve so far, and
+    none starts that would end past the deadline by that reckoning."""
     m = tour.shape[0]
     cost = tour_length(tour, m, costs)
     pos = np.empty(m, dtype=np.int64)
     dirty = np.ones(m, dtype=np.bool_)
     while True:
+        if _past(deadline):
+            return tour_length(tour, m, costs)
         if m >= 3:
             _set_positions(tour, pos, cluster_of)
-            neighbour_search(tour, pos, costs, cluster_of, ptr, verts, near, symmetric, dirty)
+            neighbour_search(tour, pos, costs, cluster_of, ptr, verts, near, symmetric, dirty,
+                             deadline)
             cost = tour_length(tour, m, costs)
+            if _past(deadline):
+                return cost
         best, c = cluster_optimise(cluster_of[tour], costs, ptr, verts)
         if c < cost - IMPROVEMENT_EPS:
             tour[:] = best
             cost = c
             dirty[:] = True
             continue
-        if m >= 3 and move_opt(tour, m, costs, cluster_of, ptr, verts) > IMPROVEMENT_EPS:
+        if m < 3:
+            return cost
+        started = _clock(deadline)
+        if slowest is not None and deadline != math.inf and started + slowest[0] >= deadline:
+            return cost
+        gain = move_opt(tour, m, costs, cluster_of, ptr, verts)
+        if slowest is not None:
+            slowest[0] = max(slowest[0], _clock(deadline) - started)
+        if gain > IMPROVEMENT_EPS:
             cost = tour_length(tour, m, costs)
             dirty[:] = True
             continue

@@ -18,18 +18,26 @@ generation limit and no time limit repeats exactly.  Children are bred in batche
 the time per child so far (at most ``BATCH``), and no batch starts that would end past the
 time limit; the batches do not change the random stream.  The best tour of each batch is
 offered to the run's :class:`~solvers.anytime.Incumbent` (its improvement trajectory).
+
+Under a time limit every step looks at the clock: the set-up (relabelling, near clusters)
+between its steps; the cheapest insertion, which cannot be interrupted, runs only when its
+estimate (:func:`insertion_estimate`) fits the time left, and its tour is offered at once;
+the local search stops at the deadline (:func:`~solvers.memetic.local_search.improve`).  At
+0.05 s on 1,000 vertices the set-up alone took more than the limit before.  Without a time
+limit the clock is never read, so work-limited runs repeat the tours of version 1 exactly.
 """
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 
 from gtspbench.instance import Instance
 from solvers.anytime import Incumbent
-from solvers.kernels import cheapest_insertion_tour
+from solvers.kernels import cheapest_insertion_tour, tour_length
 from solvers.kernels.local_search import IMPROVEMENT_EPS
 from solvers.kernels.matrix import compact_costs
 from solvers.memetic.crossover import ordered_crossover
@@ -43,6 +51,7 @@ MUTATION_PARENT_SHARE = 0.75   # mutants come from the best three quarters, bias
 CROSSOVERS_PER_ELITE = 8
 MUTATIONS_PER_ELITE = 2
 SAFETY = 1.5                   # a batch starts if 1.5 x its predicted time fits the time left
+INSERTION_PER_SCAN = 0.3       # see insertion_estimate
 
 
 @njit(cache=True)
@@ -53,15 +62,17 @@ def seed_numba(seed: int) -> None:
 
 @njit(cache=True)
 def random_children(count: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-                    verts: np.ndarray, near: np.ndarray,
-                    symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` random tours, each improved by the local search."""
+                    verts: np.ndarray, near: np.ndarray, symmetric: bool, deadline: float,
+                    slowest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` random tours, each improved by the local search (until ``deadline``; see
+    :func:`~solvers.memetic.local_search.improve` for ``slowest``)."""
     m = ptr.shape[0] - 1
     tours = np.empty((count, m), dtype=np.int64)
     values = np.empty(count, dtype=np.float64)
     for k in range(count):
         tour = random_tour(cluster_of, ptr, verts)
-        values[k] = improve(tour, costs, cluster_of, ptr, verts, near, symmetric)
+        values[k] = improve(tour, costs, cluster_of, ptr, verts, near, symmetric, deadline,
+                            slowest)
         tours[k] = tour
     return tours, values
 
@@ -69,10 +80,10 @@ def random_children(count: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: 
 @njit(cache=True)
 def bred_children(parents: np.ndarray, size: int, count: int, crossover: bool,
                   costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-                  verts: np.ndarray, near: np.ndarray,
-                  symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
+                  verts: np.ndarray, near: np.ndarray, symmetric: bool, deadline: float,
+                  slowest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``count`` improved children of the sorted generation ``parents[:size]``: crossover
-    children, or mutants."""
+    children, or mutants (improved until ``deadline``)."""
     m = ptr.shape[0] - 1
     tours = np.empty((count, m), dtype=np.int64)
     values = np.empty(count, dtype=np.float64)
@@ -88,7 +99,8 @@ def bred_children(parents: np.ndarray, size: int, count: int, crossover: bool,
             u = np.random.random()
             i = int(u * u * int(size * MUTATION_PARENT_SHARE))
             child = reinsert_segment(parents[i])
-        values[k] = improve(child, costs, cluster_of, ptr, verts, near, symmetric)
+        values[k] = improve(child, costs, cluster_of, ptr, verts, near, symmetric, deadline,
+                            slowest)
         tours[k] = child
     return tours, values
 
@@ -100,6 +112,15 @@ def _add_all(tours: np.ndarray, values: np.ndarray, size: int, new_tours: np.nda
         size = add_unique(tours, values, size, new_tours[k], new_values[k], cluster_of,
                           symmetric)
     return size
+
+
+def insertion_estimate(scan_s: float, n: int, m: int) -> float:
+    """Seconds the cheapest insertion will take, from the seconds ``scan_s`` that
+    :func:`near_clusters` took on the same matrix: that scan reads its n^2 entries once, the
+    insertion about m^2 / n times as many (m steps, each weighing every vertex left at every
+    place of the tour).  ``INSERTION_PER_SCAN`` is the ratio measured on 217vm1084 and
+    200dsj1000 (0.17 and 0.12), rounded up."""
+    return scan_s * INSERTION_PER_SCAN * m * m / max(n, 1)
 
 
 def reproductions(m: int, generation: int) -> int:
@@ -130,8 +151,21 @@ def clustered_labels(instance: Instance) -> tuple[np.ndarray, ...]:
     cluster_of, ptr, verts), where new vertex q is the instance's vertex label[q]; the costs
     are :func:`solvers.kernels.matrix.compact_costs` (int32 when integral)."""
     ptr, label = instance.cluster_csr
-    costs = compact_costs(instance.costs[np.ix_(label, label)])
+    costs = compact_costs(_permuted(instance.costs, label))
     return label, costs, instance.cluster_of[label], ptr, np.arange(instance.n, dtype=np.int64)
+
+
+@njit(cache=True)
+def _permuted(costs: np.ndarray, label: np.ndarray) -> np.ndarray:
+    """``costs[np.ix_(label, label)]`` in one pass: numpy's took 15 ms of a 50 ms limit on a
+    1,084-vertex matrix, this 2-3 ms."""
+    n = label.shape[0]
+    out = np.empty((n, n), dtype=costs.dtype)
+    for i in range(n):
+        row = costs[label[i]]
+        for j in range(n):
+            out[i, j] = row[label[j]]
+    return out
 
 
 @dataclass
@@ -144,6 +178,7 @@ class _Problem:
     verts: np.ndarray
     near: np.ndarray
     symmetric: bool
+    slowest: np.ndarray = field(default_factory=lambda: np.zeros(1))  # see improve()
 
     @property
     def m(self) -> int:
@@ -156,7 +191,9 @@ def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: 
     tours) until GK's rule, the generation limit or the clock stops it; None if the clock
     ran out before its first tour."""
     m, symmetric = pb.m, pb.symmetric
-    args = (pb.costs, pb.cluster_of, pb.ptr, pb.verts, pb.near, symmetric)
+    deadline = math.inf if clock.deadline is None else clock.deadline  # perf_counter's clock
+    args = (pb.costs, pb.cluster_of, pb.ptr, pb.verts, pb.near, symmetric, deadline,
+            pb.slowest)
 
     def new_generation(capacity: int) -> tuple[np.ndarray, np.ndarray]:
         return np.empty((capacity, m), dtype=np.int64), np.empty(capacity, dtype=np.float64)
@@ -252,12 +289,21 @@ def memetic_search(instance: Instance, seed: int, clock: Incumbent,
     is returned), so a run at a fixed budget is not cut short by an early convergence.
     None: the clock ran out before the first tour."""
     label, costs, cluster_of, ptr, verts = clustered_labels(instance)
-    pb = _Problem(costs, cluster_of, ptr, verts,
-                  near_clusters(costs, cluster_of, instance.m, NEAR_CLUSTERS),
-                  instance.is_symmetric)
+    if clock.expired():
+        return None
+    scan_started = time.perf_counter()
+    near = near_clusters(costs, cluster_of, instance.m, NEAR_CLUSTERS)
+    scan_s = time.perf_counter() - scan_started
+    if clock.expired():
+        return None
+    pb = _Problem(costs, cluster_of, ptr, verts, near, instance.is_symmetric)
     seed_numba(int(seed) % (2 ** 32))
     start = 0 if instance.depot is None else int(np.flatnonzero(label == instance.depot)[0])
-    constructed = cheapest_insertion_tour(start, costs, cluster_of, ptr, verts)
+    constructed = None
+    if not clock.stop_before(insertion_estimate(scan_s, instance.n, instance.m)):
+        constructed = cheapest_insertion_tour(start, costs, cluster_of, ptr, verts)
+        # offered as it is: the answer, should the limit come before its local search ends
+        clock.offer(label[constructed], tour_length(constructed, instance.m, costs))
     budgeted = clock.deadline is not None or max_generations is not None
     best: SearchResult | None = None
     generations = children = restarts = 0
