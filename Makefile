@@ -4,13 +4,19 @@ PYTHON ?= python3
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: bench bench-mine bench-quick test regress report datasets verify
+.PHONY: bench bench-mine bench-quick test regress report datasets verify constraints
 
-$(STAMP): pyproject.toml
+## installs the versions pinned in constraints.txt (those the committed results were made with)
+$(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[all,test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[all,test]'
 	touch $(STAMP)
+
+## rewrites constraints.txt from this environment (README: Reproducing the environment)
+constraints: $(STAMP)
+	$(BIN)/python scripts/freeze_constraints.py --pin torch==2.15.0 > constraints.txt.new
+	mv constraints.txt.new constraints.txt
 
 ## the default sweep (every family x 30 instances x every available solver), then the tables:
 ## the committed runs are imported first and the plan printed; only runs the committed ones lack
@@ -29,8 +35,11 @@ bench-mine: $(STAMP)
 	$(BIN)/gtspbench run --config bench --store results/mine/gtspbench.sqlite
 	$(BIN)/gtspbench report --config bench --store results/mine/gtspbench.sqlite --out results/mine/tables
 
-## a small version of the sweep that finishes in a few minutes
+## a small version of the sweep (3 families x 3 instances x 8 solvers; about 1.5 minutes, plus numba's
+## compilation of the kernels after a change under solvers/, README: Set-up): its plan,
+## then its runs (resumed, like any sweep), then its tables in results/tables-quick/ (ignored by git)
 bench-quick: $(STAMP)
+	$(BIN)/gtspbench run --config bench-quick --store results/quick.sqlite --dry-run
 	$(BIN)/gtspbench run --config bench-quick --store results/quick.sqlite
 	$(BIN)/gtspbench report --config bench-quick --store results/quick.sqlite --out results/tables-quick
 

@@ -4,13 +4,18 @@ differ, the one reason why.
 
 The paper gives only means over its own 30 instances, drawn from the same generators as ours
 but not the same draws, so a fixed tolerance would either hide real differences or call noise a
-difference.  A paper value is *consistent* when it lies in our mean's 95% bootstrap interval
-widened for the paper's own sampling error (same per-instance spread, its 30 instances) and
-for its rounding; otherwise it *differs*, with exactly one reason (:func:`judge`).
+difference.  Each cell is two tests of ours - paper, whose standard error joins our bootstrap
+interval and the paper's own sampling error (same per-instance spread, its 30 instances), with
+the paper's rounding given to the side it helps: a two-sided test of a difference and a TOST
+equivalence test at :data:`EQUIVALENCE_MARGIN`, each Holm-adjusted over its table's family of
+cells.  A cell *differs*, is *equivalent within the margin*, or is *inconclusive* (neither
+test rejects: our interval is too wide to tell), with exactly one reason for a difference
+(:func:`reason`).
 """
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +23,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as scipy_stats
 
+from gtspbench.errors import FormatError
 from gtspbench.paper import (
     PAPER_SOURCE,
     ablation_text_claims,
@@ -33,14 +39,20 @@ from gtspbench.paths import REPO_ROOT
 from gtspbench.references import TOUR_STATUSES, references, with_gaps
 from gtspbench.reports import stale_notes
 from gtspbench.selection import current_runs
-from gtspbench.statistics import CONFIDENCE, Interval, format_interval, mean_interval
+from gtspbench.statistics import ALPHA, CONFIDENCE, Interval, format_interval, holm, mean_interval
 
 NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
 # the cards of the committed models (data files, read as JSON: the core imports no solver)
 MODEL_CARDS = REPO_ROOT / "solvers" / "mmfl" / "checkpoints"
 Z = float(scipy_stats.norm.ppf(0.5 + CONFIDENCE / 2))
+# equivalent: |ours - paper| within this share of the paper's value, for every table.  2% is
+# below the spread of the classical solvers' mean gaps (0-7% on Table 1), so "equivalent"
+# means a reader could not tell the two apart in the paper's ranking.
+EQUIVALENCE_MARGIN = 0.02
 
-CONSISTENT, DIFFERS, NOT_MEASURED = "consistent", "differs", "not measured"
+EQUIVALENT, DIFFERS, INCONCLUSIVE, NOT_MEASURED = "equivalent", "differs", "inconclusive", "not measured"
+KINDS = (EQUIVALENT, DIFFERS, INCONCLUSIVE)
+NOT_PRINTED = "not printed by the paper"
 BELOW_OPTIMUM = "below the certified optimum"
 BASELINE_WEAKER = "paper's baseline weaker than measured"
 MODEL_BELOW = "our model below the paper's"
@@ -58,36 +70,76 @@ class Measured:
     sd: float
 
 
-def widened(ours: Measured, n_paper: int, half_unit: float) -> tuple[float, float]:
-    """Our interval widened for the paper's sampling error (its mean over ``n_paper``
-    instances with our per-instance spread: half-width Z sd / sqrt(n_paper), added in
-    quadrature to each side of ours) and for its rounding (``half_unit``)."""
-    ci, paper_half = ours.interval, Z * ours.sd / np.sqrt(n_paper)
+def difference_se(ours: Measured, n_paper: int) -> float:
+    """Standard error of ours - paper: our bootstrap interval's wider side over Z (symmetric,
+    so never narrower than the interval) in quadrature with the paper's sampling error (its
+    mean over ``n_paper`` instances with our per-instance spread: sd / sqrt(n_paper))."""
+    ci = ours.interval
     below = 0.0 if np.isnan(ci.low) else ci.mean - ci.low
     above = 0.0 if np.isnan(ci.high) else ci.high - ci.mean
-    return (ci.mean - np.hypot(below, paper_half) - half_unit,
-            ci.mean + np.hypot(above, paper_half) + half_unit)
+    return float(np.hypot(max(below, above) / Z, ours.sd / np.sqrt(n_paper)))
 
 
-def judge(paper: float, half_unit: float, ours: Measured | None, optimum: Measured | None,
-          n_paper: int, neural: bool, baseline: bool) -> tuple[str, str]:
-    """(verdict, reason) of one cell, in this order:
-    consistent when ``paper`` lies in our widened interval; else *below the certified optimum*
-    when it lies below the widened interval of our optimal mean (no solver reaches it on our
+def widened(ours: Measured, n_paper: int, half_unit: float) -> tuple[float, float]:
+    """The paper values no two-sided test at level 1 - CONFIDENCE (unadjusted) tells from our
+    mean: Z standard errors of the difference and the paper's rounding (``half_unit``)."""
+    half = Z * difference_se(ours, n_paper) + half_unit
+    return ours.interval.mean - half, ours.interval.mean + half
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Ours against one paper cell, before any adjustment for the table's other cells."""
+    difference: float  # our mean - the paper's value
+    se: float  # of the difference (:func:`difference_se`)
+    p_differs: float  # two-sided test of no difference, the paper's rounding in its favour
+    p_equivalent: float  # TOST of |difference| >= margin, the paper's rounding against it
+
+
+def _sf(x: float, se: float) -> float:
+    """P(N(0, se^2) > x), with a zero ``se`` read as a certain sign."""
+    if se > 0:
+        return float(scipy_stats.norm.sf(x / se))
+    return 0.0 if x > 0 else 1.0
+
+
+def compare(paper: float, half_unit: float, ours: Measured, n_paper: int,
+            margin: float = EQUIVALENCE_MARGIN) -> Comparison:
+    """Both tests of one cell (normal: the two means are over 30 instances each).  The paper's
+    value is known only to ``half_unit``: the difference test uses the closest value it can
+    stand for, the equivalence test the farthest, so rounding never makes a verdict."""
+    diff, se = ours.interval.mean - paper, difference_se(ours, n_paper)
+    p_differs = min(1.0, 2 * _sf(max(0.0, abs(diff) - half_unit), se))
+    m = margin * abs(paper) - half_unit
+    p_equivalent = max(_sf(m + diff, se), _sf(m - diff, se))  # H0: diff <= -m; H0: diff >= m
+    return Comparison(diff, se, p_differs, p_equivalent)
+
+
+def verdict(p_differs: float, p_equivalent: float, half_width_pct: float, alpha: float = ALPHA,
+            margin: float = EQUIVALENCE_MARGIN) -> tuple[str, str]:
+    """(kind, text) from the Holm-adjusted p-values of a cell: *differs* when the difference
+    test rejects; else *equivalent within the margin* when the equivalence test does; else
+    *inconclusive*, stating the half-width of the 95% interval of the difference."""
+    if p_differs < alpha:
+        return DIFFERS, DIFFERS
+    if p_equivalent < alpha:
+        return EQUIVALENT, f"equivalent within ±{100 * margin:g}%"
+    return INCONCLUSIVE, f"inconclusive: our interval is ±{half_width_pct:.1f}%"
+
+
+def reason(paper: float, half_unit: float, ours: Measured, optimum: Measured | None, n_paper: int,
+           neural: bool, baseline: bool) -> str:
+    """Why a cell differs, in this order: *below the certified optimum* when ``paper`` lies
+    below the range of our optimal mean (:func:`widened`; no solver reaches it on our
     distribution: the instances differ); else by direction and row: a longer paper value is
     *paper's baseline weaker than measured* for a baseline row and *our model above the
     paper's* for the paper's own models; a shorter one is *our model below the paper's* for a
     neural row and *paper's baseline stronger than measured* for a classical one."""
-    if ours is None or np.isnan(ours.interval.mean):
-        return NOT_MEASURED, ""
-    low, high = widened(ours, n_paper, half_unit)
-    if low <= paper <= high:
-        return CONSISTENT, ""
     if optimum is not None and not np.isnan(optimum.interval.mean) and paper < widened(optimum, n_paper, half_unit)[0]:
-        return DIFFERS, BELOW_OPTIMUM
-    if paper > high:
-        return DIFFERS, BASELINE_WEAKER if baseline else MODEL_ABOVE
-    return DIFFERS, MODEL_BELOW if neural else BASELINE_STRONGER
+        return BELOW_OPTIMUM
+    if paper > ours.interval.mean:
+        return BASELINE_WEAKER if baseline else MODEL_ABOVE
+    return MODEL_BELOW if neural else BASELINE_STRONGER
 
 
 def _measured(values) -> Measured:
@@ -132,15 +184,41 @@ def optimal_means(refs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("family")
 
 
+def _size_key(size: str) -> tuple[int, str]:
+    found = re.match(r"n(\d+)", size)
+    return (int(found.group(1)) if found else 0, size)
+
+
+def training_by_size(card: dict, path: Path) -> dict[str, int]:
+    """Training instances per size, every warm-start level counted: the card's
+    ``instances_by_size``; a card without it (trained in one warm start) counts its own
+    ``instances_seen`` and those of the model in ``init_from``."""
+    by_size = card.get("instances_by_size")
+    if by_size is None:
+        init = card.get("init_from") or {}
+        by_size = {f"n{card['n']}-m{card['m']}": card["instances_seen"]}
+        if init:
+            size = f"n{init['n']}-m{init['m']}"
+            by_size[size] = by_size.get(size, 0) + init["instances_seen"]
+    if not isinstance(by_size, dict) or not all(
+            isinstance(k, str) and isinstance(v, int) and not isinstance(v, bool) and v >= 0
+            for k, v in by_size.items()):
+        raise FormatError(str(path), None, "instances_by_size must map sizes to non-negative integers")
+    return {k: by_size[k] for k in sorted(by_size, key=_size_key)}
+
+
 def model_cards(directory: Path = MODEL_CARDS) -> dict[str, dict]:
-    """Model name -> its card, with ``total_instances`` (its own and those of the model it was
-    initialised from) and ``trained_at`` (``n100-m20``)."""
+    """Model name -> its card, with ``by_size`` (:func:`training_by_size`), ``total_instances``
+    (their sum) and ``trained_at`` (``n100-m20``)."""
     cards = {}
     for path in sorted(directory.glob("*.json")):
-        card = json.loads(path.read_text())
-        init = card.get("init_from") or {}
-        card["total_instances"] = int(card["instances_seen"]) + int(init.get("instances_seen", 0))
-        card["trained_at"] = f"n{card['n']}-m{card['m']}"
+        try:
+            card = json.loads(path.read_text())
+            card["trained_at"] = f"n{card['n']}-m{card['m']}"
+            card["by_size"] = training_by_size(card, path)
+        except (ValueError, KeyError, TypeError) as err:
+            raise FormatError(str(path), None, f"not a model card ({type(err).__name__}: {err})") from None
+        card["total_instances"] = sum(card["by_size"].values())
         cards[path.stem] = card
     return cards
 
@@ -155,29 +233,61 @@ def _model_note(model: str, cards: dict[str, dict], paper_instances: int) -> str
             notes.append(f"{name} (no card)")
             continue
         share = 100 * card["total_instances"] / paper_instances
-        notes.append(f"trained at {card['trained_at']} on {card['total_instances']:,} instances "
-                     f"({share:.2g}% of {paper_instances:,})")
+        levels = ", ".join(f"{size} {count:,}" for size, count in card["by_size"].items())
+        notes.append(f"trained at {card['trained_at']} on {card['total_instances']:,} instances in all "
+                     f"({levels}; {share:.2g}% of {paper_instances:,})")
     return "; ".join(notes)
 
 
+def repeats_tables(cells: pd.DataFrame) -> pd.Series:
+    """Whether each cell is an ablation MMFL cell that repeats Tables 1-3 (same family, same
+    value): the same comparison, judged once, in its table's family."""
+    main = cells[cells["table"] != "ablation"]
+    mmfl_main = main[main["solver"] == "mmfl"].set_index("family")["obj_paper"]
+    return ((cells["table"] == "ablation") & (cells["solver"] == "mmfl")
+            & (cells["obj_paper"] == cells["family"].map(mmfl_main)))
+
+
 def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, n_paper: int) -> pd.DataFrame:
-    """The paper's cells joined with ours, with verdict, reason and the widened interval."""
+    """The paper's cells joined with ours: both tests, their Holm adjustment over each table's
+    family (the ablation's MMFL cells that repeat Tables 1-3 take those cells' values), the
+    difference's interval (% of the paper's value), verdict and reason."""
     merged = paper.merge(ours, on=["family", "solver"], how="left", suffixes=("_paper", "_ours"))
     merged = merged.join(optimum[["opt", "opt_low", "opt_high", "opt_sd", "certified"]], on="family")
-    verdicts, reasons, lows, highs = [], [], [], []
+    tests = []
     for _, r in merged.iterrows():
-        ours_m = (None if np.isnan(r["obj_ours"])
-                  else Measured(Interval(r["obj_ours"], r["ci_low"], r["ci_high"]), r["sd"]))
+        ours_m = Measured(Interval(r["obj_ours"], r["ci_low"], r["ci_high"]), r["sd"])
+        c = (compare(r["obj_paper"], r["obj_half_unit"], ours_m, n_paper) if not np.isnan(r["obj_ours"])
+             else Comparison(np.nan, np.nan, np.nan, np.nan))
+        tests.append({"difference_pct": 100 * c.difference / r["obj_paper"],
+                      "difference_half_pct": 100 * Z * c.se / r["obj_paper"],
+                      "p_differs": c.p_differs, "p_equivalent": c.p_equivalent})
+    merged = pd.concat([merged, pd.DataFrame(tests, index=merged.index)], axis=1)
+    repeat = repeats_tables(merged)
+    merged["holm_family"] = merged["table"].where(~repeat)
+    for column in ("p_differs", "p_equivalent"):
+        merged[f"{column}_holm"] = np.nan
+        for _, grp in merged[~repeat].groupby("table"):
+            merged.loc[grp.index, f"{column}_holm"] = holm(grp[column])
+    main = merged[merged["table"] != "ablation"].set_index(["family", "solver"])
+    for i in merged.index[repeat]:
+        key = (merged.at[i, "family"], merged.at[i, "solver"])
+        for column in ("p_differs_holm", "p_equivalent_holm", "holm_family"):
+            merged.at[i, column] = main.at[key, column]
+    kinds, texts, reasons = [], [], []
+    for _, r in merged.iterrows():
+        if np.isnan(r["obj_ours"]):
+            kinds.append(NOT_MEASURED), texts.append(NOT_MEASURED), reasons.append("")
+            continue
+        kind, text = verdict(r["p_differs_holm"], r["p_equivalent_holm"], r["difference_half_pct"])
+        kinds.append(kind)
+        texts.append(text)
+        ours_m = Measured(Interval(r["obj_ours"], r["ci_low"], r["ci_high"]), r["sd"])
         opt_m = Measured(Interval(r["opt"], r["opt_low"], r["opt_high"]), r["opt_sd"])
         baseline = r["table"] != "ablation" and r["solver"] != "mmfl"
-        v, why = judge(r["obj_paper"], r["obj_half_unit"], ours_m, opt_m, n_paper, r["solver"] in NEURAL, baseline)
-        low, high = widened(ours_m, n_paper, r["obj_half_unit"]) if ours_m else (np.nan, np.nan)
-        verdicts.append(v)
-        reasons.append(why)
-        lows.append(low)
-        highs.append(high)
-    merged["verdict"], merged["reason"] = verdicts, reasons
-    merged["consistent_low"], merged["consistent_high"] = lows, highs
+        reasons.append(reason(r["obj_paper"], r["obj_half_unit"], ours_m, opt_m, n_paper,
+                              r["solver"] in NEURAL, baseline) if kind == DIFFERS else "")
+    merged["kind"], merged["verdict"], merged["reason"] = kinds, texts, reasons
     return merged
 
 
@@ -185,14 +295,32 @@ def _fmt(x, digits=3) -> str:
     return "-" if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.{digits}f}"
 
 
+def _paper_cell(x, digits=2) -> str:
+    """A paper cell; NaN is a cell the paper left empty, never a zero."""
+    return NOT_PRINTED if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.{digits}f}"
+
+
 def _counts(cells: pd.DataFrame) -> str:
-    """``consistent 12, differs 18 (below the certified optimum 4, ...)``: every reason shown."""
-    n_consistent = int((cells["verdict"] == CONSISTENT).sum())
-    differs = cells[cells["verdict"] == DIFFERS]
+    """``30 cells: equivalent 0, differs 9 (below the certified optimum 0, ...), inconclusive
+    21``: every kind and reason shown."""
+    differs = cells[cells["kind"] == DIFFERS]
     parts = ", ".join(f"{why} {int((differs['reason'] == why).sum())}" for why in REASONS)
-    text = f"{len(cells)} cells: consistent {n_consistent}, differs {len(differs)} ({parts})"
-    missing = int((cells["verdict"] == NOT_MEASURED).sum())
+    text = (f"{len(cells)} cells: {EQUIVALENT} {int((cells['kind'] == EQUIVALENT).sum())}, {DIFFERS} "
+            f"{len(differs)} ({parts}), {INCONCLUSIVE} {int((cells['kind'] == INCONCLUSIVE).sum())}")
+    missing = int((cells["kind"] == NOT_MEASURED).sum())
     return text + (f", not measured {missing}" if missing else "")
+
+
+def _family_note(cells: pd.DataFrame, title: str) -> str:
+    """The Holm family of one table, in words."""
+    tested = cells[cells["holm_family"] == cells["table"]]
+    tested = tested[tested["kind"] != NOT_MEASURED]
+    text = f"Holm over the {len(tested)} comparisons of {title}"
+    repeated = int(cells["holm_family"].ne(cells["table"]).sum())
+    if repeated:
+        text += (f"; its {repeated} MMFL cells repeat Tables 1-3 (same family, same value) and carry "
+                 "the verdicts of their own table")
+    return text
 
 
 def _hardware(runs: pd.DataFrame) -> str:
@@ -212,16 +340,24 @@ def render(cells: pd.DataFrame, refs: pd.DataFrame, optimum: pd.DataFrame, runs:
              f"of its {CONFIDENCE:.0%} BCa bootstrap interval over instances (9,999 resamples, seeded: "
              "`gtspbench.statistics`, so this file is byte-stable for the same store).",
              f"- The paper's mean is over its own {n_paper} instances (not ours), so it carries its own "
-             f"sampling error: we estimate it from our per-instance spread s of the same solver and family "
-             f"as {Z:.2f} s / sqrt({n_paper}), add it in quadrature to each side of our interval, and widen "
-             "by half the paper's last printed digit (its rounding). *Consistent range* is that widened "
-             "interval.",
-             "- *consistent*: the paper's Obj lies in the consistent range. Otherwise *differs*, with one "
-             "reason decided in this order (`gtspbench.claims.judge`):",
-             f"  1. *{BELOW_OPTIMUM}*: the paper's Obj lies below the consistent range of our optimal "
-             "mean (mean over instances of the optimum certified by `exact`, its lower bound where it "
-             "proved none): no solver reaches it on instances drawn as ours, so the paper's instances "
-             "differ from ours.",
+             "sampling error: we estimate it from our per-instance spread s of the same solver and family "
+             f"as s / sqrt({n_paper}) and add it in quadrature to our standard error (the wider side of our "
+             f"interval over {Z:.2f}): *ours - paper* is our Obj minus the paper's, as % of the paper's, "
+             f"± {Z:.2f} of these standard errors (the ± is the X of *inconclusive*).",
+             "- Two tests per cell (`gtspbench.claims.compare`): a two-sided test of no difference, with "
+             "the paper's rounding (half its last printed digit) given to the paper; and a TOST "
+             f"equivalence test that |ours - paper| < {100 * EQUIVALENCE_MARGIN:g}% of the paper's value "
+             "(one margin for every table), with its rounding given against it. Each is Holm-adjusted "
+             f"over its table's family of cells (stated under each table), at level {ALPHA}.",
+             f"- Verdict: *{DIFFERS}* when the adjusted difference test rejects; else *equivalent within "
+             f"±{100 * EQUIVALENCE_MARGIN:g}%* when the adjusted equivalence test rejects; else "
+             "*inconclusive: our interval is ±X%*: no evidence of a difference, and none of equivalence "
+             "(30 instances a side cannot resolve it). A difference has one reason, decided in this order "
+             "(`gtspbench.claims.reason`):",
+             f"  1. *{BELOW_OPTIMUM}*: the paper's Obj lies below {Z:.2f} standard errors (and its rounding) "
+             "under our optimal mean (mean over instances of the optimum certified by `exact`, its lower "
+             "bound where it proved none): no solver reaches it on instances drawn as ours, so the paper's "
+             "instances differ from ours.",
              f"  2. *{BASELINE_WEAKER}*: the paper's value is longer than ours for one of its baselines "
              "(every row but MMFL; POMO included).",
              f"  3. *{MODEL_BELOW}*: the paper's value is shorter than ours for a neural row "
@@ -236,27 +372,30 @@ def render(cells: pd.DataFrame, refs: pd.DataFrame, optimum: pd.DataFrame, runs:
              + (f"GPU runs stored: {', '.join(gpu)}." if gpu else "no GPU run is stored: ours are CPU only."),
              f"- Model: the committed checkpoint that solved the family (run metadata; its card under "
              f"`solvers/mmfl/checkpoints/`), the size it was trained at and its training instances "
-             f"(its own and those of the model it started from) against the paper's {paper_instances:,} "
-             "(200 epochs x 100,000).",
+             "in all, every warm-start level counted (the card's instances per size), against the paper's "
+             f"{paper_instances:,} (200 epochs x 100,000).",
+             f"- *{NOT_PRINTED}*: a cell the paper leaves empty (MMFL's Gap in the ablation table).",
              "- The instance sets differ: the paper's draws per family against gtspbench's seeded ones "
              "(`datasets/`); for `density`, `hybrid` and the group-size families the paper's generator "
              "is not public in full, so gtspbench's rule (README) may differ.", ""]
-    head = ("| family | algorithm | paper Obj | our Obj (95% CI) | consistent range | paper Gap % | "
-            "our Gap % | solved | paper Time s | our CPU s | model | verdict | reason |")
+    head = ("| family | algorithm | paper Obj | our Obj (95% CI) | ours - paper % (95% CI) | p, Holm | "
+            "paper Gap % | our Gap % | solved | paper Time s | our CPU s | model | verdict | reason |")
     for label, title in TABLES:
         sub = cells[cells["table"] == label]
-        lines += [f"## {title}", "", head, "|" + "---|" * 13]
+        lines += [f"## {title}", "", head, "|" + "---|" * 14]
         for _, r in sub.iterrows():
             solved = "-" if np.isnan(r["solved"]) else f"{int(r['solved'])}/{int(r['instances'])}"
             algo = r["paper_algorithm"] + f" ({r['solver']})"
             model = _model_note(r["model"], cards, paper_instances) if r["solver"] in NEURAL else "-"
-            rng = "-" if np.isnan(r["consistent_low"]) else f"{r['consistent_low']:.3f} - {r['consistent_high']:.3f}"
-            lines.append(f"| {r['family']} | {algo} | {_fmt(r['obj_paper'], 2)} | "
-                         f"{format_interval(r['obj_ours'], r['ci_low'], r['ci_high'])} | {rng} | "
-                         f"{_fmt(r['gap_paper'], 2)} | {_fmt(r['gap_ours'], 2)} | {solved} | "
-                         f"{_fmt(r['time'], 2)} | {_fmt(r['cpu_s'], 2)} | {model} | {r['verdict']} | "
+            diff = format_interval(r["difference_pct"], r["difference_pct"] - r["difference_half_pct"],
+                                   r["difference_pct"] + r["difference_half_pct"], 1)
+            p = "-" if np.isnan(r["p_differs_holm"]) else f"{r['p_differs_holm']:.2g}"
+            lines.append(f"| {r['family']} | {algo} | {_paper_cell(r['obj_paper'])} | "
+                         f"{format_interval(r['obj_ours'], r['ci_low'], r['ci_high'])} | {diff} | {p} | "
+                         f"{_paper_cell(r['gap_paper'])} | {_fmt(r['gap_ours'], 2)} | {solved} | "
+                         f"{_paper_cell(r['time'])} | {_fmt(r['cpu_s'], 2)} | {model} | {r['verdict']} | "
                          f"{r['reason'] or '-'} |")
-        lines += ["", f"Counts: {_counts(sub)}.", ""]
+        lines += ["", f"{_family_note(sub, title)}. Counts: {_counts(sub)}.", ""]
         if label == "ablation":
             lines += _ablation_notes()
     lines += _inconsistency_notes()
@@ -310,8 +449,10 @@ def _interval_notes(optimum: pd.DataFrame, n_paper: int) -> list[str]:
     rel = (100 * half / optimum["opt"]).sort_values(ascending=False)
     lines = ["## Interval widths per family", "",
              f"Our optimal mean per family ({CONFIDENCE:.0%} interval over instances) and the half-width of "
-             f"the consistent range it gives (paper's {n_paper} instances added), widest first.", "",
-             "| family | optimal mean | certified | half-width % of mean | consistent range half-width % |",
+             f"the {CONFIDENCE:.0%} interval of a difference from it (paper's {n_paper} instances added), "
+             f"widest first: where it exceeds {100 * EQUIVALENCE_MARGIN:g}%, no cell of the family can be "
+             "found equivalent.", "",
+             "| family | optimal mean | certified | half-width % of mean | difference half-width % |",
              "|---|---|---|---|---|"]
     for fam in rel.index:
         r = optimum.loc[fam]
@@ -325,11 +466,8 @@ def _interval_notes(optimum: pd.DataFrame, n_paper: int) -> list[str]:
 def _summary(cells: pd.DataFrame) -> list[str]:
     """Counts per table and overall; the ablation's MMFL cells repeat Tables 1-3's (same family,
     same value), so the overall count takes them once."""
-    main = cells[cells["table"] != "ablation"]
-    abl = cells[cells["table"] == "ablation"]
-    mmfl_main = main[main["solver"] == "mmfl"].set_index("family")["obj_paper"]
-    repeat = (abl["solver"] == "mmfl") & (abl["obj_paper"].to_numpy() == abl["family"].map(mmfl_main).to_numpy())
-    distinct = pd.concat([main, abl[~repeat]])
+    repeat = repeats_tables(cells)
+    distinct = cells[~repeat]
     lines = ["## Summary", ""]
     for label, title in TABLES:
         lines.append(f"- {title}: {_counts(cells[cells['table'] == label])}.")

@@ -9,22 +9,15 @@ import os
 import signal
 import sqlite3
 import sys
-import threading
+import textwrap
 from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 
-from gtspbench import registry
+from gtspbench import registry, stopping
 from gtspbench.errors import GtspbenchError
+from gtspbench.file_paths import input_file, output_file, output_folder
 
 EXIT_USAGE = 2
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM: unwound like Ctrl-C, so the sweep stops its workers and their children."""
-
-
-def _terminate(signum, frame):
-    raise _Terminated()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,9 +26,81 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Examples kept as written, and each option's default shown unless its help states it
+    (a default of None or False means "not given": the help says what that does)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (not action.option_strings or "default" in text or "%(default)" in text
+                or action.default in (None, False, argparse.SUPPRESS)):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+# one example per command, shown by `gtspbench COMMAND --help`
+EXAMPLES = {
+    "run": "gtspbench run --config bench-quick --store results/quick.sqlite",
+    "status": "gtspbench status --config bench",
+    "identity": "gtspbench identity show",
+    "rekey": "gtspbench identity rekey --store results/mine/gtspbench.sqlite",
+    "prove": "gtspbench identity prove HEAD --solvers insertion --reason 'a helper renamed'",
+    "show": "gtspbench identity show",
+    "report": "gtspbench report --config bench --store results/mine/gtspbench.sqlite --out my-tables",
+    "claims": "gtspbench claims --store results/mine/gtspbench.sqlite --out my-tables/CLAIMS.md",
+    "figures": "gtspbench figures --store results/mine/gtspbench.sqlite --out my-tables/figures",
+    "rebuild": "gtspbench rebuild --check",
+    "export": "gtspbench export --store results/mine/gtspbench.sqlite --out my-tables/runs.csv.gz",
+    "import": "gtspbench import results/runs.csv.gz --store results/mine/gtspbench.sqlite",
+    "regress": "gtspbench regress",
+    "datasets": "gtspbench datasets verify",
+    "solve": "gtspbench solve ../shared/gtsplib/11berlin52.gtsp --solver lkh --time-limit 1",
+    "evaluate": "gtspbench evaluate --family n20-m4 --tours my-tours.jsonl --label my-model",
+    "time-to-quality": "gtspbench time-to-quality --store results/mine/gtspbench.sqlite --out my-tables/ttq",
+    "solvers": "gtspbench solvers",
+    "configs": "gtspbench configs",
+    "site": "gtspbench site --out site",
+}
+
+
+def _document(sub: argparse._SubParsersAction) -> None:
+    """Give every (sub)command's --help a description (its one-line help), its example and
+    the defaults of its options; nested commands (``identity rekey``) too."""
+    for choice in sub._choices_actions:
+        command = sub.choices[choice.dest]
+        if not command.add_help:  # `train`: its own parser documents it
+            continue
+        command.formatter_class = _HelpFormatter
+        command.description = command.description or textwrap.fill(choice.help or "", 88)
+        if choice.dest in EXAMPLES:
+            example = f"example:\n  {EXAMPLES[choice.dest]}"
+            command.epilog = f"{command.epilog}\n\n{example}" if command.epilog else example
+        for action in command._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                _document(action)
+
+
+def _version() -> str:
+    """The installed distribution's version (`gtspbench --version`)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("gtspbench")
+    except PackageNotFoundError:
+        return "(not installed: `pip install -e .` gives it a version)"
+
+
 MAX_SECONDS = 1e6  # = gtspbench.runner.MAX_SECONDS (not imported: the parser loads fast)
 MAX_COUNT = 2**63 - 1  # SQLite's INTEGER range
 MAX_WORKERS = 1024
+EVALUATE_FORMATS = """file formats (JSON Lines, one object per line; gtspbench/external_tours.py):
+  tours:  {"instance": "n20-m4-000", "tour": [1, 7, 12, 15, 20]}   optional "seed": 0
+          instance: its name (a family's also its index 0-29); tour: 1-based vertex ids
+          (the GTSPLIB file's node ids), one vertex per cluster, read as a cycle
+  times:  {"instance": "n20-m4-000", "seconds": 0.12} for every tour, or one line
+          {"batch_total_s": 3.5, "batch_size": 30}: the total, spread evenly over the tours
+A malformed file is refused (one line: file, line, problem); an invalid tour is stored as a
+failed run with its reason. Times are recorded as declared, not measured, and marked in tables."""
 
 
 def _seconds(text: str) -> float:
@@ -63,21 +128,30 @@ def _integer(low: int, high: int):
 
 
 def _add_budget_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--time-limit", type=_seconds, help="wall-clock seconds per solve")
+    p.add_argument("--time-limit", type=_seconds,
+                   help="wall-clock seconds per solve (default: none of the three budget options: "
+                        "each solver's own stopping rule, or the config's budget)")
     p.add_argument("--time-per-cluster", type=_seconds, help="seconds per cluster (e.g. 0.05 = 1 s per 20 clusters)")
     p.add_argument("--work-limit", type=_integer(1, MAX_COUNT),
                    help="deterministic work limit in the solver's unit")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="gtspbench", description=__doc__)
+    parser = _Parser(prog="gtspbench", description=__doc__, formatter_class=_HelpFormatter,
+                     epilog="`gtspbench COMMAND --help` describes a command, with an example;\n"
+                            "`gtspbench configs` lists the embedded studies.")
+    parser.add_argument("--version", action="version", version=f"gtspbench {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run a sweep into the store (resumes: stored runs are skipped)")
-    run.add_argument("--config", help="YAML sweep file, or the name of an embedded one (bench, bench-quick)")
-    run.add_argument("--family", action="append", help="family name, 'all' or 'gtsplib' (repeatable)")
-    run.add_argument("--instances", help="indices such as 0-9,12 (GTSPLIB: also names)")
-    run.add_argument("--solvers", help="comma-separated solver specs, e.g. mmfl,lkh:preset=best")
+    run.add_argument("--config", help="YAML sweep file, or the name of an embedded study "
+                     "(`gtspbench configs` lists them); the flags below override its settings")
+    run.add_argument("--family", action="append",
+                     help="family name, 'all' or 'gtsplib' (repeatable; default: all)")
+    run.add_argument("--instances", help="indices such as 0-9,12 (GTSPLIB: also names; default: all 30)")
+    run.add_argument("--solvers", help="comma-separated solver specs, e.g. mmfl,lkh:preset=best; "
+                     "label=NAME names a spec's row (command:run=./my {instance} {tour}:label=mine; "
+                     "default: insertion)")
     run.add_argument("--seeds", help="comma-separated seeds (default 0)")
     _add_budget_args(run)
     run.add_argument("--workers", type=_integer(1, MAX_WORKERS),
@@ -87,10 +161,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scheduler", metavar="ADDRESS",
                      help="Dask scheduler address (default with --backend dask: a LocalCluster of --workers processes)")
     run.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    run.add_argument("--max-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at most this many vertices")
-    run.add_argument("--min-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at least this many vertices")
+    run.add_argument("--max-vertices", type=_integer(0, MAX_COUNT),
+                     help="GTSPLIB: at most this many vertices (default: no bound)")
+    run.add_argument("--min-vertices", type=_integer(0, MAX_COUNT),
+                     help="GTSPLIB: at least this many vertices (default: no bound)")
     run.add_argument("--symmetric-only", action="store_true", help="GTSPLIB: skip AGTSP files")
-    run.add_argument("--no-progress", action="store_true")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
     run.add_argument("--dry-run", action="store_true",
                      help="print the plan (stored, stale, missing runs, estimated time) and run nothing")
 
@@ -118,21 +194,26 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="write a study's tables (CSV, LaTeX, Markdown) from the store")
     rep.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    rep.add_argument("--out", default=None, help="output directory (default results/tables/<study>)")
-    rep.add_argument("--config", help="the study: a sweep config or an embedded name (e.g. bench); "
-                                      "default: every stored row's current runs, into "
-                                      "results/scratch/tables (not committed)")
+    rep.add_argument("--out", default=None,
+                     help="output directory (default: a committed study's results/tables/<study>, "
+                          "written only from the committed export's runs; another study's "
+                          "results/scratch/tables/<study>)")
+    rep.add_argument("--config", help="the study: a sweep config or an embedded name (e.g. bench; "
+                                      "`gtspbench configs` lists them); default: every stored "
+                                      "row's current runs, into results/scratch/tables (not committed)")
     rep.add_argument("--gap", choices=["reference", "paper"], default="reference",
                      help="gap to the best stored cost per instance, or the paper's gap to the best mean")
 
     claims = sub.add_parser("claims", help="write results/CLAIMS.md: the paper's cells beside ours")
     claims.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    claims.add_argument("--out", default=None, help="output file (default results/CLAIMS.md)")
+    claims.add_argument("--out", default=None, help="output file (default: results/CLAIMS.md, "
+                        "written only from the committed export's runs and the bench study)")
     claims.add_argument("--config", default="bench", help="the study whose runs count (default bench)")
 
     figs = sub.add_parser("figures", help="route maps, performance profile, gap vs time, family figures")
     figs.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    figs.add_argument("--out", default=None, help="output directory (default results/figures)")
+    figs.add_argument("--out", default=None, help="output directory (default: results/figures, "
+                      "written only from the committed export's runs)")
 
     reb = sub.add_parser("rebuild", help="regenerate every committed table, figure, CLAIMS.md and "
                                          "README section from results/runs.csv.gz")
@@ -166,18 +247,33 @@ def build_parser() -> argparse.ArgumentParser:
     _add_budget_args(solve)
     solve.add_argument("--json", action="store_true", help="print one JSON object")
 
+    ev = sub.add_parser("evaluate", help="score tours made elsewhere: each validated and costed, "
+                        "stored as runs with times marked declared", epilog=EVALUATE_FORMATS,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ev.add_argument("--family", required=True, help="the family the tours are of (or gtsplib)")
+    ev.add_argument("--tours", required=True, help="JSON Lines file of tours (format below)")
+    ev.add_argument("--times", help="JSON Lines file of declared times (format below)")
+    ev.add_argument("--label", required=True, help="the row name in tables, e.g. my-model")
+    ev.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
+
     ttq = sub.add_parser("time-to-quality", help="gap against time from 2 ms to 10 s, the "
                          "best solver at each limit, time to target, primal integral, the answer")
     ttq.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    ttq.add_argument("--out", default=None, help="output directory (default results/time-to-quality)")
+    ttq.add_argument("--out", default=None, help="output directory (default: results/time-to-quality, "
+                     "written only from the committed export's runs and the time-to-quality study)")
     ttq.add_argument("--config", default="time-to-quality", help="the sweep whose runs to report")
+    site = sub.add_parser("site", help="a static results site (no server, no network) from the run export")
+    site.add_argument("--out", required=True, help="output folder (new, empty, or a previous site: replaced)")
+    site.add_argument("--runs", help="the run export (default results/runs.csv.gz)")
     sub.add_parser("solvers", help="list the solvers and their capabilities")
+    sub.add_parser("configs", help="list the embedded studies (for --config) with a line on each")
     sub.add_parser("train", help="train an MMFL model (see `gtspbench train --help`)", add_help=False)
+    _document(sub)
     return parser
 
 
 def _cmd_run(args) -> int:
-    from gtspbench.config import build_config, embedded_config, load_yaml
+    from gtspbench.config import apply_overrides, build_config, embedded_config, load_yaml
     from gtspbench.runner import run_sweep
     from gtspbench.store import Store
 
@@ -186,28 +282,17 @@ def _cmd_run(args) -> int:
         data = load_yaml(path if path.exists() or path.suffix else embedded_config(args.config))
     else:
         data = {}
-    if args.family:
-        data["families"] = args.family
-    for key in ("instances", "solvers", "seeds", "workers", "store"):
-        if getattr(args, key) is not None:
-            data[key] = getattr(args, key)
     budget = {k: getattr(args, k) for k in ("time_limit", "time_per_cluster", "work_limit")
               if getattr(args, k) is not None}
-    if budget:
-        data["budget"] = budget
-    gfilter = dict(data.get("gtsplib") or {})
-    if args.max_vertices is not None:
-        gfilter["max_vertices"] = args.max_vertices
-    if args.min_vertices is not None:
-        gfilter["min_vertices"] = args.min_vertices
-    if args.symmetric_only:
-        gfilter["symmetric"] = True
-    if args.instances is not None and "gtsplib" in (args.family or []):
-        gfilter["instances"] = args.instances  # GTSPLIB's selection is its own key
-    if gfilter:
-        data["gtsplib"] = gfilter
-    cfg = build_config(data)
-    for line in cfg.skip_notices():
+    gtsplib = {k: v for k, v in (("max_vertices", args.max_vertices),
+                                 ("min_vertices", args.min_vertices),
+                                 ("symmetric", True if args.symmetric_only else None))
+               if v is not None}
+    cfg = build_config(apply_overrides(
+        data, families=args.family, instances=args.instances, budget=budget, gtsplib=gtsplib,
+        solvers=args.solvers, seeds=args.seeds, workers=args.workers, store=args.store))
+    # a remote Dask scheduler's workers run on its machines, not on this one's cores
+    for line in cfg.skip_notices() + (cfg.worker_warnings() if args.scheduler is None else []):
         print(line, file=sys.stderr)
     if args.dry_run:
         from gtspbench.status import plan_lines, study_status
@@ -246,33 +331,54 @@ def _existing_store(arg: str | None) -> Path:
     return path
 
 
-def _stored_runs(args):
+def _stored_runs(path: Path):
     from gtspbench.store import Store
 
-    with Store(_existing_store(args.store), readonly=True) as store:
+    with Store(path, readonly=True) as store:
         return store.runs()
 
 
 def _cmd_report(args) -> int:
+    from gtspbench.committed_outputs import checked_default, is_embedded, scratch_dir
     from gtspbench.paths import results_dir
-    from gtspbench.studies import load_study, write_report
+    from gtspbench.studies import COMMITTED, load_study, write_report
 
     study = load_study(args.config) if args.config else None
-    out = Path(args.out) if args.out else (results_dir() / "tables" / study.name if study
-                                           else results_dir() / "scratch" / "tables")
-    for f in write_report(_stored_runs(args), out, study, args.gap):
+    store = _existing_store(args.store)
+    runs = _stored_runs(store)
+    if args.out:
+        out = output_folder(Path(args.out))
+    elif study is None:
+        out = scratch_dir() / "tables"
+    elif is_embedded(study.path, COMMITTED):
+        out = checked_default(results_dir() / "tables" / study.name, store, runs)
+    else:
+        out = scratch_dir() / "tables" / study.name
+    if study is None:
+        print(f"gtspbench: notice: no --config: the tables hold every row of {store}; "
+              "--config NAME writes one study's (`gtspbench configs` lists them)", file=sys.stderr)
+    for f in write_report(runs, out, study, args.gap):
         print(f)
     return 0
 
 
 def _cmd_claims(args) -> int:
     from gtspbench.claims import claims_text
+    from gtspbench.committed_outputs import checked_default, is_embedded, scratch_dir
     from gtspbench.paths import results_dir
+    from gtspbench.rebuild import CLAIMS_STUDY
     from gtspbench.studies import load_study, study_runs
 
-    runs = _stored_runs(args)
-    chosen, _ = study_runs(runs, load_study(args.config))
-    path = Path(args.out) if args.out else results_dir() / "CLAIMS.md"
+    study = load_study(args.config)
+    store = _existing_store(args.store)
+    runs = _stored_runs(store)
+    if args.out:
+        path = output_file(Path(args.out))
+    elif is_embedded(study.path, [CLAIMS_STUDY]):
+        path = checked_default(results_dir() / "CLAIMS.md", store, runs)
+    else:
+        path = scratch_dir() / f"CLAIMS-{study.name}.md"
+    chosen, _ = study_runs(runs, study)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(claims_text(runs, chosen))
     print(path)
@@ -281,11 +387,13 @@ def _cmd_claims(args) -> int:
 
 def _cmd_figures(args) -> int:
     from gtspbench import figures
+    from gtspbench.committed_outputs import checked_default
     from gtspbench.paths import results_dir
     from gtspbench.studies import load_study, study_runs
 
-    out = Path(args.out) if args.out else results_dir() / "figures"
-    runs = _stored_runs(args)
+    store = _existing_store(args.store)
+    runs = _stored_runs(store)
+    out = Path(args.out) if args.out else checked_default(results_dir() / "figures", store, runs)
     bench, _ = study_runs(runs, load_study("bench"))
     anytime, _ = study_runs(runs, load_study("anytime"))
     figs = (figures.family_figures() + figures.route_maps(bench) + figures.performance_profile(bench)
@@ -302,7 +410,7 @@ def _cmd_rebuild(args) -> int:
     from gtspbench.paper import PAPER_SOURCE
     from gtspbench.paths import REPO_ROOT, results_dir
 
-    runs = Path(args.runs) if args.runs else results_dir() / "runs.csv.gz"
+    runs = input_file(Path(args.runs) if args.runs else results_dir() / "runs.csv.gz")
     problems = None
     if args.check and not args.full:
         problems = manifest.quick_check(REPO_ROOT, runs, PAPER_SOURCE)
@@ -328,18 +436,36 @@ def _cmd_rebuild(args) -> int:
     return 1 if problems else 0
 
 
-def _cmd_time_to_quality(args) -> int:
-    from gtspbench.config import build_config, embedded_config, load_yaml
+def _cmd_site(args) -> int:
     from gtspbench.paths import results_dir
-    from gtspbench.store import Store
+    from gtspbench.rebuild import read_runs
+    from gtspbench.site.build import build_pages, check_target, write_site
+
+    runs, out = Path(args.runs) if args.runs else results_dir() / "runs.csv.gz", Path(args.out)
+    check_target(out)  # before the minute of building
+    files = write_site(build_pages(read_runs(runs), runs), out)
+    print(f"{files} files written to {args.out}")
+    return 0
+
+
+def _cmd_time_to_quality(args) -> int:
+    from gtspbench.committed_outputs import checked_default, is_embedded, scratch_dir
+    from gtspbench.config import build_config, load_yaml
+    from gtspbench.paths import results_dir
+    from gtspbench.rebuild import TIME_TO_QUALITY_STUDY
+    from gtspbench.studies import config_path
     from gtspbench.time_to_quality import write_report
 
-    path = Path(args.config)
-    sweep = build_config(load_yaml(path if path.exists() or path.suffix
-                                   else embedded_config(args.config))).sweep
-    out = Path(args.out) if args.out else results_dir() / "time-to-quality"
-    with Store(_existing_store(args.store)) as store:
-        runs = store.runs()
+    path = config_path(args.config)
+    store = _existing_store(args.store)
+    runs = _stored_runs(store)
+    if args.out:
+        out = Path(args.out)
+    elif is_embedded(path, [TIME_TO_QUALITY_STUDY]):
+        out = checked_default(results_dir() / "time-to-quality", store, runs)
+    else:
+        out = scratch_dir() / "time-to-quality" / path.stem
+    sweep = build_config(load_yaml(path)).sweep
     for f in write_report(runs, sweep, out):
         print(f)
     return 0
@@ -398,22 +524,20 @@ def _cmd_datasets(args) -> int:
 
 def _cmd_solve(args) -> int:
     """One solve, in the same isolated worker and under the same hard limit as a sweep's."""
-    from gtspbench.execution import Isolation, Task, WorkerProcess
+    from gtspbench.execution import Isolation, WorkerProcess
     from gtspbench.gtsplib import read_gtsplib
-    from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
-    from gtspbench.scratch import remove_orphaned_scratch
+    from gtspbench.runner import BudgetSpec
+    from gtspbench.single_solve import solve_once
+    from gtspbench.solver_labels import parse_spec
 
     with _stdout_on_stderr(args.json) as write, WorkerProcess(Isolation(), "local") as worker:
         # the worker starts (about 0.2 s) while the input is read and checked
         instance = read_gtsplib(args.file)
-        spec = SolverSpec.parse(args.solver)
-        spec.build()  # unknown solver, bad option: one line, and the worker is stopped
-        sweep = Sweep([instance], [spec], [args.seed], [BudgetSpec(
-            args.time_limit, args.time_per_cluster, args.work_limit)])
-        spec, instance, seed, bspec = next(sweep.tasks())
-        remove_orphaned_scratch()  # left by a sweep that was killed (SIGKILL) with its workers
-        outcome = worker.run(Task(0, spec.solver_class(), spec.options, instance, seed,
-                                  bspec.resolve(instance)))
+        spec = parse_spec(args.solver)
+        spec.solver_class().check_seed(args.seed)  # e.g. PyVRP's seeds are 32-bit
+        # an unknown solver or a bad option: one line, and the worker is stopped
+        bspec, outcome = solve_once(worker, instance, spec, args.seed, BudgetSpec(
+            args.time_limit, args.time_per_cluster, args.work_limit))
         write(_solution_line(args.json, instance.name, spec.label, bspec.label, outcome))
         # written before the worker is stopped: the user does not wait for its exit
     return 0 if outcome.solution.status.has_tour else 1
@@ -470,6 +594,21 @@ def _stdout_on_stderr(active: bool):
         os.close(saved)
 
 
+def _cmd_evaluate(args) -> int:
+    """Tours made elsewhere, scored and stored (:mod:`gtspbench.external_tours`)."""
+    from gtspbench.external_tours import read_submission, record_submission
+    from gtspbench.paths import default_store
+    from gtspbench.store import Store
+
+    submission = read_submission(args.family, Path(args.tours), args.label,
+                                 Path(args.times) if args.times else None)  # all checked first
+    path = Path(args.store) if args.store else default_store()
+    with Store(path) as store:
+        done = record_submission(submission, store)
+    print(done.line(Path(args.tours), path))
+    return 0
+
+
 def _cmd_solvers(args) -> int:
     from gtspbench import registry
 
@@ -483,6 +622,20 @@ def _cmd_solvers(args) -> int:
                  for flag in ("asymmetric", "needs_coordinates", "needs_depot", "deterministic",
                               "time_limited")]
         print(f"{name:15s} available  v{cls.version}  " + "  ".join(flags))
+    return 0
+
+
+def _cmd_configs(args) -> int:
+    from gtspbench.config_catalog import catalog
+    from gtspbench.rebuild import TIME_TO_QUALITY_STUDY
+    from gtspbench.studies import COMMITTED
+
+    rows = catalog()
+    width = max(len(name) for name, _ in rows)
+    print(f"{'name':{width}s}  {'results':9s}  description   (run: gtspbench run --config NAME)")
+    for name, line in rows:
+        committed = name in COMMITTED or name == TIME_TO_QUALITY_STUDY
+        print(f"{name:{width}s}  {'committed' if committed else '-':9s}  {line}")
     return 0
 
 
@@ -576,7 +729,8 @@ COMMANDS = {"run": _cmd_run, "status": _cmd_status, "identity": _cmd_identity, "
             "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
             "figures": _cmd_figures, "rebuild": _cmd_rebuild, "time-to-quality": _cmd_time_to_quality,
             "regress": _cmd_regress, "datasets": _cmd_datasets,
-            "solve": _cmd_solve, "solvers": _cmd_solvers}
+            "solve": _cmd_solve, "solvers": _cmd_solvers, "configs": _cmd_configs, "evaluate": _cmd_evaluate,
+            "site": _cmd_site}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -589,10 +743,9 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_USAGE
         return command(argv[1:])  # it owns its arguments (`gtspbench train --help`)
     args = build_parser().parse_args(argv)
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None  # unwind: workers go
     try:
-        return COMMANDS[args.command](args)
+        with stopping.handled():  # SIGTERM unwinds like Ctrl-C: workers go, status 143
+            return COMMANDS[args.command](args)
     except GtspbenchError as exc:
         print(f"gtspbench: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -603,15 +756,13 @@ def main(argv: list[str] | None = None) -> int:
     except sqlite3.Error as exc:  # a store damaged while it was being read
         print(f"gtspbench: error: the store: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except _Terminated:
-        print("gtspbench: terminated; stored runs are kept, rerun to resume", file=sys.stderr)
-        return 143
+    except stopping.Stopped as exc:
+        how = "terminated" if exc.signum == signal.SIGTERM else "interrupted"
+        print(f"gtspbench: {how} ({exc}); stored runs are kept, rerun to resume", file=sys.stderr)
+        return exc.exit_status  # 130 for SIGINT, 143 for SIGTERM
     except KeyboardInterrupt:
         print("gtspbench: interrupted; stored runs are kept, rerun to resume", file=sys.stderr)
         return 130
-    finally:
-        if in_main:
-            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

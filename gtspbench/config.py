@@ -8,11 +8,16 @@ Keys: ``families`` (names, ``all``, ``gtsplib``), ``instances`` (``0-29``), ``gt
 budget, overriding ``budget`` for that solver, e.g. the exact solver), ``order`` (``solver``,
 the default, ``limit`` or ``instance``: see :attr:`gtspbench.runner.Sweep.order`), ``workers``, ``store``,
 ``tables`` (the report's tables, keys of :data:`gtspbench.paper_layout.TABLES`; the sweep ignores it).
-Unknown keys, duplicate keys and bad values are errors that name the file and line.
+Unknown keys, duplicate keys and bad values are errors that name the file and line: every
+value is type-checked (a key is a name, a boolean is no number), each seed against each
+solver's own range, and a label names one row (never another solver's name, never another
+spec's label but the same spec's at another budget).  :func:`apply_overrides` lays the
+command line's flags over a config: each applies, or is refused in one line.
 """
 from __future__ import annotations
 
 import math
+import os
 import sys
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -27,6 +32,8 @@ from gtspbench.errors import ConfigError, FormatError, GtspbenchError, Unavailab
 from gtspbench.families import ALL_FAMILIES
 from gtspbench.paths import default_store
 from gtspbench.runner import MAX_COUNT, ORDERS, BudgetSpec, SolverSpec, Sweep
+from gtspbench.solver_labels import parse_spec
+from gtspbench.suggest import did_you_mean
 
 MAX_WORKERS = 1024
 
@@ -42,6 +49,10 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     def construct_mapping(self, node, deep=False):
         seen = {}
         for key_node, _ in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):  # `? [1, 2]`: a list as a key
+                kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"a key must be a name, not a {kind}", key_node.start_mark)
             key = self.construct_object(key_node, deep=deep)
             if key in seen:
                 raise yaml.constructor.ConstructorError(
@@ -68,6 +79,24 @@ class RunConfig:
     def skip_notices(self) -> list[str]:
         """What a sweep of this config tells the user about the solvers it cannot run."""
         return [f"gtspbench: notice: skipping {spec.label}: {why}" for spec, why in self.unavailable]
+
+    def worker_warnings(self) -> list[str]:
+        """More workers than this process may use cores: allowed (a deterministic sweep
+        still gives the same tours), but every time it measures is inflated."""
+        cores = usable_cores()
+        if self.workers <= cores:
+            return []
+        return [f"gtspbench: warning: {self.workers} workers on {cores} usable cores: the "
+                "solves compete for the CPU, so their times and time-limited results are not "
+                "comparable"]
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity mask, else the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
 
 
 MAX_CONFIG_BYTES = 1 << 20  # a sweep file is a page of settings, not data
@@ -141,9 +170,24 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
         if key not in CONFIG_KEYS:
             raise FormatError(str(path), lines.get(key),
                               f"unknown key {key!r}; expected one of {', '.join(sorted(CONFIG_KEYS))}")
+    if "tables" in data:
+        _check_tables(data["tables"], path, lines.get("tables"))
     data["__lines__"] = lines
     data["__path__"] = str(path)
     return data
+
+
+def _check_tables(value: Any, path: Path, line: int | None) -> None:
+    """``tables`` lists tables the report can write (the sweep itself ignores them)."""
+    from gtspbench.paper_layout import TABLES  # pandas: only for a config that names tables
+
+    known = [table.key for table in TABLES]
+    if not isinstance(value, list) or not all(isinstance(t, str) for t in value):
+        raise FormatError(str(path), line, f"tables must be a list of table names, not "
+                          f"{_kind(value)}; known: {', '.join(known)}")
+    for table in value:
+        if table not in known:
+            raise FormatError(str(path), line, f"unknown table {table!r}; known: {', '.join(known)}")
 
 
 def _key_lines(text: str) -> dict[str, int]:
@@ -178,9 +222,46 @@ def _at(where: str) -> Iterator[None]:
         raise _Located(f"{where}: {exc}") from None
 
 
+def _gtsplib_filter(value: Any) -> dict[str, Any]:
+    """The ``gtsplib`` mapping, each filter of its type."""
+    filt = dict(_expect(value, (dict, type(None)), "gtsplib must be a mapping of "
+                        + ", ".join(sorted(GTSPLIB_KEYS))) or {})
+    if not set(filt) <= GTSPLIB_KEYS:
+        raise ConfigError(f"gtsplib keys are {', '.join(sorted(GTSPLIB_KEYS))}")
+    for key in ("max_vertices", "min_vertices"):
+        if key in filt and not 0 <= _expect(filt[key], int, f"gtsplib {key} must be an integer"):
+            raise ConfigError(f"gtsplib {key} must be >= 0, got {filt[key]}")
+    if "symmetric" in filt:
+        _expect(filt["symmetric"], bool, "gtsplib symmetric must be true or false")
+    if "instances" in filt:
+        _expect(filt["instances"], (str, int), "gtsplib instances must be names or indices")
+    return filt
+
+
+def _kind(value: Any) -> str:
+    """What a YAML value is, for a message: "a list", "a boolean", ..."""
+    for types, kind in ((bool, "a boolean"), ((int, float), "a number"), (str, "text"),
+                        (list, "a list"), (dict, "a mapping"), (type(None), "empty")):
+        if isinstance(value, types):
+            return kind
+    return f"a {type(value).__name__}"
+
+
+def _expect(value: Any, types: type | tuple[type, ...], what: str) -> Any:
+    """``value`` if it has one of ``types`` (a boolean is no number), else a ConfigError
+    that says what ``what`` must be and what it was."""
+    if isinstance(value, types) and not (isinstance(value, bool) and bool not in (
+            types if isinstance(types, tuple) else (types,))):
+        return value
+    raise ConfigError(f"{what}, not {_kind(value)} ({value!r})")
+
+
 def _budget(value: Any) -> BudgetSpec:
     if not isinstance(value, dict) or not set(value) <= BUDGET_KEYS:
         raise ConfigError(f"a budget is a mapping of {', '.join(sorted(BUDGET_KEYS))}")
+    for key, number in value.items():
+        # text too: YAML 1.1 reads 1e30 (no dot) as text; a boolean is never a number
+        _expect(number, (int, float, str), f"budget values must be numbers ({key})")
     try:
         values = {k: (_whole(v) if k == "work_limit" else float(v)) for k, v in value.items()}
     except (TypeError, ValueError, OverflowError):
@@ -206,11 +287,15 @@ def _solver(item: Any, unavailable: list[tuple[SolverSpec, str]]) -> list[Solver
     if item == "available":
         return available_solvers()
     if isinstance(item, str):
-        spec = SolverSpec.parse(item)
+        spec = parse_spec(item)
     elif isinstance(item, dict) and "name" in item and set(item) <= {"name", "options", "label", "budget"}:
+        _expect(item["name"], str, "a solver's name must be text")
         opts = item.get("options") or {}
         if not isinstance(opts, dict):
             raise ConfigError(f"options of solver {item['name']!r} must be a mapping")
+        for key in opts:
+            _expect(key, str, f"option names of solver {item['name']!r} must be text")
+        _expect(item.get("label"), (str, type(None)), f"the label of solver {item['name']!r} must be text")
         label = item.get("label") or ":".join([item["name"]] + [f"{k}={v}" for k, v in opts.items()])
         budget = _budget(item["budget"]) if "budget" in item else None
         spec = SolverSpec(item["name"], tuple(opts.items()), label, budget)
@@ -265,19 +350,23 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         families: list[tuple[str, str]] = []  # (family, where it was named)
         for loc, item in _items(data.get("families", ["all"]), "families"):
             with _at(where(loc)):
-                for fam in expand_families([str(item)]):
+                _expect(item, str, "a family is a name")
+                for fam in expand_families([item]):
                     if fam != GTSPLIB and fam not in ALL_FAMILIES:
-                        raise ConfigError(f"unknown family {fam!r}; known: "
-                                          f"{', '.join(ALL_FAMILIES)}, {GTSPLIB}, all, paper")
+                        raise ConfigError(f"unknown family {fam!r}" + (did_you_mean(
+                            fam, [*ALL_FAMILIES, GTSPLIB, "all", "paper"]) or "; known: "
+                            f"{', '.join(ALL_FAMILIES)}, {GTSPLIB}, all, paper"))
                     if fam not in [f for f, _ in families]:
                         families.append((fam, loc))
+        with _at(where("instances")):
+            _expect(data.get("instances"), (str, int, type(None)),
+                    "instances must be a selection such as 0-9,12")
+        with _at(where("gtsplib")):  # checked even when the family is not selected
+            filt = _gtsplib_filter(data.get("gtsplib"))
         instances = []
         for fam, _ in families:
             if fam == GTSPLIB:
                 with _at(where("gtsplib")):
-                    filt = dict(data.get("gtsplib") or {})
-                    if not set(filt) <= GTSPLIB_KEYS:
-                        raise ConfigError(f"gtsplib keys are {', '.join(sorted(GTSPLIB_KEYS))}")
                     sel = filt.pop("instances", None)
                     instances += load_collection(GTSPLIB, None if sel is None else str(sel), **filt)
             else:
@@ -308,12 +397,21 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         with _at(where("solvers")):
             if not raw or not isinstance(raw, (list, str)):
                 raise ConfigError("solvers must be a non-empty list")
+        labels: dict[str, list[SolverSpec]] = {}
         for loc, item in _items(raw, "solvers"):
             with _at(where(loc)):
-                solvers += _solver(item, skipped)
+                before = len(skipped)
+                specs = _solver(item, skipped)
+                for spec in specs + [spec for spec, _ in skipped[before:]]:
+                    _check_label(spec, labels)
+                solvers += specs
         with _at(where("solvers")):
             if not solvers and not skipped:
                 raise ConfigError("solvers: the list is empty")
+        for loc, item in _items(data.get("seeds", [0]), "seeds"):
+            with _at(where(loc)):
+                for spec in {s.name: s for s in solvers + [s for s, _ in skipped]}.values():
+                    spec.solver_class().check_seed(int(item))
         overrides = data.get("solver_budgets") or {}
         with _at(where("solver_budgets")):
             if not isinstance(overrides, dict):
@@ -337,6 +435,8 @@ def build_config(data: dict[str, Any]) -> RunConfig:
             order = data.get("order", "solver")
             if order not in ORDERS:
                 raise ConfigError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
+        with _at(where("store")):
+            _expect(data.get("store"), (str, Path, type(None)), "store must be a file path")
     except _Located:
         raise
     except GtspbenchError as exc:
@@ -346,6 +446,78 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                      workers, store, tuple(skipped))
 
 
+_FILTER_FLAGS = {"max_vertices": "--max-vertices", "min_vertices": "--min-vertices",
+                 "symmetric": "--symmetric-only"}
+
+
+def apply_overrides(data: dict[str, Any], *, families: list[str] | None = None,
+                    instances: str | None = None, budget: dict[str, Any] | None = None,
+                    gtsplib: dict[str, Any] | None = None, **settings: Any) -> dict[str, Any]:
+    """A config's settings with the command line's: every flag given replaces the config's
+    setting, or a ConfigError says why it cannot apply (a flag dropped quietly would run a
+    sweep the user did not ask for).
+
+    ``instances`` selects within every selected family: the GTSPLIB files (by name or
+    index) when ``gtsplib`` is one of them, whether the family came from the config or from
+    ``families``; a new family list without GTSPLIB drops the config's GTSPLIB filters.  A
+    ``budget`` replaces the config's budgets, per solver ones too.  ``gtsplib`` holds the
+    GTSPLIB filters given (``max_vertices``, ...); ``settings`` the other keys (``solvers``,
+    ``seeds``, ``workers``, ``store``), None where not given."""
+    data = dict(data)
+    named = families if families is not None else data.get("families", ["all"])
+    items = [item for _, item in _items(named, "families")]
+    chosen = expand_families(items) if all(isinstance(i, str) for i in items) else []
+    with_gtsplib, with_others = GTSPLIB in chosen, any(f != GTSPLIB for f in chosen)
+    if families is not None:
+        data["families"] = families
+        if not with_gtsplib:
+            data.pop("gtsplib", None)
+    filters = dict(data["gtsplib"]) if isinstance(data.get("gtsplib"), dict) else {}
+    for key, value in (gtsplib or {}).items():
+        if not with_gtsplib:
+            raise ConfigError(f"{_FILTER_FLAGS[key]} filters GTSPLIB files, and the gtsplib "
+                              "family is not selected (add --family gtsplib)")
+        filters[key] = value
+    if instances is not None:
+        if with_gtsplib:
+            filters["instances"] = instances  # GTSPLIB's selection is its own key
+        if with_others or not with_gtsplib:
+            data["instances"] = instances
+    if filters:
+        data["gtsplib"] = filters
+    for key, value in settings.items():
+        if value is not None:
+            data[key] = value
+    if budget:
+        data["budget"] = budget
+        data.pop("solver_budgets", None)
+        if isinstance(data.get("solvers"), list):  # a spec's own budget gives way too
+            kept: list[Any] = []
+            for item in data["solvers"]:
+                if isinstance(item, dict):
+                    item = {k: v for k, v in item.items() if k != "budget"}
+                if item not in kept:  # one solver at several budgets is now one spec
+                    kept.append(item)
+            data["solvers"] = kept
+    return data
+
+
+def _check_label(spec: SolverSpec, labels: dict[str, list[SolverSpec]]) -> None:
+    """A label names one row of the tables and the store: never another solver's name (its
+    runs would be read as that solver's), never the label of a spec with other options or of
+    the same spec under the same budget (the time-to-quality study keeps one label for one
+    solver at several budgets: each budget is a column of its own)."""
+    head = spec.label.split(":")[0]
+    if head != spec.name and head in registry.names():
+        raise ConfigError(f"solver {spec.name!r}: label {spec.label!r} names the solver "
+                          f"{head!r}; choose a label of its own")
+    for other in labels.setdefault(spec.label, []):
+        if (other.name, other.options) != (spec.name, spec.options) or other.budget == spec.budget:
+            raise ConfigError(f"solver label {spec.label!r} is already the label of another "
+                              "solver spec; give each spec a label of its own")
+    labels[spec.label].append(spec)
+
+
 def _with_budget(spec: SolverSpec, solver_budgets: dict[str, BudgetSpec]) -> SolverSpec:
     """``spec`` with its ``solver_budgets`` entry, unless the spec names a budget itself."""
     if spec.name not in solver_budgets or spec.budget is not None:
@@ -353,9 +525,18 @@ def _with_budget(spec: SolverSpec, solver_budgets: dict[str, BudgetSpec]) -> Sol
     return SolverSpec(spec.name, spec.options, spec.label, solver_budgets[spec.name])
 
 
+CONFIGS_DIR = Path(__file__).parent / "configs"
+
+
+def embedded_names() -> list[str]:
+    """The configurations shipped with the package (`gtspbench configs` lists them)."""
+    return sorted(p.stem for p in CONFIGS_DIR.glob("*.yaml"))
+
+
 def embedded_config(name: str) -> Path:
     """A configuration shipped with the package (``bench``, ``bench-quick``)."""
-    path = Path(__file__).parent / "configs" / f"{name}.yaml"
-    if not path.exists():
-        raise ConfigError(f"no embedded config {name!r}")
+    path = CONFIGS_DIR / f"{name}.yaml"
+    if name not in embedded_names():
+        raise ConfigError(f"no embedded config {name!r}{did_you_mean(name, embedded_names())} "
+                          "(`gtspbench configs` lists them)")
     return path

@@ -15,7 +15,8 @@ from pathlib import Path
 
 from gtspbench.errors import ConfigError, FormatError
 from gtspbench.families import ALL_FAMILIES, generate
-from gtspbench.gtsplib import format_gtsplib, parse_gtsplib
+from gtspbench.gtsplib import decode_instance, format_gtsplib, parse_gtsplib
+from gtspbench.input_limits import read_instance_bytes
 from gtspbench.instance import Instance
 from gtspbench.paths import datasets_dir
 
@@ -116,8 +117,9 @@ def load(family: str, index: int, root: Path | None = None) -> Instance:
         path.relative_to(root).as_posix()) if stat else None
     if expected is None:
         raise FormatError(str(path), None, f"not listed in {listed}; run `gtspbench datasets build`")
-    data = path.read_bytes()  # read once: hashed, then parsed
+    data = read_instance_bytes(path)  # read once: hashed, then parsed
     if hashlib.sha256(data).hexdigest() != expected:
         raise FormatError(str(path), None, f"its sha256 is not the one {listed} records: the "
                           "file was edited (restore it, or rebuild with `gtspbench datasets build`)")
-    return parse_gtsplib(data.decode("utf-8"), str(path), name=path.stem)
+    # verified: its COMMENT's family, index and seed are the generator's
+    return parse_gtsplib(decode_instance(data, path), str(path), name=path.stem, provenance=True)

@@ -2,8 +2,19 @@
 from __future__ import annotations
 
 
+def one_line(text: str) -> str:
+    """``text`` with each non-printable character (newline, ``\\r``, escape, U+2028...) written
+    as its Python escape, so that a file name cannot break a one-line message."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class GtspbenchError(Exception):
     """Base class: the CLI prints these as one line and exits with status 2."""
+
+    def __str__(self) -> str:
+        return one_line(super().__str__())
 
 
 class FormatError(GtspbenchError):

@@ -35,12 +35,13 @@ import tempfile
 import threading
 import time
 import uuid
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Iterable, Iterator
 
 import cloudpickle
 
+from gtspbench import jit_notice, stopping
 from gtspbench.child_process import die_with_parent
 from gtspbench.environment import THREAD_VARIABLES, environment_info
 from gtspbench.errors import ConfigError
@@ -183,6 +184,17 @@ def _one_line(text: str, limit: int = 400) -> str:
     return text if len(text) <= limit else "..." + text[-limit:]
 
 
+MESSAGE_BYTES = 4096  # of a run's stored message: 100 MB of a program's stderr once became one
+
+
+def capped_message(text: str, limit: int = MESSAGE_BYTES) -> str:
+    """``text``, or its first ``limit`` bytes (UTF-8) and a note of its full length."""
+    data = text.encode(errors="replace")
+    if len(data) <= limit:
+        return text
+    return data[:limit].decode(errors="ignore") + f" ... [truncated, {len(data)} bytes]"
+
+
 def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent_pid: int) -> None:
     """The child's loop: warm each solver once, then solve tasks until the pipe closes.
 
@@ -215,7 +227,9 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
         try:
             if key not in solvers:
                 solver = task.solver(**dict(task.options))
-                solver.warm_up()  # untimed: JIT compilation, model loading
+                told = _frame(("compiling", getattr(task.solver, "name", task.solver.__name__)))
+                with jit_notice.watching(lambda told=told: _write(write_fd, told)):
+                    solver.warm_up()  # untimed: JIT compilation, model loading
                 solvers[key] = solver
                 gc.collect()
                 gc.freeze()  # modules, models and kernels live as long as the worker
@@ -260,6 +274,7 @@ HARNESS_TRIES = 3
 
 
 _GONE = ("gone",)  # what _receive returns when the child closed its pipe (it died)
+_POLL_S = 0.25  # how often a waiting slot and a sweep's loop look whether it was stopped
 
 
 def _death_reason(returncode: int) -> str:
@@ -351,10 +366,20 @@ class WorkerProcess:
         self._greeted = True
 
     def _receive(self, timeout: float) -> Any:
-        """The child's next message; None after ``timeout`` seconds, _GONE if it died."""
-        ready, _, _ = select.select([self._from], [], [], max(timeout, 0.0))
-        if not ready:
-            return None
+        """The child's next message; None after ``timeout`` seconds, _GONE if it died or the
+        sweep was stopped (:meth:`kill`): waited for in slices, so a stopped sweep's slot
+        never waits out a long limit for a child it did not see killed."""
+        deadline = time.monotonic() + max(timeout, 0.0)
+        while True:
+            left = deadline - time.monotonic()
+            ready, _, _ = select.select([self._from], [], [], min(max(left, 0.0), _POLL_S))
+            if ready:
+                break
+            if self.closed:
+                self.kill()  # a child spawned after the sweep's kill() reached this slot
+                return _GONE
+            if left <= 0:
+                return None
         try:
             return _read(self._from)
         except (EOFError, OSError, pickle.UnpicklingError):
@@ -419,6 +444,7 @@ class WorkerProcess:
     def _outcome(self, status: Status = Status.KILLED, message: str = "", wall: float = 0.0,
                  cpu: float = 0.0, solution: Solution | None = None) -> Outcome:
         solution = solution or Solution(None, None, status, wall, cpu, message=message)
+        solution.message = capped_message(solution.message)  # every run's, stored as it is
         pid = self.proc.pid if self.proc is not None else 0
         return Outcome(solution, self.machine or machine_info(), self.environment,
                        f"{self.label} {self.machine.get('host', '?')} pid {pid}")
@@ -465,7 +491,11 @@ class WorkerProcess:
 
     def _run(self, task: Task) -> Outcome:
         self._send(task)
+        warm_until = time.monotonic() + self.isolation.warmup_limit_s
         msg = self._receive(self.isolation.warmup_limit_s)
+        while isinstance(msg, tuple) and msg[0] == "compiling":  # still warming up: say so
+            jit_notice.compiling(msg[1])
+            msg = self._receive(warm_until - time.monotonic())
         if msg is None or msg is _GONE:
             _, returncode, tail = self._stop(kill=msg is None)
             why = (f"warm-up of {task.solver.__name__} exceeded the limit of "
@@ -521,11 +551,15 @@ class LocalBackend:
 
         pool = ThreadPoolExecutor(self.workers, thread_name_prefix="gtspbench-slot")
         futures = [pool.submit(work, t) for t in tasks]
-        finished = False
-        try:
-            for fut in as_completed(futures):
-                task, outcome = fut.result()
-                yield task, outcome, ""
+        pending, finished = set(futures), False
+        try:  # polled, not as_completed(): a signal is only recorded (gtspbench.stopping)
+            while pending:
+                done, pending = wait(pending, _POLL_S, FIRST_COMPLETED)
+                for fut in done:
+                    stopping.check()  # before each result: a stopped sweep stores no more
+                    task, outcome = fut.result()
+                    yield task, outcome, ""
+                stopping.check()
             finished = True
         finally:
             for fut in futures:
@@ -534,7 +568,7 @@ class LocalBackend:
                 with lock:
                     for worker in made:
                         worker.kill()
-            pool.shutdown(wait=True)
+            pool.shutdown(wait=True, cancel_futures=True)
             for worker in made:
                 worker.close()
 
@@ -610,7 +644,13 @@ class DaskBackend:
                         return
 
             submit_more()
-            for fut in done:
+            while not done.is_empty():
+                if not done.has_ready():  # polled: a signal is only recorded (see LocalBackend)
+                    stopping.check()
+                    time.sleep(0.05)
+                    continue
+                fut = next(done)
+                stopping.check()
                 task = in_flight.pop(fut)
                 try:
                     outcome = fut.result()
@@ -620,6 +660,8 @@ class DaskBackend:
                     yield task, outcome, ""
                 submit_more()
         finally:
+            if in_flight:  # stopped: a shared cluster should not go on solving for nobody
+                client.cancel(list(in_flight))
             client.close()
             if cluster is not None:
                 cluster.close()

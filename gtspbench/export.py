@@ -32,6 +32,7 @@ from gtspbench import datasets
 from gtspbench.collections import GTSPLIB
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError, InvalidTourError
 from gtspbench.families import ALL_FAMILIES
+from gtspbench.file_paths import input_file, output_file
 from gtspbench.gtsplib import read_gtsplib
 from gtspbench.identity import instance_hash
 from gtspbench.instance import Instance
@@ -54,9 +55,13 @@ MAX_EXPORT_BYTES = 2 << 30  # decompressed: the committed export is about 60 MB
 MAX_FIELD_CHARS = 1 << 20  # a tour of 20,000 vertices is about 120 KB; metadata with a trajectory less
 MAX_ROWS = 5_000_000  # a hundred times the committed export
 COST_RTOL = 1e-9  # a stored cost must be the recomputed one, to rounding
+# integer columns: each value must fit SQLite's INTEGER (a seed of 2**70 does not)
+INTEGER_COLUMNS = ("id", "seed", "n", "m", "work_limit")
+SQLITE_INTEGER = (-(2**63), 2**63 - 1)
 
 
 def _bounded_text(path: Path) -> io.StringIO:
+    input_file(path)
     try:
         with path.open("rb") as raw:
             head = raw.read(2)
@@ -104,13 +109,13 @@ def read_export(path: Path, validate: bool = True) -> pd.DataFrame:
             if too_long.any():
                 raise FormatError(str(path), int(too_long.idxmax()) + 2,
                                   f"{column} longer than {MAX_FIELD_CHARS} characters")
-    if "id" in runs:
-        runs = runs.sort_values("id", ignore_index=True, kind="stable")
-    if validate:
+    if validate:  # before sorting: a row's position is its line in the file
         problem = first_bad_row(runs)
         if problem is not None:
             index, why = problem
             raise FormatError(str(path), index + 2, why)  # + header, 1-based
+    if "id" in runs:
+        runs = runs.sort_values("id", ignore_index=True, kind="stable")
     return runs
 
 
@@ -127,6 +132,9 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
             return position, f"unknown status {str(status)[:20]!r}"
         if family not in families:
             return position, f"unknown family {str(family)[:20]!r}"
+        problem = _integer_problem(r)
+        if problem:
+            return position, problem
         for column in ("cost", "lower_bound", "wall_s", "cpu_s", "time_limit"):
             value = r.get(column)
             if value is None or (isinstance(value, float) and math.isnan(value)):
@@ -170,6 +178,25 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
     return None
 
 
+def _integer_problem(row: dict) -> str:
+    """Why a row's integer columns cannot be stored as they are (SQLite's INTEGER), or ""."""
+    low, high = SQLITE_INTEGER
+    for column in INTEGER_COLUMNS:
+        value = row.get(column)
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            if column == "seed":
+                return "seed is missing"
+            continue
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)  # a column with gaps is read as floats
+        if isinstance(value, bool) or not isinstance(value, int):
+            return f"{column} {str(value)[:20]!r} is not an integer"
+        if not low <= value <= high or (column != "seed" and value < 0):
+            return (f"{column} {str(value)[:24]} is out of range "
+                    f"({'-2**63' if column == 'seed' else '0'}..2**63-1)")
+    return ""
+
+
 class _Instances:
     """Each (family, instance) loaded once from its committed file or GTSPLIB."""
 
@@ -208,6 +235,7 @@ def _runs(frame: pd.DataFrame) -> set[tuple]:
 
 
 def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
+    output_file(out)  # a folder, a file for a folder, a read-only place: one line, first
     if out.exists() and not force:
         try:
             previous = pd.read_csv(out, usecols=list(RUN_COLUMNS), dtype=str,
@@ -219,8 +247,11 @@ def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
         if lost:
             raise GtspbenchError(f"{out}: holds {len(lost)} runs the store lacks; "
                                  "`gtspbench import` it first, or give --force to replace it")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, temp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, temp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
+    except OSError as exc:
+        raise GtspbenchError(f"{out}: cannot write the export: {exc.strerror}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             # mtime 0: the same runs give the same bytes, so git sees only real changes
@@ -228,6 +259,8 @@ def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(temp, out)
-    except BaseException:
+    except BaseException as exc:
         Path(temp).unlink(missing_ok=True)
+        if isinstance(exc, OSError):  # e.g. the disk filled up: the old export is whole
+            raise GtspbenchError(f"{out}: cannot write the export: {exc.strerror}") from None
         raise

@@ -17,6 +17,29 @@ import numpy as np
 
 from gtspbench.errors import InvalidInstanceError, InvalidTourError
 
+# A tour of m clusters has m arcs, so m * (largest cost) bounds every tour's cost.  2^53 keeps
+# that sum finite and integer costs exact in float64, and keeps each solver's integer scaling
+# in range: LKH scales m arcs into 2^23 - 1 (solvers/lkh/scaling.py), OR-Tools and PyVRP
+# scale by powers of ten into int64 (solvers/costs.py).
+MAX_TOUR_COST = 2.0**53
+# LKH's scale is (2^23 - m) / (m * largest): a largest cost near 1e-308 makes it infinite
+MIN_LARGEST_COST = 1e-100
+MAX_COORDINATE = 2.0**53  # beyond it, distances (and drawing ranges) leave the cost bound
+
+
+def _check_cost_range(name: str, costs: np.ndarray, m: int) -> None:
+    """Refuse costs under which a tour's cost, or a solver's integer scaling, is not finite."""
+    flat = int(np.argmax(costs))
+    largest = float(costs.flat[flat])
+    i, j = divmod(flat, costs.shape[0])
+    if largest > MAX_TOUR_COST / m:  # (as the reader checks: largest * m may round up)
+        raise InvalidInstanceError(
+            f"{name}: cost {i + 1}->{j + 1} is too large: with {m} clusters a tour could cost "
+            f"more than 2^53 = {MAX_TOUR_COST:.0f} (the largest cost may be 2^53 / {m})")
+    if 0.0 < largest < MIN_LARGEST_COST:
+        raise InvalidInstanceError(f"{name}: every cost is below {MIN_LARGEST_COST:g}, where "
+                                   "the solvers' integer scaling overflows (scale the costs up)")
+
 
 @dataclass(eq=False, frozen=True)
 class Instance:
@@ -66,6 +89,7 @@ class Instance:
         m = int(self.cluster_of.max()) + 1
         if self.cluster_of.min() < 0:
             raise InvalidInstanceError(f"{self.name}: negative cluster index")
+        _check_cost_range(self.name, self.costs, m)
         sizes = np.bincount(self.cluster_of, minlength=m)
         if np.any(sizes == 0):
             raise InvalidInstanceError(
@@ -74,6 +98,9 @@ class Instance:
             put("coords", np.array(self.coords, dtype=np.float64, order="C"))
             if self.coords.shape != (n, 2):
                 raise InvalidInstanceError(f"{self.name}: coords must have shape ({n}, 2)")
+            if not np.all(np.abs(self.coords) <= MAX_COORDINATE):  # (NaN fails too)
+                raise InvalidInstanceError(f"{self.name}: coordinates must be finite and at most "
+                                           f"2^53 = {MAX_COORDINATE:.0f} in magnitude")
         if self.depot is not None and sizes[self.cluster_of[self.depot]] != 1:
             raise InvalidInstanceError(f"{self.name}: depot {self.depot} is not alone in its cluster")
         order = np.argsort(self.cluster_of, kind="stable").astype(np.int64)

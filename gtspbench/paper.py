@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from gtspbench.errors import FormatError
@@ -76,7 +77,7 @@ def paper_tables(path: Path = PAPER_SOURCE) -> pd.DataFrame:
 
 def paper_ablation(path: Path = PAPER_SOURCE) -> pd.DataFrame:
     """Long table: family, solver (mmfl, mmfl-nofusion, pomo), paper_algorithm (the column),
-    obj, gap (vs MMFL; 0 for MMFL, which prints none), time."""
+    obj, gap (vs MMFL; NaN for MMFL, which prints none: an empty cell is not a zero), time."""
     source = Path(path).read_text()
     out = []
     columns = (("MMFL", 0, None, 1), ("w/o Multimodal Fusion", 2, 3, 4), ("w/o Image Encoder", 5, 6, 7))
@@ -84,10 +85,10 @@ def paper_ablation(path: Path = PAPER_SOURCE) -> pd.DataFrame:
         fam, texts = _ABLATION_ROWS[cells[0]], cells[1:]
         for algo, obj, gap, time in columns:
             out.append({"family": fam, "solver": ABLATION_OF[algo], "paper_algorithm": algo,
-                        "obj": _number(texts[obj]), "gap": 0.0 if gap is None else _number(texts[gap]),
+                        "obj": _number(texts[obj]), "gap": np.nan if gap is None else _number(texts[gap]),
                         "time": _number(texts[time]), "table": "ablation",
                         "obj_half_unit": _half_unit(texts[obj]),
-                        "gap_half_unit": 0.0 if gap is None else _half_unit(texts[gap])})
+                        "gap_half_unit": np.nan if gap is None else _half_unit(texts[gap])})
     return pd.DataFrame(out)
 
 

@@ -77,6 +77,9 @@ EXTRA_NOTES = {
 OBJ_NOTE = ("Obj: mean tour length over the instances with a valid tour; an entry marked with a "
             "count (Markdown) or a dagger (LaTeX) misses some instances. Time: total CPU seconds "
             "over the dataset; t/inst: mean CPU seconds per instance.")
+GEO_RATIO_NOTE = ("geo_ratio: geometric mean over the runs with a tour of cost / Ref; with mean_gap, "
+                  "the summary across instances of different sizes (GTSPLIB), where a mean of raw "
+                  "lengths would mean nothing.")
 INTERVAL_NOTE = ("Obj ± h and Gap ± h: h is half the width of the 95% BCa bootstrap interval of "
                  "the mean over the instances (seeded, gtspbench.statistics; the CSV gives the "
                  "bounds as *_lo and *_hi).")
@@ -132,7 +135,7 @@ def _summary(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str) 
     table = summary_table(sub)
     if table.empty:
         return None
-    notes = [gap_note(refs, spec.families, runs=sub), SUMMARY_HIT_NOTE,
+    notes = [gap_note(refs, spec.families, runs=sub), GEO_RATIO_NOTE, SUMMARY_HIT_NOTE,
              "Times: mean per run."] + machine_notes(sub)
     return table.set_index("solver"), render.summary_markdown(table, spec.caption, notes), None
 

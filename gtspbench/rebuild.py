@@ -27,6 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 from gtspbench import figures, manifest, numeric_diff
+from gtspbench.errors import FormatError
 from gtspbench.export import read_export
 from gtspbench.paper_layout import table_files
 from gtspbench.paths import REPO_ROOT, results_dir
@@ -67,8 +68,13 @@ class Rebuild:
 
 def read_runs(path: Path | None = None) -> pd.DataFrame:
     """The run export as :meth:`gtspbench.store.Store.runs` returns the store, every row
-    checked (:func:`gtspbench.export.read_export`: a forged row cannot reach a table)."""
-    return read_export(path or results_dir() / "runs.csv.gz")
+    checked (:func:`gtspbench.export.read_export`: a forged row cannot reach a table).  Its
+    ``id`` column is required: the tables order runs by it and name the newest."""
+    path = path or results_dir() / "runs.csv.gz"
+    runs = read_export(path)
+    if "id" not in runs:
+        raise FormatError(str(path), 1, "no id column: not a file `gtspbench export` wrote")
+    return runs
 
 
 def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:

@@ -22,6 +22,7 @@ from typing import Any, Callable
 
 from gtspbench.errors import ConfigError, MissingDependencyError
 from gtspbench.solver_api import Solver
+from gtspbench.suggest import did_you_mean
 
 GROUP = "gtspbench.solvers"
 COMMAND_GROUP = "gtspbench.commands"  # subcommands a solver package brings (the MMFL trainer)
@@ -102,7 +103,7 @@ def solver_class(name: str) -> type[Solver]:
     if is_class_spec(name):
         return _import_class(name, name)
     raise ConfigError(f"unknown solver {name!r}; known: {', '.join(names())} "
-                      "(or module.path:ClassName)")
+                      f"(or module.path:ClassName){did_you_mean(name, names())}")
 
 
 def command_names() -> list[str]:

@@ -7,6 +7,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from gtspbench.errors import one_line
 from gtspbench.reports import complete, is_best
 
 Titles = Callable[[str], str]
@@ -18,8 +19,14 @@ def fmt(value, digits: int) -> str:
     return f"{value:.{digits}f}"
 
 
+def markdown_cell(text: object) -> str:
+    """``text`` as one Markdown table cell: ``|`` escaped and control characters written as
+    escapes, since an instance's name is its file's name and may hold either."""
+    return one_line(str(text)).replace("|", "\\|")
+
+
 def _notes_md(notes: list[str]) -> list[str]:
-    return [""] + [f"- {n}" for n in notes] if notes else []
+    return [""] + [f"- {one_line(n)}" for n in notes] if notes else []  # notes name instances
 
 
 def _notes_tex(notes: list[str]) -> list[str]:
@@ -145,7 +152,7 @@ def _instance_rows(table: pd.DataFrame) -> tuple[list[str], list[str], list[list
 def instance_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> str:
     _, head, rows = _instance_rows(table)
     md = [f"**{caption}**", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    md += ["| " + " | ".join(vals) + " |" for vals in rows]
+    md += ["| " + " | ".join(markdown_cell(v) for v in vals) + " |" for vals in rows]
     return "\n".join(md + _notes_md(notes)) + "\n"
 
 
@@ -161,7 +168,7 @@ def instance_latex(table: pd.DataFrame, caption: str, notes: list[str], label: s
 
 SUMMARY_COLUMNS = (("solver", None), ("family", None), ("budget", None), ("runs", None),
                    ("instances", None), ("no_tour", None), ("mean_gap", 3), ("max_gap", 3),
-                   ("hits", None), ("certified_refs", None), ("mean_gap_bks", 3),
+                   ("geo_ratio", 4), ("hits", None), ("certified_refs", None), ("mean_gap_bks", 3),
                    ("hits_bks", None), ("mean_wall_s", 3), ("mean_cpu_s", 3))
 
 
@@ -169,6 +176,6 @@ def summary_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> str
     md = [f"**{caption}**", "", "| " + " | ".join(c for c, _ in SUMMARY_COLUMNS) + " |",
           "|" + "---|" * len(SUMMARY_COLUMNS)]
     for _, row in table.iterrows():
-        md.append("| " + " | ".join(str(row[c]) if d is None else fmt(row[c], d)
+        md.append("| " + " | ".join(markdown_cell(row[c]) if d is None else fmt(row[c], d)
                                     for c, d in SUMMARY_COLUMNS) + " |")
     return "\n".join(md + _notes_md(notes)) + "\n"

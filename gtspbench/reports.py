@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from gtspbench.best_known import GTSPLIB_BEST_KNOWN
+from gtspbench.declared_times import declared, timing_of
 from gtspbench.environment import environment_notes
 from gtspbench.selection import HIT_RTOL, hits, with_tour
 from gtspbench.statistics import mean_interval
@@ -34,18 +35,34 @@ VARIANT_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time")
 
 
 STALE_MARK = " †"
+DECLARED_MARK = " ‡"  # times declared with tours made elsewhere (or none given), not measured
 
 
 def row_labels(runs: pd.DataFrame) -> pd.Series:
     """A solver's label, with its budget appended when it ran under several budgets, and
-    :data:`STALE_MARK` when any of its runs here is not of the current identity."""
+    :data:`STALE_MARK` when any of its runs here is not of the current identity, and
+    :data:`DECLARED_MARK` when any of its times was declared rather than measured."""
     budgets = runs.groupby("solver")["budget"].nunique()
     multi = runs["solver"].map(budgets) > 1
     labels = runs["solver"].where(~multi, runs["solver"] + " [" + runs["budget"] + "]")
     if "stale" in runs:
         stale_rows = set(labels[runs["stale"].astype(bool)])
         labels = labels.where(~labels.isin(stale_rows), labels + STALE_MARK)
-    return labels
+    declared_rows = set(labels[declared(runs)])
+    return labels.where(~labels.isin(declared_rows), labels + DECLARED_MARK)
+
+
+def declared_notes(runs: pd.DataFrame) -> list[str]:
+    """What the declared mark stands for in this table: per marked solver, how its times
+    were obtained (:mod:`gtspbench.declared_times`)."""
+    mine = runs[declared(runs)]
+    if mine.empty:
+        return []
+    parts = [f"{solver}: {len(grp)} runs, times {', '.join(sorted({timing_of(e) for e in grp['environment']}))}"
+             for solver, grp in mine.groupby("solver", sort=False)]
+    return [f"{DECLARED_MARK.strip()} Declared: tours made elsewhere (`gtspbench evaluate`), "
+            "validated and costed here; their times come from elsewhere and are not "
+            "comparable with measured ones: " + "; ".join(parts) + "."]
 
 
 def stale_notes(runs: pd.DataFrame) -> list[str]:
@@ -100,7 +117,7 @@ def family_table(runs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_R
             "Obj_lo": obj.low, "Obj_hi": obj.high,
             "Gap": ok["gap"].mean() if len(ok) else np.nan,
             "Gap_lo": gap_ci.low, "Gap_hi": gap_ci.high,
-            "Time": grp["cpu_s"].sum() / seeds,
+            "Time": grp["cpu_s"].sum(min_count=1) / seeds,  # no times given: none shown
             "t/inst": grp["cpu_s"].mean(),
             "solved": f"{ok['instance'].nunique()}/{total[fam]}",
         }
@@ -186,7 +203,8 @@ def instance_table(runs: pd.DataFrame, refs: pd.DataFrame, family: str = "gtspli
 
 def summary_table(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per (solver row, family): runs, instances, runs without a tour, mean and max gap
-    to the reference, hits (runs within HIT_RTOL of it), certified references, and where the
+    to the reference, geometric mean of cost / reference (scale-free, for GTSPLIB), hits (runs
+    within HIT_RTOL of it), certified references, and where the
     published best known exists (GTSPLIB) the mean gap to it and hits of it; mean wall and CPU
     seconds per run."""
     if runs.empty:
@@ -203,6 +221,7 @@ def summary_table(runs: pd.DataFrame) -> pd.DataFrame:
                      "runs": len(g), "instances": g["instance"].nunique(),
                      "seeds": g["seed"].nunique(), "no_tour": int(g["cost"].isna().sum()),
                      "mean_gap": g["gap"].mean(), "max_gap": g["gap"].max(),
+                     "geo_ratio": float(np.exp(np.log(g["cost"] / g["ref"]).mean())),
                      "hits": int(g["hit"].sum()),
                      "certified_refs": int(per_instance.fillna(False).astype(bool).sum()),
                      "bks_instances": int(g.groupby("instance")["bks"].first().notna().sum()),
@@ -231,7 +250,7 @@ def machine_notes(runs: pd.DataFrame) -> list[str]:
     note = f"Hardware: {', '.join(cpus)} ({len(hosts)} host{'s' if len(hosts) != 1 else ''})."
     if len(cpus) > 1:
         note += " This table mixes machines: times are not comparable across rows."
-    return [note] + environment_notes(runs) + stale_notes(runs)
+    return [note] + environment_notes(runs) + stale_notes(runs) + declared_notes(runs)
 
 
 def gap_note(refs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_REFERENCE,

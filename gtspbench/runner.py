@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
 from tqdm import tqdm
 
-from gtspbench import registry
+from gtspbench import jit_notice, registry, stopping
 from gtspbench.environment import code_version
 from gtspbench.errors import ConfigError
 from gtspbench.execution import Isolation, Outcome, Task, make_backend
@@ -254,22 +255,23 @@ def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = Tru
         tasks.append(Task(len(todo), spec.solver_class(), spec.options, inst, seed, budget))
         todo.append((spec, inst, seed, bspec, budget))
     bar = tqdm(total=len(todo), disable=not progress, unit="run", dynamic_ncols=True)
-    try:
-        for task, outcome, lost in executor.run(tasks):
-            spec, inst, seed, bspec, budget = todo[task.key]
-            if outcome is None:
-                summary.lost.append(f"{spec.label} {inst.name} seed {seed}: {lost}")
-                status = "lost"
-            else:
-                status = outcome.solution.status.value
-                if store.add(_record(spec, plan.identities[id(spec)], inst,
-                                     plan.instance_hashes[id(inst)], seed, bspec, budget,
-                                     outcome, executor.name)):
-                    summary.count(status)
-                else:  # a concurrent sweep stored this identity first: its row, not ours
-                    summary.stored_elsewhere += 1
-            bar.set_postfix_str(f"{spec.label} {inst.name} {status}", refresh=False)
-            bar.update()
+    try:  # SIGINT/SIGTERM from here on only stop the backend between results
+        with stopping.deferred(), jit_notice.printing(lambda line: tqdm.write(line, file=sys.stderr)):
+            for task, outcome, lost in executor.run(tasks):
+                spec, inst, seed, bspec, budget = todo[task.key]
+                if outcome is None:
+                    summary.lost.append(f"{spec.label} {inst.name} seed {seed}: {lost}")
+                    status = "lost"
+                else:
+                    status = outcome.solution.status.value
+                    if store.add(_record(spec, plan.identities[id(spec)], inst,
+                                         plan.instance_hashes[id(inst)], seed, bspec, budget,
+                                         outcome, executor.name)):
+                        summary.count(status)
+                    else:  # a concurrent sweep stored this identity first: its row, not ours
+                        summary.stored_elsewhere += 1
+                bar.set_postfix_str(f"{spec.label} {inst.name} {status}", refresh=False)
+                bar.update()
     finally:
         bar.close()
     return summary

@@ -3,7 +3,6 @@ the racks (warehouse), walls (indoor) and headings (dubins) drawn from the gener
 Kept apart from :mod:`gtspbench.plots`, which draws the paper's families and the results."""
 from __future__ import annotations
 
-import textwrap
 from pathlib import Path
 from typing import Sequence
 
@@ -15,9 +14,9 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from gtspbench.datasets import load  # noqa: E402
-from gtspbench.families import ROBOTICS, SCALE_UP, rule_doc, site  # noqa: E402
+from gtspbench.families import ROBOTICS, SCALE_UP, site  # noqa: E402
 from gtspbench.generators import Site  # noqa: E402
-from gtspbench.plots import family_figure  # noqa: E402
+from gtspbench.plots import family_figure, titled  # noqa: E402
 
 
 def _draw_site(ax, s: Site) -> None:
@@ -41,7 +40,7 @@ def _draw_site(ax, s: Site) -> None:
         r = 0.06 * float(np.ptp(s.coords[:, 0]))
         ax.annotate("", xy=s.coords[0] + r * np.array([np.cos(s.headings[0]), np.sin(s.headings[0])]),
                     xytext=s.coords[0], arrowprops={"arrowstyle": "->", "color": "red", "lw": 1.5}, zorder=4)
-    ax.set_aspect("equal")
+    ax.set_aspect("equal", adjustable="datalim")  # equal boxes: panel titles on one line
     ax.autoscale_view()
     ax.set_xlabel("m", fontsize=8)
     ax.tick_params(labelsize=7)
@@ -57,16 +56,17 @@ def robot_family_figure(family: str, out_dir: Path, indices: Sequence[int] = (0,
                         path: Path | None = None) -> Path:
     """Three sites of the robot family ``family`` with their obstacles, depot as a red star
     (written to ``path``, default ``out_dir/family-<family>.png``)."""
-    fig, axes = plt.subplots(1, len(indices), figsize=(5.2 * len(indices), 4.6))
-    for ax, i in zip(np.atleast_1d(axes), indices):
-        s = site(family, i)
+    sites = [site(family, i) for i in indices]
+    # panels shaped like the sites, so equal-aspect boxes leave little blank margin
+    aspect = max(float(np.ptp(s.coords[:, 1]) / max(np.ptp(s.coords[:, 0]), 1e-9)) for s in sites)
+    fig, axes = plt.subplots(1, len(indices), figsize=(5.2 * len(indices), 1.4 + 5.2 * min(aspect, 1.5)))
+    for ax, i, s in zip(np.atleast_1d(axes), indices, sites):
         _draw_site(ax, s)
         ax.set_title(_title(family, i, s), fontsize=8)
-    fig.suptitle(textwrap.fill(" ".join(rule_doc(family).split()), 190), fontsize=7)
-    fig.tight_layout()
+    titled(fig, family, 190)
     path = path or out_dir / f"family-{family}.png"
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 

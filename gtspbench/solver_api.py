@@ -175,12 +175,52 @@ def check_option_type(solver: str, key: str, value: Any,
         raise ConfigError(f"{solver}: option {key}={value!r} must be {names or 'not a boolean'}")
 
 
+MAX_SEED = 2**63 - 1  # SQLite's INTEGER: a seed must fit in a row
+
+
+@dataclass(frozen=True)
+class Range:
+    """The closed interval a numeric option (or a seed) may take, declared beside the option
+    so that a value the solver cannot survive (an LKH array of 2^31 entries, a division by a
+    zero count) is one line when the spec is parsed, never a crashed or stalled worker.
+    Integer bounds make an integer range: its message says "an integer".  ``or_zero``
+    admits 0 too, for a count whose 0 means "the default" (LKH's ``KICK_TYPE``)."""
+
+    low: int | float
+    high: int | float
+    or_zero: bool = False
+
+    @property
+    def integral(self) -> bool:
+        return isinstance(self.low, int) and isinstance(self.high, int)
+
+    def __str__(self) -> str:
+        kind = "an integer" if self.integral else "a number"
+        return f"{'0 or ' if self.or_zero else ''}{kind} in [{self.low}, {self.high}]"
+
+    def check(self, solver: str, key: str, value: Any) -> None:
+        """Refuse a number outside the range; other types are :func:`check_option_type`'s."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return
+        if not (self.low <= value <= self.high or (self.or_zero and value == 0)):
+            raise ConfigError(f"{solver}: {key} must be {self}, got {value!r}")
+
+
+def check_option_ranges(solver: str, options: Mapping[str, Any],
+                        ranges: Mapping[str, Range]) -> None:
+    """Every option that ``ranges`` names lies in its range."""
+    for key, value in options.items():
+        if key in ranges:
+            ranges[key].check(solver, key, value)
+
+
 class Solver(ABC):
     """Base class of every solver.  Subclasses set ``name``, ``version``, ``capabilities`` and
     implement :meth:`_solve`; options are keyword arguments of the constructor.
 
     ``option_types`` maps each option a solver takes to the type(s) its value may have (``float``
-    admits integers); None: the subclass checks its options itself in its constructor.  The
+    admits integers); None: the subclass checks its options itself in its constructor.
+    ``option_ranges`` gives each numeric option its :class:`Range`.  The
     constructor must reject a bad option with a :class:`ConfigError` and stay cheap: the
     harness builds every solver of a sweep before the sweep starts, so a bad spec is one line
     at parse time, never a stored failure.
@@ -190,6 +230,11 @@ class Solver(ABC):
     version: ClassVar[str] = "1"
     capabilities: ClassVar[Capabilities] = Capabilities()
     option_types: ClassVar[Mapping[str, type | tuple[type, ...]] | None] = {}
+    # the range of each numeric option (checked by the constructor, beside the types)
+    option_ranges: ClassVar[Mapping[str, Range]] = {}
+    # the seeds the solver's generator takes (PyVRP's is 32-bit); checked when a sweep or a
+    # solve is parsed (:meth:`check_seed`)
+    seed_range: ClassVar[Range] = Range(0, MAX_SEED)
     # regular expressions of the files beside the solver's module that decide its tours
     # (model weights), relative to that module's folder: part of the code hash
     data_files: ClassVar[tuple[str, ...]] = ()
@@ -200,7 +245,13 @@ class Solver(ABC):
         if self.option_types is not None:
             for key, value in options.items():
                 check_option_type(self.name, key, value, self.option_types)
+        check_option_ranges(self.name, options, self.option_ranges)
         self.options = options
+
+    @classmethod
+    def check_seed(cls, seed: int) -> None:
+        """Refuse a seed outside :attr:`seed_range`, naming the solver and the range."""
+        cls.seed_range.check(cls.name, "seed", seed)
 
     def unsupported_reason(self, instance: Instance) -> str | None:
         """Why this solver cannot take ``instance``, or None."""

@@ -46,6 +46,11 @@ transaction in WAL mode, so a process killed at any moment leaves whole rows onl
 after ``created_at`` were added later: opening an older store adds them (NULL in old rows);
 a store of schema 1 (no instance hash in its key) is rebuilt in schema 2 when opened for
 writing, its rows keeping an empty instance hash until ``gtspbench identity rekey`` fills it.
+
+A store is input: opening one (for reading or writing) first proves it is gtspbench's --
+intact, a ``user_version`` no newer than :data:`SCHEMA_VERSION`, and exactly our schema
+(:func:`foreign_schema`: no trigger, view, table, index, column or constraint we did not
+create) -- and refuses any other with one line, before a sweep solves anything.
 """
 from __future__ import annotations
 
@@ -173,6 +178,62 @@ def _insert_sql(columns) -> str:
             f"OR ({_dirty_row('runs.')} AND NOT {_dirty_row('excluded.')})")
 
 
+_OUR_TABLES = {"runs", "sqlite_sequence"}  # sqlite_sequence: AUTOINCREMENT's counter
+_KEY_OF_SCHEMA_1 = KEY_COLUMNS[:-1]  # migrated to schema 2 when opened for writing
+
+
+def _expected_columns() -> dict[str, tuple]:
+    """name -> (type, not null, default, primary key, hidden) of each column SCHEMA makes."""
+    conn = sqlite3.connect(":memory:")
+    try:
+        conn.executescript(SCHEMA)
+        return {r[1]: tuple(r[2:]) for r in conn.execute("PRAGMA table_xinfo(runs)")}
+    finally:
+        conn.close()
+
+
+def foreign_schema(conn: sqlite3.Connection) -> str:
+    """Why the store behind ``conn`` is not one gtspbench made, or "" when it is.
+
+    A store is input like any other: one made elsewhere can carry a trigger that rewrites
+    validated costs as rows are inserted, a view, an index or constraint that makes inserts
+    fail (only after the solving), or columns of a newer schema.  So its schema must be ours
+    exactly: the ``runs`` table's columns (any prefix of the schema's history), its unique
+    run key, our one index, and nothing else."""
+    extra = [f"{kind} {name!r}" for kind, name in conn.execute(
+        "SELECT type, name FROM sqlite_master WHERE type IN ('trigger', 'view') "
+        "OR (type = 'table' AND name NOT LIKE 'sqlite_stat%' AND name NOT IN (?, ?))",
+        tuple(_OUR_TABLES))]
+    if extra:
+        return f"it has {', '.join(extra[:3])}, which gtspbench never creates"
+    expected = _expected_columns()
+    for _, name, *spec in conn.execute("PRAGMA table_xinfo(runs)"):
+        if name not in expected:
+            return f"its runs table has a column {name[:40]!r} this gtspbench does not know (newer?)"
+        if tuple(spec) != expected[name]:
+            return f"its runs column {name!r} is not declared as gtspbench declares it"
+    sql = conn.execute("SELECT sql FROM sqlite_master WHERE name = 'runs'").fetchone()[0]
+    body, _, options = sql.upper().rpartition(")")
+    if options.strip() or any(word in body.replace(",", " ").replace("(", " ").split()
+                              for word in ("CHECK", "REFERENCES", "COLLATE", "GENERATED")):
+        return "its runs table has constraints or options gtspbench never declares"
+    keys = []
+    for _, name, unique, origin, partial in conn.execute("PRAGMA index_list(runs)"):
+        columns = tuple(r[2] for r in conn.execute(f"PRAGMA index_info({_quoted(name)})"))
+        if name == "runs_instance" and not unique and columns == ("family", "instance"):
+            continue
+        if not (unique and origin == "u" and not partial):
+            return f"its runs table has an index {name[:40]!r} gtspbench never creates"
+        keys.append(columns)
+    if keys not in ([KEY_COLUMNS], [_KEY_OF_SCHEMA_1]):
+        return "its runs table lacks gtspbench's unique run key"
+    return ""
+
+
+def _quoted(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
 class Store:
     """A results database; safe for several processes writing at once (WAL, busy timeout).
 
@@ -257,6 +318,10 @@ class Store:
         check = self._conn.execute("PRAGMA quick_check").fetchone()
         if check is None or check[0] != "ok":
             raise StoreError(f"{self.path}: the database is damaged ({check[0] if check else '?'})")
+        version = self._conn.execute("PRAGMA user_version").fetchone()[0]
+        if version > SCHEMA_VERSION:
+            raise StoreError(f"{self.path}: made by a newer gtspbench (store schema {version}; "
+                             f"this one knows schemas up to {SCHEMA_VERSION}): upgrade gtspbench")
         tables = [r[0] for r in self._conn.execute(
             "SELECT name FROM sqlite_master WHERE type = 'table'")]
         if "runs" not in tables:
@@ -270,6 +335,10 @@ class Store:
         if missing:
             raise StoreError(f"{self.path}: not a gtspbench store (its runs table lacks "
                              f"{', '.join(missing[:5])})")
+        problem = foreign_schema(self._conn)
+        if problem:
+            raise StoreError(f"{self.path}: not a store gtspbench made: {problem}; refused "
+                             "before anything runs")
 
     def _migrate(self) -> None:
         """Schema 1 -> 2: rebuild ``runs`` with the instance hash in its unique key (SQLite

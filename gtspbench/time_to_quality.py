@@ -7,11 +7,13 @@ recorded its improvement trajectory (time and cost of every new best tour, metad
 axis at its measured wall time (everything from instance to tour, one instance at a time);
 ``exact`` gives the time to proof.  Written to ``results/time-to-quality/``:
 
-- ``curve.csv``: per family, solver and limit: mean gap, tours, and (wall used / limit) median and
+- ``curve.csv``: per family, solver and limit: mean gap with its 95% bootstrap interval over
+  instances, tours, the tours that are only the solver's construction
+  (:mod:`gtspbench.run_metadata`), the runs that stopped on its own rule, (wall used / limit) median and
   maximum, the harness's overhead beside it (``harness_wall_s - wall_s``: result pickling and IPC)
   and the time the worker waited for a core (machine load, ``run_queue_wait_s``);
-- ``best_at_limit.md``: the best solver and its mean gap at each limit, per family (a neural
-  setting competes at a limit when its median time fits it);
+- ``best_at_limit.csv``: the best solver, its mean gap and interval at each limit, per family
+  (a neural setting competes at a limit when its median time fits it), and its construction tours;
 - ``time_to_target.csv``: per solver and family, the median over instances of the first time a
   run reached 1 %, 0.1 % and the reference (an anytime solver's longest-limit run's trajectory);
 - ``primal_integral.csv``: per solver, family and limit, the mean primal integral (Berthold's
@@ -19,15 +21,17 @@ axis at its measured wall time (everything from instance to tour, one instance a
   [0, limit]; in seconds, and divided by the limit, as a mean primal gap in %);
 - ``machines.csv``: each machine's single-thread calibration (:mod:`gtspbench.machine`), so that
   times can be normalised to the reference machine (``speed_score`` x seconds);
-- ``gap_vs_time_<family>.png`` (log x, one line per anytime solver, neural settings as marked
-  points, the paper's MMFL as a star at its GPU time per instance) and ``profile.png`` (a
-  performance profile over every instance and limit);
-- ``ANSWER.md``: generated sentences: at MMFL's own measured time per instance and at the paper's
-  ~4 ms, the best classical solver's gap per family beside our MMFL's and the paper's MMFL's.
+- ``gap_vs_time_<family>.png`` (log x, one line and bootstrap band per anytime solver, hollow
+  where most tours are constructions, neural settings as points with intervals, the paper's MMFL
+  as a star at its mean Obj relative to our mean reference on the same instances, at its GPU
+  time per instance; notes for untried limits and own stopping rules) and ``profile.png``
+  (performance profiles, one per limit, over the solvers run at it);
+- ``ANSWER.md``: generated sentences: at MMFL's own measured time per instance (a latency) and at
+  the paper's ~4 ms (a throughput), the best classical solver's gap per family beside our MMFL's
+  and the paper's MMFL's, times also normalised by the machine calibration.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +41,10 @@ from gtspbench import figures
 from gtspbench.paper import paper_tables
 from gtspbench.references import TOUR_STATUSES, references, with_gaps
 from gtspbench.reports import stale_notes
+from gtspbench.run_metadata import construction_only, own_stop
+from gtspbench.run_metadata import parse as _meta
 from gtspbench.selection import current_runs, sweep_pairs
+from gtspbench.statistics import CONFIDENCE, mean_interval
 
 TARGETS = (1.0, 0.1, 0.0)  # gap targets in %; 0.0 = the reference itself
 NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
@@ -51,13 +58,6 @@ def limit_bound(limit):
     """When a solve with wall-clock limit ``limit`` (seconds; a number or an array) must have
     ended: the promise of every anytime solver, t + max(1 ms, 5% t)."""
     return limit + np.maximum(LIMIT_TOLERANCE_S, LIMIT_TOLERANCE * limit)
-
-
-def _meta(text) -> dict:
-    try:
-        return json.loads(text) if isinstance(text, str) and text else {}
-    except json.JSONDecodeError:
-        return {}
 
 
 def study_runs(runs: pd.DataFrame, sweep) -> pd.DataFrame:
@@ -80,6 +80,9 @@ def study_runs(runs: pd.DataFrame, sweep) -> pd.DataFrame:
     out["speed_score"] = pd.to_numeric(out["machine"].map(_meta).map(
         lambda m: m.get("speed_score")), errors="coerce")
     out["has_tour"] = out["status"].isin(TOUR_STATUSES) & out["cost"].notna()
+    # the tour is the solver's construction, no search's (marked in tables, hollow in figures)
+    out["construction"] = out["has_tour"] & meta.map(construction_only).astype(bool)
+    out["own_stop"] = meta.map(own_stop).astype(bool)
     out["kind"] = np.where(out["solver_name"].isin(NEURAL), "neural",
                            np.where(out["solver_name"] == "exact", "exact", "anytime"))
     return out
@@ -98,10 +101,14 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (fam, solver, limit), g in timed.groupby(["family", "solver", "time_limit"]):
         ok = g[g["has_tour"]]
+        ci = mean_interval(ok["gap"])
         rows.append({"family": fam, "solver": solver, "limit_s": limit,
                      # the limit in seconds of the reference machine (gtspbench.machine)
                      "limit_ref_s": limit * g["speed_score"].median(), "runs": len(g),
-                     "tours": len(ok), "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
+                     "tours": len(ok), "mean_gap": ci.mean, "gap_low": ci.low, "gap_high": ci.high,
+                     # tours that are the solver's construction; runs ended by its own rule
+                     "construction_tours": int(ok["construction"].sum()),
+                     "own_stop": int(g["own_stop"].sum()),
                      "ratio_median": g["ratio"].median(), "ratio_max": g["ratio"].max(),
                      "net_ratio_median": g["net_ratio"].median(),
                      "net_ratio_max": g["net_ratio"].max(),
@@ -110,7 +117,8 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
                      "harness_overhead_ms_median": g["overhead_ms"].median(),
                      "run_queue_wait_ms_median": 1000 * g["run_queue_wait_s"].median()})
     return pd.DataFrame(rows, columns=["family", "solver", "limit_s", "limit_ref_s", "runs",
-                                       "tours", "mean_gap",
+                                       "tours", "mean_gap", "gap_low", "gap_high",
+                                       "construction_tours", "own_stop",
                                        "ratio_median", "ratio_max", "net_ratio_median",
                                        "net_ratio_max", "over_bound", "net_over_bound",
                                        "harness_overhead_ms_median",
@@ -125,17 +133,20 @@ def points(runs: pd.DataFrame) -> pd.DataFrame:
         ok = g[g["has_tour"]]
         meta = _meta(g["metadata"].iloc[0])
         threads = _meta(g["environment"].iloc[0]).get("threads", {}).get("torch_threads")
+        net = g["wall_s"] - g["run_queue_wait_s"].fillna(0.0)
+        ci = mean_interval(ok["gap"])
         rows.append({"family": fam, "solver": solver, "runs": len(g), "tours": len(ok),
                      "wall_s_median": g["wall_s"].median(),
                      # less the time the worker waited for a core: the setting's own time
-                     "net_s_median": (g["wall_s"] - g["run_queue_wait_s"].fillna(0.0)).median(),
-                     "cpu_s_median": g["cpu_s"].median(),
+                     "net_s_median": net.median(), "cpu_s_median": g["cpu_s"].median(),
                      "wall_ref_s_median": (g["wall_s"] * g["speed_score"]).median(),
-                     "mean_gap": ok["gap"].mean() if len(ok) else np.nan,
+                     "net_ref_s_median": (net * g["speed_score"]).median(),
+                     "mean_gap": ci.mean, "gap_low": ci.low, "gap_high": ci.high,
                      "device": meta.get("device"), "torch_threads": threads})
     return pd.DataFrame(rows, columns=["family", "solver", "runs", "tours", "wall_s_median",
                                        "net_s_median", "cpu_s_median", "wall_ref_s_median",
-                                       "mean_gap", "device", "torch_threads"])
+                                       "net_ref_s_median", "mean_gap", "gap_low", "gap_high",
+                                       "device", "torch_threads"])
 
 
 def planned_runs(sweep) -> pd.DataFrame:
@@ -151,7 +162,9 @@ def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame,
     """Per family and limit: the solver with the lowest mean gap among those with a tour on
     every instance (a neural setting competes where its median time, net of waiting for a
     core, fits the limit).  With ``planned`` (:func:`planned_runs`), a cell where some
-    solver's runs at that limit are not all stored yet names no winner."""
+    solver's runs at that limit are not all stored yet names no winner.  Each cell carries the
+    winner's 95% bootstrap interval over instances and how many of its tours are only its
+    construction."""
     rows = []
     for (fam, limit), g in cur.groupby(["family", "limit_s"]):
         if planned is not None:
@@ -159,22 +172,31 @@ def best_at_limit(cur: pd.DataFrame, pts: pd.DataFrame,
             have = g.set_index("solver")["runs"]
             done = sum(int(have.get(r.solver, 0)) >= r.planned for r in need.itertuples())
             if done < len(need):
-                rows.append({"family": fam, "limit_s": limit, "gap": np.nan,
+                rows.append({"family": fam, "limit_s": limit, **_NO_WINNER,
                              "best": f"(incomplete: {done} of {len(need)} solvers)"})
                 continue
-        cand = g[g["tours"] == g["runs"]][["solver", "mean_gap"]]
+        cols = ["solver", "mean_gap", "gap_low", "gap_high", "construction_tours"]
+        cand = g[g["tours"] == g["runs"]][cols]
         fit = pts[(pts["family"] == fam) & (pts["net_s_median"] <= limit)
                   & (pts["tours"] == pts["runs"])]
-        cand = pd.concat([cand, fit[["solver", "mean_gap"]]])
+        cand = pd.concat([cand, fit.assign(construction_tours=0)[cols]])
         if cand.empty:
-            rows.append({"family": fam, "limit_s": limit, "best": "(none with every tour)",
-                         "gap": np.nan})
+            rows.append({"family": fam, "limit_s": limit, **_NO_WINNER,
+                         "best": "(none with every tour)"})
             continue
         cand = cand.sort_values(["mean_gap", "solver"])
-        gap = float(cand["mean_gap"].iloc[0])
-        tied = cand[np.isclose(cand["mean_gap"], gap, rtol=1e-9, atol=1e-9)]["solver"]
-        rows.append({"family": fam, "limit_s": limit, "best": " = ".join(tied), "gap": gap})
-    return pd.DataFrame(rows)
+        top = cand.iloc[0]
+        gap = float(top["mean_gap"])
+        tied = cand[np.isclose(cand["mean_gap"], gap, rtol=1e-9, atol=1e-9)]
+        rows.append({"family": fam, "limit_s": limit, "best": " = ".join(tied["solver"]),
+                     "gap": gap, "gap_low": float(top["gap_low"]), "gap_high": float(top["gap_high"]),
+                     # the tied winners' tours that are only their construction
+                     "construction_tours": int(tied["construction_tours"].sum())})
+    return pd.DataFrame(rows, columns=["family", "limit_s", "best", "gap", "gap_low", "gap_high",
+                                       "construction_tours"])
+
+
+_NO_WINNER = {"gap": np.nan, "gap_low": np.nan, "gap_high": np.nan, "construction_tours": 0}
 
 
 def _first_time(run: pd.Series, target: float) -> float:
@@ -256,12 +278,33 @@ def paper_mmfl() -> pd.DataFrame:
                          "paper_s": mm["time"] / PAPER_INSTANCES})
 
 
-def reference_means(all_runs: pd.DataFrame) -> pd.DataFrame:
-    """Per family: the mean reference cost over every stored instance of it (the benchmark's
-    30 draws, set beside the paper's mean over its own 30), the instances, how many certified."""
-    refs = references(all_runs).reset_index()
-    return refs.groupby("family").agg(mean_ref=("ref", "mean"), instances=("ref", "size"),
-                                      certified=("certified", "sum"))
+def reference_means(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per family: the mean reference cost over the instances of ``runs`` (:func:`study_runs`,
+    the instances every gap of the report is over), their count, first and last name, and how
+    many are certified, so that the paper's mean Obj is set beside a mean on the same instances."""
+    per = runs.groupby(["family", "instance"])[["ref", "certified"]].first().reset_index()
+    per = per[per["ref"].notna()].sort_values(["family", "instance"])
+    return per.groupby("family").agg(mean_ref=("ref", "mean"), instances=("ref", "size"),
+                                     certified=("certified", "sum"), first=("instance", "first"),
+                                     last=("instance", "last"))
+
+
+def paper_points(paper: pd.DataFrame, refs: pd.DataFrame) -> pd.DataFrame:
+    """The paper's MMFL per family as a point the figures can draw honestly: its mean Obj (over
+    its own 30 draws) relative to our mean reference on the report's instances, in %.  Its
+    printed gap is to the best row of its own table, so it is not a gap to our references."""
+    cols = ["family", "paper_obj", "paper_gap", "paper_s", "mean_ref", "ref_instances",
+            "obj_vs_ref_pct"]
+    rows = []
+    for r in paper.sort_values("family").itertuples():
+        if r.family not in refs.index or not refs.loc[r.family, "mean_ref"] > 0:
+            continue
+        ref = refs.loc[r.family]
+        rows.append({"family": r.family, "paper_obj": r.paper_obj, "paper_gap": r.paper_gap,
+                     "paper_s": r.paper_s, "mean_ref": float(ref["mean_ref"]),
+                     "ref_instances": int(ref["instances"]),
+                     "obj_vs_ref_pct": 100 * (float(r.paper_obj) / float(ref["mean_ref"]) - 1)})
+    return pd.DataFrame(rows, columns=cols)
 
 
 def progress(runs: pd.DataFrame, sweep) -> str:
@@ -285,43 +328,71 @@ def _limit_text(seconds: float) -> str:
     return f"{seconds * 1000:g} ms" if seconds < 1 else f"{seconds:g} s"
 
 
-def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> tuple[str, float, float] | None:
-    """The best anytime solver at the largest limit <= ``seconds`` (all instances toured)."""
+def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> pd.Series | None:
+    """The best anytime solver's row of ``cur`` at the largest limit <= ``seconds`` (all
+    instances toured)."""
     g = cur[(cur["family"] == fam) & (cur["limit_s"] <= seconds * (1 + 1e-9))
             & (cur["tours"] == cur["runs"])]
     if g.empty:
         return None
-    g = g[g["limit_s"] == g["limit_s"].max()].sort_values("mean_gap")
-    return g.iloc[0]["solver"], float(g.iloc[0]["limit_s"]), float(g.iloc[0]["mean_gap"])
+    return g[g["limit_s"] == g["limit_s"].max()].sort_values(["mean_gap", "solver"]).iloc[0]
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1000:.3g} ms"
+
+
+def _gap_text(row) -> str:
+    """``1.23% [0.50, 2.10]`` (95% bootstrap over instances), marked when some tours are only
+    the solver's construction."""
+    ci = "" if pd.isna(row["gap_low"]) else f" [{row['gap_low']:.2f}, {row['gap_high']:.2f}]"
+    built = int(row.get("construction_tours", 0) or 0)
+    mark = (f" ({built} of {int(row['tours'])} tours only its construction"
+            f" {CONSTRUCTION_MARK})" if built else "")
+    return f"{row['mean_gap']:.2f}%{ci}{mark}"
+
+
+def _classical_text(best: pd.Series | None, lead: str) -> str:
+    if best is None:
+        return f"{lead} no classical solver has a tour on every instance"
+    norm = "" if pd.isna(best["limit_ref_s"]) else f", {_ms(best['limit_ref_s'])} normalised"
+    return (f"{lead} the best classical solver, {best['solver']} at a {_ms(best['limit_s'])} "
+            f"limit{norm}, reaches {_gap_text(best)}")
+
+
+NORMALISATION = ("Normalised times are seconds on the reference machine: measured seconds x the "
+                 "run's machine speed score (gtspbench/machine.py: the reference machine's "
+                 "calibration time over this machine's, for a fixed single-thread pure-Python "
+                 "workload; 1 = the reference machine).  The paper's GPU times cannot be "
+                 "normalised (its machine has no calibration) and are given as printed.")
+PAPER_TIME = ("the paper's Time is the total per test dataset of 30 instances (RTX 4080 Laptop "
+              "GPU), so Time / 30 is a throughput over the dataset, not the latency of solving "
+              "one instance")
 
 
 def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame,
            refs: pd.DataFrame | None = None) -> list[str]:
-    """Generated sentences, one paragraph per family (``refs``: :func:`reference_means`)."""
+    """Generated sentences, one paragraph per family (``refs``: :func:`reference_means` of the
+    report's runs, so every reference is on the instances its gaps are over)."""
     out = []
     for fam in sorted(cur["family"].unique()):
         ours = pts[(pts["family"] == fam) & (pts["solver"] == MMFL_POINT)]
         pap = paper[paper["family"] == fam]
         parts = []
         if len(ours):
-            t, gap, device = (float(ours["net_s_median"].iloc[0]), float(ours["mean_gap"].iloc[0]),
-                              ours["device"].iloc[0])
-            wall, threads = float(ours["wall_s_median"].iloc[0]), ours["torch_threads"].iloc[0]
-            best = _best_classical(cur, fam, t)
-            parts.append(f"our MMFL ({MMFL_POINT}, {device}, {threads} torch thread(s), one "
-                         f"instance at a time) takes {t * 1000:.0f} ms per instance (median, "
-                         f"net of waiting for a core; {wall * 1000:.0f} ms of wall time) "
-                         f"for a mean gap of {gap:.2f}%; at that budget"
-                         + (f" (limit {best[1] * 1000:g} ms) the best classical solver, {best[0]}, "
-                            f"reaches {best[2]:.2f}%" if best else ", no classical solver has a "
-                            "tour on every instance"))
+            row = ours.iloc[0]
+            t, wall = float(row["net_s_median"]), float(row["wall_s_median"])
+            norm = ("" if pd.isna(row["net_ref_s_median"])
+                    else f", {_ms(row['net_ref_s_median'])} normalised")
+            parts.append(f"our MMFL ({MMFL_POINT}, {row['device']}, {row['torch_threads']} torch "
+                         f"thread(s)) is a latency: one instance at a time, {_ms(t)} per "
+                         f"instance (median, net of waiting for a core{norm}; {_ms(wall)} of "
+                         f"wall time) for a mean gap of {_gap_text(row)}"
+                         + _classical_text(_best_classical(cur, fam, t), "; within that time"))
         if len(pap):
             ps = float(pap["paper_s"].iloc[0])
-            best = _best_classical(cur, fam, ps)
-            parts.append(f"at the paper's {ps * 1000:.1f} ms per instance (its GPU time / 30) "
-                         + (f"the best classical solver here, {best[0]} at {best[1] * 1000:g} ms, "
-                            f"reaches {best[2]:.2f}%" if best else "no classical solver here has "
-                            "a tour on every instance")
+            parts.append(f"{PAPER_TIME}: at its {_ms(ps)} per instance"
+                         + _classical_text(_best_classical(cur, fam, ps), "")
                          + _paper_mmfl_text(pap, None if refs is None or fam not in refs.index
                                             else refs.loc[fam]))
         if parts:
@@ -330,15 +401,17 @@ def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame,
 
 
 def _paper_mmfl_text(pap: pd.DataFrame, ref: pd.Series | None) -> str:
-    """The paper's MMFL beside our references: its own gap is to the best row of its table."""
+    """The paper's MMFL beside our reference on the same instances as the gaps (its draws are
+    not ours); its own gap is to the best row of its table."""
     obj, gap = float(pap["paper_obj"].iloc[0]), float(pap["paper_gap"].iloc[0])
-    text = f", beside the paper's MMFL mean Obj of {obj:g} on its own 30 draws"
+    text = f"; the paper's MMFL mean Obj, {obj:g} on its own 30 draws (different draws from ours)"
     if ref is not None and ref["mean_ref"] > 0:
         above = 100 * (obj / ref["mean_ref"] - 1)
-        text += (f", {abs(above):.1f}% {'above' if above >= 0 else 'below'} our mean reference "
-                 f"{ref['mean_ref']:.4g} on {int(ref['instances'])} draws of the same family "
-                 f"({int(ref['certified'])} certified optimal)")
-    return text + f" (its printed gap, {gap:.2f}%, is to the best row of its own table)"
+        text += (f", is {abs(above):.1f}% {'above' if above >= 0 else 'below'} our mean reference "
+                 f"{ref['mean_ref']:.4g} on the {int(ref['instances'])} instances the gaps here "
+                 f"are over ({ref['first']} to {ref['last']}, {int(ref['certified'])} certified "
+                 "optimal)")
+    return text + f"; its printed gap, {gap:.2f}%, is to the best row of its own table"
 
 
 # rollouts of a decode setting relative to greedy x8 (CPU time grows about linearly with them)
@@ -408,6 +481,21 @@ def _fmt_gap(x: float) -> str:
     return "-" if pd.isna(x) else f"{x:.2f}"
 
 
+CONSTRUCTION_MARK = "‡"
+CONSTRUCTION_NOTE = (f"{CONSTRUCTION_MARK}: some of the winner's tours are only its construction "
+                     "tour (no search ran, or its first round did not finish: lkh's \"insertion "
+                     "only\", ortools \"not started\", pyvrp's skipped runs, memetic's insertion "
+                     "tour before its first generation ended; gtspbench/run_metadata.py); the "
+                     "count is in best_at_limit.csv.")
+
+
+def _best_cell(r) -> str:
+    """``solver gap% [low, high]``: the interval is the 95% bootstrap over instances."""
+    ci = "" if pd.isna(r.gap_low) else f" [{_fmt_gap(r.gap_low)}, {_fmt_gap(r.gap_high)}]"
+    mark = CONSTRUCTION_MARK if r.construction_tours else ""
+    return f"{r.best} {_fmt_gap(r.gap)}%{ci}{mark}"
+
+
 def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -> str:
     if limits is not None:
         best = best[best["limit_s"].round(6).isin([round(x, 6) for x in limits])]
@@ -415,8 +503,7 @@ def best_table_markdown(best: pd.DataFrame, limits: list[float] | None = None) -
     head = "| family | " + " | ".join(_limit_text(c) for c in cols) + " |"
     lines = [head, "|---" * (len(cols) + 1) + "|"]
     for fam, g in best.groupby("family"):
-        cell = {r.limit_s: r.best if pd.isna(r.gap) else f"{r.best} {_fmt_gap(r.gap)}%"
-                for r in g.itertuples()}
+        cell = {r.limit_s: r.best if pd.isna(r.gap) else _best_cell(r) for r in g.itertuples()}
         lines.append(f"| {fam} | " + " | ".join(cell.get(c, "") for c in cols) + " |")
     return "\n".join(lines)
 
@@ -441,8 +528,6 @@ def ratio_table_markdown(cur: pd.DataFrame, net: bool = False) -> str:
 def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.Figure]]:
     """Every table (file name -> text), the generated answer, and the figures, from the
     stored runs ``all_runs``; :mod:`gtspbench.rebuild` writes and checks them."""
-    from gtspbench import time_to_quality_plots as plots
-
     runs = study_runs(all_runs, sweep)
     if runs.empty:
         return {}, []
@@ -466,14 +551,17 @@ def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.
                      f"speed score {r.speed_score:.2f}" if r.calibrated else
                      f"- {r.host} ({r.cpu}): {r.runs} runs, not calibrated (stored before "
                      "gtspbench recorded it)" for r in mach.itertuples()]
-    paper, refs = paper_mmfl(), reference_means(all_runs)
+    paper, refs = paper_mmfl(), reference_means(runs)  # refs on the instances of the gaps
     text = ["# Time to quality (generated by `gtspbench rebuild`)", "",
             f"{len(runs)} runs on {runs['instance'].nunique()} instances; gaps to the best stored "
             "cost of each instance (certified where `exact` proved it).", "",
             progress(runs, sweep), "", *[f"**{n}**\n" for n in stale_notes(runs)],
-            "## The answer", "", *answer(cur, pts, paper, refs), "", share_line(cur), "",
-            estimate_line, "",
-            "## Best solver and mean gap at each limit", "", best_table_markdown(best), "",
+            "## The answer", "", *answer(cur, pts, paper, refs), "", NORMALISATION, "",
+            share_line(cur), "", estimate_line, "",
+            "## Best solver and mean gap at each limit", "",
+            f"Each cell: the winner, its mean gap and the {CONFIDENCE:.0%} BCa bootstrap interval "
+            "of that mean over instances (gtspbench/statistics.py, seeded).  " + CONSTRUCTION_NOTE,
+            "", best_table_markdown(best), "",
             "## Wall used / limit (median of the families' medians / maximum over runs)", "",
             "Solver.solve's wall time in the worker over the limit; the bound is 1 + max(1 ms / t, "
             "5%), and in brackets the runs past it out of all.  The harness's overhead (result "
@@ -487,22 +575,53 @@ def report(all_runs: pd.DataFrame, sweep) -> tuple[dict[str, str], list[figures.
     texts["ANSWER.md"] = "\n".join(text)
     readme = ["![gap against time, n100-m20](results/time-to-quality/gap_vs_time_n100-m20.png)", "",
               *answer(cur, pts, paper, refs), "", progress(runs, sweep), "",
-              *[f"**{n}**\n" for n in stale_notes(runs)],
+              *[f"**{n}**\n" for n in stale_notes(runs)], NORMALISATION, "", CONSTRUCTION_NOTE, "",
               best_table_markdown(best, [0.005, 0.02, 0.1, 1.0, 10.0]), ""]
     texts["readme.md"] = "\n".join(readme)  # the README's time-to-quality section
+    return texts, _figures(runs, cur, pts, paper_points(paper, refs))
+
+
+def figure_notes(c: pd.DataFrame) -> list[str]:
+    """What a family's gap-against-time figure cannot show by itself: the limits a solver was
+    not run at, and the runs that ended before their limit on the solver's own stopping rule
+    (so a longer limit need not give a better tour)."""
+    notes = []
+    limits = set(c["limit_s"])
+    for solver, g in c.groupby("solver"):
+        untried = sorted(limits - set(g["limit_s"]))
+        if untried:
+            notes.append(f"{solver}: not run at " + ", ".join(_limit_text(t) for t in untried))
+        stopped = g[g["own_stop"] > 0]
+        if len(stopped):
+            notes.append(f"{solver}: {int(stopped['own_stop'].sum())} of {int(g['runs'].sum())} "
+                         f"runs ended before their limit on its own stopping rule (from "
+                         f"{_limit_text(stopped['limit_s'].min())})")
+    return notes
+
+
+def _figures(runs: pd.DataFrame, cur: pd.DataFrame, pts: pd.DataFrame,
+             paper_pts: pd.DataFrame) -> list[figures.Figure]:
+    """The figures, each drawn from its sidecar's data alone (every drawn point is in it)."""
+    from gtspbench import time_to_quality_plots as plots
+
     figs = []
     for fam in sorted(cur["family"].unique()):
-        c, p, pp = cur[cur["family"] == fam], pts[pts["family"] == fam], paper[paper["family"] == fam]
-        data = {"curve": c.to_csv(index=False, float_format="%.6g"),
-                "points": p.to_csv(index=False, float_format="%.6g")}
-        figs.append(figures.Figure(
-            f"gap_vs_time_{fam}", data,
-            lambda path, c=c, p=p, pp=pp, fam=fam: plots.gap_vs_time(c, p, pp, fam, path), len(c)))
-    profile_data = {"runs": runs[["solver", "budget", "family", "instance", "cost", "status"]]
-                    .to_csv(index=False, float_format="%.9g")}
+        c = cur[cur["family"] == fam].sort_values(["solver", "limit_s"])
+        data = {"family": fam,
+                "curve": c.to_csv(index=False, float_format="%.6g"),
+                "points": pts[pts["family"] == fam].sort_values("solver")
+                .to_csv(index=False, float_format="%.6g"),
+                "paper": paper_pts[paper_pts["family"] == fam].to_csv(index=False, float_format="%.6g"),
+                "notes": figure_notes(c)}
+        figs.append(figures.Figure(f"gap_vs_time_{fam}", data,
+                                   lambda path, d=data: plots.gap_vs_time(d, path), len(c)))
+    timed = runs[(runs["kind"] == "anytime") & runs["time_limit"].notna()]
+    timed = timed.assign(cost=timed["cost"].where(timed["has_tour"]))  # no tour: an empty cost
+    cols = ["family", "instance", "solver", "time_limit", "cost", "construction"]
+    profile_data = {"runs": timed.sort_values(cols[:4])[cols].to_csv(index=False, float_format="%.9g")}
     figs.append(figures.Figure("profile", profile_data,
-                               lambda path, r=runs: plots.profile(r, path), len(runs)))
-    return texts, figs
+                               lambda path, d=profile_data: plots.profile(d, path), len(timed)))
+    return figs
 
 
 def write_report(all_runs: pd.DataFrame, sweep, out_dir: Path) -> list[Path]:

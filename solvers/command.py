@@ -11,8 +11,12 @@ can inject anything.  The program runs in its own process group, dies with its w
 is killed, group and all, at ``time_limit * (1 + tolerance) + startup`` (options, default
 5% and 0.1 s): it then records ``timeout`` without a tour, because the harness cannot read a
 best-so-far tour out of a killed process.  Without a time limit, ``{time_limit}`` is
-``default_time_limit`` (default 10 s).  Its tour is validated like any other solver's; a
-missing or malformed tour file is a ``failed`` run that says what was wrong.
+``default_time_limit`` (default 10 s).  Processes that left its group are killed with it, at
+its end however it ends (:mod:`gtspbench.child_process`).  Its tour is validated like any other
+solver's; a missing or malformed tour file is a ``failed`` run that says what was wrong, and so
+is one that is not a regular file (a symbolic link is not followed, a FIFO not waited on) or is
+larger than :func:`tour_file_cap`.  Its files live in a scratch folder named after the worker
+(:mod:`gtspbench.scratch`), removed after the run, or by the sweep if the worker is killed.
 
 The program runs in the sweep's working directory, so relative paths in ``run`` work.
 Identity: the command line is an option (part of the run's configuration), and every file it
@@ -22,12 +26,13 @@ reuses old results.
 """
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 import re
 import shlex
 import shutil
-import tempfile
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +40,8 @@ from gtspbench.child_process import run_child
 from gtspbench.errors import ConfigError, UnavailableError
 from gtspbench.gtsplib import write_gtsplib
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.scratch import scratch_dir
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
 
 PLACEHOLDERS = ("instance", "tour", "time_limit", "seed")
 _PLACEHOLDER = re.compile(r"\{(\w*)\}")
@@ -47,12 +53,47 @@ class TourFileError(ValueError):
     """The program's tour file is missing or does not hold a tour."""
 
 
-def read_tour_file(path: Path, n: int) -> list[int]:
-    """0-based vertices from a TSPLIB TOUR_SECTION or a file of one 1-based id per line."""
+def tour_file_cap(n: int) -> int:
+    """The most bytes a tour file of an ``n``-vertex instance may hold: a tour names at most
+    ``n`` ids and a TSPLIB header is a few lines, so 1 MiB and 64 bytes a vertex is far more
+    than any tour needs, and far less than a flood."""
+    return (1 << 20) + 64 * n
+
+
+def _tour_bytes(path: Path, cap: int) -> bytes:
+    """The bytes of ``path`` if it is a regular file of at most ``cap`` bytes: a symbolic
+    link is not followed (it may name /dev/zero), nor a FIFO waited on (it may never close)."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
-        lines = path.read_text(errors="replace").splitlines()
+        fd = os.open(path, flags)
     except FileNotFoundError:
         raise TourFileError("the program wrote no tour file") from None
+    except OSError as exc:
+        why = "is a symbolic link" if exc.errno == errno.ELOOP else f"cannot be read ({exc.strerror})"
+        raise TourFileError(f"{path.name} {why}, not a tour file") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a FIFO" if stat.S_ISFIFO(mode) else "a directory" if stat.S_ISDIR(mode)
+                    else "not a regular file")
+            raise TourFileError(f"{path.name} is {kind}, not a tour file")
+        data = bytearray()
+        while len(data) <= cap:
+            chunk = os.read(fd, min(1 << 20, cap + 1 - len(data)))
+            if not chunk:
+                break
+            data += chunk
+    finally:
+        os.close(fd)
+    if len(data) > cap:
+        raise TourFileError(f"{path.name} is larger than {cap} bytes, the most a tour file "
+                            "of this instance may hold")
+    return bytes(data)
+
+
+def read_tour_file(path: Path, n: int) -> list[int]:
+    """0-based vertices from a TSPLIB TOUR_SECTION or a file of one 1-based id per line."""
+    lines = _tour_bytes(path, tour_file_cap(n)).decode(errors="replace").splitlines()
     for line in lines:  # GLNS (Julia and C++) output files
         found = _GLNS_TOUR.match(line)
         if found:
@@ -106,6 +147,8 @@ class CommandSolver(Solver):
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=False)
     option_types = {"run": str, "default_time_limit": float, "tolerance": float, "startup": float}
+    option_ranges = {"default_time_limit": Range(0.001, 1e6), "tolerance": Range(0.0, 100.0),
+                     "startup": Range(0.0, 3600.0)}
 
     def __init__(self, **options: Any):
         super().__init__(**options)
@@ -126,9 +169,6 @@ class CommandSolver(Solver):
                                       f"use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}")
         if not any("{tour}" in token for token in self.argv):
             raise ConfigError("command: run must name {tour}, where the program writes its tour")
-        for key in ("default_time_limit", "tolerance", "startup"):
-            if key in options and not float(options[key]) >= 0:
-                raise ConfigError(f"command: {key} must be a non-negative number")
 
     def named_files(self) -> list[Path]:
         """The files the command line names: the program (a path, or a name on PATH) and any
@@ -150,9 +190,9 @@ class CommandSolver(Solver):
             limit = float(self.options.get("default_time_limit", 10.0))
         kill_after = (limit * (1 + float(self.options.get("tolerance", 0.05)))
                       + float(self.options.get("startup", 0.1)))
-        with tempfile.TemporaryDirectory(prefix="gtspbench-command-") as folder:
-            instance_file = Path(folder) / f"{instance.name or 'instance'}.gtsp"
-            tour_file = Path(folder) / "solution.tour"
+        with scratch_dir("command") as folder:
+            instance_file = folder / f"{instance.name or 'instance'}.gtsp"
+            tour_file = folder / "solution.tour"
             write_gtsplib(instance, instance_file)
             values = {"instance": str(instance_file), "tour": str(tour_file),
                       "time_limit": f"{limit:g}", "seed": str(seed)}

@@ -35,7 +35,7 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
 from solvers.anytime import Incumbent
 from solvers.costs import integer_costs, rounding_error_bound
 from solvers.kernels import cheapest_insertion_tour
@@ -89,6 +89,8 @@ class ORToolsSolver(Solver):
     option_types = {"first_solution_strategy": str, "metaheuristic": str,
                     "use_extended_swap_active": (bool, str), "cost_scale": float,
                     "default_time_limit": float}
+    # a scale above 0 (0 made every arc free; the per-instance int64 bound is checked at solve)
+    option_ranges = {"cost_scale": Range(1e-6, 1e9), "default_time_limit": Range(0.001, 1e6)}
 
     def __init__(self, **options: Any):
         super().__init__(**options)

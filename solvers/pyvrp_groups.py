@@ -62,7 +62,7 @@ from pyvrp.stop import MaxIterations, MultipleCriteria, StoppingCriterion
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
 from solvers.anytime import Incumbent
 from solvers.costs import integer_costs
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise
@@ -215,6 +215,8 @@ class PyVRPSolver(Solver):
     version = "2"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     option_types = {"default_iterations": int, "num_neighbours": int}
+    option_ranges = {"default_iterations": Range(1, 100_000_000), "num_neighbours": Range(1, 1000)}
+    seed_range = Range(0, 2**32 - 1)  # PyVRP's RandomNumberGenerator takes a 32-bit seed
 
     def warm_up(self) -> None:
         from gtspbench.families import generate

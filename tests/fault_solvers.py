@@ -18,7 +18,7 @@ import numpy as np
 
 from gtspbench import registry
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput
 
 _WARM_UPS = 0
 
@@ -56,6 +56,7 @@ class Slow(FirstVertex):
 
     name = "fault-slow"
     option_types = {"delay": float}
+    option_ranges = {"delay": Range(0.0, 600.0)}
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         time.sleep(float(self.options.get("delay", 0.03)))

@@ -16,7 +16,7 @@ from gtspbench.gtsplib import parse_gtsplib
 from gtspbench.paths import datasets_dir
 
 CORPUS = Path(__file__).parent / "malformed"
-INDEX = list(csv.DictReader((CORPUS / "index.csv").open()))
+INDEX = list(csv.DictReader((CORPUS / "index.csv").read_text().splitlines()))
 # one of each kind of file the reader takes: coordinates of every type, each matrix layout
 FUZZ_BASES = ("10att48", "11eil51", "4br17", "4gr17", "6bayg29", "4ulysses16", "3burma14")
 
@@ -46,8 +46,10 @@ def test_a_malformed_file_gives_one_line_with_file_line_and_problem(row, capsys,
     assert not (tmp_path / "never.sqlite").exists()  # nothing ran
 
 
-@pytest.mark.parametrize("name", ["vertex-in-two-sets.gtsp", "not-utf8.gtsp",
-                                  "unknown-family.yaml", "nan-budget.yaml"])
+@pytest.mark.parametrize("name", ["vertex-in-two-sets.gtsp", "not-utf8.gtsp", "passwd-like.gtsp",
+                                  "carriage-return.gtsp", "explicit-format-function.gtsp",
+                                  "weight-near-float-max.gtsp", "unknown-family.yaml",
+                                  "nan-budget.yaml"])
 def test_the_real_command_exits_2_without_a_traceback(name, tmp_path):
     path = CORPUS / name
     row = next(r for r in INDEX if r["file"] == name)
@@ -66,7 +68,9 @@ TOKENS = st.one_of(
                      "99999999999999", "2.5", "EDGE_WEIGHT_SECTION", "NODE_COORD_SECTION",
                      "GTSP_SET_SECTION", "DEPOT_SECTION", "DIMENSION", "GTSP_SETS : 0",
                      "EDGE_WEIGHT_FORMAT : UPPER_ROW", "EDGE_WEIGHT_TYPE : EXPLICIT",
-                     "EDGE_WEIGHT_TYPE : GEO", "TYPE : AGTSP", "\x00", "\u00e9", ""]),
+                     "EDGE_WEIGHT_TYPE : GEO", "TYPE : AGTSP", "\x00", "\u00e9", "",
+                     "1_000", "0x1f", "\u0664", "\r", "\u2028", "1.7e308", "1e-320",
+                     "EDGE_WEIGHT_FORMAT : FUNCTION", "COMMENT : DIMENSION : 9"]),
     st.text(max_size=6),
     st.integers(-5, 10**6).map(str),
     st.floats(allow_nan=True, allow_infinity=True).map(repr),

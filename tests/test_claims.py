@@ -10,23 +10,32 @@ from gtspbench.claims import (
     BASELINE_STRONGER,
     BASELINE_WEAKER,
     BELOW_OPTIMUM,
-    CONSISTENT,
     DIFFERS,
+    EQUIVALENCE_MARGIN,
+    EQUIVALENT,
+    INCONCLUSIVE,
     MODEL_ABOVE,
     MODEL_BELOW,
     NOT_MEASURED,
+    NOT_PRINTED,
     REASONS,
     Measured,
-    judge,
+    compare,
+    difference_se,
+    judge_cells,
     model_cards,
+    reason,
+    verdict,
     widened,
     write_claims,
 )
+from gtspbench.errors import FormatError
 from gtspbench.families import FAMILIES
 from gtspbench.paper import (
     PAPER_SOURCE,
     ablation_text_claims,
     gap_inconsistencies,
+    paper_ablation,
     paper_training_instances,
     pomo_against_ablation,
 )
@@ -38,39 +47,97 @@ needs_paper = pytest.mark.skipif(not PAPER_SOURCE.exists(), reason="the paper's 
 OURS = Measured(Interval(2.0, 1.95, 2.05), sd=0.1)
 OPTIMUM = Measured(Interval(1.9, 1.85, 1.95), sd=0.1)
 HALF = 0.005  # the paper prints two decimals
+SE = float(np.hypot(0.05 / claims.Z, 0.1 / np.sqrt(30)))
 
 
-def verdict(paper, neural=False, baseline=True, ours=OURS):
-    return judge(paper, HALF, ours, OPTIMUM, 30, neural=neural, baseline=baseline)
-
-
-def test_the_paper_sampling_error_widens_our_interval():
+def test_the_difference_joins_our_interval_and_the_paper_sampling_error():
+    assert difference_se(OURS, 30) == pytest.approx(SE)
+    skewed = Measured(Interval(2.0, 1.99, 2.05), sd=0.1)  # the wider side counts
+    assert difference_se(skewed, 30) == pytest.approx(SE)
     low, high = widened(OURS, 30, HALF)
-    paper_half = claims.Z * 0.1 / np.sqrt(30)
-    assert high == pytest.approx(2.0 + np.hypot(0.05, paper_half) + HALF)
-    assert low == pytest.approx(2.0 - np.hypot(0.05, paper_half) - HALF)
-    # outside our own interval, inside the widened one: the paper's 30 draws explain it
-    assert OURS.interval.high < 2.06 < high and verdict(2.06) == (CONSISTENT, "")
+    assert high == pytest.approx(2.0 + claims.Z * SE + HALF) and low == pytest.approx(2.0 - claims.Z * SE - HALF)
 
 
-def test_verdict_rule_on_cells_of_each_kind():
-    low, _ = widened(OURS, 30, HALF)
+def test_difference_test_gives_rounding_to_the_paper():
+    at = compare(2.0 + claims.Z * SE + HALF, HALF, OURS, 30)  # exactly at the edge of the range
+    assert at.p_differs == pytest.approx(0.05)
+    assert compare(2.0 + HALF, HALF, OURS, 30).p_differs == 1.0  # within rounding: no difference at all
+    far = compare(2.3, HALF, OURS, 30)
+    assert far.difference == pytest.approx(-0.3) and far.p_differs < 1e-6
+
+
+def test_equivalence_needs_a_narrow_interval():
+    wide = compare(2.0, HALF, OURS, 30)  # same value, but ±5% uncertainty: not equivalent within 2%
+    assert wide.p_differs == 1.0 and wide.p_equivalent > 0.05
+    narrow = Measured(Interval(2.0, 1.999, 2.001), sd=0.005)
+    assert compare(2.0, HALF, narrow, 30).p_equivalent < 1e-6
+    # 1.8% off, rounding counted against equivalence: the margin left is 2% * 1.98 - 0.005
+    near = compare(2.0 / 1.018, HALF, narrow, 30)
+    assert near.p_equivalent > 0.05
+    assert compare(2.0, 0.05, narrow, 30).p_equivalent > 0.5  # rounding wider than the margin
+
+
+def test_verdict_kinds_each_with_its_interval():
+    assert verdict(0.01, 0.9, 5.0) == (DIFFERS, DIFFERS)
+    assert verdict(0.5, 0.01, 1.0) == (EQUIVALENT, f"equivalent within ±{100 * EQUIVALENCE_MARGIN:g}%")
+    assert verdict(0.2, 0.3, 13.46) == (INCONCLUSIVE, "inconclusive: our interval is ±13.5%")
+    assert verdict(0.06, 0.06, 3.0)[0] == INCONCLUSIVE  # neither test below alpha
+
+
+def test_reason_rule_on_cells_of_each_kind():
     opt_low, _ = widened(OPTIMUM, 30, HALF)
-    between = (low + opt_low) / 2  # shorter than ours, not shorter than the optimum
-    assert verdict(2.0) == (CONSISTENT, "")
-    assert verdict(opt_low - 0.01, neural=True) == (DIFFERS, BELOW_OPTIMUM)
-    assert verdict(opt_low - 0.01) == (DIFFERS, BELOW_OPTIMUM)
-    assert verdict(2.3) == (DIFFERS, BASELINE_WEAKER)
-    assert verdict(2.3, neural=True) == (DIFFERS, BASELINE_WEAKER)  # POMO is a baseline
-    assert verdict(2.3, neural=True, baseline=False) == (DIFFERS, MODEL_ABOVE)
-    assert verdict(between, neural=True) == (DIFFERS, MODEL_BELOW)
-    assert verdict(between) == (DIFFERS, BASELINE_STRONGER)
-    assert judge(2.0, HALF, None, OPTIMUM, 30, neural=False, baseline=True) == (NOT_MEASURED, "")
-
-
-def test_a_missing_optimum_never_gives_below_optimum():
+    between = opt_low + 0.01  # shorter than ours, not shorter than the optimum
+    assert reason(opt_low - 0.01, HALF, OURS, OPTIMUM, 30, neural=True, baseline=False) == BELOW_OPTIMUM
+    assert reason(opt_low - 0.01, HALF, OURS, OPTIMUM, 30, neural=False, baseline=True) == BELOW_OPTIMUM
+    assert reason(2.3, HALF, OURS, OPTIMUM, 30, neural=False, baseline=True) == BASELINE_WEAKER
+    assert reason(2.3, HALF, OURS, OPTIMUM, 30, neural=True, baseline=True) == BASELINE_WEAKER  # POMO
+    assert reason(2.3, HALF, OURS, OPTIMUM, 30, neural=True, baseline=False) == MODEL_ABOVE
+    assert reason(between, HALF, OURS, OPTIMUM, 30, neural=True, baseline=False) == MODEL_BELOW
+    assert reason(between, HALF, OURS, OPTIMUM, 30, neural=False, baseline=True) == BASELINE_STRONGER
     nan = Measured(Interval(np.nan, np.nan, np.nan), np.nan)
-    assert judge(1.0, HALF, OURS, nan, 30, neural=True, baseline=False) == (DIFFERS, MODEL_BELOW)
+    assert reason(1.0, HALF, OURS, nan, 30, neural=True, baseline=False) == MODEL_BELOW
+
+
+def _judged(table_values: dict[str, list[float]]) -> pd.DataFrame:
+    """judge_cells on hand-made cells: per table, paper values against OURS, one family each."""
+    paper, ours, i = [], [], 0
+    for table, values in table_values.items():
+        for value in values:
+            i += 1
+            paper.append({"family": f"f{i}", "solver": "lkh", "paper_algorithm": "LKH", "obj": value,
+                          "gap": 0.0, "time": 1.0, "table": table, "obj_half_unit": HALF, "gap_half_unit": HALF})
+            ours.append({"family": f"f{i}", "solver": "lkh", "obj": 2.0, "ci_low": 1.95, "ci_high": 2.05,
+                         "sd": 0.1, "gap": 0.0, "solved": 30, "instances": 30, "cpu_s": 1.0, "model": "",
+                         "device": ""})
+    families = [p["family"] for p in paper]
+    optimum = pd.DataFrame({"opt": 1.0, "opt_low": 0.99, "opt_high": 1.01, "opt_sd": 0.01, "certified": 30},
+                           index=pd.Index(families, name="family"))
+    return judge_cells(pd.DataFrame(paper), pd.DataFrame(ours), optimum, 30)
+
+
+def test_holm_over_each_tables_family():
+    z = 2.5  # significant alone (p = 0.012), not among 5 tests (Holm's first step needs 0.01)
+    edge = 2.0 + z * SE + HALF
+    alone = _judged({"t": [edge]})
+    assert alone["p_differs"].iloc[0] == pytest.approx(0.0124, abs=1e-4)
+    assert alone["kind"].iloc[0] == DIFFERS
+    crowded = _judged({"t": [edge, 2.0, 2.0, 2.0, 2.0], "u": [edge]})
+    assert crowded["p_differs_holm"].iloc[0] == pytest.approx(5 * crowded["p_differs"].iloc[0])
+    assert list(crowded["kind"]) == [INCONCLUSIVE] * 5 + [DIFFERS]
+    assert crowded["verdict"].iloc[1].startswith("inconclusive: our interval is ±")
+    assert (crowded["reason"].iloc[:5] == "").all() and crowded["reason"].iloc[5] == BASELINE_WEAKER
+
+
+def test_a_cell_we_did_not_measure():
+    cells = _judged({"t": [2.0]})
+    paper = cells[["family", "solver", "paper_algorithm", "obj_paper", "gap_paper", "time", "table",
+                   "obj_half_unit", "gap_half_unit"]].rename(columns={"obj_paper": "obj", "gap_paper": "gap"})
+    empty = pd.DataFrame(columns=["family", "solver", "obj", "ci_low", "ci_high", "sd", "gap", "solved",
+                                  "instances", "cpu_s", "model", "device"])
+    out = judge_cells(paper, empty.astype({"obj": float}), pd.DataFrame(
+        {"opt": [1.0], "opt_low": [1.0], "opt_high": [1.0], "opt_sd": [0.0], "certified": [1]},
+        index=pd.Index(["f1"], name="family")), 30)
+    assert out["kind"].iloc[0] == NOT_MEASURED and np.isnan(out["p_differs_holm"].iloc[0])
 
 
 def _cells(rows):
@@ -103,14 +170,41 @@ def test_the_papers_own_inconsistencies():
     assert paper_training_instances() == 200 * 100_000
 
 
-def test_model_cards_count_the_instances_of_the_model_started_from(tmp_path):
+def test_model_cards_count_every_warm_start_level(tmp_path):
+    (tmp_path / "mmfl-n200-m40.json").write_text(
+        '{"n": 200, "m": 40, "instances_seen": 28672, "instances_by_size": {"n20-m4": 32000, '
+        '"n100-m20": 14400, "n150-m30": 28672, "n200-m40": 28672}, "init_from": {"n": 150, "m": 30, '
+        '"instances_seen": 28672}}')
     (tmp_path / "mmfl-n100-m20.json").write_text(
-        '{"n": 100, "m": 20, "instances_seen": 1000, "init_from": {"instances_seen": 300}}')
+        '{"n": 100, "m": 20, "instances_seen": 1000, "init_from": {"n": 20, "m": 4, "instances_seen": 300}}')
     (tmp_path / "mmfl-n20-m4.json").write_text('{"n": 20, "m": 4, "instances_seen": 300}')
     cards = model_cards(tmp_path)
+    assert cards["mmfl-n200-m40"]["total_instances"] == 103_744  # not 57,344: every level counted
+    assert list(cards["mmfl-n200-m40"]["by_size"]) == ["n20-m4", "n100-m20", "n150-m30", "n200-m40"]
     assert cards["mmfl-n100-m20"]["total_instances"] == 1300
     assert cards["mmfl-n100-m20"]["trained_at"] == "n100-m20"
     assert cards["mmfl-n20-m4"]["total_instances"] == 300
+
+
+@pytest.mark.parametrize("text", ['{"n": 20, "m": 4, "instances_seen": 1, "instances_by_size": {"n20-m4": -1}}',
+                                  '{"n": 20, "m": 4}', "not json"])
+def test_a_malformed_model_card_is_named(tmp_path, text):
+    (tmp_path / "bad.json").write_text(text)
+    with pytest.raises(FormatError, match="bad.json"):
+        model_cards(tmp_path)
+
+
+def test_the_committed_cards_count_every_level():
+    cards = model_cards()
+    assert cards["mmfl-n200-m40"]["total_instances"] == 103_744
+    assert cards["mmfl-n150-m30"]["total_instances"] == 75_072
+    assert cards["mmfl-n50-m10"]["total_instances"] == 56_000
+
+
+@needs_paper
+def test_the_ablation_mmfl_gap_is_not_printed():
+    mmfl = paper_ablation().query("solver == 'mmfl'")
+    assert len(mmfl) == 13 and mmfl["gap"].isna().all()
 
 
 SOLVER_FACTORS = {"exact": 1.0, "lkh": 1.0, "ortools": 1.05, "memetic": 1.0, "alns": 1.01,
@@ -120,6 +214,7 @@ SOLVER_FACTORS = {"exact": 1.0, "lkh": 1.0, "ortools": 1.05, "memetic": 1.0, "al
 @pytest.fixture
 def fixture_store(tmp_path):
     rng = np.random.default_rng(3)
+    hashes = {solver: current_hash(solver, solver) for solver in SOLVER_FACTORS}  # slow: once each
     with Store(tmp_path / "claims.sqlite") as store:
         for fam in FAMILIES:
             optima = rng.normal(2.5, 0.3, 6)
@@ -129,7 +224,7 @@ def fixture_store(tmp_path):
                     store.add(RunRecord(
                         family=fam, instance=f"{fam}-{i:03d}", n=21, m=5, solver=solver, solver_name=solver,
                         solver_version="1", options={}, seed=0, budget="default" if neural else "t=1s",
-                        time_limit=None if neural else 1.0, work_limit=None, config_hash=current_hash(solver, solver),
+                        time_limit=None if neural else 1.0, work_limit=None, config_hash=hashes[solver],
                         tour=[0, 1, 2], cost=opt * factor, lower_bound=opt if solver == "exact" else None,
                         status="optimal" if solver == "exact" else "ok", message="", wall_s=0.1, cpu_s=0.1,
                         metadata={"model": f"{solver}-n20-m4", "device": "cpu"} if neural else {},
@@ -146,10 +241,15 @@ def test_claims_from_a_fixture_store_are_complete_and_byte_stable(fixture_store,
             if line.startswith("| ") and line.split(" | ")[0][2:] in FAMILIES and "(" in line.split(" | ")[1]]
     assert len(rows) == 30 + 24 + 24 + 39
     for row in rows:
-        verdict_, reason = row[-2], row[-1].rstrip(" |")
-        assert verdict_ in (CONSISTENT, DIFFERS)
-        assert (reason in REASONS) == (verdict_ == DIFFERS)
+        verdict_, why = row[-2], row[-1].rstrip(" |")
+        assert verdict_ in (DIFFERS, f"equivalent within ±{100 * EQUIVALENCE_MARGIN:g}%") or verdict_.startswith(
+            "inconclusive: our interval is ±")
+        assert (why in REASONS) == (verdict_ == DIFFERS)
     assert "All distinct cells (13 ablation MMFL cells repeat Tables 1-3 and are counted there only): 104 cells" in text
+    assert "Holm over the 30 comparisons of Table 1 (scale)" in text
+    assert "Holm over the 26 comparisons of Ablation table; its 13 MMFL cells repeat" in text
+    ablation_mmfl = [row for row in rows if row[1] == "MMFL (mmfl)"]
+    assert sum(NOT_PRINTED in row for row in ablation_mmfl) == 13
     assert "Gap 22.45 printed" in text
     assert "of 20,000,000" in text and "trained at n20-m4" in text
     assert "no GPU run is stored" in text

@@ -90,7 +90,7 @@ def test_edge_weight_formats_and_header_spacing(fmt, weights, sep):
 
 def test_errors_name_file_line_and_problem():
     text = TINY.format(fmt="FULL_MATRIX", weights="0 1 2 3\n1 0 x 5\n2 4 0 6\n3 5 6 0", sep=" : ")
-    with pytest.raises(FormatError, match=r"^t.gtsp:9: edge weight: 'x' is not a number$"):
+    with pytest.raises(FormatError, match=r"^t.gtsp:9: edge weight: word 3 of the line is not a number \("):
         parse_gtsplib(text, "t.gtsp")
 
 
@@ -104,3 +104,38 @@ def test_vertex_in_two_sets_is_reported():
     text = TINY.format(fmt="UPPER_ROW", weights="1 2 3\n4 5\n6", sep=" : ").replace("2 3 4 -1", "2 2 3 4 -1")
     with pytest.raises(FormatError, match=r"t.gtsp:13: vertex 2 is in set 1 and set 2"):
         parse_gtsplib(text, "t.gtsp")
+
+
+def _full_matrix_text(costs: np.ndarray, rows: bool) -> str:
+    n = len(costs)
+    lines = [" ".join(str(int(v)) for v in row) for row in costs]
+    weights = "\n".join(lines) if rows else " ".join(lines)
+    return (f"NAME : big\nTYPE : AGTSP\nDIMENSION : {n}\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+            f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{weights}\nGTSP_SET_SECTION\n"
+            f"1 1 -1\n2 {' '.join(str(v) for v in range(2, n + 1))} -1\nEOF\n")
+
+
+def test_a_matrix_on_one_long_line_reads_as_the_same_matrix_in_rows():
+    """A line over 1 MiB is converted in chunks (never split whole): same values."""
+    rng = np.random.default_rng(0)
+    costs = rng.integers(100000, 999999, size=(420, 420)).astype(float)
+    np.fill_diagonal(costs, 0)
+    one_line = _full_matrix_text(costs, rows=False)
+    assert len(one_line) > (1 << 20)
+    assert np.array_equal(parse_gtsplib(one_line).costs, parse_gtsplib(_full_matrix_text(costs, True)).costs)
+    bad = one_line.replace(" 0 ", " 0x0 ", 1)
+    with pytest.raises(FormatError, match=r"^t.gtsp:8: edge weight: word \d+ of the line is not a number"):
+        parse_gtsplib(bad, "t.gtsp")
+
+
+def test_tabs_separate_words_and_blank_lines_are_skipped():
+    text = TINY.format(fmt="UPPER_ROW", weights="1\t2 3\n\n4\t\t5\n6", sep=" :\t")
+    assert np.array_equal(parse_gtsplib(text).costs, FULL)
+
+
+def test_a_dataset_file_has_a_family_only_when_loaded_as_a_verified_dataset():
+    from gtspbench import datasets
+
+    inst = datasets.load("n20-m4", 0)
+    assert (inst.family, inst.source["index"]) == ("n20-m4", 0)
+    assert "family" not in read_gtsplib(datasets.instance_path("n20-m4", 0)).source

@@ -2,6 +2,7 @@
 on stderr and exit status 2 (or, for the quiet-nonsense class, in the right answer)."""
 import json
 import os
+import re
 import shutil
 import sqlite3
 import subprocess
@@ -261,3 +262,103 @@ def test_a_sweep_counts_only_the_rows_it_stored(tmp_path, monkeypatch):
         second = run_sweep(sweep, store, progress=False)
         assert len(store.runs()) == 4
     assert first.done == 4 and (second.done, second.stored_elsewhere) == (0, 4)
+
+
+# --- instance files: bounded, strict, and never quoted (issue 31) --------------------------
+
+def _solve_one_line(capsys, path, *fragments) -> str:
+    """``gtspbench solve PATH``: exit 2 and one line; returns the problem after ``path:line:``."""
+    from gtspbench.errors import one_line
+
+    err = _one_line_exit_2(capsys, ["solve", str(path), "--solver", "insertion"], *fragments)
+    prefix = f"gtspbench: error: {one_line(str(path))}"
+    assert err.startswith(prefix), err
+    return re.sub(r"^(:\d+)?: ", "", err[len(prefix):])
+
+
+def test_a_file_over_the_size_cap_is_refused_before_it_is_read(tmp_path, capsys):
+    from gtspbench.input_limits import MAX_FILE_BYTES
+
+    sparse = tmp_path / "sparse.gtsp"
+    with sparse.open("wb") as fh:
+        fh.truncate(MAX_FILE_BYTES + 1)  # a hole: no disk used, and never read
+    _solve_one_line(capsys, sparse, f"{sparse}: ", "larger than gtspbench's limit of 1.0 GB")
+
+
+def test_a_fifo_given_to_solve_is_refused_without_waiting_for_a_writer(tmp_path, capsys):
+    fifo = tmp_path / "pipe.gtsp"
+    os.mkfifo(fifo)
+    _solve_one_line(capsys, fifo, f"{fifo}: not a regular file")
+
+
+def test_the_memory_an_instance_needs_is_checked_before_it_is_allocated(gtsplib_path, capsys,
+                                                                         monkeypatch):
+    from gtspbench import input_limits
+
+    monkeypatch.setattr(input_limits, "available_memory", lambda: 100_000)
+    problem = _solve_one_line(capsys, gtsplib_path / "11berlin52.gtsp", "11berlin52.gtsp:4: ")
+    assert problem == ("DIMENSION 52 (8 cost matrices of 52 x 52 float64 during a solve) needs "
+                       "173.1 kB of memory; 100.0 kB are available")
+    monkeypatch.setattr(input_limits, "available_memory", lambda: 1_000)
+    _solve_one_line(capsys, gtsplib_path / "11berlin52.gtsp", "reading this file needs",
+                    "1.0 kB are available")
+
+
+def test_a_link_to_a_private_file_is_not_quoted(tmp_path, capsys):
+    """The probe: an error about a link to /etc/passwd printed the file's first bytes."""
+    secret = tmp_path / "secret.txt"
+    secret.write_text("s3cr3t_user:x:0:0:Private Name:/home/s3cr3t:/bin/sh\n")
+    link = tmp_path / "instance.gtsp"
+    link.symlink_to(secret)
+    problem = _solve_one_line(capsys, link, f"{link}:1: unknown keyword")
+    assert "s3cr3t" not in problem and "Private" not in problem and "/bin" not in problem
+
+
+TINY = ("NAME : {name}\nTYPE : {type}\nDIMENSION : {dim}\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : {ewt}\n"
+        "NODE_COORD_SECTION\n1 0 0\n2 {x} 0\n3 1 1\n{data}GTSP_SET_SECTION\n1 1 -1\n2 2 {v} -1\n"
+        "DEPOT_SECTION\n{depot}\n-1\nEOF\n")
+FIELDS = {"name": "t", "type": "GTSP", "dim": "3", "ewt": "EUC_2D", "x": "1", "data": "", "v": "3",
+          "depot": "1"}
+
+
+@pytest.mark.parametrize("field", ["type", "dim", "ewt", "x", "data", "v", "depot", "keyword"])
+def test_no_error_quotes_what_the_file_says(field, tmp_path, capsys):
+    secret = "Secret_Token_42"
+    fields = dict(FIELDS, **{field: secret if field != "data" else f"{secret} 1 2\n"})
+    text = TINY.format(**fields) if field != "keyword" else f"{secret} : 1\n" + TINY.format(**FIELDS)
+    path = tmp_path / "t.gtsp"
+    path.write_text(text)
+    problem = _solve_one_line(capsys, path)
+    assert secret.lower() not in problem.lower(), problem
+
+
+@pytest.mark.parametrize("name", ["new\nline", "bar|pipe", "esc\x1b[31mred", "sep\u2028x"])
+def test_a_file_name_cannot_break_the_one_line_error(name, tmp_path, capsys):
+    path = tmp_path / f"{name}.gtsp"
+    path.write_text(TINY.format(**dict(FIELDS, x="1e999")))
+    err = _one_line_exit_2(capsys, ["solve", str(path), "--solver", "insertion"])
+    assert repr(name)[1:-1] in err and err.isprintable()
+
+
+def test_a_file_name_cannot_break_a_markdown_table():
+    import pandas as pd
+
+    from gtspbench.render import instance_markdown
+
+    table = pd.DataFrame({"n": [3], "m": [2], "ref": [4.0], "certified": [True],
+                          "best_known": [float("nan")]}, index=["a|b\nc"])
+    text = instance_markdown(table, "caption", ["note on a|b\nc"])
+    assert "| a\\|b\\nc | 3 | 2 | 4 | yes | - |" in text.splitlines()
+    assert "- note on a|b\\nc" in text.splitlines()
+
+
+def test_a_comment_is_only_text(tmp_path):
+    """A COMMENT may say anything: no keyword is read inside it, and a gtspbench provenance
+    line in a file that is not a verified dataset makes no family of it."""
+    from gtspbench.gtsplib import read_gtsplib
+
+    path = tmp_path / "t.gtsp"
+    path.write_text("COMMENT : DIMENSION : 99 gtspbench family=n20-m4 index=0 seed=0\n"
+                    + TINY.format(**FIELDS))
+    inst = read_gtsplib(path)
+    assert inst.n == 3 and inst.family == "gtsplib" and "seed" not in inst.source

@@ -80,3 +80,30 @@ def test_an_instance_is_immutable_and_reading_it_changes_no_state():
     for arr in (inst.costs, inst.cluster_of, inst.cluster_sizes, *inst.cluster_csr):
         with pytest.raises(ValueError):
             arr[0] = 1
+
+
+@pytest.mark.parametrize("largest, clusters, message", [
+    (1.7e308, 2, "cost 1->2 is too large: with 2 clusters a tour could cost more than 2\\^53"),
+    (2.0**52 + 2, 2, "the largest cost may be 2\\^53 / 2"),
+    (1e-200, 2, "every cost is below 1e-100"),
+])
+def test_costs_that_would_make_a_tour_or_a_scaling_not_finite_are_rejected(largest, clusters, message):
+    costs = np.full((3, 3), largest)
+    with pytest.raises(InvalidInstanceError, match=message):
+        Instance("big", np.array([0, 1, 1]), costs)
+
+
+def test_at_the_cost_bound_every_tour_cost_is_finite_and_exact():
+    from gtspbench.instance import MAX_TOUR_COST
+
+    costs = np.full((4, 4), MAX_TOUR_COST / 4)
+    inst = Instance("edge", np.array([0, 1, 2, 3]), costs)
+    assert inst.tour_cost([0, 1, 2, 3]) == MAX_TOUR_COST
+    assert Instance("zero", np.array([0, 1]), np.zeros((2, 2))).tour_cost([0, 1]) == 0.0
+
+
+@pytest.mark.parametrize("value", [np.inf, np.nan, 1e16])
+def test_coordinates_must_be_finite_and_bounded(value):
+    coords = np.array([[0, 0], [1, value], [2, 2]], dtype=float)
+    with pytest.raises(InvalidInstanceError, match="coordinates must be finite and at most 2\\^53"):
+        Instance("c", np.array([0, 1, 1]), np.ones((3, 3)), coords=coords)

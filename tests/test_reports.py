@@ -140,3 +140,26 @@ def test_gtsplib_table_sets_the_published_best_known_beside_the_reference(tmp_pa
     assert "| best known |" in md
     assert "for 3 of 4 instances; the reference equals it on 2" in md
     assert "BELOW it on 1 (31pr152)" in md
+
+
+def test_gtsplib_summaries_are_scale_free_and_incomplete_rows_are_never_bold(tmp_path):
+    sizes = {"11eil51": (51, 174.0), "40kroa200": (200, 13406.0), "200dsj1000": (1000, 9187884.0)}
+    with Store(tmp_path / "gtsplib.sqlite") as s:
+        for instance, (n, cost) in sizes.items():
+            for solver, factor in (("good", 1.0), ("worse", 1.1)):
+                rec = record(solver, instance, cost * factor, 1.0, family="gtsplib")
+                rec.n = n
+                s.add(rec)
+        rec = record("partial", "11eil51", 174.0, 1.0, family="gtsplib")  # as good, on one instance
+        rec.n = 51
+        s.add(rec)
+        write_extra_tables(s, tmp_path / "out")
+    paired = (tmp_path / "out" / "paired_gtsplib.md").read_text()
+    assert "Obj (" not in paired  # no mean of raw lengths across sizes
+    assert "| partial | 1/3 (incomplete) | 0.00 | 1.0000 |" in paired  # as short, never bold
+    assert "| good | 3/3 | **0.00 ± 0.00** | **1.0000 ± 0.0000** |" in paired
+    # 10% worse on all 3 instances: the exact one-sided p is 1/8, so 3 instances cannot show it
+    assert "| worse | 3/3 | **10.00 ± 0.00** | **1.1000 ± 0.0000** |" in paired
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv", index_col=0)
+    assert summary.loc["worse", "geo_ratio"] == pytest.approx(1.1)
+    assert summary.loc["partial", "geo_ratio"] == pytest.approx(1.0)

@@ -18,8 +18,9 @@ INSTANCES = ["n20-m4-000", "n20-m4-001"]
 REF = 10.0
 
 
-def record(solver, instance, cost, limit, trajectory=None, status="ok", wall=None, options=None):
-    meta = {} if trajectory is None else {"trajectory": trajectory}
+def record(solver, instance, cost, limit, trajectory=None, status="ok", wall=None, options=None,
+           meta=None):
+    meta = {**({} if trajectory is None else {"trajectory": trajectory}), **(meta or {})}
     meta.update(harness_wall_s=(wall or limit or 0.1) + 0.001, run_queue_wait_s=0.0)
     return RunRecord(family="n20-m4", instance=instance, n=21, m=5, solver=solver,
                      solver_name=solver.split(":")[0], solver_version="1", options=options or {},
@@ -120,13 +121,84 @@ def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
     runs = study_runs(store.runs(), sweep)
     paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0],
                           "paper_s": [0.004]})
-    (line,) = answer(curve(runs), points(runs), paper, reference_means(store.runs()))
+    (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
     assert "our MMFL" not in line  # the store has mmfl's default label, not the x8 setting
-    assert "the paper's MMFL mean Obj of 11 on its own 30 draws, 10.0% above our mean " \
-           "reference 10 on 2 draws of the same family (2 certified optimal)" in line
+    assert "the paper's MMFL mean Obj, 11 on its own 30 draws (different draws from ours), is " \
+           "10.0% above our mean reference 10 on the 2 instances the gaps here are over " \
+           "(n20-m4-000 to n20-m4-001, 2 certified optimal)" in line
+    assert "is the total per test dataset of 30 instances (RTX 4080 Laptop GPU), so Time / 30 " \
+           "is a throughput over the dataset, not the latency of solving one instance" in line
     paper["paper_obj"] = [9.0]
-    (line,) = answer(curve(runs), points(runs), paper, reference_means(store.runs()))
-    assert "mean Obj of 9 on its own 30 draws, 10.0% below our mean reference 10" in line
+    (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
+    assert "is 10.0% below our mean reference 10" in line
+
+
+def test_the_papers_reference_is_on_the_instances_of_the_gaps(store, sweep):
+    """An instance outside the sweep (here with a reference of 40) must not enter the mean the
+    paper's Obj is set beside: the gaps are over the sweep's instances only."""
+    import pandas as pd
+
+    from gtspbench.time_to_quality import paper_points, reference_means
+
+    store.add(record("exact", "n20-m4-007", 4 * REF, 60.0, status="optimal", wall=3.0))
+    runs = study_runs(store.runs(), sweep)
+    refs = reference_means(runs)
+    assert refs.loc["n20-m4", "mean_ref"] == pytest.approx(REF)
+    assert refs.loc["n20-m4", "instances"] == 2
+    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [12.0], "paper_gap": [0.0],
+                          "paper_s": [0.004]})
+    (point,) = paper_points(paper, refs).itertuples()
+    assert point.obj_vs_ref_pct == pytest.approx(20.0)  # not 12 / 25 - 1 over all 3 instances
+
+
+def test_the_answer_states_normalised_times_and_intervals(store, sweep):
+    import json
+
+    import pandas as pd
+
+    from gtspbench.time_to_quality import answer
+
+    slow = store.runs()
+    slow["machine"] = slow["machine"].map(lambda t: json.dumps({**json.loads(t), "speed_score": "0.5"}))
+    runs = study_runs(slow, sweep)
+    runs.loc[runs["solver"] == "mmfl", "solver"] = "mmfl:greedy-x8"
+    pts = points(runs)
+    assert pts["net_ref_s_median"].tolist() == [pytest.approx(0.025)]  # 50 ms x speed score 0.5
+    no_paper = pd.DataFrame(columns=["family", "paper_obj", "paper_gap", "paper_s"])
+    (line,) = answer(curve(runs), pts, no_paper)
+    assert "is a latency: one instance at a time, 50 ms per instance (median, net of waiting " \
+           "for a core, 25 ms normalised" in line
+    # alns at 0.1 s is past mmfl's time: nothing classical fits 50 ms in this store
+    assert "no classical solver has a tour on every instance" in line
+    assert "10.00% [10.00, 10.00]" in line  # both gaps are 10%: a zero-width interval
+
+
+def test_best_at_limit_cells_carry_an_interval_and_mark_construction_tours(store, sweep):
+    import json
+
+    from gtspbench.time_to_quality import CONSTRUCTION_MARK, best_table_markdown
+
+    stored = store.runs()
+
+    def mark(solver, extra):
+        at = (stored["solver"] == solver) & (stored["time_limit"] == 1.0) \
+            & (stored["instance"] == INSTANCES[0])
+        stored.loc[at, "metadata"] = stored.loc[at, "metadata"].map(
+            lambda t: json.dumps({**json.loads(t), **extra}))
+
+    # memetic's one tour before its first generation ended; alns said it only inserted
+    mark("memetic", {"generations": 0})
+    mark("alns", {"method": "insertion only: the search would not fit"})
+    runs = study_runs(stored, sweep)
+    cur = curve(runs).set_index(["solver", "limit_s"])
+    assert cur.loc[("memetic", 1.0), "construction_tours"] == 1
+    assert cur.loc[("alns", 1.0), "construction_tours"] == 1
+    assert cur.loc[("alns", 0.1), "construction_tours"] == 0
+    assert cur.loc[("alns", 0.1), "gap_low"] == pytest.approx(20.0) == cur.loc[("alns", 0.1), "gap_high"]
+    best = best_at_limit(cur.reset_index(), points(runs))
+    table = best_table_markdown(best)
+    assert f"| alns 0.00% [0.00, 0.00]{CONSTRUCTION_MARK} |" in table  # 1 s: the winner, marked
+    assert "| mmfl 10.00% [10.00, 10.00] |" in table  # 0.1 s: no construction tour, no mark
 
 
 def test_a_limit_not_yet_run_by_every_solver_names_no_winner(store, sweep):
@@ -137,3 +209,48 @@ def test_a_limit_not_yet_run_by_every_solver_names_no_winner(store, sweep):
     best = best_at_limit(curve(partial), points(partial), planned_runs(sweep)).set_index("limit_s")
     assert best.loc[1.0, "best"] == "(incomplete: 1 of 2 solvers)"
     assert best.loc[0.1, "best"] == "mmfl"  # both anytime solvers ran at 0.1 s
+
+
+def test_every_point_the_gap_figure_draws_is_in_its_sidecar(store, sweep, tmp_path, monkeypatch):
+    """Drawn from the sidecar read back, the figure plots only the sidecar's numbers, and the
+    paper's MMFL at its Obj relative to our reference on these instances, not at its own gap."""
+    import io
+    import json
+
+    import matplotlib.axes
+    import pandas as pd
+
+    from gtspbench import time_to_quality_plots
+    from gtspbench.time_to_quality import report
+
+    _, figs = report(store.runs(), sweep)
+    (fig,) = [f for f in figs if f.name == "gap_vs_time_n20-m4"]
+    data = json.loads(fig.sidecar())
+    calls = []
+    for kind in ("plot", "errorbar"):
+        original = getattr(matplotlib.axes.Axes, kind)
+
+        def spy(self, *args, _original=original, **kwargs):
+            calls.extend(zip(map(float, args[0]), map(float, args[1])))
+            return _original(self, *args, **kwargs)
+        monkeypatch.setattr(matplotlib.axes.Axes, kind, spy)
+    time_to_quality_plots.gap_vs_time(data, tmp_path / "gap.png")
+    cur, pts, paper = (pd.read_csv(io.StringIO(data[k])) for k in ("curve", "points", "paper"))
+    held = set(zip(cur["limit_s"], cur["mean_gap"])) | set(zip(pts["net_s_median"], pts["mean_gap"]))
+    (star,) = paper.itertuples()
+    held.add((star.paper_s, star.obj_vs_ref_pct))
+    assert calls and set(calls) <= held
+    assert star.obj_vs_ref_pct == pytest.approx(100 * (star.paper_obj / REF - 1))
+    assert (star.paper_s, star.obj_vs_ref_pct) in set(calls)
+    assert (star.paper_s, star.paper_gap) not in set(calls)  # its own gap is to its own table
+
+
+def test_the_sidecars_and_tables_are_byte_stable(store, sweep):
+    """Seeded bootstrap and sorted data: the same runs give the same bytes (rebuild --check)."""
+    from gtspbench.time_to_quality import report
+
+    texts_a, figs_a = report(store.runs(), sweep)
+    texts_b, figs_b = report(store.runs().sample(frac=1.0, random_state=1), sweep)
+    assert texts_a["curve.csv"] == texts_b["curve.csv"]
+    assert texts_a["best_at_limit.csv"] == texts_b["best_at_limit.csv"]
+    assert [f.sidecar() for f in figs_a] == [f.sidecar() for f in figs_b]

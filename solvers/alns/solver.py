@@ -15,7 +15,7 @@ import numpy as np
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
 from solvers.alns.modes import Parameters, parameters
 from solvers.alns.search import run_search
 from solvers.anytime import Incumbent
@@ -30,6 +30,16 @@ class ALNSSolver(Solver):
     # ``mode`` and any field of Parameters by name, typed as the field
     option_types = {f.name: {"str": str, "int": int, "float": float, "bool": bool}[f.type]
                     for f in fields(Parameters)}
+    # iteration counts and trials of at least one (0 divided by zero or left every tour
+    # unbuilt), probabilities and fractions in [0, 1] (the acceptance share above 0: it divides)
+    option_ranges = {
+        "num_iterations": Range(0.01, 1e6), "cold_trials": Range(1, 10_000),
+        "warm_trials": Range(0, 10_000), "max_time": Range(0.001, 1e6),
+        "prob_reopt": Range(0.0, 1.0), "latest_improvement": Range(1.0, 1e12),
+        "first_improvement": Range(1.0, 1e12), "max_removals": Range(1, 100_000),
+        "min_removals": Range(1, 100_000), "accept_percentage": Range(1e-6, 1.0),
+        "prob_accept": Range(0.0, 1.0), "epsilon": Range(0.0, 1.0),
+    }
 
     def __init__(self, **options: Any):
         super().__init__(**options)

@@ -199,7 +199,7 @@ def _plot(groups, trends, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     sizes = sorted({s for _, s in groups}, key=lambda s: int(s.split("-")[0][1:]))
-    fig, axes = plt.subplots(1, len(sizes), figsize=(5.5 * len(sizes), 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(sizes), figsize=(7.5 * len(sizes), 4.8), squeeze=False)
     colours = {"mmfl": "C0", "mmfl-nofusion": "C1", "pomo": "C2"}
     for ax, size in zip(axes[0], sizes):
         for (variant, s), rs in sorted(groups.items()):
@@ -207,23 +207,29 @@ def _plot(groups, trends, path: Path) -> None:
                 continue
             pts = [(r["instances_at_size"], r["gap_pct"]) for r in rs if r["instances_at_size"] > 0]
             ax.plot(*zip(*pts), "o-", color=colours.get(variant), ms=3, lw=1, label=variant)
-        for t in trends:
+        notes = []
+        for t in trends:  # the fit only where measured: no band, so no line beyond the data
             if t["size"] != size:
                 continue
-            xs = np.logspace(np.log10(3e3), np.log10(PAPER_INSTANCES), 50)
-            ax.plot(xs, np.exp(t["intercept_log"] + t["slope_log"] * np.log(xs)), "--",
-                    color=colours.get(t["variant"]), lw=0.8,
-                    label=f"{t['variant']} fit, EXTRAPOLATED: {t['extrapolated_gap_pct_at_20M']:.2g}% at 20M")
-        ax.axvline(PAPER_INSTANCES, color="grey", lw=0.6)
+            seen = [r["instances_at_size"] for (v, s), rs in groups.items() if (v, s) == (t["variant"], size)
+                    for r in rs if r["instances_at_size"] > 0]
+            if seen:
+                xs = np.logspace(np.log10(min(seen)), np.log10(max(seen)), 50)
+                ax.plot(xs, np.exp(t["intercept_log"] + t["slope_log"] * np.log(xs)), "--",
+                        color=colours.get(t["variant"]), lw=0.8, label=f"{t['variant']} log-log fit")
+            notes.append(f"{t['variant']}: the fit would give {t['extrapolated_gap_pct_at_20M']:.2g}% "
+                         "at the paper's 20M instances (not drawn: no interval)")
+        if notes:
+            ax.text(0.0, -0.2, "\n".join(notes), transform=ax.transAxes, fontsize=6.5, va="top")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(f"training instances at {size} (warm starts at smaller sizes not counted)",
                       fontsize=8)
         ax.set_ylabel("validation gap to certified optima, %")
         ax.set_title(f"{size}: 256 held-out instances, greedy, best of n/4 starts", fontsize=9)
-        ax.legend(fontsize=6.5)
+        ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, which="both", lw=0.3)
-    fig.suptitle("MMFL learning curves on this CPU (dashed: log-log fit, extrapolation only)",
+    fig.suptitle("MMFL learning curves on this CPU (dashed: log-log fit over the measured range)",
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

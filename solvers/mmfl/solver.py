@@ -30,10 +30,12 @@ from typing import ClassVar
 import numpy as np
 import torch
 
+from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
 from gtspbench.solver_api import (
     Budget,
     Capabilities,
+    Range,
     Solution,
     Solver,
     SolverOutput,
@@ -54,9 +56,17 @@ class _PolicySolver(Solver):
     option_types = {"device": str, "checkpoints": str, "batch_size": int, "mode": str,
                     "samples": int, "augment": int, "starts": (int, str, type(None)),
                     "threads": int}
+    # samples x starts x 8 rollouts are decoded at once: a few hundred samples is already
+    # a minute per instance on a CPU
+    option_ranges = {"batch_size": Range(1, 4096), "samples": Range(1, 1024),
+                     "augment": Range(1, 8), "starts": Range(1, 10_000), "threads": Range(1, 256)}
 
     def __init__(self, **options):
         super().__init__(**options)
+        if options.get("mode", "greedy") not in ("greedy", "sample"):
+            raise ConfigError(f"{self.name}: mode must be 'greedy' or 'sample', got {options['mode']!r}")
+        if options.get("augment", 8) not in (1, 8):
+            raise ConfigError(f"{self.name}: augment must be 1 or 8, got {options['augment']!r}")
         self._models: dict[tuple[int, int], torch.nn.Module] = {}
         self._cards: dict[tuple[int, int], dict] = {}
 

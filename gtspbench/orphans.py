@@ -1,0 +1,119 @@
+"""Processes that left a run's process group (``setsid``, a double fork) are adopted and killed.
+
+Killing a child's process group misses a grandchild that moved to a session of its own; when
+its parent dies, Linux hands it to the nearest *child subreaper* ancestor, or to init, where
+nothing the harness does reaches it.  :func:`adopting` makes this process that subreaper for
+the length of a run; :func:`kill_adopted` then SIGKILLs every child that appeared during the
+run, with all of its descendants, and reaps them, so none outlives the run and their CPU time
+joins this process's ``RUSAGE_CHILDREN``.  Elsewhere than Linux (no ``prctl``, no ``/proc``)
+both do nothing, and only the process group is killed.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import sys
+import time
+from contextlib import contextmanager
+from typing import Iterator
+
+PR_SET_CHILD_SUBREAPER = 36
+PR_GET_CHILD_SUBREAPER = 37
+
+
+def _prctl(*args: object) -> int:
+    """Linux's prctl, or -1 where there is none."""
+    if not sys.platform.startswith("linux"):
+        return -1
+    try:
+        return ctypes.CDLL(None, use_errno=True).prctl(*args, 0, 0, 0)
+    except (OSError, AttributeError):
+        return -1
+
+
+@contextmanager
+def adopting() -> Iterator[None]:
+    """This process is a child subreaper inside the block (as it was before, after it)."""
+    was = ctypes.c_int(0)
+    known = _prctl(PR_GET_CHILD_SUBREAPER, ctypes.byref(was)) == 0
+    if known and not was.value:
+        _prctl(PR_SET_CHILD_SUBREAPER, 1)
+    try:
+        yield
+    finally:
+        if known and not was.value:
+            _prctl(PR_SET_CHILD_SUBREAPER, 0)
+
+
+def _parents() -> dict[int, int]:
+    """Every visible process's parent, from /proc (empty where there is no /proc)."""
+    parents: dict[int, int] = {}
+    try:
+        entries = [name for name in os.listdir("/proc") if name.isdigit()]
+    except OSError:
+        return parents
+    for name in entries:  # os.open and os.read: a third faster than open(), for ~100 files
+        try:
+            fd = os.open(f"/proc/{name}/stat", os.O_RDONLY)
+            try:
+                stat = os.read(fd, 4096)
+            finally:
+                os.close(fd)
+            parents[int(name)] = int(stat.rpartition(b")")[2].split(None, 2)[1])
+        except (OSError, IndexError, ValueError):  # gone meanwhile
+            continue
+    return parents
+
+
+def children() -> set[int]:
+    """The pids of this process's children now."""
+    me = os.getpid()
+    return {pid for pid, parent in _parents().items() if parent == me}
+
+
+def _descendants(roots: set[int], parents: dict[int, int]) -> set[int]:
+    below: dict[int, list[int]] = {}
+    for pid, parent in parents.items():
+        below.setdefault(parent, []).append(pid)
+    found, todo = set(), list(roots)
+    while todo:
+        pid = todo.pop()
+        if pid not in found:
+            found.add(pid)
+            todo.extend(below.get(pid, ()))
+    return found
+
+
+def kill_adopted(before: set[int], limit_s: float = 5.0) -> set[int]:
+    """SIGKILL every child of this process not in ``before``, and all their descendants, and
+    reap the children (their orphans come to us in turn: repeat until none is left, for at
+    most ``limit_s`` seconds); the pids killed."""
+    me, killed = os.getpid(), set()
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        parents = _parents()
+        new = {pid for pid, parent in parents.items() if parent == me and pid not in before}
+        if not new:
+            return killed
+        for pid in _descendants(new, parents):
+            try:
+                os.kill(pid, signal.SIGKILL)
+                killed.add(pid)
+            except (ProcessLookupError, PermissionError):
+                pass
+        for pid in new:
+            _reap(pid, deadline)
+    return killed
+
+
+def _reap(pid: int, deadline: float) -> None:
+    """Wait for child ``pid`` (SIGKILLed) until ``deadline``."""
+    while True:
+        try:
+            got, _ = os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:  # reaped elsewhere
+            return
+        if got == pid or time.monotonic() > deadline:
+            return
+        time.sleep(0.001)
