@@ -33,6 +33,13 @@ EXTRA_TESTS = {
     "test_time_limits.py": ("all", ALL),
     "test_time_to_quality.py": ("all", ALL),
     "test_rebuild.py": ("all", ALL),
+    # their sweeps, configs or walkthrough name solvers of every extra (a missing one adds a
+    # notice line where these tests expect exactly one line)
+    "test_api.py": ("all", ALL),
+    "test_bad_paths.py": ("all", ALL),
+    "test_cli_ux.py": ("all", ALL),
+    "test_identity.py": ("all", ALL),
+    "test_options.py": ("all", ALL),
 }
 MISSING_EXTRAS = {name: extra for name, (extra, modules) in EXTRA_TESTS.items()
                   if any(importlib.util.find_spec(m) is None for m in modules)}
