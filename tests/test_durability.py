@@ -12,6 +12,7 @@ import uuid
 from pathlib import Path
 
 from fault_solvers import DURABILITY_RUNS
+from helpers import marked_processes
 
 from gtspbench.collections import load_collection
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
@@ -32,16 +33,7 @@ def _start(store: Path, env: dict) -> subprocess.Popen:
     return proc
 
 
-def _marked_processes(marker: str) -> list[int]:
-    """Processes whose environment carries ``marker``: the sweep and its worker processes."""
-    pids = []
-    for entry in Path("/proc").iterdir():
-        try:
-            if entry.name.isdigit() and marker.encode() in (entry / "environ").read_bytes():
-                pids.append(int(entry.name))
-        except OSError:
-            pass
-    return pids
+
 
 
 def _checked_rows(store: Path) -> int:
@@ -92,9 +84,9 @@ def test_a_sweep_killed_at_20_random_moments_ends_with_each_run_exactly_once(tmp
         proc = _start(store, env)
         _kill_at_a_random_moment(proc, store, rng)
         deadline = time.monotonic() + 10
-        while _marked_processes(marker) and time.monotonic() < deadline:
+        while marked_processes(marker) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert _marked_processes(marker) == [], f"a worker process outlived its killed sweep {rows}"
+        assert marked_processes(marker) == [], f"a worker process outlived its killed sweep {rows}"
         rows.append(_checked_rows(store))
     assert rows == sorted(rows) and len(set(rows)) > KILLS // 2, rows  # it progressed ...
     assert rows[-1] < DURABILITY_RUNS, rows  # ... and every kill interrupted it

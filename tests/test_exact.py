@@ -50,6 +50,21 @@ def solve(inst: Instance, work_limit: int | None = None, **options):
     return ExactSolver(store=None, **options).solve(inst, Budget(work_limit=work_limit))
 
 
+def _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides):
+    """Against every vertex set: each reported pair's cut is the least for that pair and below
+    ``threshold``; a pair not reported has a violated cut only if another reported side cuts it."""
+    masks = [np.array([(s >> i) & 1 for i in range(k)], dtype=bool) for s in range(2 ** k)]
+    reported = {(a, b): (v, side) for a, b, v, side in zip(pa, pb, val, sides)}
+    for a, b in itertools.combinations(range(m), 2):
+        least = min(lhs(mask, a, b) for mask in masks)
+        if (a, b) in reported:
+            v, side = reported[(a, b)]
+            assert v == least < threshold
+            assert lhs(side, a, b) == v
+        elif least < threshold:
+            assert any(lhs(side, a, b) < threshold for _, side in reported.values())
+
+
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 10**6), n=st.integers(5, 11), m=st.integers(4, 6),
        kind=st.sampled_from(["euclidean", "integral", "matrix"]))
@@ -290,16 +305,7 @@ def test_directed_min_cut_matches_enumeration(seed, k, m, threshold):
         leaving = xcap[mask[tail] & ~mask[head]].sum()
         return leaving + ycap[(clusters == a) & ~mask].sum() + ycap[(clusters == b) & mask].sum()
 
-    masks = [np.array([(s >> i) & 1 for i in range(k)], dtype=bool) for s in range(2 ** k)]
-    reported = {(a, b): (v, side) for a, b, v, side in zip(pa, pb, val, sides)}
-    for a, b in itertools.combinations(range(m), 2):
-        least = min(lhs(mask, a, b) for mask in masks)
-        if (a, b) in reported:
-            v, side = reported[(a, b)]
-            assert v == least < threshold
-            assert lhs(side, a, b) == v
-        elif least < threshold:
-            assert any(lhs(side, a, b) < threshold for _, side in reported.values())
+    _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides)
 
 
 def test_family_instances_and_determinism():
@@ -387,16 +393,7 @@ def test_pairwise_min_cut_matches_enumeration(seed, k, m, threshold):
         cross = ecap[mask[eu] != mask[ev]].sum()
         return cross + ycap[(clusters == a) & ~mask].sum() + ycap[(clusters == b) & mask].sum()
 
-    masks = [np.array([(s >> i) & 1 for i in range(k)], dtype=bool) for s in range(2 ** k)]
-    reported = {(a, b): (v, side) for a, b, v, side in zip(pa, pb, val, sides)}
-    for a, b in itertools.combinations(range(m), 2):
-        least = min(lhs(mask, a, b) for mask in masks)
-        if (a, b) in reported:
-            v, side = reported[(a, b)]
-            assert v == least < threshold
-            assert lhs(side, a, b) == v
-        elif least < threshold:
-            assert any(lhs(side, a, b) < threshold for _, side in reported.values())
+    _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides)
 
 
 def _option(h, name: str):

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import cli_status, one_line_exit_2
 
 from gtspbench.cli import main
 from gtspbench.runner import SolverSpec, Sweep, run_sweep
@@ -24,23 +25,6 @@ def _cli(args, env=None, **kw) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]), **(env or {})}
     return subprocess.run([sys.executable, "-m", "gtspbench.cli", *args], capture_output=True,
                           text=True, cwd=REPO, env=env, timeout=300, **kw)
-
-
-def _status(argv) -> int:
-    """main()'s exit status; argparse's errors leave by SystemExit."""
-    try:
-        return main(argv)
-    except SystemExit as exc:
-        return exc.code
-
-
-def _one_line_exit_2(capsys, argv, *fragments) -> str:
-    assert _status(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith("gtspbench: error: "), err
-    for fragment in fragments:
-        assert fragment in err, err
-    return err
 
 
 # --- unusable stores: a directory, a parent that is a file, read-only, empty, foreign ------
@@ -85,7 +69,7 @@ def test_an_unusable_store_is_one_line_for_every_command(command, tmp_path, caps
                 "export": ["export", "--store", str(store), "--out", str(tmp_path / "e.csv.gz")],
                 "import": ["import", str(REPO / "results" / "runs.csv.gz"), "--store", str(store)],
                 }[command]
-        err = _one_line_exit_2(capsys, argv, str(store))
+        err = one_line_exit_2(capsys, argv, str(store))
         assert any(f in err for f in fragment.split("|")), (name, err)
         assert (store.read_bytes() if store.is_file() else None) == before, name  # untouched
 
@@ -95,7 +79,7 @@ def test_a_zero_byte_file_is_no_store_to_read_but_a_new_store_to_write(tmp_path,
     nothing before its first table): a second sweep starting then must take it as new."""
     store = tmp_path / "zero.sqlite"
     store.write_bytes(b"")
-    _one_line_exit_2(capsys, ["report", "--store", str(store), "--out", str(tmp_path / "t")],
+    one_line_exit_2(capsys, ["report", "--store", str(store), "--out", str(tmp_path / "t")],
                      "empty file (0 bytes)")
     assert store.read_bytes() == b""
     assert main(RUN + ["--store", str(store)]) == 0
@@ -157,7 +141,7 @@ def test_huge_or_empty_command_line_values_are_one_line(args, fragment, tmp_path
             "--store", str(tmp_path / "s.sqlite"), *args]
     if "--solvers" not in args:
         argv += ["--solvers", "insertion"]
-    assert _status(argv) == 2
+    assert cli_status(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err, err
     assert not (tmp_path / "s.sqlite").exists()
@@ -166,7 +150,7 @@ def test_huge_or_empty_command_line_values_are_one_line(args, fragment, tmp_path
 @pytest.mark.parametrize("args", [["--time-limit", "-1"], ["--time-limit", "nan"],
                                   ["--seed", "-1"], ["--work-limit", "1e3"]])
 def test_solve_checks_its_limits_when_it_parses_them(args, gtsplib_path, capsys):
-    assert _status(["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver", "insertion",
+    assert cli_status(["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver", "insertion",
                     *args]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
@@ -177,7 +161,7 @@ def test_the_issue_probe_an_lkh_option_cannot_write_files(gtsplib_path, tmp_path
     for spec in (f"lkh:max_candidates=5\nOUTPUT_TOUR_FILE = {target}",
                  f"lkh:max_candidates=5 OUTPUT_TOUR_FILE = {target}",
                  "lkh:runs=abc", "lkh:backtracking=maybe"):
-        _one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"),
+        one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"),
                                   "--solver", spec], "lkh")
     assert list(tmp_path.iterdir()) == []
     from solvers.lkh.lkh_text import parameter_text
@@ -196,7 +180,7 @@ def test_a_non_file_in_the_gtsplib_folder_is_one_line(kind, tmp_path, gtsplib_pa
     {"directory": odd.mkdir, "fifo": lambda: os.mkfifo(odd),
      "broken-link": lambda: odd.symlink_to(tmp_path / "nowhere")}[kind]()
     monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(lib))
-    _one_line_exit_2(capsys, ["run", "--family", "gtsplib", "--solvers", "insertion",
+    one_line_exit_2(capsys, ["run", "--family", "gtsplib", "--solvers", "insertion",
                               "--store", str(tmp_path / "s.sqlite"), "--no-progress"],
                      f"{odd}: not a regular file")
 
@@ -270,7 +254,7 @@ def _solve_one_line(capsys, path, *fragments) -> str:
     """``gtspbench solve PATH``: exit 2 and one line; returns the problem after ``path:line:``."""
     from gtspbench.errors import one_line
 
-    err = _one_line_exit_2(capsys, ["solve", str(path), "--solver", "insertion"], *fragments)
+    err = one_line_exit_2(capsys, ["solve", str(path), "--solver", "insertion"], *fragments)
     prefix = f"gtspbench: error: {one_line(str(path))}"
     assert err.startswith(prefix), err
     return re.sub(r"^(:\d+)?: ", "", err[len(prefix):])
@@ -336,7 +320,7 @@ def test_no_error_quotes_what_the_file_says(field, tmp_path, capsys):
 def test_a_file_name_cannot_break_the_one_line_error(name, tmp_path, capsys):
     path = tmp_path / f"{name}.gtsp"
     path.write_text(TINY.format(**dict(FIELDS, x="1e999")))
-    err = _one_line_exit_2(capsys, ["solve", str(path), "--solver", "insertion"])
+    err = one_line_exit_2(capsys, ["solve", str(path), "--solver", "insertion"])
     assert repr(name)[1:-1] in err and err.isprintable()
 
 

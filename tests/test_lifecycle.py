@@ -11,6 +11,7 @@ import uuid
 from pathlib import Path
 
 import pytest
+from helpers import wait_for
 
 from gtspbench.scratch import remove_orphaned_scratch, remove_scratch_of, scratch_dir
 
@@ -31,13 +32,7 @@ def _marked(marker: str) -> dict[int, str]:
     return found
 
 
-def _wait_for(predicate, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return predicate()
+
 
 
 def _folders(root: Path) -> list[str]:
@@ -60,7 +55,7 @@ def _start_and_wait_for_lkh(lib: Path, scratch: Path, store: Path, marker: str):
                              "--solvers", LKH, "--time-limit", "30", "--store", str(store),
                              "--no-progress"], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    started = _wait_for(lambda: any("elkai_child.py" in c for c in _marked(marker).values())
+    started = wait_for(lambda: any("elkai_child.py" in c for c in _marked(marker).values())
                         and _folders(scratch), 120)
     if not started:
         proc.kill()
@@ -87,7 +82,7 @@ def test_a_killed_sweep_leaves_no_process_and_no_temp_folder(kind, sweep_env, tm
         except subprocess.TimeoutExpired:
             proc.kill()
             pytest.fail(f"{kind}: the sweep did not end")
-        assert _wait_for(lambda m=marker: not _marked(m), 10), f"{kind}: left {_marked(marker)}"
+        assert wait_for(lambda m=marker: not _marked(m), 10), f"{kind}: left {_marked(marker)}"
         if kind == "sweep-SIGKILL":  # nobody was left to clean: the next start does
             remove_orphaned_scratch(scratch)
         assert _folders(scratch) == [], f"{kind} (attempt {attempt}): temp folders left"

@@ -4,9 +4,9 @@ and the extremes a solver does take are accepted."""
 from dataclasses import fields
 
 import pytest
+from helpers import cli_status, one_line_exit_2
 
 from gtspbench import config, registry
-from gtspbench.cli import main
 from gtspbench.config import apply_overrides, build_config
 from gtspbench.errors import ConfigError
 from gtspbench.runner import BudgetSpec
@@ -16,24 +16,8 @@ DRY = ["run", "--family", "n20-m4", "--instances", "0", "--dry-run", "--no-progr
 BASE_OPTIONS = {"command": {"run": "python3 -c pass {tour}"}}  # command needs its program
 
 
-def _status(argv) -> int:
-    try:
-        return main(argv)
-    except SystemExit as exc:  # argparse's own errors
-        return exc.code
-
-
-def _one_line_exit_2(capsys, argv, *fragments) -> str:
-    assert _status(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith("gtspbench: error: "), err
-    for fragment in fragments:
-        assert fragment in err, err
-    return err
-
-
 def _dry_run(capsys, argv) -> tuple[str, str]:
-    assert _status(argv) == 0
+    assert cli_status(argv) == 0
     captured = capsys.readouterr()
     return captured.out, captured.err
 
@@ -68,12 +52,12 @@ SOLVERS = [name for name in registry.names() if _loadable(name)]
 def test_an_option_outside_its_range_is_one_line_naming_the_range(spec, fragment, tmp_path, capsys):
     if not _loadable(spec.split(":")[0]):
         pytest.skip(f"{spec.split(':')[0]} is not installed")
-    _one_line_exit_2(capsys, DRY + ["--solvers", spec, "--store", str(tmp_path / "s.sqlite")],
+    one_line_exit_2(capsys, DRY + ["--solvers", spec, "--store", str(tmp_path / "s.sqlite")],
                      fragment)
 
 
 def test_solve_refuses_an_option_out_of_range_before_it_runs(gtsplib_path, capsys):
-    _one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver",
+    one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver",
                               "lkh:max_swaps=2147483647"], "[1, 10000]")
 
 
@@ -147,7 +131,7 @@ def test_a_seed_past_a_solvers_range_is_refused_on_the_command_line(tmp_path, ca
     if not _loadable("pyvrp"):
         pytest.skip("pyvrp is not installed")
     store = ["--store", str(tmp_path / "s.sqlite")]
-    _one_line_exit_2(capsys, DRY + ["--solvers", "insertion,pyvrp", "--seeds", "1,4294967296"]
+    one_line_exit_2(capsys, DRY + ["--solvers", "insertion,pyvrp", "--seeds", "1,4294967296"]
                      + store, "pyvrp: seed must be an integer in [0, 4294967295], got 4294967296")
     _dry_run(capsys, DRY + ["--solvers", "pyvrp", "--seeds", "4294967295"] + store)
     _dry_run(capsys, DRY + ["--solvers", "insertion", "--seeds", str(MAX_SEED)] + store)
@@ -159,14 +143,14 @@ def test_a_seed_past_a_solvers_range_names_the_config_line(tmp_path, capsys):
     path = tmp_path / "seeds.yaml"
     path.write_text("families: [n20-m4]\ninstances: 0\nsolvers: [pyvrp]\nseeds:\n  - 0\n"
                     "  - 4294967296\n")
-    _one_line_exit_2(capsys, ["run", "--config", str(path), "--dry-run", "--store",
+    one_line_exit_2(capsys, ["run", "--config", str(path), "--dry-run", "--store",
                               str(tmp_path / "s.sqlite")], f"{path}:6: pyvrp: seed must be")
 
 
 def test_solve_refuses_a_seed_past_the_solvers_range(gtsplib_path, capsys):
     if not _loadable("pyvrp"):
         pytest.skip("pyvrp is not installed")
-    _one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver",
+    one_line_exit_2(capsys, ["solve", str(gtsplib_path / "11berlin52.gtsp"), "--solver",
                               "pyvrp", "--seed", "4294967296"], "[0, 4294967295]")
 
 
@@ -231,7 +215,7 @@ def test_a_config_field_of_the_wrong_type_is_one_line(text, line, fragment, tmp_
     monkeypatch.setenv("GTSPBENCH_RESULTS", str(tmp_path))  # no store where a case lacks one
     path = tmp_path / "bad.yaml"
     path.write_text(text)
-    _one_line_exit_2(capsys, ["run", "--config", str(path), "--dry-run"], f"{path}:{line}: ",
+    one_line_exit_2(capsys, ["run", "--config", str(path), "--dry-run"], f"{path}:{line}: ",
                      fragment)
     assert not (tmp_path / "gtspbench.sqlite").exists()
 
@@ -248,7 +232,7 @@ def test_a_config_field_of_the_wrong_type_is_one_line(text, line, fragment, tmp_
 def test_a_label_that_repeats_another_is_one_line(solvers, fragment, tmp_path, capsys):
     path = tmp_path / "labels.yaml"
     path.write_text(f"families: [n20-m4]\ninstances: 0\nsolvers: {solvers}\n")
-    _one_line_exit_2(capsys, ["run", "--config", str(path), "--dry-run", "--store",
+    one_line_exit_2(capsys, ["run", "--config", str(path), "--dry-run", "--store",
                               str(tmp_path / "s.sqlite")], f"{path}:3: ", fragment)
 
 
@@ -283,7 +267,7 @@ def test_instances_apply_to_a_configs_gtsplib_files(tmp_path, capsys, monkeypatc
     (["--symmetric-only"], "--symmetric-only filters GTSPLIB files"),
 ])
 def test_a_gtsplib_filter_without_gtsplib_is_refused(flags, fragment, tmp_path, capsys):
-    _one_line_exit_2(capsys, DRY + flags + ["--store", str(tmp_path / "s.sqlite")], fragment)
+    one_line_exit_2(capsys, DRY + flags + ["--store", str(tmp_path / "s.sqlite")], fragment)
 
 
 def test_a_family_override_drops_the_configs_gtsplib_selection(tmp_path, capsys):

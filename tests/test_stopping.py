@@ -15,6 +15,7 @@ import uuid
 from pathlib import Path
 
 import pytest
+from helpers import marked_processes, wait_for
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
@@ -22,25 +23,7 @@ PATIENCE_S = 120  # to reach a phase, on a loaded 2-core machine
 PROMPT_S = 20  # from the signal to the exit: "a few seconds", with a loaded machine's margin
 
 
-def _wait_for(predicate, timeout: float = PATIENCE_S) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return predicate()
 
-
-def _marked(marker: str) -> list[int]:
-    """The sweep's processes (it and its workers): those whose environment has ``marker``."""
-    pids = []
-    for entry in Path("/proc").iterdir():
-        try:
-            if entry.name.isdigit() and marker.encode() in (entry / "environ").read_bytes():
-                pids.append(int(entry.name))
-        except OSError:
-            pass
-    return pids
 
 
 def _catches_sigterm(pid: int) -> bool:
@@ -92,7 +75,7 @@ def test_a_signal_in_any_phase_stops_the_sweep_promptly_keeping_its_runs(phase, 
             "solving": lambda: (phases / "solve-n20-m4-002").exists(),
             "storing": lambda: _rows(store) >= 3,
         }[phase]
-        assert _wait_for(lambda: reached() or proc.poll() is not None), f"{phase} never came"
+        assert wait_for(lambda: reached() or proc.poll() is not None, PATIENCE_S), f"{phase} never came"
         assert proc.poll() is None, f"the sweep ended before {phase}: {proc.communicate()}"
         if phase == "loading":
             assert not (phases / "warm-up").exists()
@@ -111,7 +94,7 @@ def test_a_signal_in_any_phase_stops_the_sweep_promptly_keeping_its_runs(phase, 
     assert proc.returncode == 128 + sig, (proc.returncode, err)
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "stored runs are kept" in lines[0] and "Traceback" not in err, err
-    assert _wait_for(lambda: not _marked(marker), 10), f"left processes {_marked(marker)}"
+    assert wait_for(lambda: not marked_processes(marker), 10), f"left processes {marked_processes(marker)}"
     assert _rows(store) >= stored  # nothing stored was lost
     if phase == "solving":  # the two quick runs are stored; the one solving is not
         assert _rows(store) == 2
