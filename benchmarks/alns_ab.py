@@ -24,8 +24,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
+from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.paths import gtsplib_dir
 
 INSTANCES = "31pr152,40d198,45tsp225,53gil262,60pr299,64lin318,80rd400,89pcb442,107att532,131p654"

@@ -24,7 +24,7 @@ from numba import njit
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instances.gtsplib import read_gtsplib
 from solvers.alns import search as S
 from solvers.alns.acceptance import accept
 from solvers.alns.insertion import (

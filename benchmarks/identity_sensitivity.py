@@ -3,7 +3,7 @@
 ``python benchmarks/identity_sensitivity.py`` copies the source (gtspbench/, solvers/, the
 README) to a temporary folder, applies each edit below alone, and prints the built-in solvers
 whose config hash (name, declared version, code hash) changes -- computed without importing
-the copy, as :mod:`gtspbench.rekey` does for old commits.
+the copy, as :mod:`gtspbench.identity.rekey` does for old commits.
 """
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ sys.path.insert(0, str(REPO))
 
 from gtspbench import registry  # noqa: E402
 from gtspbench.fingerprint import SourceTree, code_hash, declared_version, defining_module  # noqa: E402
-from gtspbench.identity import config_hash  # noqa: E402
+from gtspbench.identity.run_key import config_hash  # noqa: E402
 
 EDITS = [  # (what, file, old, new): the first occurrence of old becomes new
     ("a comment in the solver API", "gtspbench/solver_api.py", "import math\n", "import math  # why\n"),
@@ -27,7 +27,7 @@ EDITS = [  # (what, file, old, new): the first occurrence of old becomes new
      '"""A GTSP instance.', '"""A GTSP instance (reworded).'),
     ("a type annotation in insertion", "solvers/insertion.py", "def _solve(self, instance: Instance,",
      "def _solve(self, instance: 'Instance | None',"),
-    ("code in the generators (warm-up only)", "gtspbench/families.py", "\n", "\nX = 1\n"),
+    ("code in the generators (warm-up only)", "gtspbench/instances/families.py", "\n", "\nX = 1\n"),
     ("code in MMFL's training", "solvers/mmfl/train.py", "import argparse\n", "import argparse\nX = 1\n"),
     ("a line of a training log", "solvers/mmfl/checkpoints/mmfl-n20-m4.log.csv", "\n", "\n1,2,3\n"),
     ("the README", "README.md", "# gtspbench", "# gtspbench (edited)"),

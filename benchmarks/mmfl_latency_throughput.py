@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 import torch
 
-from gtspbench.families import generate
+from gtspbench.instances.families import generate
 from gtspbench.registry import solver_class
 from gtspbench.solver_api import Budget
 

@@ -15,7 +15,7 @@ import os
 import statistics
 
 from gtspbench import registry
-from gtspbench.families import generate
+from gtspbench.instances.families import generate
 from gtspbench.solver_api import Budget
 
 

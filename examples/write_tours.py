@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from examples.nearest_neighbour import NearestNeighbour
-from gtspbench.collections import load_collection
+from gtspbench.instances.collections import load_collection
 from gtspbench.solver_api import Budget
 
 

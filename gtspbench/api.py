@@ -10,7 +10,7 @@ the stored runs and the references, with the same guarantees as the command line
 
 Each function is a thin front to the module that does the work, so there is one path for
 each thing: :func:`solve` runs in the isolated worker ``gtspbench solve`` uses
-(:mod:`gtspbench.single_solve`), :func:`runs` reads the export ``gtspbench rebuild`` reads,
+(:mod:`gtspbench.run.single_solve`), :func:`runs` reads the export ``gtspbench rebuild`` reads,
 every row checked, and applies the selection rule every table applies.  Modules are imported
 inside the functions, so ``import gtspbench`` stays fast (and loads no pandas).
 """
@@ -68,8 +68,8 @@ def load_instance(family: str, index: int | str) -> Instance:
     """Instance ``index`` of a family, from its committed file (checked against the dataset
     manifest); for ``gtsplib``, ``index`` is a file's name (``"20kroA100"``) or its position
     in size order."""
-    from gtspbench.collections import GTSPLIB, load_collection
     from gtspbench.errors import ConfigError
+    from gtspbench.instances.collections import GTSPLIB, load_collection
 
     is_int = isinstance(index, int) and not isinstance(index, bool)
     if not is_int and (family != GTSPLIB or not isinstance(index, str)):
@@ -85,14 +85,14 @@ def load_instance(family: str, index: int | str) -> Instance:
 def load_family(name: str, selection: str | None = None) -> list[Instance]:
     """Every instance of a family (or ``gtsplib``); ``selection`` as on the command line
     (``"0-9,12"``, GTSPLIB names)."""
-    from gtspbench.collections import load_collection
+    from gtspbench.instances.collections import load_collection
 
     return load_collection(name, selection)
 
 
 def read_gtsplib(path: str | Path) -> Instance:
     """An instance from any GTSPLIB file (malformed: a FormatError naming file and line)."""
-    from gtspbench import gtsplib
+    from gtspbench.instances import gtsplib
 
     return gtsplib.read_gtsplib(path)
 
@@ -103,9 +103,9 @@ def solve(instance: Instance, solver: str, time_limit: float | None = 1.0, seed:
     ``"module:Class"``; keyword options are added to the spec) in an isolated worker
     process under the harness's hard limit, exactly as ``gtspbench solve`` does, so a crash
     or a hang of the solver is a ``killed`` result, not a dead notebook."""
-    from gtspbench.execution import Isolation, WorkerProcess
-    from gtspbench.runner import BudgetSpec, SolverSpec
-    from gtspbench.single_solve import solve_once
+    from gtspbench.run.execution import Isolation, WorkerProcess
+    from gtspbench.run.runner import BudgetSpec, SolverSpec
+    from gtspbench.run.single_solve import solve_once
 
     spec = SolverSpec.parse(solver)
     if options:
@@ -133,9 +133,9 @@ def runs(study: str | None = None, store: str | Path | None = None) -> pd.DataFr
     ``certified`` and ``gap`` in %): from the committed export ``results/runs.csv.gz``, every
     row checked, or from a store file.  With ``study`` (an embedded config such as
     ``"bench"``, or a YAML file), only the runs that study's tables count, by the rule
-    every table uses (:mod:`gtspbench.selection`), with a ``stale`` column."""
-    from gtspbench.references import references, with_gaps
-    from gtspbench.studies import load_study, study_runs
+    every table uses (:mod:`gtspbench.analysis.selection`), with a ``stale`` column."""
+    from gtspbench.analysis.references import references, with_gaps
+    from gtspbench.publish.studies import load_study, study_runs
 
     every = _all_runs(store)
     if study is None:  # every run, not only the current ones
@@ -146,8 +146,8 @@ def runs(study: str | None = None, store: str | Path | None = None) -> pd.DataFr
 def reference(instance: Instance, store: str | Path | None = None) -> Reference | None:
     """The reference of ``instance`` among the stored runs (the committed export, or a store
     file) of the same family, name and content; None when no stored run has a tour of it."""
-    from gtspbench.identity import instance_hash
-    from gtspbench.references import references
+    from gtspbench.analysis.references import references
+    from gtspbench.identity.run_key import instance_hash
 
     every = _all_runs(store)
     mine = every[(every["family"] == instance.family) & (every["instance"] == instance.name)]
@@ -178,6 +178,6 @@ def _all_runs(store: str | Path | None) -> pd.DataFrame:
 @functools.lru_cache(maxsize=2)
 def _export(path: Path, stamp: tuple[int, int] | None) -> pd.DataFrame:
     """The export, read and checked once per version of the file (about 6 s for 50,000 runs)."""
-    from gtspbench.export import read_export
+    from gtspbench.publish.export import read_export
 
     return read_export(path)

@@ -13,9 +13,10 @@ import textwrap
 from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
 
-from gtspbench import registry, stopping
+from gtspbench import registry
 from gtspbench.errors import GtspbenchError
-from gtspbench.file_paths import input_file, output_file, output_folder
+from gtspbench.run import stopping
+from gtspbench.run.file_paths import input_file, output_file, output_folder
 
 EXIT_USAGE = 2
 
@@ -90,10 +91,10 @@ def _version() -> str:
         return "(not installed: `pip install -e .` gives it a version)"
 
 
-MAX_SECONDS = 1e6  # = gtspbench.runner.MAX_SECONDS (not imported: the parser loads fast)
+MAX_SECONDS = 1e6  # = gtspbench.run.runner.MAX_SECONDS (not imported: the parser loads fast)
 MAX_COUNT = 2**63 - 1  # SQLite's INTEGER range
 MAX_WORKERS = 1024
-EVALUATE_FORMATS = """file formats (JSON Lines, one object per line; gtspbench/external_tours.py):
+EVALUATE_FORMATS = """file formats (JSON Lines, one object per line; gtspbench/run/external_tours.py):
   tours:  {"instance": "n20-m4-000", "tour": [1, 7, 12, 15, 20]}   optional "seed": 0
           instance: its name (a family's also its index 0-29); tour: 1-based vertex ids
           (the GTSPLIB file's node ids), one vertex per cluster, read as a cycle
@@ -273,13 +274,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args) -> int:
-    from gtspbench.config import apply_overrides, build_config, embedded_config, load_yaml
-    from gtspbench.runner import run_sweep
+    from gtspbench.run.config import apply_overrides, build_config, embedded_config, load_yaml
+    from gtspbench.run.runner import run_sweep
     from gtspbench.store import Store
 
     if args.config:
         path = Path(args.config)
         data = load_yaml(path if path.exists() or path.suffix else embedded_config(args.config))
+        if "tables" in data:  # pandas: only for a config that names tables
+            from gtspbench.publish.studies import check_tables
+            check_tables(data)
     else:
         data = {}
     budget = {k: getattr(args, k) for k in ("time_limit", "time_per_cluster", "work_limit")
@@ -295,7 +299,7 @@ def _cmd_run(args) -> int:
     for line in cfg.skip_notices() + (cfg.worker_warnings() if args.scheduler is None else []):
         print(line, file=sys.stderr)
     if args.dry_run:
-        from gtspbench.status import plan_lines, study_status
+        from gtspbench.run.status import plan_lines, study_status
 
         with Store(cfg.store) as store:
             for line in plan_lines([study_status(args.config or "sweep", cfg.sweep,
@@ -339,9 +343,9 @@ def _stored_runs(path: Path):
 
 
 def _cmd_report(args) -> int:
-    from gtspbench.committed_outputs import checked_default, is_embedded, scratch_dir
     from gtspbench.paths import results_dir
-    from gtspbench.studies import COMMITTED, load_study, write_report
+    from gtspbench.publish.committed_outputs import checked_default, is_embedded, scratch_dir
+    from gtspbench.publish.studies import COMMITTED, load_study, write_report
 
     study = load_study(args.config) if args.config else None
     store = _existing_store(args.store)
@@ -363,11 +367,11 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_claims(args) -> int:
-    from gtspbench.claims import claims_text
-    from gtspbench.committed_outputs import checked_default, is_embedded, scratch_dir
+    from gtspbench.paper.claims import claims_text
     from gtspbench.paths import results_dir
-    from gtspbench.rebuild import CLAIMS_STUDY
-    from gtspbench.studies import load_study, study_runs
+    from gtspbench.publish.committed_outputs import checked_default, is_embedded, scratch_dir
+    from gtspbench.publish.rebuild import CLAIMS_STUDY
+    from gtspbench.publish.studies import load_study, study_runs
 
     study = load_study(args.config)
     store = _existing_store(args.store)
@@ -386,10 +390,10 @@ def _cmd_claims(args) -> int:
 
 
 def _cmd_figures(args) -> int:
-    from gtspbench import figures
-    from gtspbench.committed_outputs import checked_default
     from gtspbench.paths import results_dir
-    from gtspbench.studies import load_study, study_runs
+    from gtspbench.publish import figures
+    from gtspbench.publish.committed_outputs import checked_default
+    from gtspbench.publish.studies import load_study, study_runs
 
     store = _existing_store(args.store)
     runs = _stored_runs(store)
@@ -406,9 +410,9 @@ def _cmd_figures(args) -> int:
 
 
 def _cmd_rebuild(args) -> int:
-    from gtspbench import manifest
-    from gtspbench.paper import PAPER_SOURCE
+    from gtspbench.paper.cells import PAPER_SOURCE
     from gtspbench.paths import REPO_ROOT, results_dir
+    from gtspbench.publish import manifest
 
     runs = input_file(Path(args.runs) if args.runs else results_dir() / "runs.csv.gz")
     problems = None
@@ -416,7 +420,7 @@ def _cmd_rebuild(args) -> int:
         problems = manifest.quick_check(REPO_ROOT, runs, PAPER_SOURCE)
         how = "against the manifest (no input changed since the last rebuild)"
     if problems is None:
-        from gtspbench import rebuild
+        from gtspbench.publish import rebuild
 
         built = rebuild.with_manifest(rebuild.build(rebuild.read_runs(runs)), REPO_ROOT, runs)
         for why in built.skipped:
@@ -438,8 +442,8 @@ def _cmd_rebuild(args) -> int:
 
 def _cmd_site(args) -> int:
     from gtspbench.paths import results_dir
-    from gtspbench.rebuild import read_runs
-    from gtspbench.site.build import build_pages, check_target, write_site
+    from gtspbench.publish.rebuild import read_runs
+    from gtspbench.publish.site.build import build_pages, check_target, write_site
 
     runs, out = Path(args.runs) if args.runs else results_dir() / "runs.csv.gz", Path(args.out)
     check_target(out)  # before the minute of building
@@ -449,12 +453,12 @@ def _cmd_site(args) -> int:
 
 
 def _cmd_time_to_quality(args) -> int:
-    from gtspbench.committed_outputs import checked_default, is_embedded, scratch_dir
-    from gtspbench.config import build_config, load_yaml
     from gtspbench.paths import results_dir
-    from gtspbench.rebuild import TIME_TO_QUALITY_STUDY
-    from gtspbench.studies import config_path
-    from gtspbench.time_to_quality import write_report
+    from gtspbench.publish.committed_outputs import checked_default, is_embedded, scratch_dir
+    from gtspbench.publish.rebuild import TIME_TO_QUALITY_STUDY
+    from gtspbench.publish.studies import config_path
+    from gtspbench.publish.time_to_quality import write_report
+    from gtspbench.run.config import build_config, load_yaml
 
     path = config_path(args.config)
     store = _existing_store(args.store)
@@ -474,7 +478,7 @@ def _cmd_time_to_quality(args) -> int:
 def _cmd_regress(args) -> int:
     import pandas as pd
 
-    from gtspbench import regress
+    from gtspbench.publish import regress
 
     table = regress.regression_table(Path(args.config) if args.config else None, progress=True)
     if args.update:
@@ -497,7 +501,7 @@ def _cmd_regress(args) -> int:
 
 
 def _cmd_datasets(args) -> int:
-    from gtspbench import datasets
+    from gtspbench.instances import datasets
 
     if args.action == "build":
         print(datasets.build())
@@ -524,11 +528,11 @@ def _cmd_datasets(args) -> int:
 
 def _cmd_solve(args) -> int:
     """One solve, in the same isolated worker and under the same hard limit as a sweep's."""
-    from gtspbench.execution import Isolation, WorkerProcess
-    from gtspbench.gtsplib import read_gtsplib
-    from gtspbench.runner import BudgetSpec
-    from gtspbench.single_solve import solve_once
-    from gtspbench.solver_labels import parse_spec
+    from gtspbench.instances.gtsplib import read_gtsplib
+    from gtspbench.run.execution import Isolation, WorkerProcess
+    from gtspbench.run.runner import BudgetSpec
+    from gtspbench.run.single_solve import solve_once
+    from gtspbench.run.solver_labels import parse_spec
 
     with _stdout_on_stderr(args.json) as write, WorkerProcess(Isolation(), "local") as worker:
         # the worker starts (about 0.2 s) while the input is read and checked
@@ -595,9 +599,9 @@ def _stdout_on_stderr(active: bool):
 
 
 def _cmd_evaluate(args) -> int:
-    """Tours made elsewhere, scored and stored (:mod:`gtspbench.external_tours`)."""
-    from gtspbench.external_tours import read_submission, record_submission
+    """Tours made elsewhere, scored and stored (:mod:`gtspbench.run.external_tours`)."""
     from gtspbench.paths import default_store
+    from gtspbench.run.external_tours import read_submission, record_submission
     from gtspbench.store import Store
 
     submission = read_submission(args.family, Path(args.tours), args.label,
@@ -626,9 +630,9 @@ def _cmd_solvers(args) -> int:
 
 
 def _cmd_configs(args) -> int:
-    from gtspbench.config_catalog import catalog
-    from gtspbench.rebuild import TIME_TO_QUALITY_STUDY
-    from gtspbench.studies import COMMITTED
+    from gtspbench.publish.rebuild import TIME_TO_QUALITY_STUDY
+    from gtspbench.publish.studies import COMMITTED
+    from gtspbench.run.config_catalog import catalog
 
     rows = catalog()
     width = max(len(name) for name, _ in rows)
@@ -640,8 +644,8 @@ def _cmd_configs(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from gtspbench.export import write_export
     from gtspbench.paths import results_dir
+    from gtspbench.publish.export import write_export
     from gtspbench.store import Store
 
     out = Path(args.out) if args.out else results_dir() / "runs.csv.gz"
@@ -653,8 +657,8 @@ def _cmd_export(args) -> int:
 
 
 def _cmd_import(args) -> int:
-    from gtspbench.export import read_export
     from gtspbench.paths import default_store, results_dir
+    from gtspbench.publish.export import read_export
     from gtspbench.store import Store
 
     files = [Path(f) for f in args.files] or [results_dir() / "runs.csv.gz"]
@@ -666,8 +670,8 @@ def _cmd_import(args) -> int:
 
 
 def _cmd_status(args) -> int:
-    from gtspbench.config import build_config, embedded_config, load_yaml
-    from gtspbench.status import committed_status, plan_lines, study_status
+    from gtspbench.run.config import build_config, embedded_config, load_yaml
+    from gtspbench.run.status import committed_status, plan_lines, study_status
     from gtspbench.store import Store
 
     with Store(_existing_store(args.store), readonly=True) as store:
@@ -703,8 +707,8 @@ def _cmd_identity(args) -> int:
                   f"{len(modules)} modules: {', '.join(modules)}")
         return 0
     if args.identity_command == "rekey":
+        from gtspbench.identity.rekey import rekey_store
         from gtspbench.paths import default_store
-        from gtspbench.rekey import rekey_store
         from gtspbench.store import Store
 
         with Store(Path(args.store) if args.store else default_store()) as store:
@@ -712,7 +716,7 @@ def _cmd_identity(args) -> int:
         kept = "; ".join(f"{n} {why}" for why, n in sorted(report.kept.items()))
         print(f"{report.rekeyed} runs re-keyed; kept their old key (stale): {kept or 'none'}")
         return 0
-    from gtspbench import equivalence
+    from gtspbench.run import equivalence
 
     solvers = [s.strip() for s in args.solvers.split(",")] if args.solvers else None
     verdicts = equivalence.prove(args.rev, solvers, args.probe,

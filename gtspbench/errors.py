@@ -1,6 +1,9 @@
 """Errors a user can act on: each renders as one line that names where the problem is."""
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
 
 def one_line(text: str) -> str:
     """``text`` with each non-printable character (newline, ``\\r``, escape, U+2028...) written
@@ -8,6 +11,12 @@ def one_line(text: str) -> str:
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """``"; did you mean 'bench'?"`` for the closest of ``choices`` (at most three), or ``""``."""
+    close = difflib.get_close_matches(str(word), list(choices), n=3, cutoff=0.6)
+    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
 
 
 class GtspbenchError(Exception):

@@ -1,6 +1,6 @@
 """Code identity: a hash of the source a solve executes, blind to what cannot change a tour.
 
-A run's identity (:mod:`gtspbench.identity`) includes its solver's *code hash*.  It covers the
+A run's identity (:mod:`gtspbench.identity.run_key`) includes its solver's *code hash*.  It covers the
 module that defines the solver class, its parent packages, and, transitively, every module of
 the project that those import (``import x.y`` and ``from x import y`` anywhere in a file,
 found by parsing, not by running it), plus the data files the solver declares
@@ -19,7 +19,7 @@ What is left out, because it cannot change a tour:
 - this module, which only computes the hash.
 
 Everything works on a :class:`SourceTree`, a mapping from top-level package to the folder
-holding it, so the same hash can be computed for an old checkout (:mod:`gtspbench.identity`
+holding it, so the same hash can be computed for an old checkout (:mod:`gtspbench.identity.run_key`
 re-keys stored runs of older commits this way) without importing it.  The full bytes of the
 same files are hashed too (:func:`files_hash`), as provenance.
 """

@@ -20,9 +20,8 @@ import re
 import sys
 from typing import Any, Callable
 
-from gtspbench.errors import ConfigError, MissingDependencyError
+from gtspbench.errors import ConfigError, MissingDependencyError, did_you_mean
 from gtspbench.solver_api import Solver
-from gtspbench.suggest import did_you_mean
 
 GROUP = "gtspbench.solvers"
 COMMAND_GROUP = "gtspbench.commands"  # subcommands a solver package brings (the MMFL trainer)

@@ -18,7 +18,7 @@ budget          TEXT    budget label as requested (``t=2s``, ``tpc=0.05s``, ``w=
 time_limit      REAL    the resolved time limit in seconds (NULL: none)
 work_limit      INTEGER the resolved work limit (NULL: none)
 config_hash     TEXT    the solver's identity: name, declared version, options and code hash
-                        (:mod:`gtspbench.identity`)
+                        (:mod:`gtspbench.identity.run_key`)
 tour            TEXT    JSON list of vertex indices (0-based), validated; NULL without tour
 cost            REAL    tour cost recomputed by the core; NULL without tour
 lower_bound     REAL    a proven lower bound, when the solver gives one

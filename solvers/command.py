@@ -12,11 +12,11 @@ is killed, group and all, at ``time_limit * (1 + tolerance) + startup`` (options
 5% and 0.1 s): it then records ``timeout`` without a tour, because the harness cannot read a
 best-so-far tour out of a killed process.  Without a time limit, ``{time_limit}`` is
 ``default_time_limit`` (default 10 s).  Processes that left its group are killed with it, at
-its end however it ends (:mod:`gtspbench.child_process`).  Its tour is validated like any other
+its end however it ends (:mod:`gtspbench.run.child_process`).  Its tour is validated like any other
 solver's; a missing or malformed tour file is a ``failed`` run that says what was wrong, and so
 is one that is not a regular file (a symbolic link is not followed, a FIFO not waited on) or is
 larger than :func:`tour_file_cap`.  Its files live in a scratch folder named after the worker
-(:mod:`gtspbench.scratch`), removed after the run, or by the sweep if the worker is killed.
+(:mod:`gtspbench.run.scratch`), removed after the run, or by the sweep if the worker is killed.
 
 The program runs in the sweep's working directory, so relative paths in ``run`` work.
 Identity: the command line is an option (part of the run's configuration), and every file it
@@ -36,11 +36,11 @@ import stat
 from pathlib import Path
 from typing import Any
 
-from gtspbench.child_process import run_child
 from gtspbench.errors import ConfigError, UnavailableError
-from gtspbench.gtsplib import write_gtsplib
 from gtspbench.instance import Instance
-from gtspbench.scratch import scratch_dir
+from gtspbench.instances.gtsplib import write_gtsplib
+from gtspbench.run.child_process import run_child
+from gtspbench.run.scratch import scratch_dir
 from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
 
 PLACEHOLDERS = ("instance", "tour", "time_limit", "seed")

@@ -27,7 +27,7 @@ class InsertionSolver(Solver):
     capabilities = Capabilities(asymmetric=True, deterministic=True)
 
     def warm_up(self) -> None:
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         self._solve(generate("n20-m4", 0), Budget(), 0)
 

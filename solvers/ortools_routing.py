@@ -97,7 +97,7 @@ class ORToolsSolver(Solver):
         self._search_parameters(self._settings(), None, None)  # bad names fail at build time
 
     def warm_up(self) -> None:
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         self._solve(generate("n20-m4", 0), Budget(time_limit=0.05), 0)  # compiles the kernel
         self._solve(generate("n100-m20", 0), Budget(time_limit=0.05), 0)  # sets _BUILD_RATE

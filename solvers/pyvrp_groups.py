@@ -219,7 +219,7 @@ class PyVRPSolver(Solver):
     seed_range = Range(0, 2**32 - 1)  # PyVRP's RandomNumberGenerator takes a 32-bit seed
 
     def warm_up(self) -> None:
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
         self._solve(generate("n100-m20", 0), Budget(time_limit=0.05), 0)  # sets _SETUP_RATE

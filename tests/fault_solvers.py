@@ -219,8 +219,8 @@ def durability_sweep(store_path: str) -> None:
     """The sweep the durability test kills and resumes: insertion (fast runs), then the slow
     solver (about 2 s of runs), on 25 instances of three families with 3 seeds: 150 runs.
     Prints ``ready`` just before the sweep starts."""
-    from gtspbench.collections import load_collection
-    from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
+    from gtspbench.instances.collections import load_collection
+    from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
     from gtspbench.store import Store
 
     instances = (load_collection("n20-m4", "0-9") + load_collection("n50-m10", "0-9")

@@ -395,7 +395,7 @@ def test_modes_are_glns_settings():
 ALLOCATIONS = """
 import sys
 from numba.core.runtime import rtsys
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instances.gtsplib import read_gtsplib
 from solvers.alns.modes import parameters
 from solvers.alns.search import COLD, SearchState
 

@@ -10,10 +10,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gtspbench.cli import main
-from gtspbench.config import build_config, load_yaml
 from gtspbench.errors import FormatError, GtspbenchError
-from gtspbench.gtsplib import parse_gtsplib
+from gtspbench.instances.gtsplib import parse_gtsplib
 from gtspbench.paths import datasets_dir
+from gtspbench.run.config import build_config, load_yaml
 
 CORPUS = Path(__file__).parent / "malformed"
 INDEX = list(csv.DictReader((CORPUS / "index.csv").read_text().splitlines()))

@@ -11,9 +11,9 @@ import pytest
 
 from gtspbench import cli
 from gtspbench.errors import FormatError
-from gtspbench.gtsplib import read_gtsplib
-from gtspbench.identity import instance_hash
-from gtspbench.rebuild import read_runs
+from gtspbench.identity.run_key import instance_hash
+from gtspbench.instances.gtsplib import read_gtsplib
+from gtspbench.publish.rebuild import read_runs
 from gtspbench.store import RunRecord, Store
 
 

@@ -2,10 +2,10 @@
 import pytest
 from identities import current_hash
 
-from gtspbench.bound_gaps import bound_note, bound_table, certified_true_gap
-from gtspbench.references import references, with_gaps
+from gtspbench.analysis.bound_gaps import bound_note, bound_table, certified_true_gap
+from gtspbench.analysis.references import references, with_gaps
+from gtspbench.publish.studies import write_report
 from gtspbench.store import RunRecord, Store
-from gtspbench.studies import write_report
 
 
 def record(solver, instance, cost, status="ok", family="warehouse", bound=None):

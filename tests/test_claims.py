@@ -5,8 +5,19 @@ import pandas as pd
 import pytest
 from identities import current_hash
 
-from gtspbench import claims
-from gtspbench.claims import (
+from gtspbench.analysis.statistics import Interval
+from gtspbench.errors import FormatError
+from gtspbench.instances.families import FAMILIES
+from gtspbench.paper import claims
+from gtspbench.paper.cells import (
+    PAPER_SOURCE,
+    ablation_text_claims,
+    gap_inconsistencies,
+    paper_ablation,
+    paper_training_instances,
+    pomo_against_ablation,
+)
+from gtspbench.paper.claims import (
     BASELINE_STRONGER,
     BASELINE_WEAKER,
     BELOW_OPTIMUM,
@@ -29,17 +40,6 @@ from gtspbench.claims import (
     widened,
     write_claims,
 )
-from gtspbench.errors import FormatError
-from gtspbench.families import FAMILIES
-from gtspbench.paper import (
-    PAPER_SOURCE,
-    ablation_text_claims,
-    gap_inconsistencies,
-    paper_ablation,
-    paper_training_instances,
-    pomo_against_ablation,
-)
-from gtspbench.statistics import Interval
 from gtspbench.store import RunRecord, Store
 
 needs_paper = pytest.mark.skipif(not PAPER_SOURCE.exists(), reason="the paper's source is in ../shared")
@@ -159,7 +159,7 @@ def test_a_gap_that_does_not_follow_from_its_obj_cells_is_listed():
 
 @needs_paper
 def test_the_papers_own_inconsistencies():
-    from gtspbench.paper import paper_ablation, paper_tables
+    from gtspbench.paper.cells import paper_ablation, paper_tables
     found = gap_inconsistencies(pd.concat([paper_tables(), paper_ablation()], ignore_index=True))
     assert ("table:instance-types", "density", "OR-Tools") in set(
         zip(found["table"], found["family"], found["paper_algorithm"]))

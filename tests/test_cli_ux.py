@@ -9,11 +9,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from gtspbench import jit_notice
 from gtspbench.cli import EXAMPLES, build_parser, main
-from gtspbench.config import embedded_names
 from gtspbench.errors import ConfigError
-from gtspbench.solver_labels import parse_spec
+from gtspbench.run import jit_notice
+from gtspbench.run.config import embedded_names
+from gtspbench.run.solver_labels import parse_spec
 
 SWEEP = ["run", "--family", "n20-m4", "--solvers", "insertion", "--time-per-cluster", "0.05",
          "--no-progress"]

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from gtspbench.config import build_config, embedded_config, load_yaml
 from gtspbench.errors import UnavailableError
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instances.gtsplib import read_gtsplib
+from gtspbench.run.config import build_config, embedded_config, load_yaml
 from gtspbench.solver_api import Budget
 from solvers.command import CommandSolver
 
@@ -18,7 +18,7 @@ DATA = Path(__file__).parent / "data" / "gtsplib"
 # a stand-in for GLNS: writes the clusters' first vertices in GLNS's output format
 FAKE_GLNS = """#!{python}
 import sys
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instances.gtsplib import read_gtsplib
 inst = read_gtsplib(sys.argv[1])
 out = next(a.split("=", 1)[1] for a in sys.argv if a.startswith("-output="))
 tour = ", ".join(str(int(c[0]) + 1) for c in inst.clusters)
@@ -65,7 +65,7 @@ def test_the_study_skips_absent_programs_with_a_notice(monkeypatch, capsys):
 
 
 def test_a_study_reports_the_stored_rows_of_a_program_absent_here(monkeypatch, capsys):
-    from gtspbench.studies import load_study
+    from gtspbench.publish.studies import load_study
 
     monkeypatch.delenv("GLNS_CPP", raising=False)
     assert ("glns-cpp", "t=360s") in load_study("glns-compare").pairs
@@ -139,7 +139,7 @@ def _running(pid: int, program: bytes = b"hostile_program") -> bool:
 
 @pytest.fixture(scope="module")
 def worker():
-    from gtspbench.execution import Isolation, WorkerProcess
+    from gtspbench.run.execution import Isolation, WorkerProcess
 
     # the hard limit is time_limit + 30 s: a run that waits on the grandchild would reach it
     with WorkerProcess(Isolation(factor=1.0, margin_s=30.0)) as process:
@@ -149,7 +149,7 @@ def worker():
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /proc and a subreaper")
 @pytest.mark.parametrize("mode", ["escape", "escape-hang"])
 def test_a_grandchild_that_left_the_group_is_killed_and_its_cpu_counted(worker, tmp_path, mode):
-    from gtspbench.execution import Task
+    from gtspbench.run.execution import Task
     from gtspbench.solver_api import Status
 
     info = tmp_path / "grandchild"
@@ -185,7 +185,7 @@ def test_a_tour_path_that_is_not_a_small_regular_file_fails_in_one_line(mode, wh
 
 
 def test_a_flood_of_stderr_becomes_a_capped_message(worker):
-    from gtspbench.execution import MESSAGE_BYTES, Task
+    from gtspbench.run.execution import MESSAGE_BYTES, Task
     from gtspbench.solver_api import Status
 
     solver = _hostile("stderr")
@@ -199,7 +199,7 @@ def test_a_flood_of_stderr_becomes_a_capped_message(worker):
 
 
 def test_a_short_message_is_kept_whole_and_a_long_one_is_cut_on_a_character():
-    from gtspbench.execution import capped_message
+    from gtspbench.run.execution import capped_message
 
     assert capped_message("short") == "short"
     text = "é" * 3000  # 6000 bytes: the cut falls inside a character, which is dropped
@@ -212,7 +212,7 @@ def test_adopted_orphans_die_with_their_descendants_and_older_children_are_left_
     import subprocess
     import time
 
-    from gtspbench.orphans import adopting, children, kill_adopted
+    from gtspbench.run.orphans import adopting, children, kill_adopted
 
     older = subprocess.Popen(["sleep", "60"])
     try:

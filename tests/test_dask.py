@@ -7,10 +7,10 @@ import fault_solvers  # noqa: F401 - registers the test solvers used by name bel
 import pandas as pd
 import pytest
 
+from gtspbench.analysis.reports import machine_notes
 from gtspbench.cli import main
-from gtspbench.collections import load_collection
-from gtspbench.reports import machine_notes
-from gtspbench.runner import SolverSpec, Sweep, run_sweep
+from gtspbench.instances.collections import load_collection
+from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
 distributed = pytest.importorskip("distributed")

@@ -4,7 +4,7 @@ shortest path (CSC words with short arcs)."""
 import numpy as np
 import pytest
 
-from gtspbench.generators.dubins_paths import WORDS, drive, pairwise, shortest
+from gtspbench.instances.generators.dubins_paths import WORDS, drive, pairwise, shortest
 
 RHO = 2.0
 

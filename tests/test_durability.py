@@ -14,10 +14,10 @@ from pathlib import Path
 from fault_solvers import DURABILITY_RUNS
 from helpers import marked_processes
 
-from gtspbench.collections import load_collection
-from gtspbench.runner import SolverSpec, Sweep, run_sweep
+from gtspbench.instances.collections import load_collection
+from gtspbench.publish.studies import write_report
+from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import KEY_COLUMNS, Store
-from gtspbench.studies import write_report
 
 TESTS = Path(__file__).resolve().parent
 SWEEP = (f"import sys; sys.path.insert(0, {str(TESTS)!r}); "

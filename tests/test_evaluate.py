@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from gtspbench import datasets
 from gtspbench.cli import main
-from gtspbench.declared_times import BATCH_SPREAD, NOT_GIVEN, PER_INSTANCE, declared
-from gtspbench.export import read_export, write_export
+from gtspbench.instances import datasets
 from gtspbench.paths import REPO_ROOT
+from gtspbench.publish.export import read_export, write_export
+from gtspbench.run.declared_times import BATCH_SPREAD, NOT_GIVEN, PER_INSTANCE, declared
 from gtspbench.store import Store
 
 FAMILY = "n20-m4"
@@ -159,7 +159,7 @@ def test_an_out_of_range_vertex_id_is_a_failed_run_that_says_ids_are_1_based(tmp
 
 
 def test_gtsplib_tours_are_named_by_file(tmp_path, gtsplib_path, monkeypatch, capsys):
-    from gtspbench.gtsplib import read_gtsplib
+    from gtspbench.instances.gtsplib import read_gtsplib
 
     monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(gtsplib_path))
     inst = read_gtsplib(gtsplib_path / "11berlin52.gtsp")

@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from identities import current_hash
 
-from gtspbench.families import generate
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.analysis.references import references
 from gtspbench.instance import Instance
-from gtspbench.references import references
+from gtspbench.instances.families import generate
+from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.solver_api import Budget, Status
 from gtspbench.store import RunRecord, Store
 from solvers.exact import ExactSolver
@@ -462,7 +462,7 @@ def test_asymmetric_solve_keeps_its_time_limit():
     """dubins-000 (217 vertices, 28 clusters) needs about a minute: at 3 s HiGHS's MIP is
     stopped by the deadline callback, with the tour and bound proven by then.  Generous
     margin for a loaded machine: the time spent waiting for a core is taken off."""
-    from gtspbench.machine import run_queue_wait
+    from gtspbench.run.machine import run_queue_wait
 
     inst = read_gtsplib(Path(__file__).parents[1] / "datasets" / "dubins" / "dubins-000.gtsp")
     solver = ExactSolver(store=None)

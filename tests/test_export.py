@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from gtspbench.errors import GtspbenchError
-from gtspbench.export import write_export
+from gtspbench.publish.export import write_export
 from gtspbench.store import RunRecord, Store
 
 
@@ -48,7 +48,7 @@ def test_a_failed_export_leaves_the_previous_one_whole(tmp_path, monkeypatch):
         def killed(*args, **kwargs):
             raise KeyboardInterrupt  # as if killed between the write and the rename
 
-        monkeypatch.setattr("gtspbench.export.os.replace", killed)
+        monkeypatch.setattr("gtspbench.publish.export.os.replace", killed)
         with pytest.raises(KeyboardInterrupt):
             write_export(store.runs(), out)
     assert out.read_bytes() == before and gzip.decompress(before)
@@ -68,7 +68,7 @@ def test_rows_of_a_dirty_tree_are_provisional(tmp_path):
 
 
 def _honest_row(tmp_path) -> tuple[dict, object]:
-    from gtspbench import datasets
+    from gtspbench.instances import datasets
 
     inst = datasets.load("n20-m4", 0)
     tour = [int(c[0]) for c in inst.clusters]
@@ -96,7 +96,7 @@ def _honest_row(tmp_path) -> tuple[dict, object]:
 ])
 def test_a_forged_row_is_refused_with_its_line(tmp_path, forgery, problem):
     from gtspbench.errors import FormatError
-    from gtspbench.export import read_export
+    from gtspbench.publish.export import read_export
 
     row, _ = _honest_row(tmp_path)
     good = pd.DataFrame([row, {**row, "id": 2, "seed": 1}])
@@ -111,7 +111,7 @@ def test_a_forged_row_is_refused_with_its_line(tmp_path, forgery, problem):
 
 def test_an_export_with_sql_in_its_header_is_refused(tmp_path):
     from gtspbench.errors import FormatError
-    from gtspbench.export import read_export
+    from gtspbench.publish.export import read_export
 
     row, _ = _honest_row(tmp_path)
     frame = pd.DataFrame([{**row, "worker) VALUES (?) ON CONFLICT DO UPDATE SET cost = 0 --": 1}])

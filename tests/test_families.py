@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from gtspbench import datasets
-from gtspbench.families import ALL_FAMILIES, FAMILIES, ROBOTICS, SCALE_UP, family_seed, generate
+from gtspbench.instances import datasets
+from gtspbench.instances.families import ALL_FAMILIES, FAMILIES, ROBOTICS, SCALE_UP, family_seed, generate
 
 SIZE_RULES = {  # family: (n, allowed cluster counts, min size, max size)
     "n20-m4": (20, {4}, 1, 20), "n50-m10": (50, {10}, 1, 50), "n100-m20": (100, {20}, 1, 100),

@@ -5,9 +5,9 @@ import threading
 import pytest
 from fault_solvers import FirstVertex, Hang
 
-from gtspbench.collections import load_collection
-from gtspbench.execution import Isolation, Task, WorkerProcess
-from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
+from gtspbench.instances.collections import load_collection
+from gtspbench.run.execution import Isolation, Task, WorkerProcess
+from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
 from gtspbench.solver_api import Budget
 from gtspbench.store import Store
 
@@ -180,7 +180,7 @@ def test_a_task_that_cannot_be_pickled_is_a_harness_run_not_a_solver_failure():
 
 def test_a_harness_row_is_retried_by_a_rerun_and_replaced(tmp_path, monkeypatch):
     """Defect 1 of issue 21: a harness fault once stored a `failed` row a rerun skipped."""
-    from gtspbench import execution
+    from gtspbench.run import execution
 
     real_frame, calls = execution._frame, []
 
@@ -204,7 +204,7 @@ def test_a_harness_row_is_retried_by_a_rerun_and_replaced(tmp_path, monkeypatch)
 
 
 def test_a_transient_harness_fault_is_retried_within_the_run(monkeypatch):
-    from gtspbench import execution
+    from gtspbench.run import execution
 
     real_frame, fails = execution._frame, [1]
 

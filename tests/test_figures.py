@@ -1,4 +1,4 @@
-"""The figures of gtspbench/figures.py on a small hand-made store: each draws only what its
+"""The figures of gtspbench/publish/figures.py on a small hand-made store: each draws only what its
 sidecar holds, route maps show each distinct tour once, profiles are per budget, and gap
 against time is on one instance set."""
 import json
@@ -7,8 +7,8 @@ import matplotlib.axes
 import pytest
 from identities import current_hash
 
-from gtspbench import figures
-from gtspbench.datasets import load
+from gtspbench.instances.datasets import load
+from gtspbench.publish import figures
 from gtspbench.store import RunRecord, Store
 
 INST = load("n20-m4", 0)

@@ -3,9 +3,9 @@ import re
 import numpy as np
 import pytest
 
-from gtspbench.distances import cost_matrix
 from gtspbench.errors import FormatError
-from gtspbench.gtsplib import format_gtsplib, parse_gtsplib, read_gtsplib
+from gtspbench.instances.distances import cost_matrix
+from gtspbench.instances.gtsplib import format_gtsplib, parse_gtsplib, read_gtsplib
 from gtspbench.paths import gtsplib_dir
 
 FILES = sorted(gtsplib_dir().glob("*.gtsp"))
@@ -134,7 +134,7 @@ def test_tabs_separate_words_and_blank_lines_are_skipped():
 
 
 def test_a_dataset_file_has_a_family_only_when_loaded_as_a_verified_dataset():
-    from gtspbench import datasets
+    from gtspbench.instances import datasets
 
     inst = datasets.load("n20-m4", 0)
     assert (inst.family, inst.source["index"]) == ("n20-m4", 0)

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from gtspbench.errors import FormatError
-from gtspbench.families import ROBOTICS, generate
-from gtspbench.gtsplib import format_gtsplib, parse_gtsplib
 from gtspbench.instance import Instance
+from gtspbench.instances.families import ROBOTICS, generate
+from gtspbench.instances.gtsplib import format_gtsplib, parse_gtsplib
 
 EXPLICIT_WITH_DISPLAY = """NAME : d
 TYPE : AGTSP

@@ -13,7 +13,7 @@ import pytest
 from helpers import cli_status, one_line_exit_2
 
 from gtspbench.cli import main
-from gtspbench.runner import SolverSpec, Sweep, run_sweep
+from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
 TESTS = Path(__file__).resolve().parent
@@ -237,7 +237,7 @@ def test_solve_runs_in_an_isolated_worker(gtsplib_path):
 
 def test_a_sweep_counts_only_the_rows_it_stored(tmp_path, monkeypatch):
     """Two sweeps at once on one store: each reports only its own rows."""
-    from gtspbench.collections import load_collection
+    from gtspbench.instances.collections import load_collection
 
     sweep = Sweep(load_collection("n20-m4", "0-1"), [SolverSpec("insertion")], seeds=[0, 1])
     with Store(tmp_path / "s.sqlite") as store:
@@ -261,7 +261,7 @@ def _solve_one_line(capsys, path, *fragments) -> str:
 
 
 def test_a_file_over_the_size_cap_is_refused_before_it_is_read(tmp_path, capsys):
-    from gtspbench.input_limits import MAX_FILE_BYTES
+    from gtspbench.instances.input_limits import MAX_FILE_BYTES
 
     sparse = tmp_path / "sparse.gtsp"
     with sparse.open("wb") as fh:
@@ -277,7 +277,7 @@ def test_a_fifo_given_to_solve_is_refused_without_waiting_for_a_writer(tmp_path,
 
 def test_the_memory_an_instance_needs_is_checked_before_it_is_allocated(gtsplib_path, capsys,
                                                                          monkeypatch):
-    from gtspbench import input_limits
+    from gtspbench.instances import input_limits
 
     monkeypatch.setattr(input_limits, "available_memory", lambda: 100_000)
     problem = _solve_one_line(capsys, gtsplib_path / "11berlin52.gtsp", "11berlin52.gtsp:4: ")
@@ -327,7 +327,7 @@ def test_a_file_name_cannot_break_the_one_line_error(name, tmp_path, capsys):
 def test_a_file_name_cannot_break_a_markdown_table():
     import pandas as pd
 
-    from gtspbench.render import instance_markdown
+    from gtspbench.analysis.render import instance_markdown
 
     table = pd.DataFrame({"n": [3], "m": [2], "ref": [4.0], "certified": [True],
                           "best_known": [float("nan")]}, index=["a|b\nc"])
@@ -339,7 +339,7 @@ def test_a_file_name_cannot_break_a_markdown_table():
 def test_a_comment_is_only_text(tmp_path):
     """A COMMENT may say anything: no keyword is read inside it, and a gtspbench provenance
     line in a file that is not a verified dataset makes no family of it."""
-    from gtspbench.gtsplib import read_gtsplib
+    from gtspbench.instances.gtsplib import read_gtsplib
 
     path = tmp_path / "t.gtsp"
     path.write_text("COMMENT : DIMENSION : 99 gtspbench family=n20-m4 index=0 seed=0\n"

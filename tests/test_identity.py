@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import tomllib
 
-from gtspbench import datasets, registry
+from gtspbench import registry
 from gtspbench.errors import FormatError
 from gtspbench.fingerprint import (
     SourceTree,
@@ -19,10 +19,11 @@ from gtspbench.fingerprint import (
     normalized_source,
     solve_path,
 )
-from gtspbench.identity import Equivalence, append_equivalences, config_hash, equivalent_codes, instance_hash
+from gtspbench.identity.run_key import Equivalence, append_equivalences, config_hash, equivalent_codes, instance_hash
 from gtspbench.instance import Instance
+from gtspbench.instances import datasets
 from gtspbench.paths import REPO_ROOT
-from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, plan_sweep
+from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, plan_sweep
 from gtspbench.store import Store
 
 ENTRY_POINTS = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"][
@@ -71,7 +72,7 @@ def test_comments_docstrings_annotations_and_training_files_change_no_identity(t
         (tree_copy / "solvers/insertion.py", "def _solve(self, instance: Instance,",
          "def _solve(self, instance: 'Instance | None',"),
         (tree_copy / "solvers/mmfl/train.py", "import argparse\n", "import argparse\nX = 1\n"),
-        (tree_copy / "gtspbench/families.py", "\n", "\nX = 1\n"),  # warm-up only
+        (tree_copy / "gtspbench/instances/families.py", "\n", "\nX = 1\n"),  # warm-up only
         (tree_copy / "gtspbench/fingerprint.py", "\n", "\nX = 1\n"),  # computes hashes
     ]
     originals = [(path, _edit(path, old, new)) for path, old, new in edits]
@@ -123,7 +124,7 @@ def test_model_weights_are_in_the_identity_of_their_variant_only(tree_copy):
 def test_warm_up_imports_are_not_on_the_solve_path():
     tree = SourceTree.current()
     insertion = solve_path(tree, "solvers.insertion")
-    assert "gtspbench.families" not in insertion and "gtspbench.generators" not in insertion
+    assert "gtspbench.instances.families" not in insertion and "gtspbench.instances.generators" not in insertion
     assert "gtspbench.fingerprint" not in insertion
     assert {"gtspbench.instance", "gtspbench.solver_api", "solvers.kernels.insertion"} <= set(insertion)
 

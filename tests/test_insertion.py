@@ -3,8 +3,8 @@ import itertools
 import numpy as np
 import pytest
 
-from gtspbench.families import FAMILIES, generate
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instances.families import FAMILIES, generate
+from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cluster_optimise

@@ -67,7 +67,7 @@ def test_an_instance_is_immutable_and_reading_it_changes_no_state():
     import dataclasses
     import pickle
 
-    from gtspbench.families import generate
+    from gtspbench.instances.families import generate
 
     inst = generate("n20-m4", 0)
     before = pickle.dumps(inst)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from helpers import wait_for
 
-from gtspbench.scratch import remove_orphaned_scratch, remove_scratch_of, scratch_dir
+from gtspbench.run.scratch import remove_orphaned_scratch, remove_scratch_of, scratch_dir
 
 REPEATS = int(os.environ.get("GTSPBENCH_KILL_REPEATS", "1"))
 # a time-limited LKH run that would take its whole 30 s: enough trials never to finish early

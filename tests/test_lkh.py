@@ -12,8 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gtspbench.errors import ConfigError
-from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
+from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 from solvers.anytime import Incumbent
@@ -316,7 +316,7 @@ def test_a_users_candidate_set_is_kept_if_it_fits():
 def test_lkh_from_the_structured_insertion_tour_keeps_the_clusters_together():
     """One trial on nearest-neighbour candidates from the expanded insertion tour: LKH's tour
     decodes (every cluster one block) and is no worse than the insertion tour."""
-    from gtspbench.families import generate
+    from gtspbench.instances.families import generate
     from solvers.lkh.deadline import DeadlineRun
     from solvers.lkh.timed_setup import LADDER
 
@@ -624,7 +624,7 @@ def test_a_timed_solve_counts_the_cpu_of_lkhs_child():
     meanwhile (others share this machine): half of it is the bound, 0.5 on an idle one."""
     import subprocess
 
-    from gtspbench.families import generate
+    from gtspbench.instances.families import generate
     from solvers.lkh.backends import proc_cpu_seconds
 
     solver = LKHSolver()

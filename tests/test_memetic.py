@@ -7,8 +7,8 @@ from hypothesis import strategies as st
 from numba import njit
 
 from gtspbench.errors import ConfigError
-from gtspbench.gtsplib import read_gtsplib
 from gtspbench.instance import Instance
+from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cheapest_insertion_tour, cluster_optimise, move_opt
@@ -348,8 +348,8 @@ def test_keeps_the_bound_at_50_ms_on_1000_vertices(name, shared_gtsplib):
     counts (as tests/test_time_limits.py)."""
     import statistics
 
-    from gtspbench.machine import run_queue_wait
-    from gtspbench.time_to_quality import limit_bound
+    from gtspbench.publish.time_to_quality import limit_bound
+    from gtspbench.run.machine import run_queue_wait
 
     inst = read_gtsplib(shared_gtsplib / f"{name}.gtsp")
     solver = MemeticSolver()

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 torch = pytest.importorskip("torch")
 
-from gtspbench.families import FAMILIES, generate  # noqa: E402
 from gtspbench.instance import Instance  # noqa: E402
+from gtspbench.instances.families import FAMILIES, generate  # noqa: E402
 from gtspbench.solver_api import Budget, Status  # noqa: E402
 from solvers.mmfl import MMFLNoFusionSolver, MMFLSolver, POMOSolver  # noqa: E402
 from solvers.mmfl.checkpoints import COMMITTED_DIR, committed_models, load_resume, load_weights, save_weights  # noqa: E402
@@ -291,7 +291,7 @@ def test_solve_many_matches_one_by_one_and_marks_unsupported(random_checkpoints)
 
 def test_the_studys_decode_settings_are_distinct_points(random_checkpoints):
     """time-to-quality's neural settings: each a point (rollouts, time, cost) of its own."""
-    from gtspbench.config import build_config, embedded_config, load_yaml
+    from gtspbench.run.config import build_config, embedded_config, load_yaml
 
     data = load_yaml(embedded_config("time-to-quality"))
     data["families"], data["instances"] = ["n20-m4"], "0"

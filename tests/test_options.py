@@ -6,10 +6,11 @@ from dataclasses import fields
 import pytest
 from helpers import cli_status, one_line_exit_2
 
-from gtspbench import config, registry
-from gtspbench.config import apply_overrides, build_config
+from gtspbench import registry
 from gtspbench.errors import ConfigError
-from gtspbench.runner import BudgetSpec
+from gtspbench.run import config
+from gtspbench.run.config import apply_overrides, build_config
+from gtspbench.run.runner import BudgetSpec
 from gtspbench.solver_api import MAX_SEED, Range
 
 DRY = ["run", "--family", "n20-m4", "--instances", "0", "--dry-run", "--no-progress"]
@@ -176,7 +177,7 @@ def test_exact_takes_its_documented_settings_and_refuses_the_limits():
     for limit in ("max_nodes", "deadline"):  # they come from the budget
         with pytest.raises(ConfigError, match="unknown option"):
             ExactSolver(**{limit: 1})
-    from gtspbench.families import generate
+    from gtspbench.instances.families import generate
     from gtspbench.solver_api import Budget
 
     sol = ExactSolver(gap_tolerance=0.5, stall_rounds=1, strong_candidates=1).solve(

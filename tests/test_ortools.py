@@ -4,10 +4,10 @@ import itertools
 import numpy as np
 import pytest
 
-from gtspbench.distances import cost_matrix
 from gtspbench.errors import ConfigError
-from gtspbench.families import generate
 from gtspbench.instance import Instance
+from gtspbench.instances.distances import cost_matrix
+from gtspbench.instances.families import generate
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 from solvers.costs import integer_costs

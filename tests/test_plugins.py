@@ -6,11 +6,11 @@ import time
 import pytest
 
 from gtspbench import registry
-from gtspbench.collections import load_collection
 from gtspbench.errors import ConfigError
-from gtspbench.families import generate
+from gtspbench.instances.collections import load_collection
+from gtspbench.instances.families import generate
 from gtspbench.paths import REPO_ROOT
-from gtspbench.runner import SolverSpec, Sweep, run_sweep
+from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.solver_api import Budget, Status
 from gtspbench.store import Store
 from solvers.command import CommandSolver
@@ -117,7 +117,7 @@ def test_an_installed_entry_point_adds_a_solver_name(tmp_path, monkeypatch):
 
 
 def test_available_skips_a_solver_whose_extra_is_missing_with_a_notice(capsys, monkeypatch):
-    from gtspbench.config import available_solvers
+    from gtspbench.run.config import available_solvers
     from gtspbench.solver_api import Solver
 
     class NeedsALibrary(Solver):

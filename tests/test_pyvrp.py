@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gtspbench.errors import ConfigError
-from gtspbench.families import generate
 from gtspbench.instance import Instance
+from gtspbench.instances.families import generate
 from gtspbench.registry import get
 from gtspbench.solver_api import Budget, Status
 from solvers.kernels import cluster_optimise

@@ -2,12 +2,12 @@
 import pandas as pd
 import pytest
 
-from gtspbench import rebuild
-from gtspbench.collections import load_collection
-from gtspbench.paper_layout import table_files
-from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
+from gtspbench.instances.collections import load_collection
+from gtspbench.paper.layout import table_files
+from gtspbench.publish import rebuild
+from gtspbench.publish.studies import load_study, study_runs
+from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
-from gtspbench.studies import load_study, study_runs
 
 README = "# x\n\n<!-- table1:start -->\nold\n<!-- table1:end -->\n\n<!-- gtsplib:start -->\n<!-- gtsplib:end -->\n"
 
@@ -94,7 +94,7 @@ def test_the_check_command_exits_1_naming_the_files_and_writes_nothing(runs, tmp
 def test_the_quick_check_uses_the_manifest_until_an_input_changes(runs, tmp_path, shared_gtsplib):
     """(A manifest comes only from a complete rebuild, whose time-to-quality study selects
     GTSPLIB files: hence ``shared_gtsplib``.)"""
-    from gtspbench import manifest
+    from gtspbench.publish import manifest
 
     _, exported = runs
     export = tmp_path / "runs.csv.gz"
@@ -125,7 +125,7 @@ def test_the_quick_check_uses_the_manifest_until_an_input_changes(runs, tmp_path
 
 def test_without_gtsplib_the_time_to_quality_folder_is_kept_and_no_manifest_written(
         runs, tmp_path, monkeypatch):
-    from gtspbench import manifest
+    from gtspbench.publish import manifest
 
     _, exported = runs
     monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(tmp_path / "absent"))
@@ -215,7 +215,7 @@ def test_the_check_passes_last_digit_differences_and_fails_changed_numbers_or_wo
     ("12.3", "12.35", False),  # printed differently: only REL_TOL
 ])
 def test_numbers_agree_within_the_stated_rule(expected, committed, agree):
-    from gtspbench.numeric_diff import describe, numbers_agree
+    from gtspbench.publish.numeric_diff import describe, numbers_agree
 
     assert numbers_agree(expected, committed) is agree
     problem = describe("t.md", f"| insertion | {expected} | 30/30 |\n",
@@ -225,7 +225,7 @@ def test_numbers_agree_within_the_stated_rule(expected, committed, agree):
 
 
 def test_digits_inside_words_are_text_and_lines_must_match():
-    from gtspbench.numeric_diff import describe, tokens
+    from gtspbench.publish.numeric_diff import describe, tokens
 
     assert tokens("n20-m4|Obj,1.5e-05,0.1.0") == ["n20-m4|Obj,", "1.5e-05", ",0.1.0"]
     assert describe("a.csv", "n20-m4,1\n", "n20-m5,1\n") == (
@@ -241,8 +241,8 @@ def _mmfl_tree(tmp_path):
     and the mmfl code) copied under ``tmp_path``."""
     import shutil
 
-    from gtspbench import manifest
     from gtspbench.paths import REPO_ROOT
+    from gtspbench.publish import manifest
 
     for rel in ("solvers/mmfl", manifest.MMFL_DIR):
         src = REPO_ROOT / rel
@@ -257,7 +257,7 @@ def _mmfl_tree(tmp_path):
 
 def test_the_mmfl_learning_curve_is_rebuilt_as_its_command_writes_it(runs, tmp_path):
     pytest.importorskip("torch")
-    from gtspbench import manifest
+    from gtspbench.publish import manifest
     from solvers.mmfl.learning_curve import write_curve
 
     _, exported = runs
@@ -289,7 +289,7 @@ def test_the_mmfl_learning_curve_is_rebuilt_as_its_command_writes_it(runs, tmp_p
 
 
 def test_a_recorded_output_that_changes_without_its_inputs_fails_the_check(tmp_path):
-    from gtspbench import manifest
+    from gtspbench.publish import manifest
 
     root = _mmfl_tree(tmp_path)
     cost = root / manifest.MMFL_DIR / "training_cost.csv"

@@ -1,6 +1,6 @@
 import pandas as pd
 
-from gtspbench.regress import compare
+from gtspbench.publish.regress import compare
 
 BASE = pd.DataFrame({"solver": ["lkh", "lkh", "alns"], "family": ["n20-m4", "hybrid", "n20-m4"],
                      "obj": [1.0, 2.0, 1.0], "solved": [2, 2, 2], "runs": [2, 2, 2]})

@@ -6,11 +6,11 @@ import pandas as pd
 import pytest
 from identities import current_hash
 
-from gtspbench.references import ReferenceConflictError, references, with_gaps
-from gtspbench.reports import GAP_PAPER, family_table
-from gtspbench.selection import current_runs
+from gtspbench.analysis.references import ReferenceConflictError, references, with_gaps
+from gtspbench.analysis.reports import GAP_PAPER, family_table
+from gtspbench.analysis.selection import current_runs
+from gtspbench.publish.studies import write_report
 from gtspbench.store import RunRecord, Store
-from gtspbench.studies import write_report
 
 
 def write_tables(store, out_dir):

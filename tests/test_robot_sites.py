@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from gtspbench.families import site
-from gtspbench.generators import warehouse
-from gtspbench.generators.visibility import blocked, shortest_paths
+from gtspbench.instances.families import site
+from gtspbench.instances.generators import warehouse
+from gtspbench.instances.generators.visibility import blocked, shortest_paths
 
 
 def _aisle_formula(p: np.ndarray, q: np.ndarray, depot_is_p: bool) -> float:
@@ -73,7 +73,7 @@ def test_dubins_site_has_eight_headings_per_target():
 
 
 def test_family_figure_draws_a_site(tmp_path):
-    from gtspbench.site_figures import robot_family_figure
+    from gtspbench.publish.site_figures import robot_family_figure
 
     path = robot_family_figure("indoor", tmp_path, indices=(0,))
     assert path.name == "family-indoor.png" and path.stat().st_size > 10_000

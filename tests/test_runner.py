@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from gtspbench.collections import load_collection
 from gtspbench.errors import ConfigError
-from gtspbench.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
+from gtspbench.instances.collections import load_collection
+from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
 REPO = Path(__file__).resolve().parents[1]
@@ -17,8 +17,8 @@ REPO = Path(__file__).resolve().parents[1]
 # A sweep in a child process whose solver sleeps a little per run, so it can be killed mid-way.
 SWEEP_SCRIPT = textwrap.dedent("""
     import sys, time
-    from gtspbench.collections import load_collection
-    from gtspbench.runner import SolverSpec, Sweep, run_sweep
+    from gtspbench.instances.collections import load_collection
+    from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
     from gtspbench.store import Store
     from gtspbench import registry
     from solvers.insertion import InsertionSolver
@@ -78,7 +78,7 @@ def test_time_per_cluster_resolves_per_instance():
 
 
 def test_limit_order_runs_every_solver_at_each_limit_before_the_next(tmp_path):
-    from gtspbench.config import build_config
+    from gtspbench.run.config import build_config
 
     cfg = build_config({"families": ["n20-m4"], "instances": "0-1", "order": "limit",
                         "solvers": ["insertion", "alns",

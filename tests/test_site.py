@@ -14,18 +14,18 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from gtspbench.analysis.statistics import mean_interval
 from gtspbench.cli import main
-from gtspbench.collections import GTSPLIB
-from gtspbench.datasets import load
 from gtspbench.errors import ConfigError
-from gtspbench.export import first_bad_row, read_export
-from gtspbench.gtsplib import read_gtsplib
+from gtspbench.instances.collections import GTSPLIB
+from gtspbench.instances.datasets import load
+from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.paths import gtsplib_dir, results_dir
-from gtspbench.statistics import mean_interval
+from gtspbench.publish.export import first_bad_row, read_export
 
 pytest.importorskip("plotly", reason="gtspbench[site] (plotly) is not installed")
-from gtspbench.site.answers import cell  # noqa: E402
-from gtspbench.site.build import Site, build_pages, write_site  # noqa: E402
+from gtspbench.publish.site.answers import cell  # noqa: E402
+from gtspbench.publish.site.build import Site, build_pages, write_site  # noqa: E402
 
 CHROMIUM = Path("/usr/bin/chromium")
 REQUIRE = os.environ.get("GTSPBENCH_REQUIRE_BROWSER") == "1"

@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from gtspbench import statistics
-from gtspbench.paired import paired_table, to_markdown
-from gtspbench.statistics import (
+from gtspbench.analysis import statistics
+from gtspbench.analysis.paired import paired_table, to_markdown
+from gtspbench.analysis.statistics import (
     add_intervals,
     compare_paired,
     format_interval,

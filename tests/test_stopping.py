@@ -1,7 +1,7 @@
 """Issue 31, part 7: SIGTERM or SIGINT at any moment of a sweep -- loading, warm-up, solving,
 storing -- ends it promptly, keeps its stored runs, leaves no worker process and exits 143
 (SIGTERM) or 130 (SIGINT) with one line.  (A SIGTERM once hung a sweep for ever: raised
-inside a lock of its thread pool; see gtspbench.stopping.)
+inside a lock of its thread pool; see gtspbench.run.stopping.)
 
 Each phase is known from what the sweep leaves, not from a clock: the signal handler being
 installed (/proc), the phase files of ``stop_solvers.Phased``, the rows in the store."""

@@ -76,7 +76,7 @@ def test_our_own_stores_old_and_new_are_accepted(tmp_path):
 
 def test_a_sweep_into_a_foreign_store_fails_in_one_line_before_solving(tmp_path, monkeypatch,
                                                                        capsys):
-    from gtspbench.execution import LocalBackend
+    from gtspbench.run.execution import LocalBackend
 
     def never(*args, **kwargs):
         raise AssertionError("a worker ran for a refused store")

@@ -10,11 +10,11 @@ import statistics
 
 import pytest
 
-from gtspbench.families import generate
-from gtspbench.machine import run_queue_wait
+from gtspbench.instances.families import generate
+from gtspbench.publish.time_to_quality import limit_bound as bound
 from gtspbench.registry import get
+from gtspbench.run.machine import run_queue_wait
 from gtspbench.solver_api import Budget, Status
-from gtspbench.time_to_quality import limit_bound as bound
 
 ANYTIME = ["insertion", "lkh", "alns", "memetic", "pyvrp", "ortools"]
 REPEATS = 5

@@ -2,9 +2,7 @@
 import pytest
 from identities import current_hash
 
-from gtspbench.runner import BudgetSpec, SolverSpec, Sweep
-from gtspbench.store import RunRecord, Store
-from gtspbench.time_to_quality import (
+from gtspbench.publish.time_to_quality import (
     best_at_limit,
     curve,
     points,
@@ -13,6 +11,8 @@ from gtspbench.time_to_quality import (
     time_to_target,
     write_report,
 )
+from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep
+from gtspbench.store import RunRecord, Store
 
 INSTANCES = ["n20-m4-000", "n20-m4-001"]
 REF = 10.0
@@ -50,7 +50,7 @@ def store(tmp_path):
 
 @pytest.fixture
 def sweep():
-    from gtspbench.families import generate
+    from gtspbench.instances.families import generate
 
     return Sweep([generate("n20-m4", i) for i in range(2)],
                  [SolverSpec("alns"), SolverSpec("memetic"), SolverSpec("mmfl")],
@@ -101,7 +101,7 @@ def test_the_report_writes_its_tables_figures_and_answer(store, sweep, tmp_path)
 
 
 def test_progress_says_how_much_is_stored_and_which_limits_are_complete(store, sweep):
-    from gtspbench.time_to_quality import progress
+    from gtspbench.publish.time_to_quality import progress
 
     runs = study_runs(store.runs(), sweep)
     # 2 instances x (alns, memetic at 0.1 s and 1 s + mmfl once) = 10 planned, all stored
@@ -116,7 +116,7 @@ def test_progress_says_how_much_is_stored_and_which_limits_are_complete(store, s
 def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
     import pandas as pd
 
-    from gtspbench.time_to_quality import answer, reference_means
+    from gtspbench.publish.time_to_quality import answer, reference_means
 
     runs = study_runs(store.runs(), sweep)
     paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0],
@@ -138,7 +138,7 @@ def test_the_papers_reference_is_on_the_instances_of_the_gaps(store, sweep):
     paper's Obj is set beside: the gaps are over the sweep's instances only."""
     import pandas as pd
 
-    from gtspbench.time_to_quality import paper_points, reference_means
+    from gtspbench.publish.time_to_quality import paper_points, reference_means
 
     store.add(record("exact", "n20-m4-007", 4 * REF, 60.0, status="optimal", wall=3.0))
     runs = study_runs(store.runs(), sweep)
@@ -156,7 +156,7 @@ def test_the_answer_states_normalised_times_and_intervals(store, sweep):
 
     import pandas as pd
 
-    from gtspbench.time_to_quality import answer
+    from gtspbench.publish.time_to_quality import answer
 
     slow = store.runs()
     slow["machine"] = slow["machine"].map(lambda t: json.dumps({**json.loads(t), "speed_score": "0.5"}))
@@ -176,7 +176,7 @@ def test_the_answer_states_normalised_times_and_intervals(store, sweep):
 def test_best_at_limit_cells_carry_an_interval_and_mark_construction_tours(store, sweep):
     import json
 
-    from gtspbench.time_to_quality import CONSTRUCTION_MARK, best_table_markdown
+    from gtspbench.publish.time_to_quality import CONSTRUCTION_MARK, best_table_markdown
 
     stored = store.runs()
 
@@ -202,7 +202,7 @@ def test_best_at_limit_cells_carry_an_interval_and_mark_construction_tours(store
 
 
 def test_a_limit_not_yet_run_by_every_solver_names_no_winner(store, sweep):
-    from gtspbench.time_to_quality import planned_runs
+    from gtspbench.publish.time_to_quality import planned_runs
 
     runs = study_runs(store.runs(), sweep)
     partial = runs[~((runs["solver"] == "memetic") & (runs["time_limit"] == 1.0))]
@@ -220,8 +220,8 @@ def test_every_point_the_gap_figure_draws_is_in_its_sidecar(store, sweep, tmp_pa
     import matplotlib.axes
     import pandas as pd
 
-    from gtspbench import time_to_quality_plots
-    from gtspbench.time_to_quality import report
+    from gtspbench.publish import time_to_quality_plots
+    from gtspbench.publish.time_to_quality import report
 
     _, figs = report(store.runs(), sweep)
     (fig,) = [f for f in figs if f.name == "gap_vs_time_n20-m4"]
@@ -247,7 +247,7 @@ def test_every_point_the_gap_figure_draws_is_in_its_sidecar(store, sweep, tmp_pa
 
 def test_the_sidecars_and_tables_are_byte_stable(store, sweep):
     """Seeded bootstrap and sorted data: the same runs give the same bytes (rebuild --check)."""
-    from gtspbench.time_to_quality import report
+    from gtspbench.publish.time_to_quality import report
 
     texts_a, figs_a = report(store.runs(), sweep)
     texts_b, figs_b = report(store.runs().sample(frac=1.0, random_state=1), sweep)

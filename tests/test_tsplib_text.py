@@ -1,4 +1,4 @@
-"""TSPLIB's number grammar and character rules (gtspbench.tsplib_text): what Python's float()
+"""TSPLIB's number grammar and character rules (gtspbench.instances.tsplib_text): what Python's float()
 and int() would accept beyond them is refused, and every number in the grammar reads as
 float() reads it."""
 import sys
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gtspbench.tsplib_text import first_forbidden, is_integer, is_real, is_real_line
+from gtspbench.instances.tsplib_text import first_forbidden, is_integer, is_real, is_real_line
 
 PYTHON_ONLY = ["nan", "NaN", "inf", "-inf", "Infinity", "1_000", "1e1_0", "0x10", "0b1", "0o7",
                "\u0664", "\uff11\uff12", "\u0661.5", "1\u00a0", " 1", "1 ", "١٢٣", "²", "1j",

@@ -1,5 +1,5 @@
 # The quality bar of GLNS's benchmark: its 45 GTSPLIB instances (31pr152 to 217vm1084, at most
-# 1,100 vertices; gtspbench.best_known holds their published best-known costs) x 10 seeds, each
+# 1,100 vertices; gtspbench.instances.best_known holds their published best-known costs) x 10 seeds, each
 # solver under its own stopping rule (no time limit: the "default" budget).  GLNS.jl's own
 # anchor on them (default mode, 10 runs each, Apple M4 Pro): mean gap 0.048% to the best known,
 # 339 of 450 runs at it.

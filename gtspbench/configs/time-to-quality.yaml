@@ -1,4 +1,4 @@
-# Time to quality (`gtspbench report --config time-to-quality`, gtspbench/time_to_quality.py):
+# Time to quality (`gtspbench report --config time-to-quality`, gtspbench/publish/time_to_quality.py):
 # every anytime solver at wall-clock limits from 2 ms to 10 s, each limit its own run (solvers
 # plan their search by the limit), each run recording its improvement trajectory; ortools from
 # 100 ms (its model build alone takes 10-20 ms at n = 100-200); exact once, its wall time the

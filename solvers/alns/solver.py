@@ -52,7 +52,7 @@ class ALNSSolver(Solver):
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the kernels for float and for integral costs
         (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         inst = generate("n20-m4", 0)
         self._solve(inst, Budget(work_limit=200), 0)

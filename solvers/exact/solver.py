@@ -100,7 +100,7 @@ class ExactSolver(Solver):
     def warm_up(self) -> None:
         """Compile and load the kernels of both paths: a timed solve runs its own start-tour
         and separation kernels, whose first call from Python costs 10-20 ms each."""
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         symmetric = generate("n20-m4", 0)
         c = symmetric.costs.copy()

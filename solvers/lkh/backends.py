@@ -25,9 +25,9 @@ from contextlib import contextmanager, nullcontext
 from typing import ContextManager, Iterator, Mapping, Protocol
 
 from gtspbench import registry
-from gtspbench.child_process import kill_group, run_child
 from gtspbench.errors import ConfigError
-from gtspbench.scratch import scratch_dir
+from gtspbench.run.child_process import kill_group, run_child
+from gtspbench.run.scratch import scratch_dir
 from solvers.lkh import elkai_child
 from solvers.lkh.lkh_text import parameter_text, read_tour_section
 
@@ -298,7 +298,7 @@ class ExecutableBackend:
     transformed problem; GLKH's own program, which reads GTSP files, is not driven this way.
 
     The problem, parameter and tour files live in a scratch folder of this process
-    (:mod:`gtspbench.scratch`).  A wall-clock limit kills the process group (LKH's own
+    (:mod:`gtspbench.run.scratch`).  A wall-clock limit kills the process group (LKH's own
     TIME_LIMIT is CPU time), and LKH dies with its worker; LKH writes TOUR_FILE after each run
     that improves, so a killed process leaves the best tour of its finished runs, or none.
     Every call is a process of its own, so nothing carries over from one to the next.

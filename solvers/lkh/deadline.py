@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from gtspbench.scratch import scratch_dir
+from gtspbench.run.scratch import scratch_dir
 from solvers.lkh.backends import LKHBackend
 from solvers.lkh.lkh_text import read_tour_section, tour_text
 

@@ -1,6 +1,6 @@
 """elkai's LKH in child processes forked from one that has imported it:
 ``python solvers/lkh/elkai_child.py PARENT_PID`` (run as a script, so that it imports elkai
-and, of the harness, only :mod:`gtspbench.child_process`, to die with the process that started
+and, of the harness, only :mod:`gtspbench.run.child_process`, to die with the process that started
 it).
 
 Why children: elkai's LKH keeps INITIAL_TOUR_FILE from one call to the next (its
@@ -103,7 +103,7 @@ def fork_children(control: socket.socket, solve_problem, die_with_parent) -> Non
 
 
 def main() -> None:
-    from gtspbench.child_process import die_with_parent
+    from gtspbench.run.child_process import die_with_parent
 
     die_with_parent(int(sys.argv[1]))
     os.dup2(2, 1)  # LKH prints to stdout: keep it on stderr

@@ -205,7 +205,7 @@ class LKHSolver(Solver):
                               if isinstance(self.backend, ElkaiBackend) else self.backend)
 
     def warm_up(self) -> None:
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
         self._solve(generate("n20-m4", 0), Budget(time_limit=0.2), 0)  # starts the spare child
@@ -262,7 +262,7 @@ class LKHSolver(Solver):
                 trials = int(sized_parameters(self.params, instance.n)["MAX_TRIALS"])
                 tour, stats = self._post_optimise(instance, insertion, best, trials,
                                                   int(self.params["PRECISION"]), seed, drivers)
-                # "insertion only" marks a construction tour (gtspbench.run_metadata)
+                # "insertion only" marks a construction tour (gtspbench.analysis.run_metadata)
                 done = ("post-optimisation only" if stats["kopt_improvements"]
                         + stats["copt_improvements"] else "insertion only")
                 return best.output({"method": f"{done}: no LKH set-up's first tour would come "

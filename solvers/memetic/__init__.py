@@ -37,7 +37,7 @@ class MemeticSolver(Solver):
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel, symmetric and asymmetric, for
         float and for integral costs (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         inst = generate("n20-m4", 0)
         asym = Instance("warm-up-asym", inst.cluster_of, inst.costs + inst.costs.max()

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gtspbench.figures import Figure
-from gtspbench.manifest import MMFL_CHECKPOINTS, MMFL_DIR
-from gtspbench.rebuild import Artifact
+from gtspbench.publish.figures import Figure
+from gtspbench.publish.manifest import MMFL_CHECKPOINTS, MMFL_DIR
+from gtspbench.publish.rebuild import Artifact
 from solvers.mmfl.checkpoints import COMMITTED_DIR, read_card, training_budget
 from solvers.mmfl.validation import RESULTS, mean_optimum, optima_path, parse_size, validation_instances
 

@@ -4,7 +4,7 @@ One :class:`ProblemBatch` holds B instances of possibly different sizes, padded 
 ``labels`` are cluster indices 0..m-1 where cluster 0 is the start cluster (the depot in the
 paper's families; the smallest cluster of a GTSPLIB instance), and ``prefix`` holds the forced
 first nodes of every rollout (the multi-start).  The scale-family generator here follows the
-rule of :mod:`gtspbench.families` (depot uniform, n uniform points, random membership with
+rule of :mod:`gtspbench.instances.families` (depot uniform, n uniform points, random membership with
 every cluster non-empty), batched in torch so that training draws instances on the fly.
 """
 from __future__ import annotations
@@ -90,7 +90,7 @@ def depot_prefix(coords: torch.Tensor, node_mask: torch.Tensor, k: int) -> torch
 
 def random_scale_batch(batch: int, n: int, m: int, generator: torch.Generator) -> ProblemBatch:
     """``batch`` scale-family instances (n points, m clusters besides the depot's), the rule of
-    ``gtspbench.families`` drawn from a torch generator: depot + n uniform points, labels one
+    ``gtspbench.instances.families`` drawn from a torch generator: depot + n uniform points, labels one
     distinct vertex per cluster and the rest uniform, shuffled; depot label 0, others 1..m."""
     coords = torch.rand(batch, n + 1, 2, generator=generator)
     base = torch.arange(m).expand(batch, m)

@@ -90,7 +90,7 @@ class _PolicySolver(Solver):
             if size not in self._models:
                 self._models[size] = load_weights(path, self.device)
                 self._cards[size] = read_card(path.with_suffix(".json"))
-        from gtspbench.families import generate
+        from gtspbench.instances.families import generate
 
         self._solve_batch([generate("n20-m4", 0)], Budget(), 0)  # first-call set-up, untimed
 

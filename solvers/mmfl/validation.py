@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gtspbench.distances import cost_matrix
 from gtspbench.instance import Instance
+from gtspbench.instances.distances import cost_matrix
 from solvers.mmfl.problem import ProblemBatch, random_scale_batch
 
 RESULTS = Path("results/mmfl")
