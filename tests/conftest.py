@@ -19,27 +19,27 @@ from gtspbench.paths import gtsplib_dir
 settings.register_profile("deterministic", derandomize=True, database=None)
 settings.load_profile("deterministic")     # the same examples on every run and machine
 
-# test module -> (the extra it needs, the modules that extra installs)
+# test module (relative to tests/) -> (the extra it needs, the modules that extra installs)
 ALL = ("elkai", "ortools", "pyvrp", "highspy", "torch")  # a whole study or several solvers
 EXTRA_TESTS = {
-    "test_lkh.py": ("lkh", ("elkai",)),
-    "test_lifecycle.py": ("lkh", ("elkai",)),
-    "test_ortools.py": ("ortools", ("ortools",)),
-    "test_pyvrp.py": ("pyvrp", ("pyvrp",)),
-    "test_exact.py": ("exact", ("highspy",)),
-    "test_exact_limits.py": ("exact", ("highspy",)),
-    "test_mmfl.py": ("mmfl", ("torch",)),
-    "test_dask.py": ("dask", ("distributed",)),
-    "test_time_limits.py": ("all", ALL),
-    "test_time_to_quality.py": ("all", ALL),
-    "test_rebuild.py": ("all", ALL),
+    "solvers/test_lkh.py": ("lkh", ("elkai",)),
+    "run/test_lifecycle.py": ("lkh", ("elkai",)),
+    "solvers/test_ortools.py": ("ortools", ("ortools",)),
+    "solvers/test_pyvrp.py": ("pyvrp", ("pyvrp",)),
+    "solvers/test_exact.py": ("exact", ("highspy",)),
+    "solvers/test_exact_limits.py": ("exact", ("highspy",)),
+    "solvers/test_mmfl.py": ("mmfl", ("torch",)),
+    "run/test_dask.py": ("dask", ("distributed",)),
+    "robustness/test_time_limits.py": ("all", ALL),
+    "publish/test_time_to_quality.py": ("all", ALL),
+    "publish/test_rebuild.py": ("all", ALL),
     # their sweeps, configs or walkthrough name solvers of every extra (a missing one adds a
     # notice line where these tests expect exactly one line)
     "test_api.py": ("all", ALL),
-    "test_bad_paths.py": ("all", ALL),
+    "robustness/test_bad_paths.py": ("all", ALL),
     "test_cli_ux.py": ("all", ALL),
-    "test_identity.py": ("all", ALL),
-    "test_options.py": ("all", ALL),
+    "identity/test_identity.py": ("all", ALL),
+    "run/test_options.py": ("all", ALL),
 }
 MISSING_EXTRAS = {name: extra for name, (extra, modules) in EXTRA_TESTS.items()
                   if any(importlib.util.find_spec(m) is None for m in modules)}

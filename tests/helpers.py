@@ -1,5 +1,6 @@
-"""Helpers shared by the test modules: the CLI's exit status and one-line errors, polling, and
-the processes a sweep started (found by a marker in their environment)."""
+"""Helpers shared by the test modules (tests/ is on sys.path: pytest's ``pythonpath`` in
+pyproject.toml): where tests/ and the repository are, the CLI's exit status and one-line
+errors, polling, and the processes a sweep started (found by a marker in their environment)."""
 from __future__ import annotations
 
 import time
@@ -7,6 +8,9 @@ from pathlib import Path
 from typing import Callable
 
 from gtspbench.cli import main
+
+TESTS_DIR = Path(__file__).resolve().parent  # tests/: the shared modules and data
+REPO_ROOT = TESTS_DIR.parent
 
 
 def cli_status(argv: list[str]) -> int:

@@ -6,13 +6,14 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import REPO_ROOT
 
 from gtspbench.errors import ConfigError
 from gtspbench.instances.collections import load_collection
 from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = REPO_ROOT
 
 # A sweep in a child process whose solver sleeps a little per run, so it can be killed mid-way.
 SWEEP_SCRIPT = textwrap.dedent("""

@@ -10,13 +10,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import cli_status, one_line_exit_2
+from helpers import TESTS_DIR, cli_status, one_line_exit_2
 
 from gtspbench.cli import main
 from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import Store
 
-TESTS = Path(__file__).resolve().parent
+TESTS = TESTS_DIR
 REPO = TESTS.parent
 RUN = ["run", "--family", "n20-m4", "--instances", "0", "--solvers", "insertion", "--no-progress"]
 

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import TESTS_DIR
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -15,7 +16,7 @@ from gtspbench.instances.gtsplib import parse_gtsplib
 from gtspbench.paths import datasets_dir
 from gtspbench.run.config import build_config, load_yaml
 
-CORPUS = Path(__file__).parent / "malformed"
+CORPUS = TESTS_DIR / "malformed"
 INDEX = list(csv.DictReader((CORPUS / "index.csv").read_text().splitlines()))
 # one of each kind of file the reader takes: coordinates of every type, each matrix layout
 FUZZ_BASES = ("10att48", "11eil51", "4br17", "4gr17", "6bayg29", "4ulysses16", "3burma14")

@@ -2,10 +2,10 @@
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import REPO_ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from identities import current_hash
@@ -464,7 +464,7 @@ def test_asymmetric_solve_keeps_its_time_limit():
     margin for a loaded machine: the time spent waiting for a core is taken off."""
     from gtspbench.run.machine import run_queue_wait
 
-    inst = read_gtsplib(Path(__file__).parents[1] / "datasets" / "dubins" / "dubins-000.gtsp")
+    inst = read_gtsplib(REPO_ROOT / "datasets" / "dubins" / "dubins-000.gtsp")
     solver = ExactSolver(store=None)
     solver.warm_up()
     waited = run_queue_wait()

@@ -3,11 +3,12 @@ module is never served stale from the cache (solvers/numba_cache.py)."""
 import os
 import subprocess
 import sys
-from pathlib import Path
+
+from helpers import REPO_ROOT
 
 from solvers.numba_cache import configure, source_hash
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = REPO_ROOT
 
 
 def test_the_hash_changes_with_any_source_file_and_only_then(tmp_path):

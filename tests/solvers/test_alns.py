@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+from helpers import TESTS_DIR
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -417,9 +418,8 @@ def test_the_iteration_loop_allocates_nothing():
     import os
     import subprocess
     import sys
-    from pathlib import Path
 
-    path = Path(__file__).parent / "data" / "gtsplib" / "20kroA100.gtsp"
+    path = TESTS_DIR / "data" / "gtsplib" / "20kroA100.gtsp"
     env = dict(os.environ, NUMBA_NRT_STATS="1")
     out = subprocess.run([sys.executable, "-c", ALLOCATIONS, str(path)], env=env, check=True,
                          capture_output=True, text=True).stdout.split()

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import REPO_ROOT, TESTS_DIR
 
 from gtspbench.errors import UnavailableError
 from gtspbench.instances.gtsplib import read_gtsplib
@@ -13,7 +14,7 @@ from gtspbench.run.config import build_config, embedded_config, load_yaml
 from gtspbench.solver_api import Budget
 from solvers.command import CommandSolver
 
-DATA = Path(__file__).parent / "data" / "gtsplib"
+DATA = TESTS_DIR / "data" / "gtsplib"
 
 # a stand-in for GLNS: writes the clusters' first vertices in GLNS's output format
 FAKE_GLNS = """#!{python}
@@ -32,7 +33,7 @@ def test_the_program_comes_from_the_environment_and_glns_output_is_read(tmp_path
     program.write_text(FAKE_GLNS.format(python=sys.executable))
     program.chmod(0o755)
     monkeypatch.setenv("FAKE_GLNS", str(program))
-    monkeypatch.setenv("PYTHONPATH", str(Path(__file__).resolve().parents[1]))
+    monkeypatch.setenv("PYTHONPATH", str(REPO_ROOT))
     inst = read_gtsplib(next(DATA.glob("*.gtsp")))
     sol = CommandSolver(run=RUN).solve(inst, Budget(time_limit=30), 1)
     assert sol.status.has_tour, sol.message
@@ -111,7 +112,7 @@ def test_the_cpu_of_the_program_and_of_the_children_it_waited_for_is_counted(tmp
 
 # --- hostile programs (issue 31): nothing escapes the run, nothing floods the harness -----
 
-HOSTILE = Path(__file__).parent / "hostile_program.py"
+HOSTILE = TESTS_DIR / "hostile_program.py"
 
 
 def _three():

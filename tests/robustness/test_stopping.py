@@ -15,9 +15,9 @@ import uuid
 from pathlib import Path
 
 import pytest
-from helpers import marked_processes, wait_for
+from helpers import TESTS_DIR, marked_processes, wait_for
 
-TESTS = Path(__file__).resolve().parent
+TESTS = TESTS_DIR
 REPO = TESTS.parent
 PATIENCE_S = 120  # to reach a phase, on a loaded 2-core machine
 PROMPT_S = 20  # from the signal to the exit: "a few seconds", with a loaded machine's margin

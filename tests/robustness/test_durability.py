@@ -12,14 +12,14 @@ import uuid
 from pathlib import Path
 
 from fault_solvers import DURABILITY_RUNS
-from helpers import marked_processes
+from helpers import TESTS_DIR, marked_processes
 
 from gtspbench.instances.collections import load_collection
 from gtspbench.publish.studies import write_report
 from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import KEY_COLUMNS, Store
 
-TESTS = Path(__file__).resolve().parent
+TESTS = TESTS_DIR
 SWEEP = (f"import sys; sys.path.insert(0, {str(TESTS)!r}); "
          "from fault_solvers import durability_sweep; durability_sweep(sys.argv[1])")
 KILLS = 20
