@@ -12,6 +12,7 @@ its process imports ``gtspbench`` and ``solvers`` from there.
         --glns-cpp /opt/glns-cpp/build/glns --repeats 2
     .venv/bin/python benchmarks/alns_ab.py --solver memetic --variant now=. --variant before=/tmp/before
 """
+
 from __future__ import annotations
 
 import argparse
@@ -65,8 +66,11 @@ def run_glns_cpp(program: str, path: Path, inst: Instance, seed: str) -> tuple[f
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "tour.txt"
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        subprocess.run([program, str(path), "-mode=default", f"-seed={seed}", "-verbose=0",
-                        f"-output={out}"], check=True, capture_output=True)
+        subprocess.run(
+            [program, str(path), "-mode=default", f"-seed={seed}", "-verbose=0", f"-output={out}"],
+            check=True,
+            capture_output=True,
+        )
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         tour = read_tour_file(out, inst.n)
     inst.validate(tour)
@@ -87,14 +91,19 @@ def main() -> None:
     args = ap.parse_args()
     folder = Path(args.dir)
     if args.serve:
-        return serve(args.solver, folder)
+        serve(args.solver, folder)
+        return
     procs = {}
     for spec in args.variant:
         label, tree = spec.split("=", 1)
         env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve()))
         procs[label] = subprocess.Popen(
             [sys.executable, __file__, "--serve", "--solver", args.solver, "--dir", str(folder)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
         assert procs[label].stdout.readline().strip() == "ready"
     labels = list(procs) + (["glns-cpp"] if args.glns_cpp else [])
     best: dict[tuple[str, str, str], tuple[float, float]] = {}
@@ -127,11 +136,11 @@ def main() -> None:
         for label in labels:
             runs = per[label, name]
             total[label] += sum(cpu for _, cpu in runs)
-            cells.append(f"{sum(cpu for _, cpu in runs) / len(runs):.3f} "
-                         f"({sum(cost for cost, _ in runs) / len(runs):.1f})")
+            cells.append(
+                f"{sum(cpu for _, cpu in runs) / len(runs):.3f} ({sum(cost for cost, _ in runs) / len(runs):.1f})"
+            )
         print(f"| {name} | " + " | ".join(cells) + " |")
-    print(f"| **{len(names) * len(seeds)} runs** | "
-          + " | ".join(f"**{total[label]:.2f}**" for label in labels) + " |")
+    print(f"| **{len(names) * len(seeds)} runs** | " + " | ".join(f"**{total[label]:.2f}**" for label in labels) + " |")
 
 
 if __name__ == "__main__":

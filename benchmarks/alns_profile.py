@@ -12,6 +12,7 @@ time per iteration.  Set-up (vertex-to-cluster distances) and JIT compilation ar
     nice .venv/bin/python benchmarks/alns_profile.py
     nice .venv/bin/python benchmarks/alns_profile.py --instances 40d198,207si1032 --iters 3000
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,30 +40,67 @@ from solvers.alns.removal import apply_removal
 from solvers.alns.selection import below, roulette
 from solvers.kernels import tour_length
 
-INSTANCES = ("31pr152,40d198,45tsp225,53gil262,60pr299,64lin318,80rd400,89pcb442,107att532,"
-             "131p654,157rat783,207si1032")
+INSTANCES = "31pr152,40d198,45tsp225,53gil262,60pr299,64lin318,80rd400,89pcb442,107att532,131p654,157rat783,207si1032"
 GTSPLIB_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "gtsplib"
-STEPS = ("rotate", "remove:worst", "remove:distance", "remove:segment", "shuffle",
-         "insert:randpdf", "insert:cheapest", "reopt", "moveopt_random", "tour_length",
-         "accept+copy", "improve:opt_cycle", "other")
-ROTATE, R_WORST, R_DIST, R_SEG, SHUFFLE, I_PDF, I_CHEAP, REOPT, MOVEOPT, LENGTH, ACCEPT, \
-    IMPROVE, OTHER = range(len(STEPS))
+STEPS = (
+    "rotate",
+    "remove:worst",
+    "remove:distance",
+    "remove:segment",
+    "shuffle",
+    "insert:randpdf",
+    "insert:cheapest",
+    "reopt",
+    "moveopt_random",
+    "tour_length",
+    "accept+copy",
+    "improve:opt_cycle",
+    "other",
+)
+ROTATE, R_WORST, R_DIST, R_SEG, SHUFFLE, I_PDF, I_CHEAP, REOPT, MOVEOPT, LENGTH, ACCEPT, IMPROVE, OTHER = range(
+    len(STEPS)
+)
 
 
 @intrinsic
 def cycles(typingctx):
     """The CPU's cycle counter (llvm.readcyclecounter: rdtsc on x86)."""
+
     def codegen(context, builder, signature, args):
         fnty = ir.FunctionType(ir.IntType(64), [])
         fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.readcyclecounter")
         return builder.call(fn, [])
+
     return types.int64(), codegen
 
 
 @njit
-def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, values, offsets,
-                        weights, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
-                        iwork, fwork, opt_iwork, opt_fwork):
+def profiled_iterations(
+    rng,
+    n,
+    clock,
+    calls,
+    ist,
+    fst,
+    ip,
+    fp,
+    tours,
+    kinds,
+    values,
+    offsets,
+    weights,
+    costs,
+    cluster_of,
+    ptr,
+    verts,
+    from_set,
+    to_set,
+    near_set,
+    iwork,
+    fwork,
+    opt_iwork,
+    opt_fwork,
+):
     """``n`` in-trial iterations of :func:`solvers.alns.search.advance` (steps of
     ``remove_insert`` inlined), each step's cycles added to ``clock[step]``."""
     m = tours.shape[1]
@@ -71,16 +109,28 @@ def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, va
     for _ in range(n):
         t0 = cycles()
         shift = below(rng, m)
-        trial[:m - shift] = cur[shift:]
-        trial[m - shift:] = cur[:shift]
+        trial[: m - shift] = cur[shift:]
+        trial[m - shift :] = cur[:shift]
         num = ip[S.Q_MIN_REM] + below(rng, ip[S.Q_MAX_REM] - ip[S.Q_MIN_REM] + 1)
         w = weights[ist[S.PHASE]]
         removed = iwork[S.REMOVED]
         rem = roulette(rng, w, offsets[0], offsets[1])
         t1 = cycles()
         clock[ROTATE] += t1 - t0
-        k = apply_removal(rng, kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
-                          fwork[S.FBUF], iwork[S.REMOVED_V], fwork[S.SCRATCH])
+        k = apply_removal(
+            rng,
+            kinds[rem],
+            values[rem],
+            trial,
+            m,
+            num,
+            costs,
+            cluster_of,
+            removed,
+            fwork[S.FBUF],
+            iwork[S.REMOVED_V],
+            fwork[S.SCRATCH],
+        )
         t2 = cycles()
         slot = R_WORST + kinds[rem]
         clock[slot] += t2 - t1
@@ -91,14 +141,42 @@ def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, va
         t3 = cycles()
         clock[SHUFFLE] += t3 - t2
         if kinds[ins] == CHEAPEST:
-            cheapest_insertion(rng, trial, k, removed, num, costs, ptr, verts, from_set, to_set,
-                               fwork[S.CH_COST], iwork[S.CH_V], iwork[S.CH_TAIL],
-                               fwork[S.EDGES])
+            cheapest_insertion(
+                rng,
+                trial,
+                k,
+                removed,
+                num,
+                costs,
+                ptr,
+                verts,
+                from_set,
+                to_set,
+                fwork[S.CH_COST],
+                iwork[S.CH_V],
+                iwork[S.CH_TAIL],
+                fwork[S.EDGES],
+            )
             slot = I_CHEAP
         else:
-            randpdf_insertion(rng, trial, k, removed, num, values[ins], values[noi], costs, ptr,
-                              verts, from_set, to_set, near_set, fwork[S.FBUF],
-                              fwork[S.EDGES], fwork[S.SCRATCH])
+            randpdf_insertion(
+                rng,
+                trial,
+                k,
+                removed,
+                num,
+                values[ins],
+                values[noi],
+                costs,
+                ptr,
+                verts,
+                from_set,
+                to_set,
+                near_set,
+                fwork[S.FBUF],
+                fwork[S.EDGES],
+                fwork[S.SCRATCH],
+            )
             slot = I_PDF
         t4 = cycles()
         clock[slot] += t4 - t3
@@ -110,8 +188,9 @@ def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, va
             t6 = cycles()
             cost = tour_length(trial, m, costs)
             t7 = cycles()
-            moveopt_random(rng, trial, m, ip[S.Q_MAX_REM], costs, cluster_of, ptr, verts,
-                           from_set, to_set, opt_iwork, opt_fwork)
+            moveopt_random(
+                rng, trial, m, ip[S.Q_MAX_REM], costs, cluster_of, ptr, verts, from_set, to_set, opt_iwork, opt_fwork
+            )
             t8 = cycles()
             cost = tour_length(trial, m, costs)
             t9 = cycles()
@@ -132,8 +211,22 @@ def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, va
         t10 = cycles()
         clock[ACCEPT] += t10 - t9
         if improves(fst[S.CUR], fst[S.BEST]):
-            fst[S.CUR] = opt_cycle(rng, cur, m, False, fast, ip[S.Q_MAX_REM], costs, cluster_of,
-                                   ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+            fst[S.CUR] = opt_cycle(
+                rng,
+                cur,
+                m,
+                False,
+                fast,
+                ip[S.Q_MAX_REM],
+                costs,
+                cluster_of,
+                ptr,
+                verts,
+                from_set,
+                to_set,
+                opt_iwork,
+                opt_fwork,
+            )
             best[:] = cur
             fst[S.BEST] = fst[S.CUR]
             calls[IMPROVE] += 1
@@ -146,8 +239,7 @@ def profiled_iterations(rng, n, clock, calls, ist, fst, ip, fp, tours, kinds, va
 
 def snapshot(state: S.SearchState) -> dict[str, np.ndarray]:
     """The state's mutable arrays (the instance's own arrays are read-only and never change)."""
-    return {k: v.copy() for k, v in vars(state).items()
-            if isinstance(v, np.ndarray) and v.flags.writeable}
+    return {k: v.copy() for k, v in vars(state).items() if isinstance(v, np.ndarray) and v.flags.writeable}
 
 
 def restore(state: S.SearchState, saved: dict[str, np.ndarray], seed: int) -> None:
@@ -180,10 +272,32 @@ def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
         clock[:] = 0
         calls[:] = 0
         c0 = time.process_time()
-        profiled_iterations(s.rng, iters, clock, calls, s.ist, s.fst, s.ip, s.fp, s.tours,
-                            s.kinds, s.values, s.offsets, s.weights, s.costs, s.cluster_of,
-                            s.ptr, s.verts, s.from_set, s.to_set, s.near_set, s.iwork, s.fwork,
-                            s.opt_iwork, s.opt_fwork)
+        profiled_iterations(
+            s.rng,
+            iters,
+            clock,
+            calls,
+            s.ist,
+            s.fst,
+            s.ip,
+            s.fp,
+            s.tours,
+            s.kinds,
+            s.values,
+            s.offsets,
+            s.weights,
+            s.costs,
+            s.cluster_of,
+            s.ptr,
+            s.verts,
+            s.from_set,
+            s.to_set,
+            s.near_set,
+            s.iwork,
+            s.fwork,
+            s.opt_iwork,
+            s.opt_fwork,
+        )
         instrumented = min(instrumented, time.process_time() - c0)
         fastest = np.minimum(fastest, clock)
         restore(state, saved, 12345)
@@ -193,9 +307,15 @@ def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
             done += state.advance(iters - done)
         real = min(real, (time.process_time() - c0) / max(done, 1))
     shares = fastest / fastest.sum()
-    return {"instance": path.stem, "m": state.tours.shape[1], "n": state.costs.shape[0],
-            "us_per_iter": 1e6 * real, "instrumented_us": 1e6 * instrumented / iters,
-            "shares": shares, "calls": calls / iters}
+    return {
+        "instance": path.stem,
+        "m": state.tours.shape[1],
+        "n": state.costs.shape[0],
+        "us_per_iter": 1e6 * real,
+        "instrumented_us": 1e6 * instrumented / iters,
+        "shares": shares,
+        "calls": calls / iters,
+    }
 
 
 def warm_up(paths: list[Path]) -> None:
@@ -213,16 +333,21 @@ def main() -> None:
     paths = [Path(args.dir) / f"{stem}.gtsp" for stem in args.instances.split(",")]
     warm_up(paths)
     cols = [s for s in STEPS if s != "other"]
-    print("us/iter: CPU microseconds per iteration as the solver runs it; instr: the same, "
-          "instrumented; then each step's % of the cycles (remove:*, insert:* by operator)")
-    print(f"{'instance':11s} {'m':>4s} {'n':>5s} {'us/iter':>8s} {'instr':>7s} "
-          + " ".join(f"{c.split(':')[-1][:8]:>8s}" for c in cols))
+    print(
+        "us/iter: CPU microseconds per iteration as the solver runs it; instr: the same, "
+        "instrumented; then each step's % of the cycles (remove:*, insert:* by operator)"
+    )
+    print(
+        f"{'instance':11s} {'m':>4s} {'n':>5s} {'us/iter':>8s} {'instr':>7s} "
+        + " ".join(f"{c.split(':')[-1][:8]:>8s}" for c in cols)
+    )
     for path in paths:
         r = profile(path, args.warm, args.iters)
-        print(f"{r['instance']:11s} {r['m']:4d} {r['n']:5d} {r['us_per_iter']:8.1f} "
-              f"{r['instrumented_us']:7.1f} "
-              + " ".join(f"{100 * r['shares'][STEPS.index(c)]:7.1f}%" for c in cols),
-              flush=True)
+        print(
+            f"{r['instance']:11s} {r['m']:4d} {r['n']:5d} {r['us_per_iter']:8.1f} "
+            f"{r['instrumented_us']:7.1f} " + " ".join(f"{100 * r['shares'][STEPS.index(c)]:7.1f}%" for c in cols),
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ README) to a temporary folder, applies each edit below alone, and prints the bui
 whose config hash (name, declared version, code hash) changes -- computed without importing
 the copy, as :mod:`gtspbench.identity.rekey` does for old commits.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -23,19 +24,30 @@ from gtspbench.identity.run_key import config_hash  # noqa: E402
 
 EDITS = [  # (what, file, old, new): the first occurrence of old becomes new
     ("a comment in the solver API", "gtspbench/solver_api.py", "import math\n", "import math  # why\n"),
-    ("a reworded docstring in the instance model", "gtspbench/instance.py",
-     '"""A GTSP instance.', '"""A GTSP instance (reworded).'),
-    ("a type annotation in insertion", "solvers/insertion.py", "def _solve(self, instance: Instance,",
-     "def _solve(self, instance: 'Instance | None',"),
+    (
+        "a reworded docstring in the instance model",
+        "gtspbench/instance.py",
+        '"""A GTSP instance.',
+        '"""A GTSP instance (reworded).',
+    ),
+    (
+        "a type annotation in insertion",
+        "solvers/insertion.py",
+        "def _solve(self, instance: Instance,",
+        "def _solve(self, instance: 'Instance | None',",
+    ),
     ("code in the generators (warm-up only)", "gtspbench/instances/families.py", "\n", "\nX = 1\n"),
     ("code in MMFL's training", "solvers/mmfl/train.py", "import argparse\n", "import argparse\nX = 1\n"),
     ("a line of a training log", "solvers/mmfl/checkpoints/mmfl-n20-m4.log.csv", "\n", "\n1,2,3\n"),
     ("the README", "README.md", "# gtspbench", "# gtspbench (edited)"),
     ("the fingerprinting code", "gtspbench/fingerprint.py", "\n", "\nX = 1\n"),
-    ("one token in the shared cluster-optimisation kernel", "solvers/kernels/cluster_opt.py",
-     "+ 1", "+ 2"),
-    ("one token in the shared insertion kernel", "solvers/kernels/insertion.py",
-     "range(k, p + 1, -1)", "range(k, p + 2, -1)"),
+    ("one token in the shared cluster-optimisation kernel", "solvers/kernels/cluster_opt.py", "+ 1", "+ 2"),
+    (
+        "one token in the shared insertion kernel",
+        "solvers/kernels/insertion.py",
+        "range(k, p + 1, -1)",
+        "range(k, p + 2, -1)",
+    ),
     ("one token in the core's tour cost", "gtspbench/instance.py", "np.roll(arr, -1)", "np.roll(arr, 1)"),
     ("a byte of POMO's n20-m4 weights", "solvers/mmfl/checkpoints/pomo-n20-m4.pt", None, None),
     ("alns's declared version", "solvers/alns/solver.py", 'version = "1"', 'version = "2"'),
@@ -50,10 +62,8 @@ def identities(root: Path, entry: dict[str, str]) -> dict[str, str]:
             continue
         module, _, cls = target.partition(":")
         where = defining_module(tree, module, cls)
-        patterns = (rf"checkpoints/{name}-n\d+-m\d+\.(pt|json)",) if name in (
-            "mmfl", "mmfl-nofusion", "pomo") else ()
-        out[name] = config_hash(name, declared_version(tree, where, cls),
-                                code_hash(tree, where, patterns), {})
+        patterns = (rf"checkpoints/{name}-n\d+-m\d+\.(pt|json)",) if name in ("mmfl", "mmfl-nofusion", "pomo") else ()
+        out[name] = config_hash(name, declared_version(tree, where, cls), code_hash(tree, where, patterns), {})
     return out
 
 

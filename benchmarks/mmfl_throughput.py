@@ -10,6 +10,7 @@ model with seed 0, ``--warmup`` untimed steps, then ``--steps`` timed steps on b
 one seeded generator.  Prints one line per measurement, then the medians per size and tree, and
 the load average before and after.  Not a test: numbers depend on the machine and its load.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,26 +39,47 @@ def worker(args: argparse.Namespace) -> int:
     model = MMFLModel(ModelConfig(variant=args.variant))
     opt = torch.optim.Adam(model.parameters(), lr=1e-4)
     gen = torch.Generator().manual_seed(0)
-    batches = [random_scale_batch(args.batch_size, n, m, gen)
-               for _ in range(args.warmup + args.steps)]
-    for b in batches[:args.warmup]:
+    batches = [random_scale_batch(args.batch_size, n, m, gen) for _ in range(args.warmup + args.steps)]
+    for b in batches[: args.warmup]:
         train_step(model, opt, b, gen, 1.0)
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    for b in batches[args.warmup:]:
+    for b in batches[args.warmup :]:
         train_step(model, opt, b, gen, 1.0)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     done = args.steps * args.batch_size
-    print(json.dumps({"size": args.size, "cpu_s": cpu, "wall_s": wall,
-                      "inst_per_cpu_s": done / cpu, "inst_per_wall_s": done / wall}))
+    print(
+        json.dumps(
+            {
+                "size": args.size,
+                "cpu_s": cpu,
+                "wall_s": wall,
+                "inst_per_cpu_s": done / cpu,
+                "inst_per_wall_s": done / wall,
+            }
+        )
+    )
     return 0
 
 
 def measure(tree: Path, size: str, args: argparse.Namespace) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS=str(args.threads))
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", size,
-           "--batch-size", str(args.batch_size), "--steps", str(args.steps),
-           "--warmup", str(args.warmup), "--threads", str(args.threads),
-           "--variant", args.variant]
+    cmd = [
+        sys.executable,
+        str(Path(__file__).resolve()),
+        "--worker",
+        "--size",
+        size,
+        "--batch-size",
+        str(args.batch_size),
+        "--steps",
+        str(args.steps),
+        "--warmup",
+        str(args.warmup),
+        "--threads",
+        str(args.threads),
+        "--variant",
+        args.variant,
+    ]
     out = subprocess.run(cmd, env=env, cwd=tree, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -87,20 +109,25 @@ def main() -> int:
             for name, tree in trees.items():
                 res = measure(tree, size, args)
                 got.setdefault((size, name), []).append(res)
-                print(f"round {r} {size} {name}: {res['inst_per_cpu_s']:.1f} inst/cpu-s "
-                      f"{res['inst_per_wall_s']:.1f} inst/wall-s", flush=True)
+                print(
+                    f"round {r} {size} {name}: {res['inst_per_cpu_s']:.1f} inst/cpu-s "
+                    f"{res['inst_per_wall_s']:.1f} inst/wall-s",
+                    flush=True,
+                )
     print(f"load after: {os.getloadavg()}")
-    print(f"medians over {args.rounds} rounds, batch {args.batch_size}, {args.threads} thread(s), "
-          f"variant {args.variant}:")
+    print(
+        f"medians over {args.rounds} rounds, batch {args.batch_size}, {args.threads} thread(s), variant {args.variant}:"
+    )
     for size in args.sizes.split(","):
         line = [f"{size}:"]
         for name in trees:
             rs = got[(size, name)]
-            line.append(f"{name} {statistics.median(r['inst_per_cpu_s'] for r in rs):.1f} inst/cpu-s "
-                        f"({statistics.median(r['inst_per_wall_s'] for r in rs):.1f} /wall-s)")
+            line.append(
+                f"{name} {statistics.median(r['inst_per_cpu_s'] for r in rs):.1f} inst/cpu-s "
+                f"({statistics.median(r['inst_per_wall_s'] for r in rs):.1f} /wall-s)"
+            )
         if len(trees) == 2:
-            o, n = (statistics.median(r["inst_per_cpu_s"] for r in got[(size, k)])
-                    for k in ("old", "new"))
+            o, n = (statistics.median(r["inst_per_cpu_s"] for r in got[(size, k)]) for k in ("old", "new"))
             line.append(f"x{n / o:.2f}")
         print("  ".join(line))
     return 0

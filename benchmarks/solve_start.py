@@ -14,6 +14,7 @@ that cache, as every solve after the first does.  Time-sensitive: run it on an i
     .venv/bin/python benchmarks/solve_start.py
     .venv/bin/python benchmarks/solve_start.py --instance 89pcb442 --solver alns --repeats 5
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,15 +53,13 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=4, help="the first with an empty cache")
     args = ap.parse_args()
     gtspbench = str(Path(sys.executable).with_name("gtspbench"))
-    command = [gtspbench, "solve", str(gtsplib_dir() / f"{args.instance}.gtsp"),
-               "--solver", args.solver, "--json"]
+    command = [gtspbench, "solve", str(gtsplib_dir() / f"{args.instance}.gtsp"), "--solver", args.solver, "--json"]
     with tempfile.TemporaryDirectory(prefix="gtspbench-numba-") as cache:
         env = {**os.environ, "GTSPBENCH_NUMBA_CACHE": cache}
         print(f"{'repeat':>6} {'cache':>6} {'start s':>8} {'solve s':>8} {'exit s':>7}")
         for repeat in range(args.repeats):
             start, solve, exit_s = timed_solve(command, env)
-            print(f"{repeat + 1:>6} {'empty' if repeat == 0 else 'warm':>6} "
-                  f"{start:8.3f} {solve:8.3f} {exit_s:7.3f}")
+            print(f"{repeat + 1:>6} {'empty' if repeat == 0 else 'warm':>6} {start:8.3f} {solve:8.3f} {exit_s:7.3f}")
 
 
 if __name__ == "__main__":

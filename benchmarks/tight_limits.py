@@ -8,6 +8,7 @@ and how many solves had a tour.
     PYTHONPATH=. python benchmarks/tight_limits.py --solvers insertion,lkh,alns,memetic,pyvrp,ortools \
         --families n100-m20,n200-m40 --limits 0.002,0.005,0.01,0.02,0.05,0.1 --repeats 3
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,8 +49,10 @@ def main() -> None:
             for name in solvers:
                 w = walls[name]
                 flag = "" if statistics.median(w) <= bound else "  OVER"
-                print(f"{fam} t={t * 1000:g}ms {name:10s} median {statistics.median(w):6.2f} "
-                      f"max {max(w):6.2f} (bound {bound:.2f}) tours {tours[name]}/{args.repeats}{flag}")
+                print(
+                    f"{fam} t={t * 1000:g}ms {name:10s} median {statistics.median(w):6.2f} "
+                    f"max {max(w):6.2f} (bound {bound:.2f}) tours {tours[name]}/{args.repeats}{flag}"
+                )
     print(f"load {os.getloadavg()[0]:.2f}")
 
 

@@ -5,11 +5,14 @@ GTSPLIB file gtspbench writes and writes a tour, the first vertex of every set i
     gtspbench run --family n20-m4 --instances 0-9 \
         --solvers 'command:run=python3 examples/first_vertex.py {instance} {tour}'
 """
+
 import sys
 
 instance, tour = sys.argv[1], sys.argv[2]
 sets = []
-for line in open(instance).read().split("GTSP_SET_SECTION")[1].splitlines()[1:]:
+with open(instance) as fh:
+    text = fh.read()
+for line in text.split("GTSP_SET_SECTION")[1].splitlines()[1:]:
     if not line.split() or not line.split()[0].isdigit():
         break  # the next section
     sets.append(line.split())  # set id, its vertices, -1

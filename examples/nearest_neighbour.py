@@ -3,6 +3,7 @@ cluster not yet visited.  Run it beside lkh without touching gtspbench:
 
     gtspbench run --family n20-m4 --instances 0-9 --solvers examples.nearest_neighbour:NearestNeighbour,lkh
 """
+
 import numpy as np
 
 from gtspbench.solver_api import Solver, SolverOutput

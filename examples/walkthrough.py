@@ -57,6 +57,5 @@ for name, result in results.items():
 # %%
 bench = gb.runs(study="bench")
 mine = bench[bench["family"] == FAMILY]
-table = mine.groupby("solver").agg(runs=("instance", "size"), mean_gap=("gap", "mean"),
-                                   mean_cpu_s=("cpu_s", "mean"))
+table = mine.groupby("solver").agg(runs=("instance", "size"), mean_gap=("gap", "mean"), mean_cpu_s=("cpu_s", "mean"))
 print(table.sort_values("mean_gap").round(3).to_string())

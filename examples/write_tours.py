@@ -7,6 +7,7 @@ seconds it took per tour, or with --batch one batch total:
     gtspbench evaluate --family n20-m4 --tours tours.jsonl --times times.jsonl --label nn-elsewhere
     gtspbench report --out my-tables        # nn-elsewhere ‡ beside every stored solver
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,8 +39,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.times and args.batch:
         args.times.write_text(json.dumps({"batch_total_s": sum(seconds), "batch_size": len(tours)}) + "\n")
     elif args.times:
-        args.times.write_text("".join(json.dumps({"instance": t["instance"], "seconds": s}) + "\n"
-                                      for t, s in zip(tours, seconds)))
+        args.times.write_text(
+            "".join(json.dumps({"instance": t["instance"], "seconds": s}) + "\n" for t, s in zip(tours, seconds))
+        )
 
 
 if __name__ == "__main__":

@@ -6,13 +6,23 @@ path includes (it is the parent package of the core modules a solver imports), i
 nothing: :mod:`gtspbench.fingerprint` follows import statements, and the API's modules
 (reports, studies, the store) must not enter the code hash of every solver.
 """
+
 from __future__ import annotations
 
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__all__ = ["Reference", "SolveResult", "evaluate", "load_family", "load_instance",
-           "read_gtsplib", "reference", "runs", "solve"]
+__all__ = [
+    "Reference",
+    "SolveResult",
+    "evaluate",
+    "load_family",
+    "load_instance",
+    "read_gtsplib",
+    "reference",
+    "runs",
+    "solve",
+]
 
 if TYPE_CHECKING:
     from gtspbench.api import (

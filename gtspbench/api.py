@@ -14,13 +14,15 @@ each thing: :func:`solve` runs in the isolated worker ``gtspbench solve`` uses
 every row checked, and applies the selection rule every table applies.  Modules are imported
 inside the functions, so ``import gtspbench`` stays fast (and loads no pandas).
 """
+
 from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -73,12 +75,14 @@ def load_instance(family: str, index: int | str) -> Instance:
 
     is_int = isinstance(index, int) and not isinstance(index, bool)
     if not is_int and (family != GTSPLIB or not isinstance(index, str)):
-        raise ConfigError(f"load_instance({family!r}, {index!r}): an index is an integer "
-                          "(for gtsplib also a file's name)")
+        raise ConfigError(
+            f"load_instance({family!r}, {index!r}): an index is an integer (for gtsplib also a file's name)"
+        )
     found = load_collection(family, str(index))
     if len(found) != 1:
-        raise ConfigError(f"load_instance({family!r}, {index!r}): names {len(found)} instances, "
-                          "not one (load_family selects several)")
+        raise ConfigError(
+            f"load_instance({family!r}, {index!r}): names {len(found)} instances, not one (load_family selects several)"
+        )
     return found[0]
 
 
@@ -97,8 +101,14 @@ def read_gtsplib(path: str | Path) -> Instance:
     return gtsplib.read_gtsplib(path)
 
 
-def solve(instance: Instance, solver: str, time_limit: float | None = 1.0, seed: int = 0,
-          work_limit: int | None = None, **options: Any) -> SolveResult:
+def solve(
+    instance: Instance,
+    solver: str,
+    time_limit: float | None = 1.0,
+    seed: int = 0,
+    work_limit: int | None = None,
+    **options: Any,
+) -> SolveResult:
     """Solve ``instance`` with ``solver`` (a registry name, ``"lkh:preset=fast"`` or
     ``"module:Class"``; keyword options are added to the spec) in an isolated worker
     process under the harness's hard limit, exactly as ``gtspbench solve`` does, so a crash
@@ -116,9 +126,19 @@ def solve(instance: Instance, solver: str, time_limit: float | None = 1.0, seed:
     with WorkerProcess(Isolation(), "local") as worker:
         bspec, outcome = solve_once(worker, instance, spec, seed, budget)
     sol = outcome.solution
-    return SolveResult(instance.name, spec.label, bspec.label, sol.status.value, sol.tour,
-                       sol.cost, sol.wall_s, sol.cpu_s, sol.message, sol.lower_bound,
-                       dict(sol.metadata))
+    return SolveResult(
+        instance.name,
+        spec.label,
+        bspec.label,
+        sol.status.value,
+        sol.tour,
+        sol.cost,
+        sol.wall_s,
+        sol.cpu_s,
+        sol.message,
+        sol.lower_bound,
+        dict(sol.metadata),
+    )
 
 
 def evaluate(instance: Instance, tour: Sequence[int]) -> float:
@@ -158,8 +178,14 @@ def reference(instance: Instance, store: str | Path | None = None) -> Reference 
         return None
     row = refs.iloc[0]
     bound = row["lower_bound"]
-    return Reference(instance.family, instance.name, float(row["ref"]), bool(row["certified"]),
-                     str(row["ref_solver"]), None if math.isnan(bound) else float(bound))
+    return Reference(
+        instance.family,
+        instance.name,
+        float(row["ref"]),
+        bool(row["certified"]),
+        str(row["ref_solver"]),
+        None if math.isnan(bound) else float(bound),
+    )
 
 
 def _all_runs(store: str | Path | None) -> pd.DataFrame:

@@ -1,5 +1,6 @@
 """The ``gtspbench`` command: a thin layer over the library (run, report, datasets, solve,
 solvers, train).  Bad arguments or input give one line on stderr and exit status 2."""
+
 from __future__ import annotations
 
 import argparse
@@ -33,8 +34,12 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
-        if (not action.option_strings or "default" in text or "%(default)" in text
-                or action.default in (None, False, argparse.SUPPRESS)):
+        if (
+            not action.option_strings
+            or "default" in text
+            or "%(default)" in text
+            or action.default in (None, False, argparse.SUPPRESS)
+        ):
             return text
         return f"{text} (default: %(default)s)"
 
@@ -124,68 +129,102 @@ def _integer(low: int, high: int):
         if not low <= value <= high:
             raise argparse.ArgumentTypeError(f"{text!r} must lie in {low}..{high}")
         return value
+
     parse.__name__ = "integer"
     return parse
 
 
 def _add_budget_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--time-limit", type=_seconds,
-                   help="wall-clock seconds per solve (default: none of the three budget options: "
-                        "each solver's own stopping rule, or the config's budget)")
+    p.add_argument(
+        "--time-limit",
+        type=_seconds,
+        help="wall-clock seconds per solve (default: none of the three budget options: "
+        "each solver's own stopping rule, or the config's budget)",
+    )
     p.add_argument("--time-per-cluster", type=_seconds, help="seconds per cluster (e.g. 0.05 = 1 s per 20 clusters)")
-    p.add_argument("--work-limit", type=_integer(1, MAX_COUNT),
-                   help="deterministic work limit in the solver's unit")
+    p.add_argument("--work-limit", type=_integer(1, MAX_COUNT), help="deterministic work limit in the solver's unit")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="gtspbench", description=__doc__, formatter_class=_HelpFormatter,
-                     epilog="`gtspbench COMMAND --help` describes a command, with an example;\n"
-                            "`gtspbench configs` lists the embedded studies.")
+    parser = _Parser(
+        prog="gtspbench",
+        description=__doc__,
+        formatter_class=_HelpFormatter,
+        epilog="`gtspbench COMMAND --help` describes a command, with an example;\n"
+        "`gtspbench configs` lists the embedded studies.",
+    )
     parser.add_argument("--version", action="version", version=f"gtspbench {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run a sweep into the store (resumes: stored runs are skipped)")
-    run.add_argument("--config", help="YAML sweep file, or the name of an embedded study "
-                     "(`gtspbench configs` lists them); the flags below override its settings")
-    run.add_argument("--family", action="append",
-                     help="family name, 'all' or 'gtsplib' (repeatable; default: all)")
+    run.add_argument(
+        "--config",
+        help="YAML sweep file, or the name of an embedded study "
+        "(`gtspbench configs` lists them); the flags below override its settings",
+    )
+    run.add_argument("--family", action="append", help="family name, 'all' or 'gtsplib' (repeatable; default: all)")
     run.add_argument("--instances", help="indices such as 0-9,12 (GTSPLIB: also names; default: all 30)")
-    run.add_argument("--solvers", help="comma-separated solver specs, e.g. mmfl,lkh:preset=best; "
-                     "label=NAME names a spec's row (command:run=./my {instance} {tour}:label=mine; "
-                     "default: insertion)")
+    run.add_argument(
+        "--solvers",
+        help="comma-separated solver specs, e.g. mmfl,lkh:preset=best; "
+        "label=NAME names a spec's row (command:run=./my {instance} {tour}:label=mine; "
+        "default: insertion)",
+    )
     run.add_argument("--seeds", help="comma-separated seeds (default 0)")
     _add_budget_args(run)
-    run.add_argument("--workers", type=_integer(1, MAX_WORKERS),
-                     help="processes (default 1: the timing-faithful setting)")
-    run.add_argument("--backend", choices=["local", "dask"], default="local",
-                     help="local worker processes (default) or a Dask cluster")
-    run.add_argument("--scheduler", metavar="ADDRESS",
-                     help="Dask scheduler address (default with --backend dask: a LocalCluster of --workers processes)")
+    run.add_argument(
+        "--workers", type=_integer(1, MAX_WORKERS), help="processes (default 1: the timing-faithful setting)"
+    )
+    run.add_argument(
+        "--backend",
+        choices=["local", "dask"],
+        default="local",
+        help="local worker processes (default) or a Dask cluster",
+    )
+    run.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler address (default with --backend dask: a LocalCluster of --workers processes)",
+    )
     run.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    run.add_argument("--max-vertices", type=_integer(0, MAX_COUNT),
-                     help="GTSPLIB: at most this many vertices (default: no bound)")
-    run.add_argument("--min-vertices", type=_integer(0, MAX_COUNT),
-                     help="GTSPLIB: at least this many vertices (default: no bound)")
+    run.add_argument(
+        "--max-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at most this many vertices (default: no bound)"
+    )
+    run.add_argument(
+        "--min-vertices", type=_integer(0, MAX_COUNT), help="GTSPLIB: at least this many vertices (default: no bound)"
+    )
     run.add_argument("--symmetric-only", action="store_true", help="GTSPLIB: skip AGTSP files")
     run.add_argument("--no-progress", action="store_true", help="no progress bar (logs, CI)")
-    run.add_argument("--dry-run", action="store_true",
-                     help="print the plan (stored, stale, missing runs, estimated time) and run nothing")
+    run.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="print the plan (stored, stale, missing runs, estimated time) and run nothing",
+    )
 
-    st = sub.add_parser("status", help="per study and solver: runs planned, current, stale and "
-                        "missing under the current code, with the time the missing ones need")
-    st.add_argument("--config", action="append",
-                    help="a study (repeatable; default: every study with committed tables)")
+    st = sub.add_parser(
+        "status",
+        help="per study and solver: runs planned, current, stale and "
+        "missing under the current code, with the time the missing ones need",
+    )
+    st.add_argument(
+        "--config", action="append", help="a study (repeatable; default: every study with committed tables)"
+    )
     st.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     st.add_argument("--json", action="store_true", help="one JSON document on stdout")
 
-    ident = sub.add_parser("identity", help="run identities: re-key old runs, prove a refactor "
-                           "changed no tour")
+    ident = sub.add_parser("identity", help="run identities: re-key old runs, prove a refactor changed no tour")
     isub = ident.add_subparsers(dest="identity_command", required=True, parser_class=_Parser)
-    rk = isub.add_parser("rekey", help="give runs stored under the old (file-hash) identity the "
-                         "current one, computed on the source of their commit")
+    rk = isub.add_parser(
+        "rekey",
+        help="give runs stored under the old (file-hash) identity the "
+        "current one, computed on the source of their commit",
+    )
     rk.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    pr = isub.add_parser("prove", help="rerun the work-limited probe on REV and on the working "
-                         "tree; record solvers with identical tours as equivalent")
+    pr = isub.add_parser(
+        "prove",
+        help="rerun the work-limited probe on REV and on the working "
+        "tree; record solvers with identical tours as equivalent",
+    )
     pr.add_argument("rev", help="the commit before the change, e.g. HEAD")
     pr.add_argument("--solvers", help="comma-separated solver names (default: the probe's)")
     pr.add_argument("--probe", default="regress", help="the probe's config (default regress)")
@@ -195,40 +234,60 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="write a study's tables (CSV, LaTeX, Markdown) from the store")
     rep.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    rep.add_argument("--out", default=None,
-                     help="output directory (default: a committed study's results/tables/<study>, "
-                          "written only from the committed export's runs; another study's "
-                          "results/scratch/tables/<study>)")
-    rep.add_argument("--config", help="the study: a sweep config or an embedded name (e.g. bench; "
-                                      "`gtspbench configs` lists them); default: every stored "
-                                      "row's current runs, into results/scratch/tables (not committed)")
-    rep.add_argument("--gap", choices=["reference", "paper"], default="reference",
-                     help="gap to the best stored cost per instance, or the paper's gap to the best mean")
+    rep.add_argument(
+        "--out",
+        default=None,
+        help="output directory (default: a committed study's results/tables/<study>, "
+        "written only from the committed export's runs; another study's "
+        "results/scratch/tables/<study>)",
+    )
+    rep.add_argument(
+        "--config",
+        help="the study: a sweep config or an embedded name (e.g. bench; "
+        "`gtspbench configs` lists them); default: every stored "
+        "row's current runs, into results/scratch/tables (not committed)",
+    )
+    rep.add_argument(
+        "--gap",
+        choices=["reference", "paper"],
+        default="reference",
+        help="gap to the best stored cost per instance, or the paper's gap to the best mean",
+    )
 
     claims = sub.add_parser("claims", help="write results/CLAIMS.md: the paper's cells beside ours")
     claims.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    claims.add_argument("--out", default=None, help="output file (default: results/CLAIMS.md, "
-                        "written only from the committed export's runs and the bench study)")
+    claims.add_argument(
+        "--out",
+        default=None,
+        help="output file (default: results/CLAIMS.md, "
+        "written only from the committed export's runs and the bench study)",
+    )
     claims.add_argument("--config", default="bench", help="the study whose runs count (default bench)")
 
     figs = sub.add_parser("figures", help="route maps, performance profile, gap vs time, family figures")
     figs.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    figs.add_argument("--out", default=None, help="output directory (default: results/figures, "
-                      "written only from the committed export's runs)")
+    figs.add_argument(
+        "--out",
+        default=None,
+        help="output directory (default: results/figures, written only from the committed export's runs)",
+    )
 
-    reb = sub.add_parser("rebuild", help="regenerate every committed table, figure, CLAIMS.md and "
-                                         "README section from results/runs.csv.gz")
-    reb.add_argument("--check", action="store_true",
-                     help="write nothing; exit 1 naming each committed file that differs")
-    reb.add_argument("--full", action="store_true",
-                     help="with --check: rebuild everything even when no input changed (CI)")
+    reb = sub.add_parser(
+        "rebuild",
+        help="regenerate every committed table, figure, CLAIMS.md and README section from results/runs.csv.gz",
+    )
+    reb.add_argument(
+        "--check", action="store_true", help="write nothing; exit 1 naming each committed file that differs"
+    )
+    reb.add_argument(
+        "--full", action="store_true", help="with --check: rebuild everything even when no input changed (CI)"
+    )
     reb.add_argument("--runs", help="the run export (default results/runs.csv.gz)")
 
     exp = sub.add_parser("export", help="write every stored run to a gzipped CSV (results/runs.csv.gz)")
     exp.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     exp.add_argument("--out", default=None, help="output file (default results/runs.csv.gz)")
-    exp.add_argument("--force", action="store_true",
-                     help="replace an export even though it holds runs the store lacks")
+    exp.add_argument("--force", action="store_true", help="replace an export even though it holds runs the store lacks")
 
     imp = sub.add_parser("import", help="add the runs of exports (runs.csv.gz) to a store")
     imp.add_argument("files", nargs="*", help="exports to import (default results/runs.csv.gz)")
@@ -248,20 +307,30 @@ def build_parser() -> argparse.ArgumentParser:
     _add_budget_args(solve)
     solve.add_argument("--json", action="store_true", help="print one JSON object")
 
-    ev = sub.add_parser("evaluate", help="score tours made elsewhere: each validated and costed, "
-                        "stored as runs with times marked declared", epilog=EVALUATE_FORMATS,
-                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ev = sub.add_parser(
+        "evaluate",
+        help="score tours made elsewhere: each validated and costed, stored as runs with times marked declared",
+        epilog=EVALUATE_FORMATS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ev.add_argument("--family", required=True, help="the family the tours are of (or gtsplib)")
     ev.add_argument("--tours", required=True, help="JSON Lines file of tours (format below)")
     ev.add_argument("--times", help="JSON Lines file of declared times (format below)")
     ev.add_argument("--label", required=True, help="the row name in tables, e.g. my-model")
     ev.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
 
-    ttq = sub.add_parser("time-to-quality", help="gap against time from 2 ms to 10 s, the "
-                         "best solver at each limit, time to target, primal integral, the answer")
+    ttq = sub.add_parser(
+        "time-to-quality",
+        help="gap against time from 2 ms to 10 s, the "
+        "best solver at each limit, time to target, primal integral, the answer",
+    )
     ttq.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
-    ttq.add_argument("--out", default=None, help="output directory (default: results/time-to-quality, "
-                     "written only from the committed export's runs and the time-to-quality study)")
+    ttq.add_argument(
+        "--out",
+        default=None,
+        help="output directory (default: results/time-to-quality, "
+        "written only from the committed export's runs and the time-to-quality study)",
+    )
     ttq.add_argument("--config", default="time-to-quality", help="the sweep whose runs to report")
     site = sub.add_parser("site", help="a static results site (no server, no network) from the run export")
     site.add_argument("--out", required=True, help="output folder (new, empty, or a previous site: replaced)")
@@ -283,18 +352,35 @@ def _cmd_run(args) -> int:
         data = load_yaml(path if path.exists() or path.suffix else embedded_config(args.config))
         if "tables" in data:  # pandas: only for a config that names tables
             from gtspbench.publish.studies import check_tables
+
             check_tables(data)
     else:
         data = {}
-    budget = {k: getattr(args, k) for k in ("time_limit", "time_per_cluster", "work_limit")
-              if getattr(args, k) is not None}
-    gtsplib = {k: v for k, v in (("max_vertices", args.max_vertices),
-                                 ("min_vertices", args.min_vertices),
-                                 ("symmetric", True if args.symmetric_only else None))
-               if v is not None}
-    cfg = build_config(apply_overrides(
-        data, families=args.family, instances=args.instances, budget=budget, gtsplib=gtsplib,
-        solvers=args.solvers, seeds=args.seeds, workers=args.workers, store=args.store))
+    budget = {
+        k: getattr(args, k) for k in ("time_limit", "time_per_cluster", "work_limit") if getattr(args, k) is not None
+    }
+    gtsplib = {
+        k: v
+        for k, v in (
+            ("max_vertices", args.max_vertices),
+            ("min_vertices", args.min_vertices),
+            ("symmetric", True if args.symmetric_only else None),
+        )
+        if v is not None
+    }
+    cfg = build_config(
+        apply_overrides(
+            data,
+            families=args.family,
+            instances=args.instances,
+            budget=budget,
+            gtsplib=gtsplib,
+            solvers=args.solvers,
+            seeds=args.seeds,
+            workers=args.workers,
+            store=args.store,
+        )
+    )
     # a remote Dask scheduler's workers run on its machines, not on this one's cores
     for line in cfg.skip_notices() + (cfg.worker_warnings() if args.scheduler is None else []):
         print(line, file=sys.stderr)
@@ -302,26 +388,29 @@ def _cmd_run(args) -> int:
         from gtspbench.run.status import plan_lines, study_status
 
         with Store(cfg.store) as store:
-            for line in plan_lines([study_status(args.config or "sweep", cfg.sweep,
-                                                 store)]):
+            for line in plan_lines([study_status(args.config or "sweep", cfg.sweep, store)]):
                 print(line)
         return 0
     with Store(cfg.store) as store:
-        summary = run_sweep(cfg.sweep, store, cfg.workers, progress=not args.no_progress,
-                            backend=args.backend, scheduler=args.scheduler)
+        summary = run_sweep(
+            cfg.sweep, store, cfg.workers, progress=not args.no_progress, backend=args.backend, scheduler=args.scheduler
+        )
     status = ", ".join(f"{k} {v}" for k, v in sorted(summary.by_status.items())) or "nothing new"
-    elsewhere = (f"; {summary.stored_elsewhere} stored meanwhile by another sweep"
-                 if summary.stored_elsewhere else "")
-    print(f"{summary.done} runs ({status}); {summary.skipped} already stored{elsewhere}; "
-          f"store {cfg.store}")
+    elsewhere = f"; {summary.stored_elsewhere} stored meanwhile by another sweep" if summary.stored_elsewhere else ""
+    print(f"{summary.done} runs ({status}); {summary.skipped} already stored{elsewhere}; store {cfg.store}")
     if summary.by_status.get("harness"):
-        print(f"gtspbench: {summary.by_status['harness']} runs could not be run by the harness "
-              "(stored as 'harness', not as the solver's failure; rerun to retry them)",
-              file=sys.stderr)
+        print(
+            f"gtspbench: {summary.by_status['harness']} runs could not be run by the harness "
+            "(stored as 'harness', not as the solver's failure; rerun to retry them)",
+            file=sys.stderr,
+        )
         return 1
     if summary.lost:
-        print(f"gtspbench: {len(summary.lost)} runs lost by the cluster, not stored (rerun to "
-              f"retry them); first: {summary.lost[0]}", file=sys.stderr)
+        print(
+            f"gtspbench: {len(summary.lost)} runs lost by the cluster, not stored (rerun to "
+            f"retry them); first: {summary.lost[0]}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -359,8 +448,11 @@ def _cmd_report(args) -> int:
     else:
         out = scratch_dir() / "tables" / study.name
     if study is None:
-        print(f"gtspbench: notice: no --config: the tables hold every row of {store}; "
-              "--config NAME writes one study's (`gtspbench configs` lists them)", file=sys.stderr)
+        print(
+            f"gtspbench: notice: no --config: the tables hold every row of {store}; "
+            "--config NAME writes one study's (`gtspbench configs` lists them)",
+            file=sys.stderr,
+        )
     for f in write_report(runs, out, study, args.gap):
         print(f)
     return 0
@@ -400,8 +492,12 @@ def _cmd_figures(args) -> int:
     out = Path(args.out) if args.out else checked_default(results_dir() / "figures", store, runs)
     bench, _ = study_runs(runs, load_study("bench"))
     anytime, _ = study_runs(runs, load_study("anytime"))
-    figs = (figures.family_figures() + figures.route_maps(bench) + figures.performance_profile(bench)
-            + figures.gap_vs_time(anytime))
+    figs = (
+        figures.family_figures()
+        + figures.route_maps(bench)
+        + figures.performance_profile(bench)
+        + figures.gap_vs_time(anytime)
+    )
     out.mkdir(parents=True, exist_ok=True)
     for fig in figs:
         (out / f"{fig.name}.json").write_text(fig.sidecar())
@@ -431,12 +527,17 @@ def _cmd_rebuild(args) -> int:
         problems = rebuild.differences(built)
         how = f"by rebuilding {len(built.artifacts)} artifacts"
         if rebuild.manifest_is_stale(built):
-            print("gtspbench: notice: results/rebuild-manifest.json predates the inputs; "
-                  "`gtspbench rebuild` makes the next check quick", file=sys.stderr)
+            print(
+                "gtspbench: notice: results/rebuild-manifest.json predates the inputs; "
+                "`gtspbench rebuild` makes the next check quick",
+                file=sys.stderr,
+            )
     for p in problems:
         print(p)
-    print(f"checked {how}: {len(problems)} problems"
-          + ("; run `gtspbench rebuild` and commit the result" if problems else ""))
+    print(
+        f"checked {how}: {len(problems)} problems"
+        + ("; run `gtspbench rebuild` and commit the result" if problems else "")
+    )
     return 1 if problems else 0
 
 
@@ -495,8 +596,10 @@ def _cmd_regress(args) -> int:
         print(f"better  {solver:15s} {family:10s} Obj {c:.6f} < baseline {b:.6f}")
     for d in diffs:
         print(f"WORSE   {d.solver:15s} {d.family:10s} {d.problem}")
-    print(f"{len(base)} cells compared, {len(diffs)} regressions, {len(better)} improvements "
-          f"(tolerance {100 * regress.OBJ_RTOL:.1f}%)")
+    print(
+        f"{len(base)} cells compared, {len(diffs)} regressions, {len(better)} improvements "
+        f"(tolerance {100 * regress.OBJ_RTOL:.1f}%)"
+    )
     return 1 if diffs else 0
 
 
@@ -520,8 +623,14 @@ def _cmd_datasets(args) -> int:
             df[col] = df[col].astype(int)
         df["size_mean"] = df["size_mean"].astype(float)
         summary = df.groupby("family", sort=False).agg(
-            instances=("index", "count"), n=("n", "first"), m_min=("m", "min"), m_max=("m", "max"),
-            size_mean=("size_mean", "mean"), size_min=("size_min", "min"), size_max=("size_max", "max"))
+            instances=("index", "count"),
+            n=("n", "first"),
+            m_min=("m", "min"),
+            m_max=("m", "max"),
+            size_mean=("size_mean", "mean"),
+            size_min=("size_min", "min"),
+            size_max=("size_max", "max"),
+        )
         print(summary.round(2).to_string())
     return 0
 
@@ -540,8 +649,9 @@ def _cmd_solve(args) -> int:
         spec = parse_spec(args.solver)
         spec.solver_class().check_seed(args.seed)  # e.g. PyVRP's seeds are 32-bit
         # an unknown solver or a bad option: one line, and the worker is stopped
-        bspec, outcome = solve_once(worker, instance, spec, args.seed, BudgetSpec(
-            args.time_limit, args.time_per_cluster, args.work_limit))
+        bspec, outcome = solve_once(
+            worker, instance, spec, args.seed, BudgetSpec(args.time_limit, args.time_per_cluster, args.work_limit)
+        )
         write(_solution_line(args.json, instance.name, spec.label, bspec.label, outcome))
         # written before the worker is stopped: the user does not wait for its exit
     return 0 if outcome.solution.status.has_tour else 1
@@ -550,12 +660,12 @@ def _cmd_solve(args) -> int:
 def _solution_line(as_json: bool, instance: str, solver: str, budget: str, outcome) -> str:
     sol = outcome.solution
     if as_json:
-        doc = {"instance": instance, "solver": solver, "budget": budget,
-               **sol.to_dict(), "worker": outcome.worker}
+        doc = {"instance": instance, "solver": solver, "budget": budget, **sol.to_dict(), "worker": outcome.worker}
         return json.dumps(_json_safe(doc), default=str, allow_nan=False)
     cost = "-" if sol.cost is None else f"{sol.cost:.6g}"
-    return (f"{instance} {solver}: {sol.status.value} cost {cost} "
-            f"wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}").rstrip()
+    return (
+        f"{instance} {solver}: {sol.status.value} cost {cost} wall {sol.wall_s:.3f}s cpu {sol.cpu_s:.3f}s {sol.message}"
+    ).rstrip()
 
 
 def _json_safe(value):
@@ -604,8 +714,9 @@ def _cmd_evaluate(args) -> int:
     from gtspbench.run.external_tours import read_submission, record_submission
     from gtspbench.store import Store
 
-    submission = read_submission(args.family, Path(args.tours), args.label,
-                                 Path(args.times) if args.times else None)  # all checked first
+    submission = read_submission(
+        args.family, Path(args.tours), args.label, Path(args.times) if args.times else None
+    )  # all checked first
     path = Path(args.store) if args.store else default_store()
     with Store(path) as store:
         done = record_submission(submission, store)
@@ -622,9 +733,10 @@ def _cmd_solvers(args) -> int:
             continue
         cls = registry.solver_class(name)
         caps = cls.capabilities
-        flags = [f"{flag}={'yes' if getattr(caps, flag) else 'no'}"
-                 for flag in ("asymmetric", "needs_coordinates", "needs_depot", "deterministic",
-                              "time_limited")]
+        flags = [
+            f"{flag}={'yes' if getattr(caps, flag) else 'no'}"
+            for flag in ("asymmetric", "needs_coordinates", "needs_depot", "deterministic", "time_limited")
+        ]
         print(f"{name:15s} available  v{cls.version}  " + "  ".join(flags))
     return 0
 
@@ -679,8 +791,7 @@ def _cmd_status(args) -> int:
             rows = []
             for name in args.config:
                 path = Path(name)
-                cfg = build_config(load_yaml(path if path.exists() or path.suffix
-                                             else embedded_config(name)))
+                cfg = build_config(load_yaml(path if path.exists() or path.suffix else embedded_config(name)))
                 rows.append(study_status(name, cfg.sweep, store))
         else:
             rows = committed_status(store)
@@ -703,8 +814,10 @@ def _cmd_identity(args) -> int:
                 print(f"{name}: not available ({exc})")
                 continue
             modules = solve_path(SourceTree.current(cls.__module__), cls.__module__)
-            print(f"{name} version {cls.version} code {cls.code_fingerprint()}: "
-                  f"{len(modules)} modules: {', '.join(modules)}")
+            print(
+                f"{name} version {cls.version} code {cls.code_fingerprint()}: "
+                f"{len(modules)} modules: {', '.join(modules)}"
+            )
         return 0
     if args.identity_command == "rekey":
         from gtspbench.identity.rekey import rekey_store
@@ -719,22 +832,36 @@ def _cmd_identity(args) -> int:
     from gtspbench.run import equivalence
 
     solvers = [s.strip() for s in args.solvers.split(",")] if args.solvers else None
-    verdicts = equivalence.prove(args.rev, solvers, args.probe,
-                                 progress=lambda m: print(m, file=sys.stderr))
+    verdicts = equivalence.prove(args.rev, solvers, args.probe, progress=lambda m: print(m, file=sys.stderr))
     for v in verdicts:
-        print(f"{v.solver}: {v.from_code} -> {v.to_code}: {v.runs} solves, "
-              + ("identical tours" if v.equal else f"DIFFERENT: {v.difference}"))
+        print(
+            f"{v.solver}: {v.from_code} -> {v.to_code}: {v.runs} solves, "
+            + ("identical tours" if v.equal else f"DIFFERENT: {v.difference}")
+        )
     if not args.dry_run:
         print(f"{equivalence.record(verdicts, args.rev, args.reason)} equivalences recorded")
     return 0 if all(v.equal for v in verdicts) else 1
 
 
-COMMANDS = {"run": _cmd_run, "status": _cmd_status, "identity": _cmd_identity, "export": _cmd_export,
-            "import": _cmd_import, "report": _cmd_report, "claims": _cmd_claims,
-            "figures": _cmd_figures, "rebuild": _cmd_rebuild, "time-to-quality": _cmd_time_to_quality,
-            "regress": _cmd_regress, "datasets": _cmd_datasets,
-            "solve": _cmd_solve, "solvers": _cmd_solvers, "configs": _cmd_configs, "evaluate": _cmd_evaluate,
-            "site": _cmd_site}
+COMMANDS = {
+    "run": _cmd_run,
+    "status": _cmd_status,
+    "identity": _cmd_identity,
+    "export": _cmd_export,
+    "import": _cmd_import,
+    "report": _cmd_report,
+    "claims": _cmd_claims,
+    "figures": _cmd_figures,
+    "rebuild": _cmd_rebuild,
+    "time-to-quality": _cmd_time_to_quality,
+    "regress": _cmd_regress,
+    "datasets": _cmd_datasets,
+    "solve": _cmd_solve,
+    "solvers": _cmd_solvers,
+    "configs": _cmd_configs,
+    "evaluate": _cmd_evaluate,
+    "site": _cmd_site,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

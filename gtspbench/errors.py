@@ -1,4 +1,5 @@
 """Errors a user can act on: each renders as one line that names where the problem is."""
+
 from __future__ import annotations
 
 import difflib

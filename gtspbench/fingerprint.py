@@ -23,6 +23,7 @@ holding it, so the same hash can be computed for an old checkout (:mod:`gtspbenc
 re-keys stored runs of older commits this way) without importing it.  The full bytes of the
 same files are hashed too (:func:`files_hash`), as provenance.
 """
+
 from __future__ import annotations
 
 import ast
@@ -96,9 +97,13 @@ class _Normalizer(ast.NodeTransformer):
         super().generic_visit(node)
         body = getattr(node, "body", None)
         if isinstance(body, list):
-            kept = [s for s in body if not (isinstance(s, ast.Expr)
-                                            and isinstance(s.value, ast.Constant)
-                                            and isinstance(s.value.value, str))]
+            kept = [
+                s
+                for s in body
+                if not (
+                    isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant) and isinstance(s.value.value, str)
+                )
+            ]
             node.body = kept or [ast.Pass()]  # type: ignore[attr-defined]
         return node
 
@@ -145,7 +150,8 @@ def normalized_source(path: Path) -> str:
 # --- the import closure --------------------------------------------------------------------------
 def _is_type_checking(test: ast.expr) -> bool:
     return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
-        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
 
 
 def _import_nodes(node: ast.AST) -> Iterable[ast.Import | ast.ImportFrom]:
@@ -153,8 +159,7 @@ def _import_nodes(node: ast.AST) -> Iterable[ast.Import | ast.ImportFrom]:
     for child in ast.iter_child_nodes(node):
         if isinstance(child, (ast.Import, ast.ImportFrom)):
             yield child
-        elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) and \
-                child.name in UNFOLLOWED_FUNCTIONS:
+        elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) and child.name in UNFOLLOWED_FUNCTIONS:
             continue
         elif isinstance(child, ast.If) and _is_type_checking(child.test):
             yield from (n for s in child.orelse for n in _import_nodes_of(s))
@@ -231,8 +236,7 @@ def data_files(tree: SourceTree, module: str, patterns: Iterable[str]) -> dict[s
     out = {}
     for file in sorted(folder.rglob("*")):
         rel = file.relative_to(folder).as_posix()
-        if file.is_file() and "__pycache__" not in file.parts and \
-                any(p.fullmatch(rel) for p in compiled):
+        if file.is_file() and "__pycache__" not in file.parts and any(p.fullmatch(rel) for p in compiled):
             out[f"{module.rpartition('.')[0] or module}/{rel}"] = file
     return out
 
@@ -274,8 +278,7 @@ def _file_digest(path: Path) -> bytes:
 
 
 # --- a solver class in a tree, without importing it ----------------------------------------------
-def _class_def(tree: SourceTree, module: str, name: str,
-               depth: int = 0) -> tuple[str, ast.ClassDef] | None:
+def _class_def(tree: SourceTree, module: str, name: str, depth: int = 0) -> tuple[str, ast.ClassDef] | None:
     """Where class ``name`` (importable from ``module``) is defined, following re-exports."""
     path = tree.file_of(module)
     parsed = _parse(path) if path is not None and depth < 8 else None
@@ -285,8 +288,7 @@ def _class_def(tree: SourceTree, module: str, name: str,
         if isinstance(node, ast.ClassDef) and node.name == name:
             return module, node
     for node in parsed.body:
-        if isinstance(node, ast.ImportFrom) and any((a.asname or a.name) == name
-                                                    for a in node.names):
+        if isinstance(node, ast.ImportFrom) and any((a.asname or a.name) == name for a in node.names):
             (alias,) = [a for a in node.names if (a.asname or a.name) == name]
             is_package = path is not None and path.name == "__init__.py"
             base = _from_base(node, module if is_package else module.rpartition(".")[0])
@@ -314,11 +316,15 @@ def declared_version(tree: SourceTree, module: str, name: str) -> str:
             continue
         where, node = found
         for statement in node.body:
-            targets = (statement.targets if isinstance(statement, ast.Assign) else
-                       [statement.target] if isinstance(statement, ast.AnnAssign) else [])
+            targets = (
+                statement.targets
+                if isinstance(statement, ast.Assign)
+                else [statement.target]
+                if isinstance(statement, ast.AnnAssign)
+                else []
+            )
             value = getattr(statement, "value", None)
-            if any(isinstance(t, ast.Name) and t.id == "version" for t in targets) and \
-                    isinstance(value, ast.Constant):
+            if any(isinstance(t, ast.Name) and t.id == "version" for t in targets) and isinstance(value, ast.Constant):
                 return str(value.value)
         todo.extend((where, base.id) for base in node.bases if isinstance(base, ast.Name))
     return "1"

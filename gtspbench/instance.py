@@ -8,10 +8,12 @@ computed in the constructor and its arrays are read-only, because the sweep pick
 instances in pool threads while the main thread reads them (a cache filled lazily during a
 pickle once broke it: "dictionary changed size during iteration").
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -35,10 +37,13 @@ def _check_cost_range(name: str, costs: np.ndarray, m: int) -> None:
     if largest > MAX_TOUR_COST / m:  # (as the reader checks: largest * m may round up)
         raise InvalidInstanceError(
             f"{name}: cost {i + 1}->{j + 1} is too large: with {m} clusters a tour could cost "
-            f"more than 2^53 = {MAX_TOUR_COST:.0f} (the largest cost may be 2^53 / {m})")
+            f"more than 2^53 = {MAX_TOUR_COST:.0f} (the largest cost may be 2^53 / {m})"
+        )
     if 0.0 < largest < MIN_LARGEST_COST:
-        raise InvalidInstanceError(f"{name}: every cost is below {MIN_LARGEST_COST:g}, where "
-                                   "the solvers' integer scaling overflows (scale the costs up)")
+        raise InvalidInstanceError(
+            f"{name}: every cost is below {MIN_LARGEST_COST:g}, where "
+            "the solvers' integer scaling overflows (scale the costs up)"
+        )
 
 
 @dataclass(eq=False, frozen=True)
@@ -77,8 +82,7 @@ class Instance:
         if n == 0:
             raise InvalidInstanceError(f"{self.name}: no vertices")
         if self.costs.shape != (n, n):
-            raise InvalidInstanceError(
-                f"{self.name}: cost matrix is {self.costs.shape}, expected ({n}, {n})")
+            raise InvalidInstanceError(f"{self.name}: cost matrix is {self.costs.shape}, expected ({n}, {n})")
         if not np.all(np.isfinite(self.costs)):
             i, j = np.argwhere(~np.isfinite(self.costs))[0]
             raise InvalidInstanceError(f"{self.name}: cost {i + 1}->{j + 1} is not finite")
@@ -92,15 +96,15 @@ class Instance:
         _check_cost_range(self.name, self.costs, m)
         sizes = np.bincount(self.cluster_of, minlength=m)
         if np.any(sizes == 0):
-            raise InvalidInstanceError(
-                f"{self.name}: cluster {int(np.argmin(sizes))} is empty")
+            raise InvalidInstanceError(f"{self.name}: cluster {int(np.argmin(sizes))} is empty")
         if self.coords is not None:
             put("coords", np.array(self.coords, dtype=np.float64, order="C"))
             if self.coords.shape != (n, 2):
                 raise InvalidInstanceError(f"{self.name}: coords must have shape ({n}, 2)")
             if not np.all(np.abs(self.coords) <= MAX_COORDINATE):  # (NaN fails too)
-                raise InvalidInstanceError(f"{self.name}: coordinates must be finite and at most "
-                                           f"2^53 = {MAX_COORDINATE:.0f} in magnitude")
+                raise InvalidInstanceError(
+                    f"{self.name}: coordinates must be finite and at most 2^53 = {MAX_COORDINATE:.0f} in magnitude"
+                )
         if self.depot is not None and sizes[self.cluster_of[self.depot]] != 1:
             raise InvalidInstanceError(f"{self.name}: depot {self.depot} is not alone in its cluster")
         order = np.argsort(self.cluster_of, kind="stable").astype(np.int64)
@@ -109,7 +113,7 @@ class Instance:
         put("m", m)
         put("cluster_sizes", sizes)
         put("cluster_csr", (ptr, order))
-        put("clusters", [order[ptr[c]:ptr[c + 1]] for c in range(m)])
+        put("clusters", [order[ptr[c] : ptr[c + 1]] for c in range(m)])
         put("is_symmetric", bool(np.array_equal(self.costs, self.costs.T)))
         put("source", dict(self.source))
         for arr in (self.cluster_of, self.costs, self.coords, sizes, ptr, order):
@@ -149,7 +153,8 @@ class Instance:
         missing = np.flatnonzero(counts == 0)
         if missing.size:
             raise InvalidTourError(
-                f"{self.name}: cluster {int(missing[0])} is missing ({missing.size} of {self.m} clusters missing)")
+                f"{self.name}: cluster {int(missing[0])} is missing ({missing.size} of {self.m} clusters missing)"
+            )
         return arr
 
     def tour_cost(self, tour: Sequence[int]) -> float:

@@ -1,4 +1,5 @@
 """Where gtspbench finds its data; each location can be overridden by an environment variable."""
+
 from __future__ import annotations
 
 import os

@@ -10,6 +10,7 @@ Three ways in, one lookup:
 A solver's module is imported only when it is used, so a missing optional dependency hides
 that solver (with the extra that installs it), never the harness.
 """
+
 from __future__ import annotations
 
 import functools
@@ -18,7 +19,8 @@ import importlib.metadata
 import os
 import re
 import sys
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from gtspbench.errors import ConfigError, MissingDependencyError, did_you_mean
 from gtspbench.solver_api import Solver
@@ -101,8 +103,9 @@ def solver_class(name: str) -> type[Solver]:
         return _import_class(name, entry.value)
     if is_class_spec(name):
         return _import_class(name, name)
-    raise ConfigError(f"unknown solver {name!r}; known: {', '.join(names())} "
-                      f"(or module.path:ClassName){did_you_mean(name, names())}")
+    raise ConfigError(
+        f"unknown solver {name!r}; known: {', '.join(names())} (or module.path:ClassName){did_you_mean(name, names())}"
+    )
 
 
 def command_names() -> list[str]:

@@ -6,6 +6,7 @@ validates the tour and recomputes its cost with the core's :class:`~gtspbench.in
 so that no solver's own cost claim reaches the store.  The built-in solvers live in the
 ``solvers`` package; the core finds every solver through :mod:`gtspbench.registry` only.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -16,9 +17,10 @@ import re
 import time
 import traceback
 from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, ClassVar, Mapping, Sequence, Union
+from typing import Any, ClassVar
 
 from gtspbench import fingerprint as _fingerprint
 from gtspbench.errors import ConfigError, InvalidTourError
@@ -28,14 +30,14 @@ from gtspbench.instance import Instance
 class Status(str, Enum):
     """How a run ended.  Only ``ok``, ``optimal``, ``feasible`` and ``timeout`` rows carry a tour."""
 
-    OK = "ok"                    # a valid tour
-    OPTIMAL = "optimal"          # a valid tour proven optimal (lower bound meets it)
-    FEASIBLE = "feasible"        # a valid tour with a lower bound that does not meet it
-    TIMEOUT = "timeout"          # the time limit ended the run; a tour if it had one
-    FAILED = "failed"            # the solver raised or returned an invalid tour
+    OK = "ok"  # a valid tour
+    OPTIMAL = "optimal"  # a valid tour proven optimal (lower bound meets it)
+    FEASIBLE = "feasible"  # a valid tour with a lower bound that does not meet it
+    TIMEOUT = "timeout"  # the time limit ended the run; a tour if it had one
+    FAILED = "failed"  # the solver raised or returned an invalid tour
     UNSUPPORTED = "unsupported"  # the solver cannot take this kind of instance
-    KILLED = "killed"            # the harness killed the worker (hard limit, crash, memory)
-    HARNESS = "harness"          # the harness could not run it (not the solver's fault): a rerun retries it
+    KILLED = "killed"  # the harness killed the worker (hard limit, crash, memory)
+    HARNESS = "harness"  # the harness could not run it (not the solver's fault): a rerun retries it
 
     @property
     def has_tour(self) -> bool:
@@ -64,7 +66,7 @@ class Budget:
         return ",".join(parts) or "default"
 
     @classmethod
-    def parse(cls, label: str) -> "Budget":
+    def parse(cls, label: str) -> Budget:
         """Inverse of :attr:`label`: ``"t=2s,w=100"``, ``"t=2s"``, ``"w=100"``, ``"default"``."""
         time_limit = work_limit = None
         for part in filter(None, label.split(",")):
@@ -84,12 +86,12 @@ class Budget:
 class Capabilities:
     """What a solver can take; the runner records ``unsupported`` instead of calling it."""
 
-    asymmetric: bool = True          # accepts asymmetric cost matrices
+    asymmetric: bool = True  # accepts asymmetric cost matrices
     needs_coordinates: bool = False  # needs 2-D coordinates (neural solvers)
-    needs_depot: bool = False        # needs a depot vertex in a cluster of its own
-    deterministic: bool = True       # same seed and work limit give the same tour on a CPU
-    time_limited: bool = True        # honours Budget.time_limit (False: one fixed pass; a sweep
-                                     # runs it once, with the time limit left out of its budget)
+    needs_depot: bool = False  # needs a depot vertex in a cluster of its own
+    deterministic: bool = True  # same seed and work limit give the same tour on a CPU
+    time_limited: bool = True  # honours Budget.time_limit (False: one fixed pass; a sweep
+    # runs it once, with the time limit left out of its budget)
 
 
 @dataclass
@@ -121,9 +123,14 @@ class Solution:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "cost": self.cost, "tour": self.tour, "status": self.status.value,
-            "wall_s": self.wall_s, "cpu_s": self.cpu_s, "lower_bound": self.lower_bound,
-            "metadata": self.metadata, "message": self.message,
+            "cost": self.cost,
+            "tour": self.tour,
+            "status": self.status.value,
+            "wall_s": self.wall_s,
+            "cpu_s": self.cpu_s,
+            "lower_bound": self.lower_bound,
+            "metadata": self.metadata,
+            "message": self.message,
         }
 
 
@@ -133,7 +140,6 @@ def _cpu_seconds() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-OptionValue = Union[str, int, float, bool, None, list, dict]
 _CONTROL_CHARACTERS = re.compile(r"[\x00-\x1f\x7f]")
 
 
@@ -155,12 +161,10 @@ def check_option_value(solver: str, key: str, value: Any) -> None:
             check_option_value(solver, key, str(k))
             check_option_value(solver, f"{key}.{k}", item)
     elif not (value is None or isinstance(value, (bool, int))):
-        raise ConfigError(f"{solver}: option {key} must be text, a number or a boolean, "
-                          f"not {type(value).__name__}")
+        raise ConfigError(f"{solver}: option {key} must be text, a number or a boolean, not {type(value).__name__}")
 
 
-def check_option_type(solver: str, key: str, value: Any,
-                      types: Mapping[str, type | tuple[type, ...]]) -> None:
+def check_option_type(solver: str, key: str, value: Any, types: Mapping[str, type | tuple[type, ...]]) -> None:
     """``value`` of option ``key`` has one of the types that ``types`` gives it."""
     if key not in types:
         known = ", ".join(sorted(types)) or "none"
@@ -206,8 +210,7 @@ class Range:
             raise ConfigError(f"{solver}: {key} must be {self}, got {value!r}")
 
 
-def check_option_ranges(solver: str, options: Mapping[str, Any],
-                        ranges: Mapping[str, Range]) -> None:
+def check_option_ranges(solver: str, options: Mapping[str, Any], ranges: Mapping[str, Range]) -> None:
     """Every option that ``ranges`` names lies in its range."""
     for key, value in options.items():
         if key in ranges:
@@ -264,7 +267,7 @@ class Solver(ABC):
             return "needs a depot"
         return None
 
-    def warm_up(self) -> None:  # noqa: B027 - optional hook, not abstract
+    def warm_up(self) -> None:  # noqa: B027 - a hook: most solvers override it, none must
         """Compile kernels / load models before any timed solve.  Default: nothing."""
 
     @classmethod
@@ -309,8 +312,7 @@ class Solver(ABC):
             cpu += float(getattr(exc, "child_cpu_s", 0.0))  # a solver may attach it on the way out
             tb = traceback.extract_tb(exc.__traceback__)[-1]
             where = f" at {os.path.basename(tb.filename)}:{tb.lineno}" if tb else ""
-            return Solution(None, None, Status.FAILED, wall, cpu,
-                            message=f"{type(exc).__name__}: {exc}{where}")
+            return Solution(None, None, Status.FAILED, wall, cpu, message=f"{type(exc).__name__}: {exc}{where}")
         wall, cpu = time.perf_counter() - wall0, _cpu_seconds() - cpu0
         return checked_solution(instance, out, wall, cpu + out.child_cpu_s)
 
@@ -323,17 +325,31 @@ def checked_solution(instance: Instance, out: SolverOutput, wall_s: float, cpu_s
     status = Status(out.status)
     if out.tour is None or not status.has_tour:
         if status.has_tour and status is not Status.TIMEOUT:
-            return Solution(None, None, Status.FAILED, wall_s, cpu_s, out.lower_bound,
-                            out.metadata, out.message or "solver returned no tour")
+            return Solution(
+                None,
+                None,
+                Status.FAILED,
+                wall_s,
+                cpu_s,
+                out.lower_bound,
+                out.metadata,
+                out.message or "solver returned no tour",
+            )
         return Solution(None, None, status, wall_s, cpu_s, out.lower_bound, out.metadata, out.message)
     try:
         tour = instance.canonical(instance.validate(out.tour))
     except InvalidTourError as exc:
-        return Solution(None, None, Status.FAILED, wall_s, cpu_s, out.lower_bound, out.metadata,
-                        f"invalid tour: {exc}")
+        return Solution(None, None, Status.FAILED, wall_s, cpu_s, out.lower_bound, out.metadata, f"invalid tour: {exc}")
     cost = instance.tour_cost(tour)
     if out.lower_bound is not None and out.lower_bound > cost * (1 + 1e-9) + 1e-9:
-        return Solution(None, None, Status.FAILED, wall_s, cpu_s, out.lower_bound, out.metadata,
-                        f"lower bound {out.lower_bound} exceeds the tour's cost {cost}")
-    return Solution([int(v) for v in tour], cost, status, wall_s, cpu_s, out.lower_bound,
-                    out.metadata, out.message)
+        return Solution(
+            None,
+            None,
+            Status.FAILED,
+            wall_s,
+            cpu_s,
+            out.lower_bound,
+            out.metadata,
+            f"lower bound {out.lower_bound} exceeds the tour's cost {cost}",
+        )
+    return Solution([int(v) for v in tour], cost, status, wall_s, cpu_s, out.lower_bound, out.metadata, out.message)

@@ -52,15 +52,17 @@ intact, a ``user_version`` no newer than :data:`SCHEMA_VERSION`, and exactly our
 (:func:`foreign_schema`: no trigger, view, table, index, column or constraint we did not
 create) -- and refuses any other with one line, before a sweep solves anything.
 """
+
 from __future__ import annotations
 
 import json
 import os
 import sqlite3
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterable
+from typing import TYPE_CHECKING
 from urllib.parse import quote
 
 from gtspbench.errors import GtspbenchError
@@ -73,6 +75,7 @@ _SQLITE_MAGIC = b"SQLite format 3\x00"
 
 class StoreError(GtspbenchError):
     """A store path that cannot be used: names the path and why, in one line."""
+
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -113,13 +116,22 @@ CREATE INDEX IF NOT EXISTS runs_instance ON runs (family, instance);
 SCHEMA_VERSION = 2  # PRAGMA user_version; 2: the instance hash is part of a run's key
 KEY_COLUMNS = ("family", "instance", "solver", "seed", "budget", "config_hash", "instance_hash")
 RETRIED_STATUS = "harness"  # rows a rerun retries (and replaces)
+
+
 # rows made from a tree with uncommitted changes: provisional, never a committed study's; a
 # rerun from a clean tree replaces them (the commit is recorded as ``<sha>+dirty``)
 def _dirty_row(table: str = "") -> str:
     return f"COALESCE({table}environment, '') LIKE '%+dirty\"%'"
+
+
 # columns added after the first schema: (name, type); older stores get them on opening
-ADDED_COLUMNS = (("environment", "TEXT"), ("backend", "TEXT"), ("worker", "TEXT"),
-                 ("instance_hash", "TEXT NOT NULL DEFAULT ''"), ("files_hash", "TEXT"))
+ADDED_COLUMNS = (
+    ("environment", "TEXT"),
+    ("backend", "TEXT"),
+    ("worker", "TEXT"),
+    ("instance_hash", "TEXT NOT NULL DEFAULT ''"),
+    ("files_hash", "TEXT"),
+)
 RunKey = tuple  # KEY_COLUMNS
 
 
@@ -160,11 +172,36 @@ class RunRecord:
         return tuple(getattr(self, c) for c in KEY_COLUMNS)
 
 
-ROW_COLUMNS = ("family", "instance", "n", "m", "solver", "solver_name", "solver_version",
-                "options", "seed", "budget", "time_limit", "work_limit", "config_hash", "tour",
-                "cost", "lower_bound", "status", "message", "wall_s", "cpu_s", "metadata",
-                "machine", "created_at", "environment", "backend", "worker", "instance_hash",
-                "files_hash")
+ROW_COLUMNS = (
+    "family",
+    "instance",
+    "n",
+    "m",
+    "solver",
+    "solver_name",
+    "solver_version",
+    "options",
+    "seed",
+    "budget",
+    "time_limit",
+    "work_limit",
+    "config_hash",
+    "tour",
+    "cost",
+    "lower_bound",
+    "status",
+    "message",
+    "wall_s",
+    "cpu_s",
+    "metadata",
+    "machine",
+    "created_at",
+    "environment",
+    "backend",
+    "worker",
+    "instance_hash",
+    "files_hash",
+)
 
 
 def _insert_sql(columns) -> str:
@@ -172,10 +209,12 @@ def _insert_sql(columns) -> str:
     is a row of a dirty tree by one of a clean tree."""
     columns = list(columns)
     updates = ", ".join(f"{c} = excluded.{c}" for c in columns if c not in KEY_COLUMNS)
-    return (f"INSERT INTO runs ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))}) "
-            f"ON CONFLICT ({', '.join(KEY_COLUMNS)}) DO UPDATE SET {updates} "
-            f"WHERE runs.status = '{RETRIED_STATUS}' "
-            f"OR ({_dirty_row('runs.')} AND NOT {_dirty_row('excluded.')})")
+    return (
+        f"INSERT INTO runs ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))}) "
+        f"ON CONFLICT ({', '.join(KEY_COLUMNS)}) DO UPDATE SET {updates} "
+        f"WHERE runs.status = '{RETRIED_STATUS}' "
+        f"OR ({_dirty_row('runs.')} AND NOT {_dirty_row('excluded.')})"
+    )
 
 
 _OUR_TABLES = {"runs", "sqlite_sequence"}  # sqlite_sequence: AUTOINCREMENT's counter
@@ -200,10 +239,14 @@ def foreign_schema(conn: sqlite3.Connection) -> str:
     fail (only after the solving), or columns of a newer schema.  So its schema must be ours
     exactly: the ``runs`` table's columns (any prefix of the schema's history), its unique
     run key, our one index, and nothing else."""
-    extra = [f"{kind} {name!r}" for kind, name in conn.execute(
-        "SELECT type, name FROM sqlite_master WHERE type IN ('trigger', 'view') "
-        "OR (type = 'table' AND name NOT LIKE 'sqlite_stat%' AND name NOT IN (?, ?))",
-        tuple(_OUR_TABLES))]
+    extra = [
+        f"{kind} {name!r}"
+        for kind, name in conn.execute(
+            "SELECT type, name FROM sqlite_master WHERE type IN ('trigger', 'view') "
+            "OR (type = 'table' AND name NOT LIKE 'sqlite_stat%' AND name NOT IN (?, ?))",
+            tuple(_OUR_TABLES),
+        )
+    ]
     if extra:
         return f"it has {', '.join(extra[:3])}, which gtspbench never creates"
     expected = _expected_columns()
@@ -214,8 +257,10 @@ def foreign_schema(conn: sqlite3.Connection) -> str:
             return f"its runs column {name!r} is not declared as gtspbench declares it"
     sql = conn.execute("SELECT sql FROM sqlite_master WHERE name = 'runs'").fetchone()[0]
     body, _, options = sql.upper().rpartition(")")
-    if options.strip() or any(word in body.replace(",", " ").replace("(", " ").split()
-                              for word in ("CHECK", "REFERENCES", "COLLATE", "GENERATED")):
+    if options.strip() or any(
+        word in body.replace(",", " ").replace("(", " ").split()
+        for word in ("CHECK", "REFERENCES", "COLLATE", "GENERATED")
+    ):
         return "its runs table has constraints or options gtspbench never declares"
     keys = []
     for _, name, unique, origin, partial in conn.execute("PRAGMA index_list(runs)"):
@@ -249,8 +294,7 @@ class Store:
         try:
             self._conn = self._connect()
         except sqlite3.Error as exc:
-            raise StoreError(f"{self.path}: cannot open the store: {exc}"
-                             + self._hint()) from None
+            raise StoreError(f"{self.path}: cannot open the store: {exc}" + self._hint()) from None
         try:
             self._check_contents()
             if not readonly:
@@ -262,8 +306,7 @@ class Store:
                 self._conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except sqlite3.Error as exc:
             self._conn.close()
-            raise StoreError(f"{self.path}: not a usable gtspbench store: {exc}"
-                             + self._hint()) from None
+            raise StoreError(f"{self.path}: not a usable gtspbench store: {exc}" + self._hint()) from None
         except StoreError:
             self._conn.close()
             raise
@@ -286,8 +329,7 @@ class Store:
             except OSError as exc:
                 raise StoreError(f"{p}: cannot read: {exc.strerror}") from None
             if not head and self.readonly:
-                raise StoreError(f"{p}: empty file (0 bytes): no runs stored yet, not a store "
-                                 "to read")
+                raise StoreError(f"{p}: empty file (0 bytes): no runs stored yet, not a store to read")
             # (written, a 0-byte file is a store another sweep has just created: SQLite
             # writes nothing until its first table, so it is taken as a new store)
             if head and head != _SQLITE_MAGIC:
@@ -298,8 +340,7 @@ class Store:
             try:
                 p.parent.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
-                raise StoreError(f"{p}: cannot create its folder {p.parent}: "
-                                 f"{exc.strerror}") from None
+                raise StoreError(f"{p}: cannot create its folder {p.parent}: {exc.strerror}") from None
 
     def _connect(self) -> sqlite3.Connection:
         if not self.readonly:
@@ -320,31 +361,31 @@ class Store:
             raise StoreError(f"{self.path}: the database is damaged ({check[0] if check else '?'})")
         version = self._conn.execute("PRAGMA user_version").fetchone()[0]
         if version > SCHEMA_VERSION:
-            raise StoreError(f"{self.path}: made by a newer gtspbench (store schema {version}; "
-                             f"this one knows schemas up to {SCHEMA_VERSION}): upgrade gtspbench")
-        tables = [r[0] for r in self._conn.execute(
-            "SELECT name FROM sqlite_master WHERE type = 'table'")]
+            raise StoreError(
+                f"{self.path}: made by a newer gtspbench (store schema {version}; "
+                f"this one knows schemas up to {SCHEMA_VERSION}): upgrade gtspbench"
+            )
+        tables = [r[0] for r in self._conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")]
         if "runs" not in tables:
             if tables or self.readonly:
-                raise StoreError(f"{self.path}: not a gtspbench store (no runs table"
-                                 + (f"; tables: {', '.join(sorted(tables)[:5])}" if tables else "")
-                                 + ")")
+                raise StoreError(
+                    f"{self.path}: not a gtspbench store (no runs table"
+                    + (f"; tables: {', '.join(sorted(tables)[:5])}" if tables else "")
+                    + ")"
+                )
             return
         present = {row[1] for row in self._conn.execute("PRAGMA table_info(runs)")}
         missing = [c for c in ROW_COLUMNS[:23] if c not in present]  # those before created_at
         if missing:
-            raise StoreError(f"{self.path}: not a gtspbench store (its runs table lacks "
-                             f"{', '.join(missing[:5])})")
+            raise StoreError(f"{self.path}: not a gtspbench store (its runs table lacks {', '.join(missing[:5])})")
         problem = foreign_schema(self._conn)
         if problem:
-            raise StoreError(f"{self.path}: not a store gtspbench made: {problem}; refused "
-                             "before anything runs")
+            raise StoreError(f"{self.path}: not a store gtspbench made: {problem}; refused before anything runs")
 
     def _migrate(self) -> None:
         """Schema 1 -> 2: rebuild ``runs`` with the instance hash in its unique key (SQLite
         cannot change a table's constraint in place); one transaction, so never half done."""
-        row = self._conn.execute(
-            "SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'runs'").fetchone()
+        row = self._conn.execute("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'runs'").fetchone()
         if row is None or "instance_hash" in row[0]:
             return
         self._add_missing_columns()
@@ -376,7 +417,7 @@ class Store:
     def close(self) -> None:
         self._conn.close()
 
-    def __enter__(self) -> "Store":
+    def __enter__(self) -> Store:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -387,15 +428,37 @@ class Store:
         (a stored ``harness`` row is replaced instead)."""
         cur = self._conn.execute(
             _insert_sql(ROW_COLUMNS),
-            (rec.family, rec.instance, rec.n, rec.m, rec.solver, rec.solver_name,
-             rec.solver_version, json.dumps(rec.options, sort_keys=True), rec.seed, rec.budget,
-             rec.time_limit, rec.work_limit, rec.config_hash,
-             None if rec.tour is None else json.dumps(rec.tour), rec.cost, rec.lower_bound,
-             rec.status, rec.message, rec.wall_s, rec.cpu_s,
-             json.dumps(rec.metadata, sort_keys=True, default=str),
-             json.dumps(rec.machine, sort_keys=True), datetime.now(timezone.utc).isoformat(),
-             json.dumps(rec.environment, sort_keys=True, default=str), rec.backend, rec.worker,
-             rec.instance_hash, rec.files_hash))
+            (
+                rec.family,
+                rec.instance,
+                rec.n,
+                rec.m,
+                rec.solver,
+                rec.solver_name,
+                rec.solver_version,
+                json.dumps(rec.options, sort_keys=True),
+                rec.seed,
+                rec.budget,
+                rec.time_limit,
+                rec.work_limit,
+                rec.config_hash,
+                None if rec.tour is None else json.dumps(rec.tour),
+                rec.cost,
+                rec.lower_bound,
+                rec.status,
+                rec.message,
+                rec.wall_s,
+                rec.cpu_s,
+                json.dumps(rec.metadata, sort_keys=True, default=str),
+                json.dumps(rec.machine, sort_keys=True),
+                datetime.now(timezone.utc).isoformat(),
+                json.dumps(rec.environment, sort_keys=True, default=str),
+                rec.backend,
+                rec.worker,
+                rec.instance_hash,
+                rec.files_hash,
+            ),
+        )
         return cur.rowcount == 1
 
     def import_runs(self, runs: pd.DataFrame) -> int:
@@ -404,10 +467,11 @@ class Store:
         were new.  Merging exports of several stores is importing each of them."""
         unknown = [str(c) for c in runs.columns if c != "id" and c not in ROW_COLUMNS]
         if unknown:  # never pasted into SQL: only the schema's own names are
-            raise StoreError(f"{self.path}: the export has columns that are not the store's: "
-                             f"{', '.join(repr(c)[:60] for c in unknown[:3])}")
-        runs = runs.assign(instance_hash=runs["instance_hash"].fillna("")
-                           if "instance_hash" in runs else "")
+            raise StoreError(
+                f"{self.path}: the export has columns that are not the store's: "
+                f"{', '.join(repr(c)[:60] for c in unknown[:3])}"
+            )
+        runs = runs.assign(instance_hash=runs["instance_hash"].fillna("") if "instance_hash" in runs else "")
         columns = [c for c in ROW_COLUMNS if c in runs.columns]
         ordered = runs.sort_values(["created_at", "id"] if "id" in runs else ["created_at"])
         rows = ordered[columns].astype(object).where(ordered[columns].notna(), None)
@@ -426,8 +490,9 @@ class Store:
         (``gtspbench identity rekey``)."""
         self._conn.execute("BEGIN IMMEDIATE")
         try:
-            self._conn.executemany("UPDATE runs SET config_hash = ?, instance_hash = ?, "
-                                   "files_hash = ? WHERE id = ?", rows)
+            self._conn.executemany(
+                "UPDATE runs SET config_hash = ?, instance_hash = ?, files_hash = ? WHERE id = ?", rows
+            )
             self._conn.execute("COMMIT")
         except BaseException:
             self._conn.execute("ROLLBACK")
@@ -437,7 +502,8 @@ class Store:
         """(solver label, family, budget) -> the wall times of its stored runs (estimates)."""
         out: dict[tuple[str, str, str], list[float]] = {}
         for solver, family, budget, wall in self._conn.execute(
-                "SELECT solver, family, budget, wall_s FROM runs WHERE wall_s IS NOT NULL"):
+            "SELECT solver, family, budget, wall_s FROM runs WHERE wall_s IS NOT NULL"
+        ):
             out.setdefault((solver, family, budget), []).append(float(wall))
         return out
 
@@ -446,12 +512,12 @@ class Store:
         sweep from a clean tree (``dirty=False``), all but rows made from a dirty tree, which
         its runs then replace."""
         where = "" if dirty else f" AND NOT {_dirty_row()}"
-        rows = self._conn.execute(f"SELECT {', '.join(KEY_COLUMNS)} FROM runs WHERE status != ?"
-                                  + where, (RETRIED_STATUS,)).fetchall()
+        rows = self._conn.execute(
+            f"SELECT {', '.join(KEY_COLUMNS)} FROM runs WHERE status != ?" + where, (RETRIED_STATUS,)
+        ).fetchall()
         return {tuple(r) for r in rows}
 
-    def runs(self, families: Iterable[str] | None = None,
-             solvers: Iterable[str] | None = None) -> pd.DataFrame:
+    def runs(self, families: Iterable[str] | None = None, solvers: Iterable[str] | None = None) -> pd.DataFrame:
         """All runs (optionally of some families / solver labels) as a DataFrame."""
         sql, args, where = "SELECT * FROM runs", [], []
         for col, values in (("family", families), ("solver", solvers)):

@@ -12,6 +12,7 @@ libraries exactly), and so on; each look-up is a ``pip install --dry-run --no-de
 (nothing installed).  The pins are checked to resolve together before they are printed.
 Needs Python >= 3.11 (tomllib).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,8 +60,7 @@ def closure(root: str, extras: tuple[str, ...] = ()) -> set[str]:
             continue
         done.add((canonical(name), wanted))
         try:
-            requires = (project_requirements() if canonical(name) == DISTRIBUTION
-                        else metadata.requires(name) or [])
+            requires = project_requirements() if canonical(name) == DISTRIBUTION else metadata.requires(name) or []
         except metadata.PackageNotFoundError:
             continue
         for line in requires:
@@ -78,9 +78,22 @@ def _pip_dry_run(args: list[str]) -> list[dict]:
     """The items pip would install (``--dry-run --report``: nothing is installed)."""
     with tempfile.TemporaryDirectory() as tmp:
         report = Path(tmp) / "report.json"
-        done = subprocess.run([sys.executable, "-m", "pip", "install", "--dry-run", "--quiet",
-                               "--ignore-installed", *args, "--report", str(report)],
-                              capture_output=True, text=True)
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "pip",
+                "install",
+                "--dry-run",
+                "--quiet",
+                "--ignore-installed",
+                *args,
+                "--report",
+                str(report),
+            ],
+            capture_output=True,
+            text=True,
+        )
         if done.returncode != 0:
             sys.exit(f"freeze_constraints: pip {' '.join(args)}: {done.stderr.strip()}")
         return json.loads(report.read_text())["install"]
@@ -118,8 +131,9 @@ def apply_pins(chosen: dict[str, tuple[str, str]], pinned: list[str]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pin", action="append", default=[], metavar="NAME==VERSION",
-                        help="replace the frozen version of one package")
+    parser.add_argument(
+        "--pin", action="append", default=[], metavar="NAME==VERSION", help="replace the frozen version of one package"
+    )
     args = parser.parse_args(argv)
     pins = {}
     for pin in args.pin:
@@ -131,8 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     if set(pins) - needed:
         parser.error(f"--pin of packages outside the closure: {', '.join(set(pins) - needed)}")
     frozen = {}
-    for line in subprocess.run([sys.executable, "-m", "pip", "freeze", "--exclude-editable"],
-                               capture_output=True, text=True, check=True).stdout.splitlines():
+    for line in subprocess.run(
+        [sys.executable, "-m", "pip", "freeze", "--exclude-editable"], capture_output=True, text=True, check=True
+    ).stdout.splitlines():
         name, eq, version = line.partition("==")
         if eq and canonical(name) in needed:
             frozen[canonical(name)] = (name, version)
@@ -142,8 +157,10 @@ def main(argv: list[str] | None = None) -> int:
         path = Path(tmp) / "constraints.txt"
         path.write_text("".join(f"{n}=={v}\n" for n, v in chosen.values()))
         _pip_dry_run(["-c", str(path), "-e", f"{ROOT}[{','.join(EXTRAS)}]"])
-    print(f"# pip freeze --exclude-editable kept to gtspbench[{','.join(EXTRAS)}]'s dependency "
-          "closure (scripts/freeze_constraints.py; README: Reproducing the environment)")
+    print(
+        f"# pip freeze --exclude-editable kept to gtspbench[{','.join(EXTRAS)}]'s dependency "
+        "closure (scripts/freeze_constraints.py; README: Reproducing the environment)"
+    )
     print("\n".join(f"{n}=={v}" for _, (n, v) in sorted(chosen.items())))
     return 0
 

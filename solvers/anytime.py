@@ -10,10 +10,12 @@ solver with none by then returns ``timeout`` without a tour, however close it ca
 would end past the limit (the step's length estimated from the ones before it), so that a
 search stops *before* a step that would overrun rather than after it.
 """
+
 from __future__ import annotations
 
 import time
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from gtspbench.solver_api import Budget, SolverOutput, Status
 
@@ -74,6 +76,5 @@ class Incumbent:
         """The answer: the best tour by the deadline (``ok``), or ``timeout`` without one."""
         meta = {**(metadata or {}), **self.metadata()}
         if self.tour is None:
-            return SolverOutput(None, Status.TIMEOUT, metadata=meta,
-                                message=message or "no tour by the time limit")
+            return SolverOutput(None, Status.TIMEOUT, metadata=meta, message=message or "no tour by the time limit")
         return SolverOutput(self.tour, Status.OK, metadata=meta, message=message)

@@ -24,6 +24,7 @@ names (the program, found on PATH when it is a bare name, and a script given to 
 interpreter) is hashed into the fingerprint, so a rebuilt binary or an edited script never
 reuses old results.
 """
+
 from __future__ import annotations
 
 import errno
@@ -74,8 +75,7 @@ def _tour_bytes(path: Path, cap: int) -> bytes:
     try:
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
-            kind = ("a FIFO" if stat.S_ISFIFO(mode) else "a directory" if stat.S_ISDIR(mode)
-                    else "not a regular file")
+            kind = "a FIFO" if stat.S_ISFIFO(mode) else "a directory" if stat.S_ISDIR(mode) else "not a regular file"
             raise TourFileError(f"{path.name} is {kind}, not a tour file")
         data = bytearray()
         while len(data) <= cap:
@@ -86,8 +86,7 @@ def _tour_bytes(path: Path, cap: int) -> bytes:
     finally:
         os.close(fd)
     if len(data) > cap:
-        raise TourFileError(f"{path.name} is larger than {cap} bytes, the most a tour file "
-                            "of this instance may hold")
+        raise TourFileError(f"{path.name} is larger than {cap} bytes, the most a tour file of this instance may hold")
     return bytes(data)
 
 
@@ -101,7 +100,7 @@ def read_tour_file(path: Path, n: int) -> list[int]:
             break
     if any(line.strip().upper().startswith("TOUR_SECTION") for line in lines):
         start = next(i for i, line in enumerate(lines) if line.strip().upper().startswith("TOUR_SECTION"))
-        body = list(enumerate(lines[start + 1:], start + 2))
+        body = list(enumerate(lines[start + 1 :], start + 2))
     else:
         body = list(enumerate(lines, 1))
     tour: list[int] = []
@@ -147,14 +146,18 @@ class CommandSolver(Solver):
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=False)
     option_types = {"run": str, "default_time_limit": float, "tolerance": float, "startup": float}
-    option_ranges = {"default_time_limit": Range(0.001, 1e6), "tolerance": Range(0.0, 100.0),
-                     "startup": Range(0.0, 3600.0)}
+    option_ranges = {
+        "default_time_limit": Range(0.001, 1e6),
+        "tolerance": Range(0.0, 100.0),
+        "startup": Range(0.0, 3600.0),
+    }
 
     def __init__(self, **options: Any):
         super().__init__(**options)
         if "run" not in options:
-            raise ConfigError("command: give the command line as option run (e.g. "
-                              "run=\"./my_solver {instance} {tour} {time_limit}\")")
+            raise ConfigError(
+                'command: give the command line as option run (e.g. run="./my_solver {instance} {tour} {time_limit}")'
+            )
         try:
             self.argv = shlex.split(options["run"])
         except ValueError as exc:
@@ -165,8 +168,10 @@ class CommandSolver(Solver):
         for token in self.argv:
             for found in _PLACEHOLDER.findall(token):
                 if found not in PLACEHOLDERS:
-                    raise ConfigError(f"command: unknown placeholder {{{found}}}; "
-                                      f"use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}")
+                    raise ConfigError(
+                        f"command: unknown placeholder {{{found}}}; "
+                        f"use {', '.join('{' + p + '}' for p in PLACEHOLDERS)}"
+                    )
         if not any("{tour}" in token for token in self.argv):
             raise ConfigError("command: run must name {tour}, where the program writes its tour")
 
@@ -188,24 +193,28 @@ class CommandSolver(Solver):
         limit = budget.time_limit
         if limit is None:
             limit = float(self.options.get("default_time_limit", 10.0))
-        kill_after = (limit * (1 + float(self.options.get("tolerance", 0.05)))
-                      + float(self.options.get("startup", 0.1)))
+        kill_after = limit * (1 + float(self.options.get("tolerance", 0.05))) + float(self.options.get("startup", 0.1))
         with scratch_dir("command") as folder:
             instance_file = folder / f"{instance.name or 'instance'}.gtsp"
             tour_file = folder / "solution.tour"
             write_gtsplib(instance, instance_file)
-            values = {"instance": str(instance_file), "tour": str(tour_file),
-                      "time_limit": f"{limit:g}", "seed": str(seed)}
+            values = {
+                "instance": str(instance_file),
+                "tour": str(tour_file),
+                "time_limit": f"{limit:g}",
+                "seed": str(seed),
+            }
             argv = [_PLACEHOLDER.sub(lambda m: values[m.group(1)], token) for token in self.argv]
             result = run_child(argv, timeout=kill_after)
-            meta = {"argv0": self.argv[0], "exit": result.returncode,
-                    "killed_after_s": round(kill_after, 6)}
+            meta = {"argv0": self.argv[0], "exit": result.returncode, "killed_after_s": round(kill_after, 6)}
             if result.timed_out:
-                return SolverOutput(None, Status.TIMEOUT, metadata=meta,
-                                    message=f"killed at {kill_after:.3g} s (limit {limit:g} s)")
+                return SolverOutput(
+                    None, Status.TIMEOUT, metadata=meta, message=f"killed at {kill_after:.3g} s (limit {limit:g} s)"
+                )
             if result.returncode != 0:
                 tail = " | ".join(result.stderr.strip().splitlines()[-3:])
-                raise RuntimeError(f"{self.argv[0]} exited with status {result.returncode}"
-                                   + (f": {tail}" if tail else ""))
+                raise RuntimeError(
+                    f"{self.argv[0]} exited with status {result.returncode}" + (f": {tail}" if tail else "")
+                )
             tour = read_tour_file(tour_file, instance.n)
         return SolverOutput(tour, Status.OK, metadata=meta)

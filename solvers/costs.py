@@ -5,6 +5,7 @@ GTSPLIB matrices: exact), otherwise the largest power of ten that keeps the long
 most ``max_arc`` units.  Each arc is then off by at most ``0.5 / scale``; the tour's cost is
 recomputed in float by the core in any case.
 """
+
 from __future__ import annotations
 
 import math
@@ -13,7 +14,7 @@ import numpy as np
 
 from gtspbench.errors import ConfigError
 
-INT64_TOUR_LIMIT = 2.0 ** 62  # a tour of n arcs must stay far below int64's range
+INT64_TOUR_LIMIT = 2.0**62  # a tour of n arcs must stay far below int64's range
 
 
 def integer_costs(costs: np.ndarray, max_arc: float, scale: float | None = None) -> tuple[np.ndarray, float]:

@@ -5,6 +5,7 @@ cluster (from the depot when there is one) by inserting the globally cheapest ve
 unvisited cluster, then re-choose every cluster's vertex for the final cluster order with the
 layered shortest path.  It exists so the pipeline works end to end and as a floor for others.
 """
+
 from __future__ import annotations
 
 import time
@@ -43,8 +44,9 @@ class InsertionSolver(Solver):
         tried = 0
         for s in starts:
             step = time.perf_counter()
-            order = instance.cluster_of[cheapest_insertion_tour(int(s), instance.costs,
-                                                                instance.cluster_of, ptr, verts)]
+            order = instance.cluster_of[
+                cheapest_insertion_tour(int(s), instance.costs, instance.cluster_of, ptr, verts)
+            ]
             tour, cost = cluster_optimise(order, instance.costs, ptr, verts)
             tried += 1
             best.offer(tour, cost)

@@ -15,6 +15,7 @@ again by numba's compiler and by child processes) and ``numba.config.CACHE_DIR``
 Each start marks its folder as used (its time stamp); the folders of source trees not used for
 :data:`UNUSED_DAYS` days are removed then, so the cache does not grow with every edit.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -67,8 +68,12 @@ def _mark_used_and_prune(folder: Path) -> None:
             os.utime(folder)
         cutoff = time.time() - UNUSED_DAYS * 86400
         for other in folder.parent.iterdir():
-            if (other != folder and other.is_dir() and _HASH_NAME.fullmatch(other.name)
-                    and other.stat().st_mtime < cutoff):
+            if (
+                other != folder
+                and other.is_dir()
+                and _HASH_NAME.fullmatch(other.name)
+                and other.stat().st_mtime < cutoff
+            ):
                 shutil.rmtree(other, ignore_errors=True)
     except OSError:  # no cache base yet, or a read-only one: nothing to prune
         pass

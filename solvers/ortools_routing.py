@@ -25,6 +25,7 @@ every new best OR-Tools accepts is recorded with its time (metadata ``trajectory
 run whose model build (predicted from the recent builds' time per n^2) would not fit returns
 its first tour.
 """
+
 from __future__ import annotations
 
 import time
@@ -86,9 +87,13 @@ class ORToolsSolver(Solver):
     name = "ortools"
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
-    option_types = {"first_solution_strategy": str, "metaheuristic": str,
-                    "use_extended_swap_active": (bool, str), "cost_scale": float,
-                    "default_time_limit": float}
+    option_types = {
+        "first_solution_strategy": str,
+        "metaheuristic": str,
+        "use_extended_swap_active": (bool, str),
+        "cost_scale": float,
+        "default_time_limit": float,
+    }
     # a scale above 0 (0 made every arc free; the per-instance int64 bound is checked at solve)
     option_ranges = {"cost_scale": Range(1e-6, 1e9), "default_time_limit": Range(0.001, 1e6)}
 
@@ -108,20 +113,21 @@ class ORToolsSolver(Solver):
         return {
             "first_solution_strategy": str(opts.get("first_solution_strategy", "PATH_CHEAPEST_ARC")).upper(),
             "metaheuristic": str(opts.get("metaheuristic", "GUIDED_LOCAL_SEARCH")).upper(),
-            "use_extended_swap_active": _as_bool(opts.get("use_extended_swap_active", True),
-                                                 "use_extended_swap_active"),
+            "use_extended_swap_active": _as_bool(
+                opts.get("use_extended_swap_active", True), "use_extended_swap_active"
+            ),
             "cost_scale": None if scale is None else float(scale),
             "default_time_limit": float(opts.get("default_time_limit", DEFAULT_TIME_LIMIT_S)),
         }
 
-    def _search_parameters(self, settings: dict[str, Any], time_limit: float | None,
-                           solution_limit: int | None) -> Any:
+    def _search_parameters(self, settings: dict[str, Any], time_limit: float | None, solution_limit: int | None) -> Any:
         params = pywrapcp.DefaultRoutingSearchParameters()
         params.first_solution_strategy = _enum_value(
-            routing_enums_pb2.FirstSolutionStrategy, settings["first_solution_strategy"],
-            "first_solution_strategy")
+            routing_enums_pb2.FirstSolutionStrategy, settings["first_solution_strategy"], "first_solution_strategy"
+        )
         params.local_search_metaheuristic = _enum_value(
-            routing_enums_pb2.LocalSearchMetaheuristic, settings["metaheuristic"], "metaheuristic")
+            routing_enums_pb2.LocalSearchMetaheuristic, settings["metaheuristic"], "metaheuristic"
+        )
         if settings["use_extended_swap_active"]:
             params.local_search_operators.use_extended_swap_active = pywrapcp.BOOL_TRUE
         if time_limit is not None:
@@ -143,7 +149,8 @@ class ORToolsSolver(Solver):
             "metaheuristic": settings["metaheuristic"],
             "use_extended_swap_active": settings["use_extended_swap_active"],
             "route_starts": "depot" if instance.depot is not None else "smallest_cluster",
-            "vehicles": len(starts), "seed_ignored": True,
+            "vehicles": len(starts),
+            "seed_ignored": True,
         }
         if instance.m == 1:  # one cluster: a single vertex is the tour; nothing to route
             return SolverOutput([starts[0]], Status.OK, metadata=meta)
@@ -151,20 +158,19 @@ class ORToolsSolver(Solver):
         first = None
         if budget.time_limit is not None:  # a first tour before the model is built
             ptr, verts = instance.cluster_csr
-            first = cheapest_insertion_tour(starts[0], instance.costs, instance.cluster_of,
-                                            ptr, verts)
+            first = cheapest_insertion_tour(starts[0], instance.costs, instance.cluster_of, ptr, verts)
             first_cost, first_at = instance.tour_cost(first), time.perf_counter()
-            predicted = _BUILD_RATE.predict(instance.n ** 2)
+            predicted = _BUILD_RATE.predict(instance.n**2)
             if budget.time_limit - (first_at - started) < predicted:
                 best = Incumbent(budget, started)
                 best.offer(first, first_cost, at=first_at)
-                meta["routing_status"] = f"not started: the model build ({predicted:.4f} s " \
-                                         "predicted) would not fit"
+                meta["routing_status"] = f"not started: the model build ({predicted:.4f} s predicted) would not fit"
                 return best.output(meta)
         build_start = time.perf_counter()
         int_costs, scale = integer_costs(instance.costs, MAX_SCALED_ARC, settings["cost_scale"])
-        meta.update(cost_scale=scale, max_rounding_error=rounding_error_bound(
-            instance.costs, int_costs, scale, instance.m))
+        meta.update(
+            cost_scale=scale, max_rounding_error=rounding_error_bound(instance.costs, int_costs, scale, instance.m)
+        )
 
         manager = pywrapcp.RoutingIndexManager(instance.n, len(starts), starts, starts)
         routing = pywrapcp.RoutingModel(manager)
@@ -191,7 +197,7 @@ class ORToolsSolver(Solver):
             left = best.left()
             time_limit = left - max(FINISH_FLOOR_S, FINISH_MARGIN * left)
         meta.update(time_limit_s=time_limit, solution_limit=solution_limit)
-        _BUILD_RATE.observe(time.perf_counter() - build_start, instance.n ** 2)
+        _BUILD_RATE.observe(time.perf_counter() - build_start, instance.n**2)
         if time_limit is not None and time_limit < 1e-3:  # OR-Tools counts whole milliseconds
             meta["routing_status"] = "not started: under 1 ms left"
             return best.output(meta)
@@ -215,18 +221,17 @@ class ORToolsSolver(Solver):
         meta["routing_status"] = status_name
         if assignment is None:
             if budget.time_limit is not None:
-                return best.output(meta, "" if best.tour else
-                                   f"OR-Tools found no solution ({status_name})")
-            return SolverOutput(None, Status.FAILED, metadata=meta,
-                                message=f"OR-Tools found no solution ({status_name})")
+                return best.output(meta, "" if best.tour else f"OR-Tools found no solution ({status_name})")
+            return SolverOutput(
+                None, Status.FAILED, metadata=meta, message=f"OR-Tools found no solution ({status_name})"
+            )
         tour = self._read_tour(routing, manager, assignment, len(starts))
         best.offer(tour, instance.tour_cost(tour))
         meta["objective_scaled"] = int(assignment.ObjectiveValue())
         return best.output(meta)
 
     @staticmethod
-    def _read_tour(routing: Any, manager: Any, assignment: Any, vehicles: int,
-                   live: bool = False) -> list[int]:
+    def _read_tour(routing: Any, manager: Any, assignment: Any, vehicles: int, live: bool = False) -> list[int]:
         """The vertices of the one non-empty route, its start (the depot) first; ``live``:
         read the search's current values (inside a solution callback)."""
         routes = []
@@ -234,8 +239,7 @@ class ORToolsSolver(Solver):
             index, route = routing.Start(vehicle), []
             while not routing.IsEnd(index):
                 route.append(manager.IndexToNode(index))
-                index = (routing.NextVar(index).Value() if live
-                         else assignment.Value(routing.NextVar(index)))
+                index = routing.NextVar(index).Value() if live else assignment.Value(routing.NextVar(index))
             if len(route) > 1:
                 routes.append(route)
         if len(routes) != 1:

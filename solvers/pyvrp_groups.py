@@ -39,6 +39,7 @@ recent runs, :mod:`solvers.rates`), and a run whose set-up (model, neighbourhood
 iteration and return would not fit is skipped (metadata ``skipped_runs``).  Every new best tour is recorded
 with its time (:class:`solvers.anytime.Incumbent`).
 """
+
 from __future__ import annotations
 
 import math
@@ -132,16 +133,14 @@ def group_model(instance: Instance, depot: int, int_costs: np.ndarray) -> tuple[
             for v in members:
                 model.add_client(locations[int(v)], required=False, group=group, name=str(v))
         client_vertex.extend(int(v) for v in members)
-    data = model.data().replace(distance_matrices=[int_costs],
-                                duration_matrices=[np.zeros_like(int_costs)])
+    data = model.data().replace(distance_matrices=[int_costs], duration_matrices=[np.zeros_like(int_costs)])
     return data, np.asarray(client_vertex, dtype=np.int64)
 
 
 def read_tour(solution: Solution, depot: int, client_vertex: np.ndarray) -> list[int]:
     """The depot, then the vertices of the solution's one route in visiting order."""
     if not (solution.is_feasible() and solution.is_complete()):
-        raise RuntimeError(f"PyVRP returned an infeasible solution "
-                           f"({solution.num_missing_groups()} groups missing)")
+        raise RuntimeError(f"PyVRP returned an infeasible solution ({solution.num_missing_groups()} groups missing)")
     routes = solution.routes()
     if len(routes) != 1:
         raise RuntimeError(f"expected one route, PyVRP returned {len(routes)}")
@@ -184,8 +183,7 @@ class _Deadline:
 class _OnBest(IteratedLocalSearchCallbacks):
     """Offers each new best PyVRP solution to the incumbent, with the time it was found."""
 
-    def __init__(self, incumbent: Incumbent, instance: Instance, depot: int,
-                 client_vertex: np.ndarray):
+    def __init__(self, incumbent: Incumbent, instance: Instance, depot: int, client_vertex: np.ndarray):
         self.incumbent, self.instance = incumbent, instance
         self.depot, self.client_vertex = depot, client_vertex
 
@@ -195,8 +193,7 @@ class _OnBest(IteratedLocalSearchCallbacks):
             self.incumbent.offer(tour, self.instance.tour_cost(tour))
 
 
-def initial_solution(instance: Instance, data: ProblemData, depot: int,
-                     client_vertex: np.ndarray) -> Solution:
+def initial_solution(instance: Instance, data: ProblemData, depot: int, client_vertex: np.ndarray) -> Solution:
     """The cheapest insertion kernel's tour from ``depot`` as a PyVRP solution."""
     ptr, verts = instance.cluster_csr
     tour = cheapest_insertion_tour(depot, instance.costs, instance.cluster_of, ptr, verts)
@@ -230,33 +227,36 @@ class PyVRPSolver(Solver):
             depots = [int(instance.depot)]
         else:
             depots = [int(v) for v in instance.clusters[int(np.argmin(instance.cluster_sizes))]]
-        meta: dict[str, Any] = {"pyvrp_version": version("pyvrp"), "depots": depots,
-                                "route_starts": "depot" if instance.depot is not None
-                                else "smallest_cluster"}
+        meta: dict[str, Any] = {
+            "pyvrp_version": version("pyvrp"),
+            "depots": depots,
+            "route_starts": "depot" if instance.depot is not None else "smallest_cluster",
+        }
         if instance.m == 1:  # one cluster: any of its vertices is the tour
             return SolverOutput([depots[0]], Status.OK, metadata=meta)
 
         int_costs, scale = pyvrp_costs(instance.costs)
         neighbours = int(self.options.get("num_neighbours") or num_neighbours(instance))
         params = SolveParams(neighbourhood=NeighbourhoodParams(num_neighbours=neighbours))
-        meta.update(cost_scale=scale, max_rounding_error=instance.m * 0.5 / scale,
-                    num_neighbours=neighbours)
+        meta.update(cost_scale=scale, max_rounding_error=instance.m * 0.5 / scale, num_neighbours=neighbours)
         iterations = budget.work_limit
         if iterations is None and budget.time_limit is None:
             iterations = int(self.options.get("default_iterations", DEFAULT_ITERATIONS))
         best = Incumbent(budget, started)
         ptr, verts = instance.cluster_csr
         first, first_cost = cluster_optimise(
-            instance.cluster_of[cheapest_insertion_tour(depots[0], instance.costs,
-                                                        instance.cluster_of, ptr, verts)],
-            instance.costs, ptr, verts)
+            instance.cluster_of[cheapest_insertion_tour(depots[0], instance.costs, instance.cluster_of, ptr, verts)],
+            instance.costs,
+            ptr,
+            verts,
+        )
         best.offer(first, first_cost)
 
         runs, skipped = [], 0
-        first_iteration = _FIRST_ITERATION_RATE.predict(instance.n ** 2)
+        first_iteration = _FIRST_ITERATION_RATE.predict(instance.n**2)
         finish = _RETURN_RATE.predict(instance.n * neighbours) + AFTER_RETURN_S
         for i, depot in enumerate(depots):
-            run_cost = _SETUP_RATE.predict(instance.n ** 2) + first_iteration + finish
+            run_cost = _SETUP_RATE.predict(instance.n**2) + first_iteration + finish
             if best.stop_before(run_cost):
                 skipped = len(depots) - i
                 break
@@ -279,23 +279,30 @@ class PyVRPSolver(Solver):
                 criteria.append(_Deadline(run_clock, first_iteration))
             stop = criteria[0] if len(criteria) == 1 else MultipleCriteria(criteria)
             # a timed run starts from the insertion tour; an untimed one keeps PyVRP's own start
-            init = initial_solution(instance, data, depot, client_vertex) \
-                if best.deadline is not None else None
+            init = initial_solution(instance, data, depot, client_vertex) if best.deadline is not None else None
             callbacks = _OnBest(best, instance, depot, client_vertex)
-            run_params = SolveParams(ils=IteratedLocalSearchParams(callbacks=callbacks),
-                                     neighbourhood=params.neighbourhood)
-            result = solve(data, stop, seed=seed, collect_stats=False, display=False,
-                           params=run_params, initial_solution=init)
+            run_params = SolveParams(
+                ils=IteratedLocalSearchParams(callbacks=callbacks), neighbourhood=params.neighbourhood
+            )
+            result = solve(
+                data, stop, seed=seed, collect_stats=False, display=False, params=run_params, initial_solution=init
+            )
             returned = time.perf_counter()
             clock = criteria[-1]
             if isinstance(clock, _Deadline) and clock.first is not None:
-                _SETUP_RATE.observe(clock.first - setup, instance.n ** 2)  # set-up ended there
+                _SETUP_RATE.observe(clock.first - setup, instance.n**2)  # set-up ended there
                 _RETURN_RATE.observe(returned - clock.last, instance.n * neighbours)
                 if clock.first_step is not None:
-                    _FIRST_ITERATION_RATE.observe(clock.first_step, instance.n ** 2)
+                    _FIRST_ITERATION_RATE.observe(clock.first_step, instance.n**2)
             tour = read_tour(result.best, depot, client_vertex)
             best.offer(tour, instance.tour_cost(tour))
-            runs.append({"depot": depot, "iterations": result.num_iterations,
-                         "runtime_s": result.runtime, "cost_scaled": int(result.best.distance())})
+            runs.append(
+                {
+                    "depot": depot,
+                    "iterations": result.num_iterations,
+                    "runtime_s": result.runtime,
+                    "cost_scaled": int(result.best.distance()),
+                }
+            )
         meta.update(runs=runs, skipped_runs=skipped)
         return best.output(meta)

@@ -4,6 +4,7 @@ A step's wall time on a shared machine is sometimes many times its usual (the pr
 for a core), so the prediction is the median of the last few observations, never the latest
 alone: one preempted model build must not make every later solve skip its search.
 """
+
 from __future__ import annotations
 
 import statistics

@@ -8,6 +8,7 @@ it is absent, and where it is present the copies are checked against it.
 Test modules of solvers behind an optional extra are not collected where the extra is not
 installed (the core-only CI job); the header says which were left out.
 """
+
 import importlib.util
 from pathlib import Path
 
@@ -17,7 +18,7 @@ from hypothesis import settings
 from gtspbench.paths import gtsplib_dir
 
 settings.register_profile("deterministic", derandomize=True, database=None)
-settings.load_profile("deterministic")     # the same examples on every run and machine
+settings.load_profile("deterministic")  # the same examples on every run and machine
 
 # test module (relative to tests/) -> (the extra it needs, the modules that extra installs)
 ALL = ("elkai", "ortools", "pyvrp", "highspy", "torch")  # a whole study or several solvers
@@ -41,8 +42,11 @@ EXTRA_TESTS = {
     "identity/test_identity.py": ("all", ALL),
     "run/test_options.py": ("all", ALL),
 }
-MISSING_EXTRAS = {name: extra for name, (extra, modules) in EXTRA_TESTS.items()
-                  if any(importlib.util.find_spec(m) is None for m in modules)}
+MISSING_EXTRAS = {
+    name: extra
+    for name, (extra, modules) in EXTRA_TESTS.items()
+    if any(importlib.util.find_spec(m) is None for m in modules)
+}
 collect_ignore = list(MISSING_EXTRAS)
 
 
@@ -51,6 +55,7 @@ def pytest_report_header(config):
         left = ", ".join(f"{name} (gtspbench[{extra}])" for name, extra in MISSING_EXTRAS.items())
         return f"extras not installed, left out: {left}"
     return None
+
 
 TEST_GTSPLIB = Path(__file__).parent / "data" / "gtsplib"
 

@@ -3,6 +3,7 @@
 Each is registered under a ``fault-*`` name when this module is imported.  ``FirstVertex``
 and ``Slow`` are deterministic, valid solvers the fault tests compare against.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -223,10 +224,13 @@ def durability_sweep(store_path: str) -> None:
     from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, run_sweep
     from gtspbench.store import Store
 
-    instances = (load_collection("n20-m4", "0-9") + load_collection("n50-m10", "0-9")
-                 + load_collection("small", "0-4"))
-    sweep = Sweep(instances, [SolverSpec("insertion"), SolverSpec.parse("fault-slow:delay=0.03")],
-                  seeds=[0, 1, 2], budgets=[BudgetSpec(work_limit=1)])
+    instances = load_collection("n20-m4", "0-9") + load_collection("n50-m10", "0-9") + load_collection("small", "0-4")
+    sweep = Sweep(
+        instances,
+        [SolverSpec("insertion"), SolverSpec.parse("fault-slow:delay=0.03")],
+        seeds=[0, 1, 2],
+        budgets=[BudgetSpec(work_limit=1)],
+    )
     assert len(list(sweep.tasks())) == DURABILITY_RUNS
     with Store(store_path) as store:
         print("ready", flush=True)

@@ -1,11 +1,12 @@
 """Helpers shared by the test modules (tests/ is on sys.path: pytest's ``pythonpath`` in
 pyproject.toml): where tests/ and the repository are, the CLI's exit status and one-line
 errors, polling, and the processes a sweep started (found by a marker in their environment)."""
+
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from gtspbench.cli import main
 

@@ -10,6 +10,7 @@ The tour it writes, where it writes one, is ``1 2 3``: the instance is three sin
   FIFO, a folder, or a 2 MiB file.
 * ``stderr``: 1 MiB of stderr on one line, then exit status 1.
 """
+
 import os
 import signal
 import sys

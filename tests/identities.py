@@ -1,5 +1,6 @@
 """Config hashes for hand-made runs: the current one for a real solver name, so that a test's
 runs count as current code (not stale); any other name keeps its given hash."""
+
 from gtspbench.identity.run_key import accepted_now, identity_of
 
 

@@ -1,6 +1,7 @@
 """A valid solver that prints to stdout everywhere it can (Python and file-descriptor level),
 as libraries do (HiGHS' banner, torch warnings): ``solve --json`` must still print one JSON
 document.  Used as ``noisy_solver:Noisy`` with this folder on the path."""
+
 from __future__ import annotations
 
 import os

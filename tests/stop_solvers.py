@@ -5,6 +5,7 @@ Each writes an empty file named after the phase (``warm-up``, ``solve-<instance>
 folder ``$GTSPBENCH_STOP_DIR`` when it enters it, so a test knows where the sweep is without
 watching a clock.  Option ``slow_warm_up=1`` makes warm-up last 300 s; option ``slow_from=k``
 makes the solves of instances with index k and later last 300 s (earlier ones are quick)."""
+
 from __future__ import annotations
 
 import os

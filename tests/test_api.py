@@ -1,4 +1,5 @@
 """The Python API (gtspbench.api, re-exported by the package) and its walkthrough."""
+
 import re
 import subprocess
 import sys
@@ -13,18 +14,19 @@ from gtspbench.paths import REPO_ROOT
 
 
 def test_importing_gtspbench_loads_neither_the_api_nor_pandas():
-    code = ("import sys, gtspbench; print('gtspbench.api' in sys.modules, 'pandas' in sys.modules); "
-            "gtspbench.evaluate; print('gtspbench.api' in sys.modules)")
+    code = (
+        "import sys, gtspbench; print('gtspbench.api' in sys.modules, 'pandas' in sys.modules); "
+        "gtspbench.evaluate; print('gtspbench.api' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False", "True"]
     with pytest.raises(AttributeError, match="no attribute 'nosuch'"):
-        gb.nosuch  # noqa: B018
+        gb.nosuch  # noqa: B018 - the access itself must raise
 
 
 def test_the_api_is_on_no_solvers_solve_path():
     for module in ("solvers.insertion", "solvers.alns"):
-        assert not any(name.startswith("gtspbench.api") for name in
-                       solve_path(SourceTree.current(module), module))
+        assert not any(name.startswith("gtspbench.api") for name in solve_path(SourceTree.current(module), module))
 
 
 def test_load_and_evaluate(gtsplib_path, monkeypatch):
@@ -36,7 +38,7 @@ def test_load_and_evaluate(gtsplib_path, monkeypatch):
         gb.evaluate(inst, tour[:-1])
     with pytest.raises(ConfigError, match="an index is an integer"):
         gb.load_instance("n20-m4", "0-3")
-    with pytest.raises(ConfigError, match="indices must lie in 0..29"):
+    with pytest.raises(ConfigError, match=r"indices must lie in 0..29"):
         gb.load_instance("n20-m4", 30)
     monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(gtsplib_path))
     berlin = gb.load_instance("gtsplib", "11berlin52")
@@ -55,8 +57,23 @@ def test_solve_runs_in_a_worker_and_returns_the_validated_tour():
 
 def test_runs_and_reference_from_a_store(tmp_path, capsys):
     store = tmp_path / "s.sqlite"
-    assert main(["run", "--family", "n20-m4", "--instances", "0-1", "--solvers", "insertion",
-                 "--store", str(store), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--family",
+                "n20-m4",
+                "--instances",
+                "0-1",
+                "--solvers",
+                "insertion",
+                "--store",
+                str(store),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     runs = gb.runs(store=store)
     assert len(runs) == 2 and {"gap", "ref", "certified"} <= set(runs)
     inst = gb.load_instance("n20-m4", 1)
@@ -67,8 +84,9 @@ def test_runs_and_reference_from_a_store(tmp_path, capsys):
 
 
 def test_the_walkthrough_runs_and_its_costs_are_the_cores():
-    res = subprocess.run([sys.executable, "examples/walkthrough.py"], cwd=REPO_ROOT,
-                         capture_output=True, text=True, timeout=600)
+    res = subprocess.run(
+        [sys.executable, "examples/walkthrough.py"], cwd=REPO_ROOT, capture_output=True, text=True, timeout=600
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     out = res.stdout
     assert out.startswith("n20-m4: 5 instances, n = 21, m = 5")
@@ -79,5 +97,5 @@ def test_the_walkthrough_runs_and_its_costs_are_the_cores():
         assert re.search(rf"^{solver}: gap \d+\.\d\d% to the reference", out, re.M)
     assert "a shortened tour is refused: n20-m4-000: cluster" in out
     assert re.search(r"^reference \S+ \(certified optimal, by \S+\)", out, re.M)
-    table = out[out.index("mean_cpu_s"):]
+    table = out[out.index("mean_cpu_s") :]
     assert "alns" in table and "insertion" in table and "lkh" in table

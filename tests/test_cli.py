@@ -19,13 +19,16 @@ def test_solve_json(gtsplib_path, capsys):
     assert out["status"] == "ok" and len(out["tour"]) == 11 and out["cost"] > 0
 
 
-@pytest.mark.parametrize("args, fragment", [
-    (["run", "--family", "nope"], "unknown family 'nope'"),
-    (["run", "--family", "n20-m4", "--solvers", "nosuch"], "unknown solver 'nosuch'"),
-    (["run", "--family", "n20-m4", "--instances", "5-99"], "indices must lie in 0..29"),
-    (["solve", "/nonexistent.gtsp", "--solver", "insertion"], "/nonexistent.gtsp: cannot read"),
-    (["run", "--bogus"], "unrecognized arguments: --bogus"),
-])
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["run", "--family", "nope"], "unknown family 'nope'"),
+        (["run", "--family", "n20-m4", "--solvers", "nosuch"], "unknown solver 'nosuch'"),
+        (["run", "--family", "n20-m4", "--instances", "5-99"], "indices must lie in 0..29"),
+        (["solve", "/nonexistent.gtsp", "--solver", "insertion"], "/nonexistent.gtsp: cannot read"),
+        (["run", "--bogus"], "unrecognized arguments: --bogus"),
+    ],
+)
 def test_bad_arguments_give_one_line_and_status_2(args, fragment):
     res = run_cli(*args)
     assert res.returncode == 2
@@ -40,8 +43,25 @@ def test_solvers_lists_capabilities(capsys):
 
 def test_run_then_report(tmp_path, capsys):
     store = tmp_path / "s.sqlite"
-    assert main(["run", "--family", "n20-m4", "--family", "uniform", "--instances", "0-1",
-                 "--solvers", "insertion", "--store", str(store), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--family",
+                "n20-m4",
+                "--family",
+                "uniform",
+                "--instances",
+                "0-1",
+                "--solvers",
+                "insertion",
+                "--store",
+                str(store),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert "4 runs (ok 4)" in capsys.readouterr().out
     assert main(["report", "--store", str(store), "--out", str(tmp_path / "t")]) == 0
     assert (tmp_path / "t" / "table1_scale.md").exists() and (tmp_path / "t" / "table3_group_size.tex").exists()
@@ -50,9 +70,25 @@ def test_run_then_report(tmp_path, capsys):
 
 def test_export_writes_every_run_and_the_same_bytes_twice(tmp_path, capsys):
     import pandas as pd
+
     store = tmp_path / "s.sqlite"
-    assert main(["run", "--family", "n20-m4", "--instances", "0-2", "--solvers", "insertion",
-                 "--store", str(store), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--family",
+                "n20-m4",
+                "--instances",
+                "0-2",
+                "--solvers",
+                "insertion",
+                "--store",
+                str(store),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     out = tmp_path / "runs.csv.gz"
     assert main(["export", "--store", str(store), "--out", str(out)]) == 0
     first = out.read_bytes()

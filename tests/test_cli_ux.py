@@ -1,6 +1,7 @@
 """The command line's manners (issue 34): reports never overwrite committed artifacts from
 another store, row labels, help with descriptions, examples and defaults, `configs`,
 `--version`, "did you mean", and the "compiling kernels" line of a sweep."""
+
 import argparse
 import importlib.metadata
 import shutil
@@ -15,8 +16,7 @@ from gtspbench.run import jit_notice
 from gtspbench.run.config import embedded_names
 from gtspbench.run.solver_labels import parse_spec
 
-SWEEP = ["run", "--family", "n20-m4", "--solvers", "insertion", "--time-per-cluster", "0.05",
-         "--no-progress"]
+SWEEP = ["run", "--family", "n20-m4", "--solvers", "insertion", "--time-per-cluster", "0.05", "--no-progress"]
 FIRST_VERTEX = "command:run=python3 examples/first_vertex.py {instance} {tour}"
 REPO = Path(__file__).resolve().parents[1]
 
@@ -49,10 +49,12 @@ def results(stores, tmp_path, monkeypatch, capsys):
     export, committed, private = stores
     folder = tmp_path / "results"
     monkeypatch.setenv("GTSPBENCH_RESULTS", str(folder))
-    kept = {folder / "tables" / "bench" / "table1_scale.md": "committed table\n",
-            folder / "figures" / "marker.json": "committed figure\n",
-            folder / "CLAIMS.md": "committed claims\n",
-            folder / "time-to-quality" / "readme.md": "committed ttq\n"}
+    kept = {
+        folder / "tables" / "bench" / "table1_scale.md": "committed table\n",
+        folder / "figures" / "marker.json": "committed figure\n",
+        folder / "CLAIMS.md": "committed claims\n",
+        folder / "time-to-quality" / "readme.md": "committed ttq\n",
+    }
     for path, text in kept.items():
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
@@ -61,10 +63,9 @@ def results(stores, tmp_path, monkeypatch, capsys):
     return folder, committed, private, kept
 
 
-@pytest.mark.parametrize("argv", [["report", "--config", "bench"], ["figures"],
-                                  ["claims"], ["time-to-quality"]])
+@pytest.mark.parametrize("argv", [["report", "--config", "bench"], ["figures"], ["claims"], ["time-to-quality"]])
 def test_a_private_store_never_overwrites_committed_artifacts(results, capsys, argv):
-    folder, _, private, kept = results
+    _folder, _, private, kept = results
     err = _one_line_error(capsys, argv + ["--store", str(private)])
     assert "not overwriting" in err and "--out" in err and "holds 1 runs the export lacks" in err
     assert {p: p.read_text() for p in kept} == kept  # untouched
@@ -72,8 +73,7 @@ def test_a_private_store_never_overwrites_committed_artifacts(results, capsys, a
 
 def test_with_out_a_private_store_reports_elsewhere(results, tmp_path, capsys):
     _, _, private, kept = results
-    assert main(["report", "--config", "bench", "--store", str(private),
-                 "--out", str(tmp_path / "mine")]) == 0
+    assert main(["report", "--config", "bench", "--store", str(private), "--out", str(tmp_path / "mine")]) == 0
     assert (tmp_path / "mine" / "table1_scale.md").exists()
     assert {p: p.read_text() for p in kept} == kept
 
@@ -95,11 +95,24 @@ def test_a_study_without_committed_tables_goes_to_scratch(results, capsys):
 def test_out_takes_only_the_named_configs_runs(tmp_path, capsys):
     store = str(tmp_path / "s.sqlite")
     assert main(SWEEP + ["--instances", "0-1", "--store", store]) == 0
-    assert main(SWEEP[:4] + ["insertion:label=other-row", "--instances", "0-1", "--work-limit", "5",
-                             "--store", store, "--no-progress"]) == 0
+    assert (
+        main(
+            SWEEP[:4]
+            + [
+                "insertion:label=other-row",
+                "--instances",
+                "0-1",
+                "--work-limit",
+                "5",
+                "--store",
+                store,
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     config = tmp_path / "mine.yaml"
-    config.write_text("families: [n20-m4]\ninstances: 0-1\nsolvers: [insertion]\n"
-                      "budget: {time_per_cluster: 0.05}\n")
+    config.write_text("families: [n20-m4]\ninstances: 0-1\nsolvers: [insertion]\nbudget: {time_per_cluster: 0.05}\n")
     assert main(["report", "--config", str(config), "--store", store, "--out", str(tmp_path / "a")]) == 0
     rows = pd.read_csv(tmp_path / "a" / "table1_scale.csv")
     assert "other-row" not in rows.to_string() and "insertion" in rows.to_string()
@@ -110,6 +123,7 @@ def test_out_takes_only_the_named_configs_runs(tmp_path, capsys):
 
 
 # --- labels ---------------------------------------------------------------------------------
+
 
 def test_a_label_option_names_the_row_and_is_no_option():
     spec = parse_spec(f"{FIRST_VERTEX}:label=first-vertex")
@@ -124,11 +138,14 @@ def test_a_class_spec_is_labelled_by_the_class_name():
     assert parse_spec("examples.nearest_neighbour:NearestNeighbour:k=3").label == "nearest-neighbour:k=3"
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ("label=first-vertex", "a label goes inside its solver's spec"),
-    ("insertion:label=", "label= is empty"),
-    (f"{FIRST_VERTEX}:label=lkh", "the name of another solver"),
-])
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("label=first-vertex", "a label goes inside its solver's spec"),
+        ("insertion:label=", "label= is empty"),
+        (f"{FIRST_VERTEX}:label=lkh", "the name of another solver"),
+    ],
+)
 def test_bad_labels_are_refused(text, fragment):
     with pytest.raises(ConfigError, match=fragment):
         parse_spec(text)
@@ -137,16 +154,34 @@ def test_bad_labels_are_refused(text, fragment):
 def test_a_labelled_command_solver_is_stored_under_its_label(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(REPO)  # the spec names examples/first_vertex.py
     store = tmp_path / "s.sqlite"
-    assert main(["run", "--family", "n20-m4", "--instances", "0", "--time-limit", "5",
-                 "--solvers", f"{FIRST_VERTEX}:label=first-vertex", "--store", str(store),
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--family",
+                "n20-m4",
+                "--instances",
+                "0",
+                "--time-limit",
+                "5",
+                "--solvers",
+                f"{FIRST_VERTEX}:label=first-vertex",
+                "--store",
+                str(store),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert "1 runs (ok 1)" in capsys.readouterr().out
     from gtspbench.store import Store
+
     with Store(store, readonly=True) as s:
         assert list(s.runs()["solver"]) == ["first-vertex"]
 
 
 # --- help, configs, version, did you mean ---------------------------------------------------
+
 
 def _commands(parser: argparse.ArgumentParser, prefix: str = ""):
     for action in parser._actions:
@@ -166,8 +201,7 @@ def test_every_command_has_a_description_an_example_and_its_defaults():
         assert f"example:\n  {EXAMPLES[name.split()[-1]]}" in text, name
         for action in sub._actions:
             if action.option_strings and action.default not in (None, False, argparse.SUPPRESS):
-                assert "default" in (action.help or "") or f"(default: {action.default})" in text, \
-                    (name, action.dest)
+                assert "default" in (action.help or "") or f"(default: {action.default})" in text, (name, action.dest)
     assert "(default: reference)" in commands["report"].format_help()
 
 
@@ -186,17 +220,21 @@ def test_version_comes_from_the_installed_metadata(capsys):
     assert capsys.readouterr().out.strip() == f"gtspbench {importlib.metadata.version('gtspbench')}"
 
 
-@pytest.mark.parametrize("argv, hint", [
-    (["run", "--config", "bnech", "--dry-run"], "did you mean 'bench'?"),
-    (["run", "--family", "hybird", "--dry-run"], "did you mean 'hybrid'?"),
-    (["run", "--family", "n20-m4", "--solvers", "lhk", "--dry-run"], "did you mean 'lkh'?"),
-    (["report", "--config", "benhc-quick", "--out", "x"], "did you mean 'bench-quick'?"),
-])
+@pytest.mark.parametrize(
+    "argv, hint",
+    [
+        (["run", "--config", "bnech", "--dry-run"], "did you mean 'bench'?"),
+        (["run", "--family", "hybird", "--dry-run"], "did you mean 'hybrid'?"),
+        (["run", "--family", "n20-m4", "--solvers", "lhk", "--dry-run"], "did you mean 'lkh'?"),
+        (["report", "--config", "benhc-quick", "--out", "x"], "did you mean 'bench-quick'?"),
+    ],
+)
 def test_a_typo_gets_a_suggestion(capsys, argv, hint):
     assert hint in _one_line_error(capsys, argv)
 
 
 # --- the compiling line ---------------------------------------------------------------------
+
 
 def test_a_real_compilation_is_told_once_and_a_compiled_kernel_not_at_all():
     numba = pytest.importorskip("numba")

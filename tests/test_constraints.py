@@ -1,5 +1,6 @@
 """constraints.txt (what `make` installs with) pins gtspbench's whole dependency closure, and
 the refresh script reads the project's own requirements from pyproject.toml."""
+
 import importlib.util
 import re
 from pathlib import Path
@@ -33,7 +34,11 @@ def test_torch_is_pinned_to_the_results_version():
 
 def test_the_projects_requirements_come_from_pyproject(tmp_path):
     pyproject = tmp_path / "pyproject.toml"
-    pyproject.write_text('[project]\nname = "x"\ndependencies = ["numpy>=1"]\n'
-                         '[project.optional-dependencies]\nfast = ["numba; python_version >= \'3\'"]\n')
+    pyproject.write_text(
+        '[project]\nname = "x"\ndependencies = ["numpy>=1"]\n'
+        "[project.optional-dependencies]\nfast = [\"numba; python_version >= '3'\"]\n"
+    )
     assert freeze.project_requirements(pyproject) == [
-        "numpy>=1", "numba; (python_version >= '3') and extra == \"fast\""]
+        "numpy>=1",
+        "numba; (python_version >= '3') and extra == \"fast\"",
+    ]

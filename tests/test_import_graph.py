@@ -1,5 +1,6 @@
 """The project's modules import one another without a cycle (function-local imports included,
 since they only hide a cycle), and only downwards: benchmarks -> solvers -> gtspbench."""
+
 from __future__ import annotations
 
 import ast
@@ -35,8 +36,7 @@ def _imports(path: Path, name: str, known: set[str]) -> set[str]:
             if node.level:
                 anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join(anchor + ([base] if base else []))
-            targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base
-                       for alias in node.names]
+            targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base for alias in node.names]
         else:
             continue
         for target in targets:
@@ -67,7 +67,7 @@ def _find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
         stack.append(name)
         for target in edges(name):
             if state.get(target) == 1:
-                return stack[stack.index(target):] + [target]
+                return stack[stack.index(target) :] + [target]
             if target not in state:
                 found = visit(target)
                 if found:
@@ -89,11 +89,17 @@ def test_no_import_cycle():
     assert cycle is None, " -> ".join(cycle or [])
 
 
-@pytest.mark.parametrize("lower, upper", [("gtspbench", "solvers"), ("gtspbench", "benchmarks"),
-                                          ("solvers", "benchmarks")])
+@pytest.mark.parametrize(
+    "lower, upper", [("gtspbench", "solvers"), ("gtspbench", "benchmarks"), ("solvers", "benchmarks")]
+)
 def test_imports_point_one_way(lower, upper):
-    wrong = sorted(f"{name} imports {target}" for name, targets in _graph().items()
-                   if name.split(".")[0] == lower for target in targets if target.split(".")[0] == upper)
+    wrong = sorted(
+        f"{name} imports {target}"
+        for name, targets in _graph().items()
+        if name.split(".")[0] == lower
+        for target in targets
+        if target.split(".")[0] == upper
+    )
     assert not wrong, wrong
 
 

@@ -33,7 +33,7 @@ def test_validate_names_a_doubled_cluster():
 
 
 def test_validate_rejects_unknown_vertices():
-    with pytest.raises(InvalidTourError, match="vertex 7 is not in 0..3"):
+    with pytest.raises(InvalidTourError, match=r"vertex 7 is not in 0..3"):
         square().validate([0, 7, 3])
 
 
@@ -41,13 +41,16 @@ def test_canonical_starts_at_the_depot():
     assert list(square().canonical([1, 3, 0])) == [0, 1, 3]
 
 
-@pytest.mark.parametrize("labels, costs, depot, message", [
-    ([0, 2, 2], np.ones((3, 3)), None, "cluster 1 is empty"),
-    ([0, 1, 1], -np.ones((3, 3)), None, "negative"),
-    ([0, 1, 1], np.full((3, 3), np.nan), None, "not finite"),
-    ([0, 1, 1], np.ones((3, 3)), 1, "not alone"),
-    ([0, 1, 1], np.ones((2, 2)), None, "expected \\(3, 3\\)"),
-])
+@pytest.mark.parametrize(
+    "labels, costs, depot, message",
+    [
+        ([0, 2, 2], np.ones((3, 3)), None, "cluster 1 is empty"),
+        ([0, 1, 1], -np.ones((3, 3)), None, "negative"),
+        ([0, 1, 1], np.full((3, 3), np.nan), None, "not finite"),
+        ([0, 1, 1], np.ones((3, 3)), 1, "not alone"),
+        ([0, 1, 1], np.ones((2, 2)), None, "expected \\(3, 3\\)"),
+    ],
+)
 def test_invalid_instances_are_rejected(labels, costs, depot, message):
     with pytest.raises(InvalidInstanceError, match=message):
         Instance("bad", np.array(labels), costs, depot=depot)
@@ -82,11 +85,14 @@ def test_an_instance_is_immutable_and_reading_it_changes_no_state():
             arr[0] = 1
 
 
-@pytest.mark.parametrize("largest, clusters, message", [
-    (1.7e308, 2, "cost 1->2 is too large: with 2 clusters a tour could cost more than 2\\^53"),
-    (2.0**52 + 2, 2, "the largest cost may be 2\\^53 / 2"),
-    (1e-200, 2, "every cost is below 1e-100"),
-])
+@pytest.mark.parametrize(
+    "largest, clusters, message",
+    [
+        (1.7e308, 2, "cost 1->2 is too large: with 2 clusters a tour could cost more than 2\\^53"),
+        (2.0**52 + 2, 2, "the largest cost may be 2\\^53 / 2"),
+        (1e-200, 2, "every cost is below 1e-100"),
+    ],
+)
 def test_costs_that_would_make_a_tour_or_a_scaling_not_finite_are_rejected(largest, clusters, message):
     costs = np.full((3, 3), largest)
     with pytest.raises(InvalidInstanceError, match=message):

@@ -1,4 +1,5 @@
 """Solvers from outside gtspbench: a module:Class spec, an external command, an entry point."""
+
 import sys
 import textwrap
 import time
@@ -47,12 +48,15 @@ def test_bad_specs_fail_when_built_with_one_reason():
         CommandSolver(run="true {out} {tour}")
 
 
-@pytest.mark.parametrize("program, reason", [
-    ("true {tour}", "wrote no tour file"),
-    ("sh -c 'echo 1 x > $0' {tour}", "line 1: 'x' is not a vertex id"),
-    ("sh -c 'echo 99 > $0' {tour}", "vertex 99 is not in 1..21"),
-    ("sh -c 'echo oops >&2; exit 3' {tour}", "exited with status 3: oops"),
-])
+@pytest.mark.parametrize(
+    "program, reason",
+    [
+        ("true {tour}", "wrote no tour file"),
+        ("sh -c 'echo 1 x > $0' {tour}", "line 1: 'x' is not a vertex id"),
+        ("sh -c 'echo 99 > $0' {tour}", "vertex 99 is not in 1..21"),
+        ("sh -c 'echo oops >&2; exit 3' {tour}", "exited with status 3: oops"),
+    ],
+)
 def test_a_bad_program_is_a_failed_run_that_says_why(program, reason):
     sol = CommandSolver(run=program).solve(generate("n20-m4", 0), Budget(time_limit=5))
     assert sol.status is Status.FAILED and reason in sol.message, sol.message
@@ -90,7 +94,8 @@ def test_the_fingerprint_follows_the_script_it_runs(tmp_path):
 
 def test_an_installed_entry_point_adds_a_solver_name(tmp_path, monkeypatch):
     """A package's entry point, found by importlib.metadata as pip would install it."""
-    (tmp_path / "toy_gtsp.py").write_text(textwrap.dedent("""
+    (tmp_path / "toy_gtsp.py").write_text(
+        textwrap.dedent("""
         from gtspbench.solver_api import Solver, SolverOutput
 
         class Toy(Solver):
@@ -98,7 +103,8 @@ def test_an_installed_entry_point_adds_a_solver_name(tmp_path, monkeypatch):
 
             def _solve(self, instance, budget, seed):
                 return SolverOutput([int(c[0]) for c in instance.clusters])
-    """))
+    """)
+    )
     dist = tmp_path / "toy_gtsp-1.0.dist-info"
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: toy-gtsp\nVersion: 1.0\n")

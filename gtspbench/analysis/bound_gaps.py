@@ -3,6 +3,7 @@
 With OPT unknown but LB <= OPT <= Ref, a cost's true gap (Obj - OPT) / OPT is at most
 (Obj - LB) / LB; the reference itself is within (Ref - LB) / LB of the optimum.
 """
+
 from __future__ import annotations
 
 import pandas as pd
@@ -38,16 +39,21 @@ def bound_note(refs: pd.DataFrame, families: tuple[str, ...]) -> str | None:
         bg = bound_gaps(fr)["bound_gap"]
         text = f"{fam}: {certified}/{len(fr)} certified"
         if len(bg):
-            text += (f", {len(bg)} with an exact lower bound only (Ref at most {bg.mean():.2f}% "
-                     f"above the optimum on average, {bg.max():.2f}% at most)")
+            text += (
+                f", {len(bg)} with an exact lower bound only (Ref at most {bg.mean():.2f}% "
+                f"above the optimum on average, {bg.max():.2f}% at most)"
+            )
         if len(fr) - certified - len(bg):
             text += f", {len(fr) - certified - len(bg)} with no bound"
         parts.append(text)
     if not parts:
         return None
-    return ("Certified bounds (LB <= optimum <= Ref, from `exact`): " + "; ".join(parts)
-            + ". A Gap to such a Ref understates the true gap by at most that amount: "
-              "true gap <= (1 + Gap)(1 + bound gap) - 1.")
+    return (
+        "Certified bounds (LB <= optimum <= Ref, from `exact`): "
+        + "; ".join(parts)
+        + ". A Gap to such a Ref understates the true gap by at most that amount: "
+        "true gap <= (1 + Gap)(1 + bound gap) - 1."
+    )
 
 
 def bound_table(runs: pd.DataFrame, refs: pd.DataFrame, families: tuple[str, ...]) -> pd.DataFrame:
@@ -69,8 +75,13 @@ def bound_markdown(runs: pd.DataFrame, refs: pd.DataFrame, families: tuple[str, 
     table = bound_table(runs, refs, families)
     if table.empty:
         return ""
-    lines = ["", "**Certified upper bound on the mean true gap (%)**: 100 (Obj - B) / B with B the "
-             "certified optimum or the exact solver's lower bound (instances with a bound in brackets).", "",
-             "| Algorithm | " + " | ".join(table.columns) + " |", "|" + "---|" * (len(table.columns) + 1)]
+    lines = [
+        "",
+        "**Certified upper bound on the mean true gap (%)**: 100 (Obj - B) / B with B the "
+        "certified optimum or the exact solver's lower bound (instances with a bound in brackets).",
+        "",
+        "| Algorithm | " + " | ".join(table.columns) + " |",
+        "|" + "---|" * (len(table.columns) + 1),
+    ]
     lines += ["| " + " | ".join([row] + list(table.loc[row])) + " |" for row in table.index]
     return "\n".join(lines) + "\n"

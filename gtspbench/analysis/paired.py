@@ -11,6 +11,7 @@ length only where every instance has the same size (across GTSPLIB's sizes it me
 Written as results/tables/<study>/paired_<family>.csv and .md by `gtspbench report` (the table
 ``paired`` of :data:`gtspbench.paper.layout.TABLES`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -28,9 +29,28 @@ from gtspbench.analysis.statistics import (
     mean_interval,
 )
 
-COLUMNS = ["solver", "solved", "instances", "complete", "obj", "ci_low", "ci_high", "gap", "gap_low",
-           "gap_high", "ratio", "ratio_low", "ratio_high", "best", "won", "tied", "lost", "p_vs_best",
-           "p_worse_holm", "bold"]
+COLUMNS = [
+    "solver",
+    "solved",
+    "instances",
+    "complete",
+    "obj",
+    "ci_low",
+    "ci_high",
+    "gap",
+    "gap_low",
+    "gap_high",
+    "ratio",
+    "ratio_low",
+    "ratio_high",
+    "best",
+    "won",
+    "tied",
+    "lost",
+    "p_vs_best",
+    "p_worse_holm",
+    "bold",
+]
 INCOMPLETE_MARK = " (incomplete)"
 
 
@@ -70,15 +90,30 @@ def paired_table(runs: pd.DataFrame) -> pd.DataFrame:
         obj = mean_interval(costs[r]) if one_size else Interval(np.nan, np.nan, np.nan)
         gap, ratio = mean_interval(100.0 * (ratios[r] - 1.0)), geometric_mean_interval(ratios[r])
         p = vs.get(r)
-        rows.append({"solver": r, "solved": int(costs[r].notna().sum()), "instances": len(costs),
-                     "complete": r in complete, "obj": obj.mean, "ci_low": obj.low, "ci_high": obj.high,
-                     "gap": gap.mean, "gap_low": gap.low, "gap_high": gap.high, "ratio": ratio.mean,
-                     "ratio_low": ratio.low, "ratio_high": ratio.high, "best": best,
-                     "won": p.won if p else np.nan, "tied": p.tied if p else np.nan,
-                     "lost": p.lost if p else np.nan,
-                     "p_vs_best": p.p_two_sided if p and r != best else np.nan,
-                     "p_worse_holm": adjusted.get(r, np.nan),
-                     "bold": r == best or (r in adjusted and adjusted[r] >= ALPHA)})
+        rows.append(
+            {
+                "solver": r,
+                "solved": int(costs[r].notna().sum()),
+                "instances": len(costs),
+                "complete": r in complete,
+                "obj": obj.mean,
+                "ci_low": obj.low,
+                "ci_high": obj.high,
+                "gap": gap.mean,
+                "gap_low": gap.low,
+                "gap_high": gap.high,
+                "ratio": ratio.mean,
+                "ratio_low": ratio.low,
+                "ratio_high": ratio.high,
+                "best": best,
+                "won": p.won if p else np.nan,
+                "tied": p.tied if p else np.nan,
+                "lost": p.lost if p else np.nan,
+                "p_vs_best": p.p_two_sided if p and r != best else np.nan,
+                "p_worse_holm": adjusted.get(r, np.nan),
+                "bold": r == best or (r in adjusted and adjusted[r] >= ALPHA),
+            }
+        )
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -95,36 +130,70 @@ def to_markdown(table: pd.DataFrame, family: str) -> str:
     with_obj = table["obj"].notna().any()
     rivals = int((table["complete"] & (table["solver"] != best)).sum())
     against = best if best != "-" else "no row (none solved every instance)"
-    head = (["solver", "solved"] + ([f"Obj ({CONFIDENCE:.0%} CI)"] if with_obj else [])
-            + [f"Gap % ({CONFIDENCE:.0%} CI)", f"cost / ref, geometric mean ({CONFIDENCE:.0%} CI)",
-               "won", "tied", "lost", f"Wilcoxon p vs {best}", "Holm p, worse than best"])
-    lines = [f"**Paired comparison on {family}: each solver against {against} on the same instances.**", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    head = (
+        ["solver", "solved"]
+        + ([f"Obj ({CONFIDENCE:.0%} CI)"] if with_obj else [])
+        + [
+            f"Gap % ({CONFIDENCE:.0%} CI)",
+            f"cost / ref, geometric mean ({CONFIDENCE:.0%} CI)",
+            "won",
+            "tied",
+            "lost",
+            f"Wilcoxon p vs {best}",
+            "Holm p, worse than best",
+        ]
+    )
+    lines = [
+        f"**Paired comparison on {family}: each solver against {against} on the same instances.**",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
     for _, r in table.iterrows():
         summaries = ([format_interval(r["obj"], r["ci_low"], r["ci_high"])] if with_obj else []) + [
             format_interval(r["gap"], r["gap_low"], r["gap_high"], 2),
-            format_interval(r["ratio"], r["ratio_low"], r["ratio_high"], 4)]
+            format_interval(r["ratio"], r["ratio_low"], r["ratio_high"], 4),
+        ]
         if r["bold"]:
             summaries = [f"**{s}**" for s in summaries]
         solved = f"{r['solved']}/{r['instances']}" + ("" if r["complete"] else INCOMPLETE_MARK)
-        lines.append("| " + " | ".join([r["solver"], solved, *summaries, _pct(r["won"]), _pct(r["tied"]),
-                                        _pct(r["lost"]), _p(r["p_vs_best"]), _p(r["p_worse_holm"])]) + " |")
-    notes = [("Obj: mean tour length over the solved instances" if with_obj else
-              "No Obj column: the instances have different sizes, so a mean of raw lengths means nothing")
-             + f"; Gap: mean over the solved instances of 100 (cost - ref) / ref; cost / ref: geometric "
-             f"mean of the cost ratios to the reference; each ± half the width of its {CONFIDENCE:.0%} "
-             "BCa bootstrap interval over instances (seeded: gtspbench.analysis.statistics; the ratio's is that "
-             "of the mean log ratio, exponentiated).",
-             f"Rows marked{INCOMPLETE_MARK} missed some instances: their summaries are over "
-             "the instances they solved, so they are neither the best nor bold.",
-             f"won/tied/lost: share of the instances both solved where the row's tour is shorter than, "
-             f"equal to (relative 1e-9) or longer than {best}'s; {best} has the lowest geometric mean "
-             "cost ratio among the rows that solved every instance.",
-             "p: exact Wilcoxon signed-rank test of the paired log-cost differences (ties dropped; exact "
-             "null distribution over midranks), two-sided, unadjusted.",
-             f"Bold: the best and each complete row not significantly worse than it: one-sided exact "
-             f"Wilcoxon p, Holm-adjusted over the {rivals} comparisons of the complete rows with "
-             f"{best} in this table, not below {ALPHA}."]
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    r["solver"],
+                    solved,
+                    *summaries,
+                    _pct(r["won"]),
+                    _pct(r["tied"]),
+                    _pct(r["lost"]),
+                    _p(r["p_vs_best"]),
+                    _p(r["p_worse_holm"]),
+                ]
+            )
+            + " |"
+        )
+    notes = [
+        (
+            "Obj: mean tour length over the solved instances"
+            if with_obj
+            else "No Obj column: the instances have different sizes, so a mean of raw lengths means nothing"
+        )
+        + f"; Gap: mean over the solved instances of 100 (cost - ref) / ref; cost / ref: geometric "
+        f"mean of the cost ratios to the reference; each ± half the width of its {CONFIDENCE:.0%} "
+        "BCa bootstrap interval over instances (seeded: gtspbench.analysis.statistics; the ratio's is that "
+        "of the mean log ratio, exponentiated).",
+        f"Rows marked{INCOMPLETE_MARK} missed some instances: their summaries are over "
+        "the instances they solved, so they are neither the best nor bold.",
+        f"won/tied/lost: share of the instances both solved where the row's tour is shorter than, "
+        f"equal to (relative 1e-9) or longer than {best}'s; {best} has the lowest geometric mean "
+        "cost ratio among the rows that solved every instance.",
+        "p: exact Wilcoxon signed-rank test of the paired log-cost differences (ties dropped; exact "
+        "null distribution over midranks), two-sided, unadjusted.",
+        f"Bold: the best and each complete row not significantly worse than it: one-sided exact "
+        f"Wilcoxon p, Holm-adjusted over the {rivals} comparisons of the complete rows with "
+        f"{best} in this table, not below {ALPHA}.",
+    ]
     return "\n".join(lines + [""] + [f"- {n}" for n in notes]) + "\n"
 
 

@@ -6,6 +6,7 @@ certified optimum is impossible, so it is raised as a bug rather than shown as a
 The paper's own gap (to the best mean Obj in the same table) is offered by the reports, and
 labelled as such wherever it is shown.
 """
+
 from __future__ import annotations
 
 import pandas as pd
@@ -39,7 +40,8 @@ def references(runs: pd.DataFrame) -> pd.DataFrame:
         (fam, inst), row = next(iter(out[below].iterrows()))
         raise ReferenceConflictError(
             f"{fam}/{inst}: {row['ref_solver']} found {row['ref']:.9g}, below the certified "
-            f"optimum {row['optimum']:.9g} ({int(below.sum())} such instances)")
+            f"optimum {row['optimum']:.9g} ({int(below.sum())} such instances)"
+        )
     out["certified"] = out["optimum"].notna()
     return out.reset_index().sort_values(["family", "instance"]).set_index(["family", "instance"])[cols[2:]]
 

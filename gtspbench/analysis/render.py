@@ -1,8 +1,9 @@
 """Tables written out: CSV (full precision, for machines), Markdown and LaTeX (booktabs, for
 people).  Nothing here computes a number; it formats what :mod:`gtspbench.analysis.reports` computed."""
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
@@ -43,8 +44,7 @@ def flat(table: pd.DataFrame, index_name: str | None = None) -> pd.DataFrame:
     return out
 
 
-def with_interval(table: pd.DataFrame, row: str, fam: str, metric: str, digits: int,
-                  plus_minus: str = " ± ") -> str:
+def with_interval(table: pd.DataFrame, row: str, fam: str, metric: str, digits: int, plus_minus: str = " ± ") -> str:
     """A mean with its interval's half-width when the table has one (``2.129 ± 0.031``)."""
     text = fmt(table.loc[row, (fam, metric)], digits)
     if (fam, f"{metric}_lo") not in table.columns:
@@ -79,15 +79,20 @@ def family_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> str:
     return "\n".join(lines + _notes_md(notes)) + "\n"
 
 
-def family_latex(table: pd.DataFrame, caption: str, notes: list[str], label: str,
-                 titles: Titles = str) -> str:
+def family_latex(table: pd.DataFrame, caption: str, notes: list[str], label: str, titles: Titles = str) -> str:
     fams = list(table.columns.get_level_values(0).unique())
     best = _best_cells(table, fams)
     k = len(fams)
-    out = ["\\begin{table}[t]", "  \\centering", f"  \\caption{{{caption}}}",
-           "  \\setlength{\\tabcolsep}{4pt}", "  \\resizebox{\\linewidth}{!}{",
-           f"  \\begin{{tabular}}{{c *{{{k}}}{{ccc}}}}", "    \\toprule",
-           "    \\multirow{2}{*}{Algorithm}"]
+    out = [
+        "\\begin{table}[t]",
+        "  \\centering",
+        f"  \\caption{{{caption}}}",
+        "  \\setlength{\\tabcolsep}{4pt}",
+        "  \\resizebox{\\linewidth}{!}{",
+        f"  \\begin{{tabular}}{{c *{{{k}}}{{ccc}}}}",
+        "    \\toprule",
+        "    \\multirow{2}{*}{Algorithm}",
+    ]
     out += [f"      & \\multicolumn{{3}}{{c}}{{{titles(f)}}}" for f in fams]
     out[-1] += " \\\\"
     out.append("    " + "".join(f"\\cmidrule(lr){{{2 + 3 * i}-{4 + 3 * i}}}" for i in range(k)))
@@ -119,10 +124,16 @@ def variants_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> st
 
 def variants_latex(table: pd.DataFrame, caption: str, notes: list[str], label: str) -> str:
     variants = list(table.columns.get_level_values(0).unique())
-    tex = ["\\begin{table}[htbp]", "  \\centering", f"  \\caption{{{caption}}}",
-           f"  \\begin{{tabular}}{{c *{{{3 * len(variants)}}}{{c}}}}", "    \\toprule",
-           "    Instances " + "".join(f"& \\multicolumn{{3}}{{c}}{{{v}}} " for v in variants) + "\\\\",
-           "    " + " ".join("& Obj. & Gap & Time" for _ in variants) + " \\\\", "    \\midrule"]
+    tex = [
+        "\\begin{table}[htbp]",
+        "  \\centering",
+        f"  \\caption{{{caption}}}",
+        f"  \\begin{{tabular}}{{c *{{{3 * len(variants)}}}{{c}}}}",
+        "    \\toprule",
+        "    Instances " + "".join(f"& \\multicolumn{{3}}{{c}}{{{v}}} " for v in variants) + "\\\\",
+        "    " + " ".join("& Obj. & Gap & Time" for _ in variants) + " \\\\",
+        "    \\midrule",
+    ]
     for fam in table.index:
         tex.append("    " + " & ".join([fam] + _variant_cells(table, fam, variants, "${\\pm}$")) + " \\\\")
     tex += ["    \\bottomrule", "  \\end{tabular}", f"  \\label{{{label}}}", "\\end{table}"]
@@ -130,19 +141,29 @@ def variants_latex(table: pd.DataFrame, caption: str, notes: list[str], label: s
 
 
 def _variant_cells(table: pd.DataFrame, fam: str, variants: list[str], plus_minus: str) -> list[str]:
-    return [with_interval(table, fam, v, m, d, plus_minus)
-            for v in variants for m, d in (("Obj", 3), ("Gap", 2), ("Time", 2))]
+    return [
+        with_interval(table, fam, v, m, d, plus_minus)
+        for v in variants
+        for m, d in (("Obj", 3), ("Gap", 2), ("Time", 2))
+    ]
 
 
 def _instance_rows(table: pd.DataFrame) -> tuple[list[str], list[str], list[list[str]]]:
     solvers = list(dict.fromkeys(c.split("|")[0] for c in table.columns if "|" in c))
-    head = (["instance", "n", "m", "ref", "certified", "best known"]
-            + [f"{s} {k}" for s in solvers for k in ("cost", "gap %", "time s")])
+    head = ["instance", "n", "m", "ref", "certified", "best known"] + [
+        f"{s} {k}" for s in solvers for k in ("cost", "gap %", "time s")
+    ]
     rows = []
     for inst, row in table.iterrows():
         ref_digits = 0 if float(row["ref"]).is_integer() else 3
-        vals = [inst, str(int(row["n"])), str(int(row["m"])), fmt(row["ref"], ref_digits),
-                "yes" if bool(row["certified"]) else "no", fmt(row["best_known"], 0)]
+        vals = [
+            inst,
+            str(int(row["n"])),
+            str(int(row["m"])),
+            fmt(row["ref"], ref_digits),
+            "yes" if bool(row["certified"]) else "no",
+            fmt(row["best_known"], 0),
+        ]
         for s in solvers:
             vals += [fmt(row[f"{s}|cost"], 0), fmt(row[f"{s}|gap"], 2), fmt(row[f"{s}|time"], 2)]
         rows.append(vals)
@@ -158,24 +179,46 @@ def instance_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> st
 
 def instance_latex(table: pd.DataFrame, caption: str, notes: list[str], label: str) -> str:
     solvers, head, rows = _instance_rows(table)
-    tex = ["\\begin{longtable}{l r r r c r " + "r r r " * len(solvers) + "}",
-           f"  \\caption{{{caption}}}\\label{{{label}}} \\\\", "  \\toprule",
-           "  " + " & ".join(h.replace("%", "\\%") for h in head) + " \\\\", "  \\midrule"]
+    tex = [
+        "\\begin{longtable}{l r r r c r " + "r r r " * len(solvers) + "}",
+        f"  \\caption{{{caption}}}\\label{{{label}}} \\\\",
+        "  \\toprule",
+        "  " + " & ".join(h.replace("%", "\\%") for h in head) + " \\\\",
+        "  \\midrule",
+    ]
     tex += ["  " + " & ".join(vals) + " \\\\" for vals in rows]
     tex += ["  \\bottomrule", "\\end{longtable}"]
     return "\n".join(tex + _notes_tex(notes)) + "\n"
 
 
-SUMMARY_COLUMNS = (("solver", None), ("family", None), ("budget", None), ("runs", None),
-                   ("instances", None), ("no_tour", None), ("mean_gap", 3), ("max_gap", 3),
-                   ("geo_ratio", 4), ("hits", None), ("certified_refs", None), ("mean_gap_bks", 3),
-                   ("hits_bks", None), ("mean_wall_s", 3), ("mean_cpu_s", 3))
+SUMMARY_COLUMNS = (
+    ("solver", None),
+    ("family", None),
+    ("budget", None),
+    ("runs", None),
+    ("instances", None),
+    ("no_tour", None),
+    ("mean_gap", 3),
+    ("max_gap", 3),
+    ("geo_ratio", 4),
+    ("hits", None),
+    ("certified_refs", None),
+    ("mean_gap_bks", 3),
+    ("hits_bks", None),
+    ("mean_wall_s", 3),
+    ("mean_cpu_s", 3),
+)
 
 
 def summary_markdown(table: pd.DataFrame, caption: str, notes: list[str]) -> str:
-    md = [f"**{caption}**", "", "| " + " | ".join(c for c, _ in SUMMARY_COLUMNS) + " |",
-          "|" + "---|" * len(SUMMARY_COLUMNS)]
+    md = [
+        f"**{caption}**",
+        "",
+        "| " + " | ".join(c for c, _ in SUMMARY_COLUMNS) + " |",
+        "|" + "---|" * len(SUMMARY_COLUMNS),
+    ]
     for _, row in table.iterrows():
-        md.append("| " + " | ".join(markdown_cell(row[c]) if d is None else fmt(row[c], d)
-                                    for c, d in SUMMARY_COLUMNS) + " |")
+        md.append(
+            "| " + " | ".join(markdown_cell(row[c]) if d is None else fmt(row[c], d) for c, d in SUMMARY_COLUMNS) + " |"
+        )
     return "\n".join(md + _notes_md(notes)) + "\n"

@@ -7,6 +7,7 @@ the reference: the best stored cost, certified where the exact solver proved it)
 CPU seconds over the dataset, as the paper) and t/inst (mean CPU seconds per instance), and how
 many instances have a valid tour.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,10 +25,10 @@ GAP_REFERENCE = "reference"
 GAP_PAPER = "paper"
 GAP_NOTES = {
     GAP_REFERENCE: "Gap: mean over instances of 100 (Obj - Ref) / Ref, Ref = best cost any "
-                   "gtspbench solver stored for the instance ({certified} of {total} references "
-                   "certified optimal by `exact`).",
+    "gtspbench solver stored for the instance ({certified} of {total} references "
+    "certified optimal by `exact`).",
     GAP_PAPER: "Gap (paper's definition): 100 (Obj - Best) / Best with Best the best mean Obj "
-               "in the same column of this table; not comparable across tables.",
+    "in the same column of this table; not comparable across tables.",
 }
 FAMILY_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time", "t/inst", "solved")
 VARIANT_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time")
@@ -58,11 +59,15 @@ def declared_notes(runs: pd.DataFrame) -> list[str]:
     mine = runs[declared(runs)]
     if mine.empty:
         return []
-    parts = [f"{solver}: {len(grp)} runs, times {', '.join(sorted({timing_of(e) for e in grp['environment']}))}"
-             for solver, grp in mine.groupby("solver", sort=False)]
-    return [f"{DECLARED_MARK.strip()} Declared: tours made elsewhere (`gtspbench evaluate`), "
-            "validated and costed here; their times come from elsewhere and are not "
-            "comparable with measured ones: " + "; ".join(parts) + "."]
+    parts = [
+        f"{solver}: {len(grp)} runs, times {', '.join(sorted({timing_of(e) for e in grp['environment']}))}"
+        for solver, grp in mine.groupby("solver", sort=False)
+    ]
+    return [
+        f"{DECLARED_MARK.strip()} Declared: tours made elsewhere (`gtspbench evaluate`), "
+        "validated and costed here; their times come from elsewhere and are not "
+        "comparable with measured ones: " + "; ".join(parts) + "."
+    ]
 
 
 def stale_notes(runs: pd.DataFrame) -> list[str]:
@@ -76,11 +81,14 @@ def stale_notes(runs: pd.DataFrame) -> list[str]:
         commits = sorted({_commit(e) for e in grp["environment"]})
         budgets = sorted(grp["budget"].unique())
         families = sorted(grp["family"].unique())
-        parts.append(f"{solver}: {len(grp)} runs under {_listed(budgets, 'budgets')} on "
-                     f"{_listed(families, 'families')}, from commit {_listed(commits, 'commits')}")
-    return [f"{STALE_MARK.strip()} Stale: {len(old)} of {len(runs)} runs here are not of the "
-            "current code's identity (`gtspbench status` counts them; a rerun replaces them): "
-            + "; ".join(parts) + "."]
+        parts.append(
+            f"{solver}: {len(grp)} runs under {_listed(budgets, 'budgets')} on "
+            f"{_listed(families, 'families')}, from commit {_listed(commits, 'commits')}"
+        )
+    return [
+        f"{STALE_MARK.strip()} Stale: {len(old)} of {len(runs)} runs here are not of the "
+        "current code's identity (`gtspbench status` counts them; a rerun replaces them): " + "; ".join(parts) + "."
+    ]
 
 
 def _listed(items: list[str], what: str, most: int = 4) -> str:
@@ -114,9 +122,11 @@ def family_table(runs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_R
         obj, gap_ci = mean_interval(by_instance["cost"]), mean_interval(by_instance["gap"])
         cells[(row, fam)] = {
             "Obj": ok["cost"].mean() if len(ok) else np.nan,
-            "Obj_lo": obj.low, "Obj_hi": obj.high,
+            "Obj_lo": obj.low,
+            "Obj_hi": obj.high,
             "Gap": ok["gap"].mean() if len(ok) else np.nan,
-            "Gap_lo": gap_ci.low, "Gap_hi": gap_ci.high,
+            "Gap_lo": gap_ci.low,
+            "Gap_hi": gap_ci.high,
             "Time": grp["cpu_s"].sum(min_count=1) / seeds,  # no times given: none shown
             "t/inst": grp["cpu_s"].mean(),
             "solved": f"{ok['instance'].nunique()}/{total[fam]}",
@@ -159,8 +169,9 @@ def variants_table(runs: pd.DataFrame, solvers: tuple[str, ...], families: tuple
         return pd.DataFrame()
     ok = with_tour(sub)
     stats = ok.groupby(["family", "solver"]).agg(Obj=("cost", "mean"), Gap=("gap", "mean"))
-    stats["Time"] = sub.groupby(["family", "solver"])["cpu_s"].sum() / sub.groupby(
-        ["family", "solver"])["seed"].nunique()
+    stats["Time"] = (
+        sub.groupby(["family", "solver"])["cpu_s"].sum() / sub.groupby(["family", "solver"])["seed"].nunique()
+    )
     by_instance = ok.groupby(["family", "solver", "instance"])[["cost", "gap"]].mean()  # over seeds
     for (fam, solver), grp in by_instance.groupby(level=["family", "solver"]):
         for metric, column in (("Obj", "cost"), ("Gap", "gap")):
@@ -217,24 +228,38 @@ def summary_table(runs: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (row, fam), g in runs.groupby(["row", "family"], sort=False):
         per_instance = g.groupby("instance")["certified"].first()
-        rows.append({"solver": row, "family": fam, "budget": g["budget"].iloc[0],
-                     "runs": len(g), "instances": g["instance"].nunique(),
-                     "seeds": g["seed"].nunique(), "no_tour": int(g["cost"].isna().sum()),
-                     "mean_gap": g["gap"].mean(), "max_gap": g["gap"].max(),
-                     "geo_ratio": float(np.exp(np.log(g["cost"] / g["ref"]).mean())),
-                     "hits": int(g["hit"].sum()),
-                     "certified_refs": int(per_instance.fillna(False).astype(bool).sum()),
-                     "bks_instances": int(g.groupby("instance")["bks"].first().notna().sum()),
-                     "mean_gap_bks": g["gap_bks"].mean(), "hits_bks": int(g["hit_bks"].sum()),
-                     "mean_wall_s": g["wall_s"].mean(), "mean_cpu_s": g["cpu_s"].mean()})
+        rows.append(
+            {
+                "solver": row,
+                "family": fam,
+                "budget": g["budget"].iloc[0],
+                "runs": len(g),
+                "instances": g["instance"].nunique(),
+                "seeds": g["seed"].nunique(),
+                "no_tour": int(g["cost"].isna().sum()),
+                "mean_gap": g["gap"].mean(),
+                "max_gap": g["gap"].max(),
+                "geo_ratio": float(np.exp(np.log(g["cost"] / g["ref"]).mean())),
+                "hits": int(g["hit"].sum()),
+                "certified_refs": int(per_instance.fillna(False).astype(bool).sum()),
+                "bks_instances": int(g.groupby("instance")["bks"].first().notna().sum()),
+                "mean_gap_bks": g["gap_bks"].mean(),
+                "hits_bks": int(g["hit_bks"].sum()),
+                "mean_wall_s": g["wall_s"].mean(),
+                "mean_cpu_s": g["cpu_s"].mean(),
+            }
+        )
     order = {r: i for i, r in enumerate(row_order(runs))}
     table = pd.DataFrame(rows)
-    return table.sort_values(["solver", "family"], key=lambda s: s.map(order) if s.name == "solver"
-                             else s).reset_index(drop=True)
+    return table.sort_values(["solver", "family"], key=lambda s: s.map(order) if s.name == "solver" else s).reset_index(
+        drop=True
+    )
 
 
-SUMMARY_HIT_NOTE = (f"hits: runs whose cost is within a relative {HIT_RTOL:g} of the reference "
-                    "(hits_bks: of GLNS's published best known, where there is one).")
+SUMMARY_HIT_NOTE = (
+    f"hits: runs whose cost is within a relative {HIT_RTOL:g} of the reference "
+    "(hits_bks: of GLNS's published best known, where there is one)."
+)
 
 
 def budget_notes(runs: pd.DataFrame) -> list[str]:
@@ -253,8 +278,9 @@ def machine_notes(runs: pd.DataFrame) -> list[str]:
     return [note] + environment_notes(runs) + stale_notes(runs) + declared_notes(runs)
 
 
-def gap_note(refs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_REFERENCE,
-             runs: pd.DataFrame | None = None) -> str:
+def gap_note(
+    refs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_REFERENCE, runs: pd.DataFrame | None = None
+) -> str:
     """The gap's definition, with how many references of ``families`` (of the instances in
     ``runs``, when given) are certified."""
     fam_refs = refs[refs.index.get_level_values("family").isin(families)]
@@ -269,9 +295,11 @@ def best_known_note(table: pd.DataFrame) -> str:
     known = table[table["best_known"].notna()]
     below = known[known["ref"] < known["best_known"] - 1e-9]
     above = known[known["ref"] > known["best_known"] + 1e-9]
-    text = (f"Best known: GLNS's published best-known cost (gtspbench.instances.best_known), for "
-            f"{len(known)} of {len(table)} instances; the reference equals it on "
-            f"{len(known) - len(below) - len(above)}")
+    text = (
+        f"Best known: GLNS's published best-known cost (gtspbench.instances.best_known), for "
+        f"{len(known)} of {len(table)} instances; the reference equals it on "
+        f"{len(known) - len(below) - len(above)}"
+    )
     if len(above):
         text += f", is above it on {len(above)} ({', '.join(above.index)})"
     if len(below):

@@ -8,6 +8,7 @@ offers its cheapest-insertion tour first, so a ``trajectory`` (:mod:`solvers.any
 one tour with ``generations`` 0 means its local search never bettered it in time.  An alns run
 is never marked: its first offered tour is already the result of its first search iteration.
 """
+
 from __future__ import annotations
 
 import json

@@ -10,6 +10,7 @@ The rule is per family: a newer configuration run on GTSPLIB does not hide the s
 runs on the generated families.  References are not selected: any valid
 stored tour bounds the optimum, so they use every run (:func:`gtspbench.analysis.references.references`).
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -36,10 +37,14 @@ def identity_state(runs: pd.DataFrame) -> pd.Series:
     it)."""
     options = runs["options"].fillna("{}")
     accepted = {key: accepted_now(*key) for key in set(zip(runs["solver_name"], options))}
-    state = pd.Series(["unknown" if accepted[(n, o)] is None else
-                       "current" if h in accepted[(n, o)] else "stale"
-                       for n, o, h in zip(runs["solver_name"], options, runs["config_hash"])],
-                      index=runs.index, dtype=object)
+    state = pd.Series(
+        [
+            "unknown" if accepted[(n, o)] is None else "current" if h in accepted[(n, o)] else "stale"
+            for n, o, h in zip(runs["solver_name"], options, runs["config_hash"])
+        ],
+        index=runs.index,
+        dtype=object,
+    )
     if "environment" in runs and not code_version().endswith("+dirty"):
         dirty = runs["environment"].fillna("").str.contains('+dirty"', regex=False)
         state[dirty & (state == "current")] = "stale"

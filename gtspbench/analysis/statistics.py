@@ -8,6 +8,7 @@ the Wilcoxon signed-rank test on per-instance differences of log costs (ties dro
 Wilcoxon's rule) with its exact null distribution over midranks, and a family of tests is
 controlled by Holm's adjustment (:func:`holm`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,6 +29,7 @@ LOG_DIGITS = 12  # log-cost differences are ranked rounded to this many decimals
 @dataclass(frozen=True)
 class Interval:
     """A mean and its confidence interval (NaN bounds when it cannot be estimated)."""
+
     mean: float
     low: float
     high: float
@@ -37,8 +39,7 @@ class Interval:
         return (self.high - self.low) / 2
 
 
-def mean_interval(values, confidence: float = CONFIDENCE, seed: int = SEED,
-                  resamples: int = RESAMPLES) -> Interval:
+def mean_interval(values, confidence: float = CONFIDENCE, seed: int = SEED, resamples: int = RESAMPLES) -> Interval:
     """The mean of ``values`` (NaN dropped) with a seeded BCa bootstrap interval.  One value
     gives NaN bounds; equal values give a zero-width interval (the bootstrap is degenerate)."""
     x = np.asarray(values, dtype=float)
@@ -50,8 +51,15 @@ def mean_interval(values, confidence: float = CONFIDENCE, seed: int = SEED,
         return Interval(mean, np.nan, np.nan)
     if np.ptp(x) <= TIE_RTOL * abs(mean):
         return Interval(mean, mean, mean)
-    res = stats.bootstrap((x,), np.mean, n_resamples=resamples, confidence_level=confidence,
-                          method="BCa", vectorized=True, rng=np.random.default_rng(seed))
+    res = stats.bootstrap(
+        (x,),
+        np.mean,
+        n_resamples=resamples,
+        confidence_level=confidence,
+        method="BCa",
+        vectorized=True,
+        rng=np.random.default_rng(seed),
+    )
     return Interval(mean, float(res.confidence_interval.low), float(res.confidence_interval.high))
 
 
@@ -61,8 +69,9 @@ def per_instance(runs: pd.DataFrame, keys: tuple[str, ...], value: str = "cost")
     return ok.groupby([*keys, "instance"], as_index=False)[value].mean()
 
 
-def add_intervals(table: pd.DataFrame, runs: pd.DataFrame, keys: tuple[str, ...] = ("solver", "family"),
-                  value: str = "cost") -> pd.DataFrame:
+def add_intervals(
+    table: pd.DataFrame, runs: pd.DataFrame, keys: tuple[str, ...] = ("solver", "family"), value: str = "cost"
+) -> pd.DataFrame:
     """``table`` (one row per ``keys``, as columns) with ``ci_low``/``ci_high``: the 95% interval
     of the mean of ``value`` over the instances of ``runs`` (per-instance means over seeds).
     ``runs`` should hold only the tours the table's mean is over (valid ones)."""
@@ -70,8 +79,9 @@ def add_intervals(table: pd.DataFrame, runs: pd.DataFrame, keys: tuple[str, ...]
     rows = []
     for key, grp in values.groupby(list(keys)):
         ci = mean_interval(grp[value])
-        rows.append({**dict(zip(keys, key if isinstance(key, tuple) else (key,))),
-                     "ci_low": ci.low, "ci_high": ci.high})
+        rows.append(
+            {**dict(zip(keys, key if isinstance(key, tuple) else (key,))), "ci_low": ci.low, "ci_high": ci.high}
+        )
     cis = pd.DataFrame(rows, columns=[*keys, "ci_low", "ci_high"])
     return table.drop(columns=["ci_low", "ci_high"], errors="ignore").merge(cis, on=list(keys), how="left")
 
@@ -90,6 +100,7 @@ class Paired:
     """``a`` against ``b`` on the instances both solved: shares of instances where ``a`` is
     shorter (won), equal (tied) or longer (lost), the number of non-zero differences the
     signed-rank test ranks, and its p-values (``method``: ``exact`` or ``normal``)."""
+
     instances: int
     won: float
     tied: float
@@ -115,7 +126,7 @@ def signed_rank_null(doubled_ranks: np.ndarray) -> np.ndarray:
     dist[0] = 1.0
     for r in ranks:
         shifted = np.zeros_like(dist)
-        shifted[r:] = dist[:len(dist) - r]
+        shifted[r:] = dist[: len(dist) - r]
         dist = 0.5 * (dist + shifted)
     return dist
 
@@ -140,7 +151,7 @@ def signed_rank_p(d) -> tuple[float, float, str]:
     observed = int(doubled[d > 0].sum())
     dist = signed_rank_null(doubled)
     upper = float(dist[observed:].sum())  # P(T >= observed)
-    lower = float(dist[:observed + 1].sum())  # P(T <= observed)
+    lower = float(dist[: observed + 1].sum())  # P(T <= observed)
     return min(1.0, 2 * min(upper, lower)), min(1.0, upper), "exact"
 
 
@@ -160,8 +171,7 @@ def compare_paired(a, b) -> Paired:
     tie = np.abs(x - y) <= TIE_RTOL * np.maximum(x, y)
     d = np.round(np.log(x[~tie]) - np.log(y[~tie]), LOG_DIGITS)  # equal ratios tie despite float noise
     two, worse, method = signed_rank_p(d)
-    return Paired(n, float((d < 0).sum() / n), float(tie.mean()), float((d > 0).sum() / n),
-                  len(d), two, worse, method)
+    return Paired(n, float((d < 0).sum() / n), float(tie.mean()), float((d > 0).sum() / n), len(d), two, worse, method)
 
 
 def holm(pvalues) -> np.ndarray:

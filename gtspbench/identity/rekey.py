@@ -14,6 +14,7 @@ When several old rows get the same new identity (code that differed only in comm
 one stored last takes it and the others keep their old keys: they stay in the store, so their
 tours still bound the references, but no table shows them.
 """
+
 from __future__ import annotations
 
 import json
@@ -89,8 +90,7 @@ class CommitSource:
         self.tree = SourceTree.at(self.root)
         with (self.root / "pyproject.toml").open("rb") as fh:
             project = tomllib.load(fh)
-        self.entry_points: dict[str, str] = (
-            project.get("project", {}).get("entry-points", {}).get(registry.GROUP, {}))
+        self.entry_points: dict[str, str] = project.get("project", {}).get("entry-points", {}).get(registry.GROUP, {})
 
     def identity(self, name: str, patterns: tuple[str, ...]) -> tuple[str, str, str] | None:
         """(version, code hash, files hash) of solver ``name`` at this commit, or None."""
@@ -101,8 +101,11 @@ class CommitSource:
         where = defining_module(self.tree, module, cls)
         if where is None:
             return None
-        return (declared_version(self.tree, where, cls), code_hash(self.tree, where, patterns),
-                files_hash(self.tree, where, patterns))
+        return (
+            declared_version(self.tree, where, cls),
+            code_hash(self.tree, where, patterns),
+            files_hash(self.tree, where, patterns),
+        )
 
 
 def rekey_store(store: Store, progress: Callable[[str], None] = lambda _: None) -> RekeyReport:
@@ -112,8 +115,7 @@ def rekey_store(store: Store, progress: Callable[[str], None] = lambda _: None) 
     before = runs.set_index("id")[list(IDENTITY_COLUMNS)].fillna("")
     after = out.set_index("id")[list(IDENTITY_COLUMNS)].fillna("")
     changed = after[(before != after).any(axis=1)]
-    store.set_identities((str(c), str(i), str(f), int(row_id))
-                         for row_id, (c, i, f) in changed.iterrows())
+    store.set_identities((str(c), str(i), str(f), int(row_id)) for row_id, (c, i, f) in changed.iterrows())
     return report
 
 
@@ -135,8 +137,9 @@ class InstanceHashes:
     def _blob(self, commit: str, rel: str) -> str | None:
         if commit not in self._blobs:
             listing = str(_git("ls-tree", "-r", commit, "--", "datasets"))
-            self._blobs = {commit: {line.split("\t", 1)[1]: line.split()[2]
-                                    for line in listing.splitlines() if "\t" in line}}
+            self._blobs = {
+                commit: {line.split("\t", 1)[1]: line.split()[2] for line in listing.splitlines() if "\t" in line}
+            }
         return self._blobs[commit].get(rel)
 
     def get(self, commit: str, family: str, name: str) -> str | None:
@@ -155,8 +158,7 @@ class InstanceHashes:
         return self._by_blob[blob]
 
 
-def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None
-          ) -> tuple[pd.DataFrame, RekeyReport]:
+def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None) -> tuple[pd.DataFrame, RekeyReport]:
     """``runs`` with every old-identity row that can be re-keyed given its current identity
     (config hash, instance hash, files hash); see the module docstring."""
     report = RekeyReport()
@@ -169,8 +171,8 @@ def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None
     commits = out.loc[old, "environment"].map(commit_of)
     instances = InstanceHashes()
     found: dict[tuple, tuple[int, list[str] | None]] = {  # new identity -> (row id, values)
-        tuple(r): (int(i), None) for i, *r in out.loc[~old, ["id", *KEY_COLUMNS]].itertuples(
-            index=False)}
+        tuple(r): (int(i), None) for i, *r in out.loc[~old, ["id", *KEY_COLUMNS]].itertuples(index=False)
+    }
     with tempfile.TemporaryDirectory(prefix="gtspbench-rekey-") as folder:
         for commit, rows in out.loc[old].groupby(commits.fillna("")):
             if not commit:
@@ -194,8 +196,7 @@ def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None
                 version, code, files = ident
                 options = json.loads(row["options"]) if isinstance(row["options"], str) else {}
                 new = config_hash(name, version, code, options)
-                key = (row["family"], row["instance"], row["solver"], int(row["seed"]),
-                       row["budget"], new, inst)
+                key = (row["family"], row["instance"], row["solver"], int(row["seed"]), row["budget"], new, inst)
                 if key in found and found[key][0] > int(row["id"]):
                     report.keep("an older run of the same identity")
                     continue

@@ -19,6 +19,7 @@ Two rules keep the identity honest in both directions:
 The full bytes of the same files (``files_hash``) and the commit are kept as provenance
 columns; they never decide reuse.
 """
+
 from __future__ import annotations
 
 import csv
@@ -37,8 +38,16 @@ from gtspbench.errors import FormatError, GtspbenchError
 from gtspbench.instance import Instance
 from gtspbench.paths import results_dir
 
-EQUIVALENCE_FIELDS = ["solver", "from_code", "to_code", "probe_runs", "probe_digest",
-                      "from_commit", "to_commit", "reason"]
+EQUIVALENCE_FIELDS = [
+    "solver",
+    "from_code",
+    "to_code",
+    "probe_runs",
+    "probe_digest",
+    "from_commit",
+    "to_commit",
+    "reason",
+]
 
 
 def equivalences_path() -> Path:
@@ -98,8 +107,7 @@ def append_equivalences(rows: Iterable[Equivalence], path: Path | None = None) -
     """Record equivalences (not already recorded); returns how many were new."""
     path = path or equivalences_path()
     known = {(e.solver, e.from_code, e.to_code) for e in read_equivalences(path)}
-    new = [r for r in rows if (r.solver, r.from_code, r.to_code) not in known
-           and r.from_code != r.to_code]
+    new = [r for r in rows if (r.solver, r.from_code, r.to_code) not in known and r.from_code != r.to_code]
     if not new:
         return 0
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -138,8 +146,7 @@ def _classes(path: Path) -> dict[tuple[str, str], frozenset[str]]:
 
 def equivalent_codes(solver: str, code: str, path: Path | None = None) -> frozenset[str]:
     """Every code hash of ``solver`` recorded as equivalent to ``code`` (itself included)."""
-    return _classes((path or equivalences_path()).resolve()).get((solver, code),
-                                                                frozenset({code}))
+    return _classes((path or equivalences_path()).resolve()).get((solver, code), frozenset({code}))
 
 
 @dataclass(frozen=True)
@@ -163,8 +170,9 @@ class SolverIdentity:
     def accepted(self, path: Path | None = None) -> frozenset[str]:
         """The config hashes whose runs count as this configuration's: the code hashes
         proven equivalent, with the same name, version and options."""
-        return frozenset(config_hash(self.name, self.version, c, self.options)
-                         for c in equivalent_codes(self.name, self.code, path))
+        return frozenset(
+            config_hash(self.name, self.version, c, self.options) for c in equivalent_codes(self.name, self.code, path)
+        )
 
 
 def identity_of(name: str, options: dict[str, Any]) -> SolverIdentity:
@@ -172,11 +180,16 @@ def identity_of(name: str, options: dict[str, Any]) -> SolverIdentity:
     the solver checks its options: a :class:`ConfigError` for a bad one)."""
     solver = registry.solver_class(name)(**options)
     cls = type(solver)
-    return SolverIdentity(name, str(cls.version), solver.fingerprint(), cls.files_fingerprint(),
-                          json.dumps(options, sort_keys=True, default=str))
+    return SolverIdentity(
+        name,
+        str(cls.version),
+        solver.fingerprint(),
+        cls.files_fingerprint(),
+        json.dumps(options, sort_keys=True, default=str),
+    )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def accepted_now(name: str, options_json: str) -> frozenset[str] | None:
     """The config hashes current for a stored (solver name, options JSON), or None when the
     solver cannot be built here (not installed): its rows cannot be judged."""

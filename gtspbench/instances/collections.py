@@ -1,4 +1,5 @@
 """Named collections of instances: each of the 18 families, and ``gtsplib`` (read in place)."""
+
 from __future__ import annotations
 
 import re
@@ -31,8 +32,12 @@ def parse_selection(text: str | None, count: int) -> list[int]:
     return sorted(out)
 
 
-def gtsplib_files(max_vertices: int | None = None, min_vertices: int | None = None,
-                  symmetric: bool | None = None, root: Path | None = None) -> list[Path]:
+def gtsplib_files(
+    max_vertices: int | None = None,
+    min_vertices: int | None = None,
+    symmetric: bool | None = None,
+    root: Path | None = None,
+) -> list[Path]:
     """The GTSPLIB files, ordered by (vertices, name), filtered without parsing costs."""
     root = root or gtsplib_dir()
     if not root.is_dir():
@@ -40,8 +45,10 @@ def gtsplib_files(max_vertices: int | None = None, min_vertices: int | None = No
     entries = []
     for path in root.glob("*.gtsp"):
         if not path.is_file():  # a folder, a FIFO (reading it would hang), a broken link
-            raise ConfigError(f"{path}: not a regular file (the GTSPLIB folder {root} must "
-                              "hold only GTSPLIB files under *.gtsp names)")
+            raise ConfigError(
+                f"{path}: not a regular file (the GTSPLIB folder {root} must "
+                "hold only GTSPLIB files under *.gtsp names)"
+            )
         try:
             with path.open("rb") as fh:
                 head = fh.read(2000).decode("utf-8", errors="replace")

@@ -5,6 +5,7 @@ TSPLIB's integer rounding, which would destroy distances in [0, 1]).  ``verify``
 every instance from its seed and compares checksums, so a change to a generator cannot go
 unnoticed.
 """
+
 from __future__ import annotations
 
 import csv
@@ -21,14 +22,14 @@ from gtspbench.instances.input_limits import read_instance_bytes
 from gtspbench.paths import datasets_dir
 
 INSTANCES_PER_FAMILY = 30
-MANIFEST_FIELDS = ["family", "index", "seed", "n", "m", "size_min", "size_mean", "size_max",
-                   "file", "sha256"]
+MANIFEST_FIELDS = ["family", "index", "seed", "n", "m", "size_min", "size_mean", "size_max", "file", "sha256"]
 
 
 def _text(instance: Instance) -> str:
     src = instance.source
-    return format_gtsplib(instance, comment=(f"gtspbench family={src['family']} "
-                                             f"index={src['index']} seed={src['seed']}"))
+    return format_gtsplib(
+        instance, comment=(f"gtspbench family={src['family']} index={src['index']} seed={src['seed']}")
+    )
 
 
 def _sha256(text: str) -> str:
@@ -51,10 +52,20 @@ def build(root: Path | None = None, families=ALL_FAMILIES, count: int = INSTANCE
             path = instance_path(family, index, root)
             path.write_text(text)
             sizes = inst.cluster_sizes[1:]
-            rows.append({"family": family, "index": index, "seed": inst.source["seed"],
-                         "n": inst.n - 1, "m": inst.m - 1, "size_min": int(sizes.min()),
-                         "size_mean": f"{sizes.mean():.3f}", "size_max": int(sizes.max()),
-                         "file": str(path.relative_to(root)), "sha256": _sha256(text)})
+            rows.append(
+                {
+                    "family": family,
+                    "index": index,
+                    "seed": inst.source["seed"],
+                    "n": inst.n - 1,
+                    "m": inst.m - 1,
+                    "size_min": int(sizes.min()),
+                    "size_mean": f"{sizes.mean():.3f}",
+                    "size_max": int(sizes.max()),
+                    "file": str(path.relative_to(root)),
+                    "sha256": _sha256(text),
+                }
+            )
     manifest = root / "manifest.csv"
     with manifest.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, MANIFEST_FIELDS)
@@ -113,13 +124,18 @@ def load(family: str, index: int, root: Path | None = None) -> Instance:
         raise ConfigError(f"{path}: missing; run `gtspbench datasets build`")
     listed = root / "manifest.csv"
     stat = listed.stat() if listed.exists() else None
-    expected = _checksums(root, (stat.st_mtime_ns, stat.st_size)).get(
-        path.relative_to(root).as_posix()) if stat else None
+    expected = (
+        _checksums(root, (stat.st_mtime_ns, stat.st_size)).get(path.relative_to(root).as_posix()) if stat else None
+    )
     if expected is None:
         raise FormatError(str(path), None, f"not listed in {listed}; run `gtspbench datasets build`")
     data = read_instance_bytes(path)  # read once: hashed, then parsed
     if hashlib.sha256(data).hexdigest() != expected:
-        raise FormatError(str(path), None, f"its sha256 is not the one {listed} records: the "
-                          "file was edited (restore it, or rebuild with `gtspbench datasets build`)")
+        raise FormatError(
+            str(path),
+            None,
+            f"its sha256 is not the one {listed} records: the "
+            "file was edited (restore it, or rebuild with `gtspbench datasets build`)",
+        )
     # verified: its COMMENT's family, index and seed are the generator's
     return parse_gtsplib(decode_instance(data, path), str(path), name=path.stem, provenance=True)

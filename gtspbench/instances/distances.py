@@ -5,6 +5,7 @@ Euclidean ATT rule, the GEO and GEOM great-circle formulas); published GTSPLIB o
 those integers.  ``EXACT_2D`` (LKH-3's name) is the unrounded Euclidean distance that
 gtspbench's own datasets in [0, 1]^2 need.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -57,7 +58,8 @@ def cost_matrix(coords: np.ndarray, edge_weight_type: str) -> np.ndarray:
         q5 = np.cos(li - lj) * q4 * q4 - np.cos(li + lj) * q3 * q3
         d = np.trunc(6378388.0 * np.arctan2(np.sqrt(q1 * q1 + q2 * q2), q5) + 1.0)
     else:
-        raise ValueError(f"unknown coordinate EDGE_WEIGHT_TYPE {edge_weight_type!r}; "
-                         f"expected one of {', '.join(COORDINATE_TYPES)}")
+        raise ValueError(
+            f"unknown coordinate EDGE_WEIGHT_TYPE {edge_weight_type!r}; expected one of {', '.join(COORDINATE_TYPES)}"
+        )
     np.fill_diagonal(d, 0.0)
     return d

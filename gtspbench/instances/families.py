@@ -11,10 +11,11 @@ non-Euclidean costs, integer millimetres, with the coordinates (millimetres) for
 for the neural solvers.  The same (family, index) gives the same instance on any machine: the seed is
 ``crc32("family:index")`` and drives one ``numpy.random.default_rng``.
 """
+
 from __future__ import annotations
 
 import zlib
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -29,8 +30,7 @@ FAMILIES = SCALE + GROUPING + GROUP_SIZE  # the paper's 13
 ROBOTICS = ("warehouse", "indoor", "dubins")
 SCALE_UP = ("n500-m100", "n1000-m200")
 ALL_FAMILIES = FAMILIES + ROBOTICS + SCALE_UP
-GROUPS = {"scale": SCALE, "grouping": GROUPING, "group_size": GROUP_SIZE,
-          "robotics": ROBOTICS, "scale_up": SCALE_UP}
+GROUPS = {"scale": SCALE, "grouping": GROUPING, "group_size": GROUP_SIZE, "robotics": ROBOTICS, "scale_up": SCALE_UP}
 
 
 def family_seed(family: str, index: int) -> int:
@@ -39,6 +39,7 @@ def family_seed(family: str, index: int) -> int:
 
 
 # --- membership rules: each returns labels in 0..m-1 for the n non-depot points ----------
+
 
 def _random_labels(rng: np.random.Generator, n: int, m: int) -> np.ndarray:
     """Uniform random membership with every cluster non-empty: one distinct vertex per cluster,
@@ -74,7 +75,7 @@ def _proximity_labels(rng: np.random.Generator, points: np.ndarray, m: int) -> n
 
 def _blob_points(rng: np.random.Generator, n: int) -> np.ndarray:
     """70% of the points in 4-8 Gaussian blobs (sigma 0.03-0.07), 30% uniform background."""
-    n_dense = int(round(0.7 * n))
+    n_dense = round(0.7 * n)
     k = int(rng.integers(4, 9))
     centres = rng.uniform(0.1, 0.9, (k, 2))
     sigma = rng.uniform(0.03, 0.07, k)
@@ -114,18 +115,20 @@ def _density_labels(points: np.ndarray, m: int) -> np.ndarray:
         proj = pts @ axis
         upper = idx[proj > np.median(proj)]
         if upper.size == 0 or upper.size == idx.size:
-            upper = idx[np.argsort(proj)[idx.size // 2:]]
+            upper = idx[np.argsort(proj)[idx.size // 2 :]]
         labels[upper] = labels.max() + 1
     return labels
 
 
 # --- the families -----------------------------------------------------------------------
 
+
 def _scale(n: int, m: int) -> Callable[[np.random.Generator], tuple[np.ndarray, np.ndarray]]:
     def rule(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Scale family: n uniform points, uniform random membership over m non-empty clusters."""
         pts = rng.random((n, 2))
         return pts, _random_labels(rng, n, m)
+
     return rule
 
 
@@ -163,8 +166,9 @@ def _hybrid(rng):
     return pts[order], labels[order]
 
 
-def _bounded_sizes(rng: np.random.Generator, total: int, m: int, low: int, high: int,
-                   weights: np.ndarray | None = None) -> np.ndarray:
+def _bounded_sizes(
+    rng: np.random.Generator, total: int, m: int, low: int, high: int, weights: np.ndarray | None = None
+) -> np.ndarray:
     """m sizes in [low, high] summing to ``total``: start at ``low``, hand out the rest one unit
     at a time to a cluster below ``high`` drawn with the given weights."""
     sizes = np.full(m, low)
@@ -202,19 +206,27 @@ def _mixed(rng):
 
 _RULES: dict[str, Callable] = {
     **{f: _scale(int(f[1:].split("-")[0]), int(f.split("-m")[1])) for f in SCALE + SCALE_UP},
-    "random": _random, "proximity": _proximity, "density": _density, "hybrid": _hybrid,
-    "uniform": _uniform, "small": _small, "large": _large, "mixed": _mixed,
+    "random": _random,
+    "proximity": _proximity,
+    "density": _density,
+    "hybrid": _hybrid,
+    "uniform": _uniform,
+    "small": _small,
+    "large": _large,
+    "mixed": _mixed,
 }
 
 
 def _robot_module(family: str):
     from gtspbench.instances.generators import dubins, indoor, warehouse
+
     return {"warehouse": warehouse, "indoor": indoor, "dubins": dubins}[family]
 
 
 def _check_family(family: str) -> None:
     if family not in ALL_FAMILIES:
         from gtspbench.errors import ConfigError
+
         raise ConfigError(f"unknown family {family!r}; known: {', '.join(ALL_FAMILIES)}")
 
 
@@ -229,9 +241,15 @@ def site(family: str, index: int) -> Site:
 
 def _robot_instance(family: str, index: int) -> Instance:
     s = site(family, index)
-    return Instance(name=f"{family}-{index:03d}", cluster_of=s.cluster_of, costs=millimetres(s.costs),
-                    coords=np.rint(s.coords * MM_PER_M), depot=0, edge_weight_type="EXPLICIT",
-                    source={"family": family, "index": index, "seed": family_seed(family, index)})
+    return Instance(
+        name=f"{family}-{index:03d}",
+        cluster_of=s.cluster_of,
+        costs=millimetres(s.costs),
+        coords=np.rint(s.coords * MM_PER_M),
+        depot=0,
+        edge_weight_type="EXPLICIT",
+        source={"family": family, "index": index, "seed": family_seed(family, index)},
+    )
 
 
 def generate(family: str, index: int) -> Instance:
@@ -245,10 +263,15 @@ def generate(family: str, index: int) -> Instance:
     points, labels = _RULES[family](rng)
     coords = np.concatenate([depot, points])
     cluster_of = np.concatenate([[0], np.asarray(labels, dtype=np.int64) + 1])
-    return Instance(name=f"{family}-{index:03d}", cluster_of=cluster_of,
-                    costs=cost_matrix(coords, "EXACT_2D"), coords=coords, depot=0,
-                    edge_weight_type="EXACT_2D",
-                    source={"family": family, "index": index, "seed": seed})
+    return Instance(
+        name=f"{family}-{index:03d}",
+        cluster_of=cluster_of,
+        costs=cost_matrix(coords, "EXACT_2D"),
+        coords=coords,
+        depot=0,
+        edge_weight_type="EXACT_2D",
+        source={"family": family, "index": index, "seed": seed},
+    )
 
 
 def rule_doc(family: str) -> str:

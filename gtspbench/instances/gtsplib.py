@@ -11,6 +11,7 @@ expected, and never quotes the file's text (a file may be a link to one that is 
 The writer writes costs as a FULL_MATRIX (or coordinates at full precision), so write-then-read
 gives the same instance.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -31,8 +32,17 @@ from gtspbench.instances.tsplib_text import first_forbidden, is_integer, is_real
 # KEY, then a colon or blanks (or the end), then the value; linear in the line's length (the
 # lines are stripped, so nothing trails the value)
 _HEADER = re.compile(r"([A-Za-z_]+)(?:[ \t]*:|[ \t]+|\Z)[ \t]*(.*)\Z")
-_FORMATS = {"FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW", "LOWER_DIAG_ROW",
-            "UPPER_COL", "LOWER_COL", "UPPER_DIAG_COL", "LOWER_DIAG_COL"}
+_FORMATS = {
+    "FULL_MATRIX",
+    "UPPER_ROW",
+    "LOWER_ROW",
+    "UPPER_DIAG_ROW",
+    "LOWER_DIAG_ROW",
+    "UPPER_COL",
+    "LOWER_COL",
+    "UPPER_DIAG_COL",
+    "LOWER_DIAG_COL",
+}
 MAX_VERTICES = 20_000  # a 20,000-vertex float64 cost matrix takes 3.2 GB; GTSPLIB's largest has 1,084
 _PROVENANCE = re.compile(r"gtspbench family=(\S+) index=(\d+) seed=(\d+)")
 _WORD = re.compile(r"[^ \t]+")
@@ -61,7 +71,7 @@ class _Lines:
         while self._offset < len(text):
             end = text.find("\n", self._offset)
             end = len(text) if end < 0 else end
-            line = text[self._offset:end].strip()
+            line = text[self._offset : end].strip()
             self._offset = end + 1
             self.pos += 1
             if line:
@@ -115,8 +125,9 @@ class _Lines:
         """The reals of one line as arrays; stops once it has more than ``most``."""
         if len(s) <= _LONG_LINE:
             if not is_real_line(s):
-                raise self.error(f"{what}: word {_first_bad_real(s.split())} of the line is not "
-                                 f"a number ({_REAL_GRAMMAR})")
+                raise self.error(
+                    f"{what}: word {_first_bad_real(s.split())} of the line is not a number ({_REAL_GRAMMAR})"
+                )
             yield np.array(s.split(), dtype=np.float64)
             return
         words = (m.group() for m in _WORD.finditer(s))
@@ -126,8 +137,9 @@ class _Lines:
             if not chunk:
                 return
             if not all(is_real(w) for w in chunk):
-                raise self.error(f"{what}: word {done + _first_bad_real(chunk)} of the line is not "
-                                 f"a number ({_REAL_GRAMMAR})")
+                raise self.error(
+                    f"{what}: word {done + _first_bad_real(chunk)} of the line is not a number ({_REAL_GRAMMAR})"
+                )
             done += len(chunk)
             yield np.array(chunk, dtype=np.float64)
 
@@ -169,8 +181,12 @@ def _matrix(values: np.ndarray, n: int, fmt: str) -> np.ndarray:
     if fmt == "FULL_MATRIX":
         return values.reshape(n, n).copy()
     # *_COL formats are the transposes of the *_ROW ones
-    fmt = {"UPPER_COL": "LOWER_ROW", "LOWER_COL": "UPPER_ROW",
-           "UPPER_DIAG_COL": "LOWER_DIAG_ROW", "LOWER_DIAG_COL": "UPPER_DIAG_ROW"}.get(fmt, fmt)
+    fmt = {
+        "UPPER_COL": "LOWER_ROW",
+        "LOWER_COL": "UPPER_ROW",
+        "UPPER_DIAG_COL": "LOWER_DIAG_ROW",
+        "LOWER_DIAG_COL": "UPPER_DIAG_ROW",
+    }.get(fmt, fmt)
     rows, cols = {
         "UPPER_ROW": np.triu_indices(n, 1),
         "LOWER_ROW": np.tril_indices(n, -1),
@@ -224,29 +240,37 @@ class _Parse:
 
 # --- keywords: KEY : value ------------------------------------------------------------------
 
+
 def _count(p: _Parse, key: str, value: str) -> str:
     number = _integer(_first_word(value), p.lines.pos, p.lines, key)
     if number < 1:
         raise p.lines.error(f"{key} must be a positive integer, got {number}")
     if number > MAX_VERTICES:
-        raise p.lines.error(f"{key} {number} exceeds gtspbench's cap of {MAX_VERTICES} "
-                            f"vertices (a cost matrix of {MAX_VERTICES} vertices takes "
-                            f"{8 * MAX_VERTICES**2 / 1e9:.1f} GB)")
+        raise p.lines.error(
+            f"{key} {number} exceeds gtspbench's cap of {MAX_VERTICES} "
+            f"vertices (a cost matrix of {MAX_VERTICES} vertices takes "
+            f"{8 * MAX_VERTICES**2 / 1e9:.1f} GB)"
+        )
     if key == "DIMENSION":  # before any matrix exists: the most a solve keeps at once
-        require_memory(matrix_memory(number), p.lines.path, p.lines.pos,
-                       f"DIMENSION {number} ({COST_MATRIX_COPIES} cost matrices of {number} x "
-                       f"{number} float64 during a solve)")
+        require_memory(
+            matrix_memory(number),
+            p.lines.path,
+            p.lines.pos,
+            f"DIMENSION {number} ({COST_MATRIX_COPIES} cost matrices of {number} x {number} float64 during a solve)",
+        )
     return str(number)
 
 
 def _one_of(choices: tuple[str, ...]):
     """A keyword whose first word is one of ``choices`` (any case); the error lists them and
     does not quote the file."""
+
     def handle(p: _Parse, key: str, value: str) -> str:
         word = _first_word(value).upper()
         if word not in choices:
             raise p.lines.error(f"{key}: unsupported value; supported: {', '.join(choices)}")
         return word
+
     return handle
 
 
@@ -270,8 +294,7 @@ KEYWORDS = {
 def _keyword(p: _Parse, key: str, value: str) -> None:
     if p.section_line:
         first = min(p.section_line.values())
-        raise p.lines.error(f"{key} after the data: keywords must come before the first "
-                            f"section (line {first})")
+        raise p.lines.error(f"{key} after the data: keywords must come before the first section (line {first})")
     if key == "COMMENT":
         p.comments.append(value)
         return
@@ -283,19 +306,25 @@ def _keyword(p: _Parse, key: str, value: str) -> None:
 
 # --- sections: a line with the section's name, then its data ----------------------------------
 
+
 def _node_list(p: _Parse, key: str) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """``id x y`` for each of the DIMENSION nodes: (0-based ids, coordinates, token lines)."""
     n = p.dimension()
     toks, where = p.lines.tokens(3 * n, key)
     ids = [_integer(t, w, p.lines, f"{key} node id") for t, w in zip(toks[0::3], where[0::3])]
-    xy = np.array([[_real(toks[i], where[i], p.lines, f"{key} coordinate"),
-                    _real(toks[i + 1], where[i + 1], p.lines, f"{key} coordinate")]
-                   for i in range(1, 3 * n, 3)])
+    xy = np.array(
+        [
+            [
+                _real(toks[i], where[i], p.lines, f"{key} coordinate"),
+                _real(toks[i + 1], where[i + 1], p.lines, f"{key} coordinate"),
+            ]
+            for i in range(1, 3 * n, 3)
+        ]
+    )
     if sorted(ids) != list(range(1, n + 1)):
         counts = Counter(ids)
         bad = next(i for i in ids if not 1 <= i <= n or counts[i] > 1)
-        raise p.lines.error(f"{key}: node ids must be 1..{n} once each; found {bad}",
-                            where[3 * ids.index(bad)])
+        raise p.lines.error(f"{key}: node ids must be 1..{n} once each; found {bad}", where[3 * ids.index(bad)])
     return np.array(ids) - 1, xy, where
 
 
@@ -320,9 +349,11 @@ def _matrix_format(p: _Parse) -> str:
     """The EDGE_WEIGHT_FORMAT an explicit matrix is laid out in (FULL_MATRIX if not given)."""
     fmt = p.header.get("EDGE_WEIGHT_FORMAT", "FULL_MATRIX")
     if fmt not in _FORMATS:
-        raise p.lines.error(f"EDGE_WEIGHT_FORMAT {fmt} cannot lay out an explicit matrix; "
-                            f"supported with EDGE_WEIGHT_TYPE EXPLICIT: {', '.join(sorted(_FORMATS))}",
-                            p.header_line["EDGE_WEIGHT_FORMAT"])
+        raise p.lines.error(
+            f"EDGE_WEIGHT_FORMAT {fmt} cannot lay out an explicit matrix; "
+            f"supported with EDGE_WEIGHT_TYPE EXPLICIT: {', '.join(sorted(_FORMATS))}",
+            p.header_line["EDGE_WEIGHT_FORMAT"],
+        )
     return fmt
 
 
@@ -330,8 +361,9 @@ def _edge_weight_section(p: _Parse, key: str) -> None:
     n = p.dimension()
     ewt = p.need("EDGE_WEIGHT_TYPE")
     if ewt != "EXPLICIT":
-        raise p.lines.error(f"EDGE_WEIGHT_SECTION needs EDGE_WEIGHT_TYPE EXPLICIT; line "
-                            f"{p.header_line['EDGE_WEIGHT_TYPE']} gives {ewt}")
+        raise p.lines.error(
+            f"EDGE_WEIGHT_SECTION needs EDGE_WEIGHT_TYPE EXPLICIT; line {p.header_line['EDGE_WEIGHT_TYPE']} gives {ewt}"
+        )
     fmt = _matrix_format(p)
     p.weight_line = p.lines.pos
     values, lines, starts = p.lines.reals(_weight_count(n, fmt), key, "edge weight")
@@ -343,8 +375,11 @@ def _edge_weight_section(p: _Parse, key: str) -> None:
         where = f"edge weight (word {i - int(starts[row]) + 1} of the line)"
         if values[i] < 0:
             raise p.lines.error(f"{where} is negative; costs must be >= 0", int(lines[row]))
-        raise p.lines.error(f"{where} is too large: with {m} clusters a tour could cost more "
-                            f"than 2^53 (a weight may be at most 2^53 / {m})", int(lines[row]))
+        raise p.lines.error(
+            f"{where} is too large: with {m} clusters a tour could cost more "
+            f"than 2^53 (a weight may be at most 2^53 / {m})",
+            int(lines[row]),
+        )
     p.weights = _matrix(values, n, fmt)
 
 
@@ -390,8 +425,10 @@ def _gtsp_set_section(p: _Parse, key: str) -> None:
         p.sets[sid] = members
     if len(seen) < n:  # (never enumerate 1..n beyond the first gap)
         first = next(v for v in range(1, n + 1) if v not in seen)
-        raise p.lines.error(f"vertex {first} is in no set ({n - len(seen)} of {n} "
-                            "vertices in none; do DIMENSION and GTSP_SETS match the sets?)")
+        raise p.lines.error(
+            f"vertex {first} is in no set ({n - len(seen)} of {n} "
+            "vertices in none; do DIMENSION and GTSP_SETS match the sets?)"
+        )
 
 
 def _depot_section(p: _Parse, key: str) -> None:
@@ -402,15 +439,17 @@ def _depot_section(p: _Parse, key: str) -> None:
             raise p.lines.error("DEPOT_SECTION not terminated by -1")
         words = s.split(None, 2)
         if len(words) > 2:
-            raise p.lines.error("DEPOT_SECTION: a line holds one depot and -1 at most "
-                                "(gtspbench takes at most one depot)")
+            raise p.lines.error(
+                "DEPOT_SECTION: a line holds one depot and -1 at most (gtspbench takes at most one depot)"
+            )
         vals = [_integer(t, p.lines.pos, p.lines, "depot") for t in words]
         p.depots.extend(v for v in vals if v != -1)
         if -1 in vals:
             return
         if len(p.depots) > 1:
-            raise p.lines.error(f"DEPOT_SECTION lists {len(p.depots)} depots; gtspbench takes at "
-                                "most one", p.depot_line)
+            raise p.lines.error(
+                f"DEPOT_SECTION lists {len(p.depots)} depots; gtspbench takes at most one", p.depot_line
+            )
 
 
 SECTIONS = {
@@ -426,6 +465,7 @@ _SECTIONS = frozenset(SECTIONS)
 
 
 # --- the file as a whole -------------------------------------------------------------------
+
 
 def _section(p: _Parse, key: str, has_value: bool) -> None:
     if has_value:
@@ -451,11 +491,9 @@ def _read_parts(p: _Parse) -> None:
         elif key in _KEYS:
             _keyword(p, key, match.group(2))
         elif is_real(_first_word(s)):
-            raise p.lines.error("unexpected data outside a section: more values than DIMENSION / "
-                                "GTSP_SETS announce?")
+            raise p.lines.error("unexpected data outside a section: more values than DIMENSION / GTSP_SETS announce?")
         else:
-            raise p.lines.error("unknown keyword; expected a TSPLIB/GTSPLIB keyword, a section "
-                                "name or EOF")
+            raise p.lines.error("unknown keyword; expected a TSPLIB/GTSPLIB keyword, a section name or EOF")
 
 
 def _costs(p: _Parse) -> np.ndarray:
@@ -470,7 +508,9 @@ def _costs(p: _Parse) -> np.ndarray:
                 i, j = (int(v) for v in asym[0])
                 raise p.lines.error(
                     f"TYPE GTSP is symmetric but the matrix is not: weights {i + 1}->{j + 1} and "
-                    f"{j + 1}->{i + 1} differ (use TYPE : AGTSP)", p.header_line["TYPE"])
+                    f"{j + 1}->{i + 1} differ (use TYPE : AGTSP)",
+                    p.header_line["TYPE"],
+                )
         if p.coords is None:
             p.coords = p.display
         return p.weights
@@ -481,9 +521,12 @@ def _costs(p: _Parse) -> np.ndarray:
     bad = np.argwhere(~(costs <= MAX_TOUR_COST / p.clusters()))
     if bad.size:
         i, j = sorted((int(v) for v in bad[0]), key=lambda v: -np.abs(p.coords[v]).max())
-        raise p.lines.error(f"{ewt} distance between nodes {i + 1} and {j + 1} is too large: a tour "
-                            "could cost more than 2^53 (coordinates of node "
-                            f"{i + 1} too large?)", int(p.coord_lines[i]))
+        raise p.lines.error(
+            f"{ewt} distance between nodes {i + 1} and {j + 1} is too large: a tour "
+            "could cost more than 2^53 (coordinates of node "
+            f"{i + 1} too large?)",
+            int(p.coord_lines[i]),
+        )
     return costs
 
 
@@ -493,14 +536,15 @@ def _depot(p: _Parse, cluster_of: np.ndarray) -> int | None:
         return None
     n = p.dimension()
     if len(p.depots) > 1:
-        raise p.lines.error(f"DEPOT_SECTION lists {len(p.depots)} depots; gtspbench takes at most one",
-                            p.depot_line)
+        raise p.lines.error(f"DEPOT_SECTION lists {len(p.depots)} depots; gtspbench takes at most one", p.depot_line)
     if not 1 <= p.depots[0] <= n:
         raise p.lines.error(f"depot {p.depots[0]} is not in 1..{n}", p.depot_line)
     depot_set = int(cluster_of[p.depots[0] - 1]) + 1
     if len(p.sets[depot_set]) != 1:
-        raise p.lines.error(f"depot {p.depots[0]} must be alone in its set; set {depot_set} has "
-                            f"{len(p.sets[depot_set])} vertices", p.depot_line)
+        raise p.lines.error(
+            f"depot {p.depots[0]} must be alone in its set; set {depot_set} has {len(p.sets[depot_set])} vertices",
+            p.depot_line,
+        )
     return p.depots[0] - 1
 
 
@@ -513,8 +557,7 @@ def _source(p: _Parse, path: str, provenance: bool) -> dict:
     return source
 
 
-def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None,
-                  provenance: bool = False) -> Instance:
+def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None, provenance: bool = False) -> Instance:
     """Parse GTSPLIB text; ``path`` is only used in error messages and the instance's source.
     ``name`` replaces the NAME field as the instance's name (NAME is kept in ``source``).
     ``provenance``: take family, index and seed from a gtspbench COMMENT, for the committed
@@ -545,9 +588,15 @@ def parse_gtsplib(text: str, path: str = "<string>", name: str | None = None,
     if name is not None:
         source["header_name"] = header_name
     try:
-        return Instance(name=header_name if name is None else name, cluster_of=cluster_of,
-                        costs=costs, coords=p.coords, depot=depot,
-                        edge_weight_type=p.header["EDGE_WEIGHT_TYPE"], source=source)
+        return Instance(
+            name=header_name if name is None else name,
+            cluster_of=cluster_of,
+            costs=costs,
+            coords=p.coords,
+            depot=depot,
+            edge_weight_type=p.header["EDGE_WEIGHT_TYPE"],
+            source=source,
+        )
     except InvalidInstanceError as exc:
         line = p.weight_line or p.section_line.get("NODE_COORD_SECTION")
         raise FormatError(str(path), line, str(exc)) from None
@@ -558,8 +607,9 @@ def decode_instance(data: bytes, path: str | Path) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise FormatError(str(path), data[:exc.start].count(b"\n") + 1,
-                          f"not UTF-8 text: byte 0x{data[exc.start]:02x}") from None
+        raise FormatError(
+            str(path), data[: exc.start].count(b"\n") + 1, f"not UTF-8 text: byte 0x{data[exc.start]:02x}"
+        ) from None
 
 
 def read_gtsplib(path: str | Path) -> Instance:
@@ -575,8 +625,7 @@ def _display_section(instance: Instance) -> list[str]:
     """DISPLAY_DATA_SECTION lines for an explicit instance with coordinates (else none)."""
     if instance.coords is None:
         return []
-    return ["DISPLAY_DATA_SECTION"] + [f"{i + 1} {_fmt(x)} {_fmt(y)}"
-                                       for i, (x, y) in enumerate(instance.coords)]
+    return ["DISPLAY_DATA_SECTION"] + [f"{i + 1} {_fmt(x)} {_fmt(y)}" for i, (x, y) in enumerate(instance.coords)]
 
 
 def _fmt(x: float) -> str:
@@ -586,12 +635,14 @@ def _fmt(x: float) -> str:
 def format_gtsplib(instance: Instance, comment: str | None = None) -> str:
     """GTSPLIB text for ``instance``: coordinates at full precision, else a FULL_MATRIX."""
     explicit = instance.coords is None or instance.edge_weight_type == "EXPLICIT"
-    out = [f"NAME : {instance.name}",
-           f"TYPE : {'GTSP' if instance.is_symmetric else 'AGTSP'}"]
+    out = [f"NAME : {instance.name}", f"TYPE : {'GTSP' if instance.is_symmetric else 'AGTSP'}"]
     if comment:
         out.append(f"COMMENT : {comment}")
-    out += [f"DIMENSION : {instance.n}", f"GTSP_SETS : {instance.m}",
-            f"EDGE_WEIGHT_TYPE : {'EXPLICIT' if explicit else instance.edge_weight_type}"]
+    out += [
+        f"DIMENSION : {instance.n}",
+        f"GTSP_SETS : {instance.m}",
+        f"EDGE_WEIGHT_TYPE : {'EXPLICIT' if explicit else instance.edge_weight_type}",
+    ]
     if explicit:
         out += ["EDGE_WEIGHT_FORMAT : FULL_MATRIX"]
         out += ["DISPLAY_DATA_TYPE : TWOD_DISPLAY"] if instance.coords is not None else []

@@ -4,6 +4,7 @@ Without them a 2 GB sparse file grew the reader to 6.3 GB before a MemoryError t
 a DIMENSION under the vertex cap asked numpy for 3.2 GB matrices until one failed.  Each
 limit is one :class:`FormatError` line that says how much memory the input would need.
 """
+
 from __future__ import annotations
 
 import os
@@ -61,8 +62,9 @@ def require_memory(need: int, path: str, line: int | None, what: str) -> None:
     """A FormatError at ``path:line`` unless ``need`` bytes are available for ``what``."""
     have = available_memory()
     if need > have:
-        raise FormatError(path, line, f"{what} needs {describe_bytes(need)} of memory; "
-                                      f"{describe_bytes(have)} are available")
+        raise FormatError(
+            path, line, f"{what} needs {describe_bytes(need)} of memory; {describe_bytes(have)} are available"
+        )
 
 
 def _read_at_most(fh: BinaryIO, limit: int) -> bytes:
@@ -89,14 +91,19 @@ def read_instance_bytes(path: Path) -> bytes:
             if not stat.S_ISREG(info.st_mode):
                 raise FormatError(str(path), None, "not a regular file")
             if info.st_size > MAX_FILE_BYTES:
-                raise FormatError(str(path), None, f"{describe_bytes(info.st_size)}: larger than "
-                                  f"gtspbench's limit of {describe_bytes(MAX_FILE_BYTES)} for an "
-                                  "instance file")
+                raise FormatError(
+                    str(path),
+                    None,
+                    f"{describe_bytes(info.st_size)}: larger than "
+                    f"gtspbench's limit of {describe_bytes(MAX_FILE_BYTES)} for an "
+                    "instance file",
+                )
             require_memory(TEXT_COPIES * info.st_size, str(path), None, "reading this file")
             data = _read_at_most(fh, MAX_FILE_BYTES + 1)  # a file that grows stops here
     except OSError as exc:
         raise FormatError(str(path), None, f"cannot read: {exc.strerror or exc}") from None
     if len(data) > MAX_FILE_BYTES:
-        raise FormatError(str(path), None, f"larger than gtspbench's limit of "
-                          f"{describe_bytes(MAX_FILE_BYTES)} for an instance file")
+        raise FormatError(
+            str(path), None, f"larger than gtspbench's limit of {describe_bytes(MAX_FILE_BYTES)} for an instance file"
+        )
     return data

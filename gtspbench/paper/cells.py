@@ -6,6 +6,7 @@ the cells: the paper's set-up sentences (hardware, test-set size, training budge
 internal inconsistencies, found by rule (a Gap that does not follow from its own Obj cells, a
 sentence whose numbers are not in the column it names).
 """
+
 from __future__ import annotations
 
 import re
@@ -21,15 +22,30 @@ from gtspbench.paths import REPO_ROOT
 PAPER_SOURCE = REPO_ROOT.parent / "shared" / "paper" / "000_b51a00d96dcc154c.txt"
 
 # paper algorithm row -> gtspbench solver
-SOLVER_OF = {"LKH": "lkh", "OR-Tools": "ortools", "MA": "memetic", "ALNS": "alns",
-             "POMO": "pomo", "MMFL": "mmfl"}
+SOLVER_OF = {"LKH": "lkh", "OR-Tools": "ortools", "MA": "memetic", "ALNS": "alns", "POMO": "pomo", "MMFL": "mmfl"}
 # ablation column -> gtspbench solver
 ABLATION_OF = {"MMFL": "mmfl", "w/o Multimodal Fusion": "mmfl-nofusion", "w/o Image Encoder": "pomo"}
-_TABLE_FAMILIES = {"table:gtsp-comparison": SCALE, "table:instance-types": GROUPING,
-                   "table:group-size": GROUP_SIZE}
-_ABLATION_ROWS = dict(zip(["$n=20, c=4$", "$n=50, c=10$", "$n=100, c=20$", "$n=150, c=30$",
-                           "$n=200, c=40$", "Random", "Proximity", "Density", "Hybrid",
-                           "Uniform", "Small", "Large", "Mixed"], SCALE + GROUPING + GROUP_SIZE))
+_TABLE_FAMILIES = {"table:gtsp-comparison": SCALE, "table:instance-types": GROUPING, "table:group-size": GROUP_SIZE}
+_ABLATION_ROWS = dict(
+    zip(
+        [
+            "$n=20, c=4$",
+            "$n=50, c=10$",
+            "$n=100, c=20$",
+            "$n=150, c=30$",
+            "$n=200, c=40$",
+            "Random",
+            "Proximity",
+            "Density",
+            "Hybrid",
+            "Uniform",
+            "Small",
+            "Large",
+            "Mixed",
+        ],
+        SCALE + GROUPING + GROUP_SIZE,
+    )
+)
 
 
 def _rows(source: str, label: str, path: Path) -> list[list[str]]:
@@ -39,7 +55,7 @@ def _rows(source: str, label: str, path: Path) -> list[list[str]]:
         raise FormatError(str(path), None, f"no table labelled {label}")
     start = source.rfind("\\begin{tabular}", 0, end)
     body = source[start:end]
-    body = body[body.find("\\midrule"):body.rfind("\\bottomrule")]
+    body = body[body.find("\\midrule") : body.rfind("\\bottomrule")]
     rows = []
     for line in body.split("\\\\"):
         line = line.replace("\\midrule", "").strip()
@@ -56,7 +72,7 @@ def _number(text: str) -> float:
 def _half_unit(text: str) -> float:
     """Half the last printed digit of a cell: the paper's rounding error (``1.13`` -> 0.005)."""
     decimals = len(text.strip().split(".")[1]) if "." in text else 0
-    return 0.5 * 10.0 ** -decimals
+    return 0.5 * 10.0**-decimals
 
 
 def paper_tables(path: Path = PAPER_SOURCE) -> pd.DataFrame:
@@ -67,11 +83,21 @@ def paper_tables(path: Path = PAPER_SOURCE) -> pd.DataFrame:
         for cells in _rows(source, label, path):
             algo, values = cells[0], cells[1:]
             for i, fam in enumerate(families):
-                texts = values[3 * i:3 * i + 3]
+                texts = values[3 * i : 3 * i + 3]
                 obj, gap, time = (_number(v) for v in texts)
-                out.append({"family": fam, "solver": SOLVER_OF[algo], "paper_algorithm": algo,
-                            "obj": obj, "gap": gap, "time": time, "table": label,
-                            "obj_half_unit": _half_unit(texts[0]), "gap_half_unit": _half_unit(texts[1])})
+                out.append(
+                    {
+                        "family": fam,
+                        "solver": SOLVER_OF[algo],
+                        "paper_algorithm": algo,
+                        "obj": obj,
+                        "gap": gap,
+                        "time": time,
+                        "table": label,
+                        "obj_half_unit": _half_unit(texts[0]),
+                        "gap_half_unit": _half_unit(texts[1]),
+                    }
+                )
     return pd.DataFrame(out)
 
 
@@ -84,11 +110,19 @@ def paper_ablation(path: Path = PAPER_SOURCE) -> pd.DataFrame:
     for cells in _rows(source, "ablation", path):
         fam, texts = _ABLATION_ROWS[cells[0]], cells[1:]
         for algo, obj, gap, time in columns:
-            out.append({"family": fam, "solver": ABLATION_OF[algo], "paper_algorithm": algo,
-                        "obj": _number(texts[obj]), "gap": np.nan if gap is None else _number(texts[gap]),
-                        "time": _number(texts[time]), "table": "ablation",
-                        "obj_half_unit": _half_unit(texts[obj]),
-                        "gap_half_unit": np.nan if gap is None else _half_unit(texts[gap])})
+            out.append(
+                {
+                    "family": fam,
+                    "solver": ABLATION_OF[algo],
+                    "paper_algorithm": algo,
+                    "obj": _number(texts[obj]),
+                    "gap": np.nan if gap is None else _number(texts[gap]),
+                    "time": _number(texts[time]),
+                    "table": "ablation",
+                    "obj_half_unit": _half_unit(texts[obj]),
+                    "gap_half_unit": np.nan if gap is None else _half_unit(texts[gap]),
+                }
+            )
     return pd.DataFrame(out)
 
 
@@ -137,11 +171,21 @@ def gap_inconsistencies(cells: pd.DataFrame) -> pd.DataFrame:
         for _, c in grp.iterrows():
             low, high = implied_gap_range(c["obj"], best, c["obj_half_unit"])
             if c["gap"] + c["gap_half_unit"] < low or c["gap"] - c["gap_half_unit"] > high:
-                rows.append({"table": table, "family": fam, "paper_algorithm": c["paper_algorithm"],
-                             "obj": c["obj"], "best": best, "gap": c["gap"],
-                             "implied_low": low, "implied_high": high})
-    return pd.DataFrame(rows, columns=["table", "family", "paper_algorithm", "obj", "best", "gap",
-                                       "implied_low", "implied_high"])
+                rows.append(
+                    {
+                        "table": table,
+                        "family": fam,
+                        "paper_algorithm": c["paper_algorithm"],
+                        "obj": c["obj"],
+                        "best": best,
+                        "gap": c["gap"],
+                        "implied_low": low,
+                        "implied_high": high,
+                    }
+                )
+    return pd.DataFrame(
+        rows, columns=["table", "family", "paper_algorithm", "obj", "best", "gap", "implied_low", "implied_high"]
+    )
 
 
 _ABLATION_RANGE = r"Without the ([A-Za-z ]+?), performance gaps range from ([\d.]+)\\% to ([\d.]+)\\%"
@@ -171,9 +215,18 @@ def ablation_text_claims(path: Path = PAPER_SOURCE) -> pd.DataFrame:
             raise FormatError(str(path), None, f"the ablation sentence names {variant!r}, not a column")
         col = gaps[variant]
         others = [v for v, g in gaps.items() if v != variant and fits(g, low, high)]
-        rows.append({"variant": variant, "claim": words.replace("\\%", "%"), "claimed_low": low,
-                     "claimed_high": high, "column_low": col.min(), "column_high": col.max(),
-                     "matches": fits(col, low, high), "matching_column": ", ".join(others)})
+        rows.append(
+            {
+                "variant": variant,
+                "claim": words.replace("\\%", "%"),
+                "claimed_low": low,
+                "claimed_high": high,
+                "column_low": col.min(),
+                "column_high": col.max(),
+                "matches": fits(col, low, high),
+                "matching_column": ", ".join(others),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -184,8 +237,9 @@ def pomo_against_ablation(path: Path = PAPER_SOURCE) -> pd.DataFrame:
     pomo = tables[tables["solver"] == "pomo"].set_index("family")
     abl = paper_ablation(path)
     wo = abl[abl["paper_algorithm"] == "w/o Image Encoder"].set_index("family")
-    out = pd.DataFrame({f"{m}_{side}": frame[m] for m in ("obj", "gap", "time")
-                        for side, frame in (("pomo", pomo), ("wo_image", wo))}).reindex(wo.index)
+    out = pd.DataFrame(
+        {f"{m}_{side}": frame[m] for m in ("obj", "gap", "time") for side, frame in (("pomo", pomo), ("wo_image", wo))}
+    ).reindex(wo.index)
     for m in ("obj", "gap", "time"):
         out[f"{m}_differs"] = out[f"{m}_pomo"] != out[f"{m}_wo_image"]
     return out

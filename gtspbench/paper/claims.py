@@ -12,6 +12,7 @@ cells.  A cell *differs*, is *equivalent within the margin*, or is *inconclusive
 test rejects: our interval is too wide to tell), with exactly one reason for a difference
 (:func:`reason`).
 """
+
 from __future__ import annotations
 
 import json
@@ -59,13 +60,18 @@ MODEL_BELOW = "our model below the paper's"
 BASELINE_STRONGER = "paper's baseline stronger than measured"
 MODEL_ABOVE = "our model above the paper's"
 REASONS = (BELOW_OPTIMUM, BASELINE_WEAKER, MODEL_BELOW, BASELINE_STRONGER, MODEL_ABOVE)
-TABLES = (("table:gtsp-comparison", "Table 1 (scale)"), ("table:instance-types", "Table 2 (grouping)"),
-          ("table:group-size", "Table 3 (group size)"), ("ablation", "Ablation table"))
+TABLES = (
+    ("table:gtsp-comparison", "Table 1 (scale)"),
+    ("table:instance-types", "Table 2 (grouping)"),
+    ("table:group-size", "Table 3 (group size)"),
+    ("ablation", "Ablation table"),
+)
 
 
 @dataclass(frozen=True)
 class Measured:
     """Our side of a cell: the mean's interval and the per-instance spread behind it."""
+
     interval: Interval
     sd: float
 
@@ -90,6 +96,7 @@ def widened(ours: Measured, n_paper: int, half_unit: float) -> tuple[float, floa
 @dataclass(frozen=True)
 class Comparison:
     """Ours against one paper cell, before any adjustment for the table's other cells."""
+
     difference: float  # our mean - the paper's value
     se: float  # of the difference (:func:`difference_se`)
     p_differs: float  # two-sided test of no difference, the paper's rounding in its favour
@@ -103,8 +110,9 @@ def _sf(x: float, se: float) -> float:
     return 0.0 if x > 0 else 1.0
 
 
-def compare(paper: float, half_unit: float, ours: Measured, n_paper: int,
-            margin: float = EQUIVALENCE_MARGIN) -> Comparison:
+def compare(
+    paper: float, half_unit: float, ours: Measured, n_paper: int, margin: float = EQUIVALENCE_MARGIN
+) -> Comparison:
     """Both tests of one cell (normal: the two means are over 30 instances each).  The paper's
     value is known only to ``half_unit``: the difference test uses the closest value it can
     stand for, the equivalence test the farthest, so rounding never makes a verdict."""
@@ -115,8 +123,13 @@ def compare(paper: float, half_unit: float, ours: Measured, n_paper: int,
     return Comparison(diff, se, p_differs, p_equivalent)
 
 
-def verdict(p_differs: float, p_equivalent: float, half_width_pct: float, alpha: float = ALPHA,
-            margin: float = EQUIVALENCE_MARGIN) -> tuple[str, str]:
+def verdict(
+    p_differs: float,
+    p_equivalent: float,
+    half_width_pct: float,
+    alpha: float = ALPHA,
+    margin: float = EQUIVALENCE_MARGIN,
+) -> tuple[str, str]:
     """(kind, text) from the Holm-adjusted p-values of a cell: *differs* when the difference
     test rejects; else *equivalent within the margin* when the equivalence test does; else
     *inconclusive*, stating the half-width of the 95% interval of the difference."""
@@ -127,8 +140,9 @@ def verdict(p_differs: float, p_equivalent: float, half_width_pct: float, alpha:
     return INCONCLUSIVE, f"inconclusive: our interval is ±{half_width_pct:.1f}%"
 
 
-def reason(paper: float, half_unit: float, ours: Measured, optimum: Measured | None, n_paper: int,
-           neural: bool, baseline: bool) -> str:
+def reason(
+    paper: float, half_unit: float, ours: Measured, optimum: Measured | None, n_paper: int, neural: bool, baseline: bool
+) -> str:
     """Why a cell differs, in this order: *below the certified optimum* when ``paper`` lies
     below the range of our optimal mean (:func:`widened`; no solver reaches it on our
     distribution: the instances differ); else by direction and row: a longer paper value is
@@ -162,13 +176,39 @@ def measured(runs: pd.DataFrame) -> pd.DataFrame:
         meta = [json.loads(x) for x in grp["metadata"].dropna()]
         models = sorted({x["model"] for x in meta if "model" in x})
         devices = sorted({x["device"] for x in meta if "device" in x})
-        rows.append({"family": fam, "solver": solver, "obj": m.interval.mean, "ci_low": m.interval.low,
-                     "ci_high": m.interval.high, "sd": m.sd, "gap": per_inst["gap"].mean(),
-                     "solved": len(per_inst), "instances": int(total[fam]),
-                     "cpu_s": all_runs["cpu_s"].sum() / max(all_runs["seed"].nunique(), 1),
-                     "model": ", ".join(models), "device": ", ".join(devices)})
-    return pd.DataFrame(rows, columns=["family", "solver", "obj", "ci_low", "ci_high", "sd", "gap", "solved",
-                                       "instances", "cpu_s", "model", "device"])
+        rows.append(
+            {
+                "family": fam,
+                "solver": solver,
+                "obj": m.interval.mean,
+                "ci_low": m.interval.low,
+                "ci_high": m.interval.high,
+                "sd": m.sd,
+                "gap": per_inst["gap"].mean(),
+                "solved": len(per_inst),
+                "instances": int(total[fam]),
+                "cpu_s": all_runs["cpu_s"].sum() / max(all_runs["seed"].nunique(), 1),
+                "model": ", ".join(models),
+                "device": ", ".join(devices),
+            }
+        )
+    return pd.DataFrame(
+        rows,
+        columns=[
+            "family",
+            "solver",
+            "obj",
+            "ci_low",
+            "ci_high",
+            "sd",
+            "gap",
+            "solved",
+            "instances",
+            "cpu_s",
+            "model",
+            "device",
+        ],
+    )
 
 
 def optimal_means(refs: pd.DataFrame) -> pd.DataFrame:
@@ -179,8 +219,17 @@ def optimal_means(refs: pd.DataFrame) -> pd.DataFrame:
     for fam, grp in refs.groupby(level="family"):
         values = grp["optimum"].fillna(grp["lower_bound"])
         m = _measured(values) if values.notna().all() else Measured(Interval(np.nan, np.nan, np.nan), np.nan)
-        rows.append({"family": fam, "opt": m.interval.mean, "opt_low": m.interval.low, "opt_high": m.interval.high,
-                     "opt_sd": m.sd, "certified": int(grp["certified"].sum()), "instances": len(grp)})
+        rows.append(
+            {
+                "family": fam,
+                "opt": m.interval.mean,
+                "opt_low": m.interval.low,
+                "opt_high": m.interval.high,
+                "opt_sd": m.sd,
+                "certified": int(grp["certified"].sum()),
+                "instances": len(grp),
+            }
+        )
     return pd.DataFrame(rows).set_index("family")
 
 
@@ -201,8 +250,8 @@ def training_by_size(card: dict, path: Path) -> dict[str, int]:
             size = f"n{init['n']}-m{init['m']}"
             by_size[size] = by_size.get(size, 0) + init["instances_seen"]
     if not isinstance(by_size, dict) or not all(
-            isinstance(k, str) and isinstance(v, int) and not isinstance(v, bool) and v >= 0
-            for k, v in by_size.items()):
+        isinstance(k, str) and isinstance(v, int) and not isinstance(v, bool) and v >= 0 for k, v in by_size.items()
+    ):
         raise FormatError(str(path), None, "instances_by_size must map sizes to non-negative integers")
     return {k: by_size[k] for k in sorted(by_size, key=_size_key)}
 
@@ -234,8 +283,10 @@ def _model_note(model: str, cards: dict[str, dict], paper_instances: int) -> str
             continue
         share = 100 * card["total_instances"] / paper_instances
         levels = ", ".join(f"{size} {count:,}" for size, count in card["by_size"].items())
-        notes.append(f"trained at {card['trained_at']} on {card['total_instances']:,} instances in all "
-                     f"({levels}; {share:.2g}% of {paper_instances:,})")
+        notes.append(
+            f"trained at {card['trained_at']} on {card['total_instances']:,} instances in all "
+            f"({levels}; {share:.2g}% of {paper_instances:,})"
+        )
     return "; ".join(notes)
 
 
@@ -244,8 +295,11 @@ def repeats_tables(cells: pd.DataFrame) -> pd.Series:
     value): the same comparison, judged once, in its table's family."""
     main = cells[cells["table"] != "ablation"]
     mmfl_main = main[main["solver"] == "mmfl"].set_index("family")["obj_paper"]
-    return ((cells["table"] == "ablation") & (cells["solver"] == "mmfl")
-            & (cells["obj_paper"] == cells["family"].map(mmfl_main)))
+    return (
+        (cells["table"] == "ablation")
+        & (cells["solver"] == "mmfl")
+        & (cells["obj_paper"] == cells["family"].map(mmfl_main))
+    )
 
 
 def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, n_paper: int) -> pd.DataFrame:
@@ -257,11 +311,19 @@ def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, 
     tests = []
     for _, r in merged.iterrows():
         ours_m = Measured(Interval(r["obj_ours"], r["ci_low"], r["ci_high"]), r["sd"])
-        c = (compare(r["obj_paper"], r["obj_half_unit"], ours_m, n_paper) if not np.isnan(r["obj_ours"])
-             else Comparison(np.nan, np.nan, np.nan, np.nan))
-        tests.append({"difference_pct": 100 * c.difference / r["obj_paper"],
-                      "difference_half_pct": 100 * Z * c.se / r["obj_paper"],
-                      "p_differs": c.p_differs, "p_equivalent": c.p_equivalent})
+        c = (
+            compare(r["obj_paper"], r["obj_half_unit"], ours_m, n_paper)
+            if not np.isnan(r["obj_ours"])
+            else Comparison(np.nan, np.nan, np.nan, np.nan)
+        )
+        tests.append(
+            {
+                "difference_pct": 100 * c.difference / r["obj_paper"],
+                "difference_half_pct": 100 * Z * c.se / r["obj_paper"],
+                "p_differs": c.p_differs,
+                "p_equivalent": c.p_equivalent,
+            }
+        )
     merged = pd.concat([merged, pd.DataFrame(tests, index=merged.index)], axis=1)
     repeat = repeats_tables(merged)
     merged["holm_family"] = merged["table"].where(~repeat)
@@ -285,8 +347,11 @@ def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, 
         ours_m = Measured(Interval(r["obj_ours"], r["ci_low"], r["ci_high"]), r["sd"])
         opt_m = Measured(Interval(r["opt"], r["opt_low"], r["opt_high"]), r["opt_sd"])
         baseline = r["table"] != "ablation" and r["solver"] != "mmfl"
-        reasons.append(reason(r["obj_paper"], r["obj_half_unit"], ours_m, opt_m, n_paper,
-                              r["solver"] in NEURAL, baseline) if kind == DIFFERS else "")
+        reasons.append(
+            reason(r["obj_paper"], r["obj_half_unit"], ours_m, opt_m, n_paper, r["solver"] in NEURAL, baseline)
+            if kind == DIFFERS
+            else ""
+        )
     merged["kind"], merged["verdict"], merged["reason"] = kinds, texts, reasons
     return merged
 
@@ -305,8 +370,10 @@ def _counts(cells: pd.DataFrame) -> str:
     21``: every kind and reason shown."""
     differs = cells[cells["kind"] == DIFFERS]
     parts = ", ".join(f"{why} {int((differs['reason'] == why).sum())}" for why in REASONS)
-    text = (f"{len(cells)} cells: {EQUIVALENT} {int((cells['kind'] == EQUIVALENT).sum())}, {DIFFERS} "
-            f"{len(differs)} ({parts}), {INCONCLUSIVE} {int((cells['kind'] == INCONCLUSIVE).sum())}")
+    text = (
+        f"{len(cells)} cells: {EQUIVALENT} {int((cells['kind'] == EQUIVALENT).sum())}, {DIFFERS} "
+        f"{len(differs)} ({parts}), {INCONCLUSIVE} {int((cells['kind'] == INCONCLUSIVE).sum())}"
+    )
     missing = int((cells["kind"] == NOT_MEASURED).sum())
     return text + (f", not measured {missing}" if missing else "")
 
@@ -318,8 +385,10 @@ def _family_note(cells: pd.DataFrame, title: str) -> str:
     text = f"Holm over the {len(tested)} comparisons of {title}"
     repeated = int(cells["holm_family"].ne(cells["table"]).sum())
     if repeated:
-        text += (f"; its {repeated} MMFL cells repeat Tables 1-3 (same family, same value) and carry "
-                 "the verdicts of their own table")
+        text += (
+            f"; its {repeated} MMFL cells repeat Tables 1-3 (same family, same value) and carry "
+            "the verdicts of their own table"
+        )
     return text
 
 
@@ -328,58 +397,74 @@ def _hardware(runs: pd.DataFrame) -> str:
     return ", ".join(cpus) or "?"
 
 
-def render(cells: pd.DataFrame, refs: pd.DataFrame, optimum: pd.DataFrame, runs: pd.DataFrame,
-           n_paper: int, paper_instances: int, cards: dict[str, dict]) -> str:
+def render(
+    cells: pd.DataFrame,
+    refs: pd.DataFrame,
+    optimum: pd.DataFrame,
+    runs: pd.DataFrame,
+    n_paper: int,
+    paper_instances: int,
+    cards: dict[str, dict],
+) -> str:
     gpu = sorted({d for d in cells["device"].dropna() for d in d.split(", ") if d and d != "cpu"})
-    lines = ["# The paper's claims against gtspbench's measurements", "",
-             "Generated by `gtspbench claims` from the store and the paper's LaTeX source "
-             f"(`{PAPER_SOURCE.name}`); no number here is typed by hand.", "",
-             *[f"**{note}**" for note in stale_notes(runs)], *([""] if stale_notes(runs) else []),
-             "## How a cell is judged", "",
-             f"- Our Obj: mean tour length over our {n_paper} instances of the family ± half the width "
-             f"of its {CONFIDENCE:.0%} BCa bootstrap interval over instances (9,999 resamples, seeded: "
-             "`gtspbench.analysis.statistics`, so this file is byte-stable for the same store).",
-             f"- The paper's mean is over its own {n_paper} instances (not ours), so it carries its own "
-             "sampling error: we estimate it from our per-instance spread s of the same solver and family "
-             f"as s / sqrt({n_paper}) and add it in quadrature to our standard error (the wider side of our "
-             f"interval over {Z:.2f}): *ours - paper* is our Obj minus the paper's, as % of the paper's, "
-             f"± {Z:.2f} of these standard errors (the ± is the X of *inconclusive*).",
-             "- Two tests per cell (`gtspbench.paper.claims.compare`): a two-sided test of no difference, with "
-             "the paper's rounding (half its last printed digit) given to the paper; and a TOST "
-             f"equivalence test that |ours - paper| < {100 * EQUIVALENCE_MARGIN:g}% of the paper's value "
-             "(one margin for every table), with its rounding given against it. Each is Holm-adjusted "
-             f"over its table's family of cells (stated under each table), at level {ALPHA}.",
-             f"- Verdict: *{DIFFERS}* when the adjusted difference test rejects; else *equivalent within "
-             f"±{100 * EQUIVALENCE_MARGIN:g}%* when the adjusted equivalence test rejects; else "
-             "*inconclusive: our interval is ±X%*: no evidence of a difference, and none of equivalence "
-             "(30 instances a side cannot resolve it). A difference has one reason, decided in this order "
-             "(`gtspbench.paper.claims.reason`):",
-             f"  1. *{BELOW_OPTIMUM}*: the paper's Obj lies below {Z:.2f} standard errors (and its rounding) "
-             "under our optimal mean (mean over instances of the optimum certified by `exact`, its lower "
-             "bound where it proved none): no solver reaches it on instances drawn as ours, so the paper's "
-             "instances differ from ours.",
-             f"  2. *{BASELINE_WEAKER}*: the paper's value is longer than ours for one of its baselines "
-             "(every row but MMFL; POMO included).",
-             f"  3. *{MODEL_BELOW}*: the paper's value is shorter than ours for a neural row "
-             "(our models are trained on a small fraction of the paper's budget: see the model column).",
-             f"  4. *{BASELINE_STRONGER}* (classical rows, shorter paper value) and *{MODEL_ABOVE}* "
-             "(the paper's own models, longer paper value) close the rule; counted like the others.",
-             "- Paper Gap: the paper's definition (to the best mean Obj of its column). Our Gap: mean over "
-             "instances of the gap to the best stored cost per instance "
-             f"({int(refs['certified'].sum())} of {len(refs)} references of these families certified optimal).",
-             f"- Time: the paper's Time (s per dataset, on {paper_hardware()}) beside our CPU seconds per "
-             f"dataset (on {_hardware(runs)}); "
-             + (f"GPU runs stored: {', '.join(gpu)}." if gpu else "no GPU run is stored: ours are CPU only."),
-             f"- Model: the committed checkpoint that solved the family (run metadata; its card under "
-             f"`solvers/mmfl/checkpoints/`), the size it was trained at and its training instances "
-             "in all, every warm-start level counted (the card's instances per size), against the paper's "
-             f"{paper_instances:,} (200 epochs x 100,000).",
-             f"- *{NOT_PRINTED}*: a cell the paper leaves empty (MMFL's Gap in the ablation table).",
-             "- The instance sets differ: the paper's draws per family against gtspbench's seeded ones "
-             "(`datasets/`); for `density`, `hybrid` and the group-size families the paper's generator "
-             "is not public in full, so gtspbench's rule (README) may differ.", ""]
-    head = ("| family | algorithm | paper Obj | our Obj (95% CI) | ours - paper % (95% CI) | p, Holm | "
-            "paper Gap % | our Gap % | solved | paper Time s | our CPU s | model | verdict | reason |")
+    lines = [
+        "# The paper's claims against gtspbench's measurements",
+        "",
+        "Generated by `gtspbench claims` from the store and the paper's LaTeX source "
+        f"(`{PAPER_SOURCE.name}`); no number here is typed by hand.",
+        "",
+        *[f"**{note}**" for note in stale_notes(runs)],
+        *([""] if stale_notes(runs) else []),
+        "## How a cell is judged",
+        "",
+        f"- Our Obj: mean tour length over our {n_paper} instances of the family ± half the width "
+        f"of its {CONFIDENCE:.0%} BCa bootstrap interval over instances (9,999 resamples, seeded: "
+        "`gtspbench.analysis.statistics`, so this file is byte-stable for the same store).",
+        f"- The paper's mean is over its own {n_paper} instances (not ours), so it carries its own "
+        "sampling error: we estimate it from our per-instance spread s of the same solver and family "
+        f"as s / sqrt({n_paper}) and add it in quadrature to our standard error (the wider side of our "
+        f"interval over {Z:.2f}): *ours - paper* is our Obj minus the paper's, as % of the paper's, "
+        f"± {Z:.2f} of these standard errors (the ± is the X of *inconclusive*).",
+        "- Two tests per cell (`gtspbench.paper.claims.compare`): a two-sided test of no difference, with "
+        "the paper's rounding (half its last printed digit) given to the paper; and a TOST "
+        f"equivalence test that |ours - paper| < {100 * EQUIVALENCE_MARGIN:g}% of the paper's value "
+        "(one margin for every table), with its rounding given against it. Each is Holm-adjusted "
+        f"over its table's family of cells (stated under each table), at level {ALPHA}.",
+        f"- Verdict: *{DIFFERS}* when the adjusted difference test rejects; else *equivalent within "
+        f"±{100 * EQUIVALENCE_MARGIN:g}%* when the adjusted equivalence test rejects; else "
+        "*inconclusive: our interval is ±X%*: no evidence of a difference, and none of equivalence "
+        "(30 instances a side cannot resolve it). A difference has one reason, decided in this order "
+        "(`gtspbench.paper.claims.reason`):",
+        f"  1. *{BELOW_OPTIMUM}*: the paper's Obj lies below {Z:.2f} standard errors (and its rounding) "
+        "under our optimal mean (mean over instances of the optimum certified by `exact`, its lower "
+        "bound where it proved none): no solver reaches it on instances drawn as ours, so the paper's "
+        "instances differ from ours.",
+        f"  2. *{BASELINE_WEAKER}*: the paper's value is longer than ours for one of its baselines "
+        "(every row but MMFL; POMO included).",
+        f"  3. *{MODEL_BELOW}*: the paper's value is shorter than ours for a neural row "
+        "(our models are trained on a small fraction of the paper's budget: see the model column).",
+        f"  4. *{BASELINE_STRONGER}* (classical rows, shorter paper value) and *{MODEL_ABOVE}* "
+        "(the paper's own models, longer paper value) close the rule; counted like the others.",
+        "- Paper Gap: the paper's definition (to the best mean Obj of its column). Our Gap: mean over "
+        "instances of the gap to the best stored cost per instance "
+        f"({int(refs['certified'].sum())} of {len(refs)} references of these families certified optimal).",
+        f"- Time: the paper's Time (s per dataset, on {paper_hardware()}) beside our CPU seconds per "
+        f"dataset (on {_hardware(runs)}); "
+        + (f"GPU runs stored: {', '.join(gpu)}." if gpu else "no GPU run is stored: ours are CPU only."),
+        f"- Model: the committed checkpoint that solved the family (run metadata; its card under "
+        f"`solvers/mmfl/checkpoints/`), the size it was trained at and its training instances "
+        "in all, every warm-start level counted (the card's instances per size), against the paper's "
+        f"{paper_instances:,} (200 epochs x 100,000).",
+        f"- *{NOT_PRINTED}*: a cell the paper leaves empty (MMFL's Gap in the ablation table).",
+        "- The instance sets differ: the paper's draws per family against gtspbench's seeded ones "
+        "(`datasets/`); for `density`, `hybrid` and the group-size families the paper's generator "
+        "is not public in full, so gtspbench's rule (README) may differ.",
+        "",
+    ]
+    head = (
+        "| family | algorithm | paper Obj | our Obj (95% CI) | ours - paper % (95% CI) | p, Holm | "
+        "paper Gap % | our Gap % | solved | paper Time s | our CPU s | model | verdict | reason |"
+    )
     for label, title in TABLES:
         sub = cells[cells["table"] == label]
         lines += [f"## {title}", "", head, "|" + "---|" * 14]
@@ -387,14 +472,20 @@ def render(cells: pd.DataFrame, refs: pd.DataFrame, optimum: pd.DataFrame, runs:
             solved = "-" if np.isnan(r["solved"]) else f"{int(r['solved'])}/{int(r['instances'])}"
             algo = r["paper_algorithm"] + f" ({r['solver']})"
             model = _model_note(r["model"], cards, paper_instances) if r["solver"] in NEURAL else "-"
-            diff = format_interval(r["difference_pct"], r["difference_pct"] - r["difference_half_pct"],
-                                   r["difference_pct"] + r["difference_half_pct"], 1)
+            diff = format_interval(
+                r["difference_pct"],
+                r["difference_pct"] - r["difference_half_pct"],
+                r["difference_pct"] + r["difference_half_pct"],
+                1,
+            )
             p = "-" if np.isnan(r["p_differs_holm"]) else f"{r['p_differs_holm']:.2g}"
-            lines.append(f"| {r['family']} | {algo} | {_paper_cell(r['obj_paper'])} | "
-                         f"{format_interval(r['obj_ours'], r['ci_low'], r['ci_high'])} | {diff} | {p} | "
-                         f"{_paper_cell(r['gap_paper'])} | {_fmt(r['gap_ours'], 2)} | {solved} | "
-                         f"{_paper_cell(r['time'])} | {_fmt(r['cpu_s'], 2)} | {model} | {r['verdict']} | "
-                         f"{r['reason'] or '-'} |")
+            lines.append(
+                f"| {r['family']} | {algo} | {_paper_cell(r['obj_paper'])} | "
+                f"{format_interval(r['obj_ours'], r['ci_low'], r['ci_high'])} | {diff} | {p} | "
+                f"{_paper_cell(r['gap_paper'])} | {_fmt(r['gap_ours'], 2)} | {solved} | "
+                f"{_paper_cell(r['time'])} | {_fmt(r['cpu_s'], 2)} | {model} | {r['verdict']} | "
+                f"{r['reason'] or '-'} |"
+            )
         lines += ["", f"{_family_note(sub, title)}. Counts: {_counts(sub)}.", ""]
         if label == "ablation":
             lines += _ablation_notes()
@@ -407,38 +498,54 @@ def render(cells: pd.DataFrame, refs: pd.DataFrame, optimum: pd.DataFrame, runs:
 def _ablation_notes() -> list[str]:
     diff = pomo_against_ablation()
     differs = diff[diff["obj_differs"] | diff["gap_differs"]]
-    listed = ", ".join(f"{fam} ({r['obj_pomo']:.2f}/{r['gap_pomo']:.2f} vs {r['obj_wo_image']:.2f}/"
-                       f"{r['gap_wo_image']:.2f})" for fam, r in differs.iterrows())
-    return ["Ablation mapping: the paper's *MMFL* column is our `mmfl` (the same cells as its Tables 1-3); "
-            "*w/o Multimodal Fusion* is our `mmfl-nofusion` (graph and image encoders, fusion layers "
-            "removed); *w/o Image Encoder* is our `pomo` (graph encoder only, no image), the model of "
-            "the POMO rows of Tables 1-3. The paper prints different numbers for the two: its POMO row "
-            f"and its w/o Image Encoder column differ in Obj in {int(diff['obj_differs'].sum())} of "
-            f"{len(diff)} families, in Gap in {int(diff['gap_differs'].sum())}, in Obj or Gap in "
-            f"{len(differs)} (POMO Obj/Gap vs w/o Image Encoder Obj/Gap: {listed}), and in Time in "
-            f"{int(diff['time_differs'].sum())}; both are judged against the same `pomo` runs. The ablation's "
-            "paper Gap is to the MMFL Obj of the same row (the paper's); ours is to the reference, as above.", ""]
+    listed = ", ".join(
+        f"{fam} ({r['obj_pomo']:.2f}/{r['gap_pomo']:.2f} vs {r['obj_wo_image']:.2f}/{r['gap_wo_image']:.2f})"
+        for fam, r in differs.iterrows()
+    )
+    return [
+        "Ablation mapping: the paper's *MMFL* column is our `mmfl` (the same cells as its Tables 1-3); "
+        "*w/o Multimodal Fusion* is our `mmfl-nofusion` (graph and image encoders, fusion layers "
+        "removed); *w/o Image Encoder* is our `pomo` (graph encoder only, no image), the model of "
+        "the POMO rows of Tables 1-3. The paper prints different numbers for the two: its POMO row "
+        f"and its w/o Image Encoder column differ in Obj in {int(diff['obj_differs'].sum())} of "
+        f"{len(diff)} families, in Gap in {int(diff['gap_differs'].sum())}, in Obj or Gap in "
+        f"{len(differs)} (POMO Obj/Gap vs w/o Image Encoder Obj/Gap: {listed}), and in Time in "
+        f"{int(diff['time_differs'].sum())}; both are judged against the same `pomo` runs. The ablation's "
+        "paper Gap is to the MMFL Obj of the same row (the paper's); ours is to the reference, as above.",
+        "",
+    ]
 
 
 def _inconsistency_notes() -> list[str]:
-    lines = ["## The paper's internal inconsistencies", "",
-             "Found by rule (`gtspbench.paper.cells`): a Gap that cannot follow from the paper's own Obj cells "
-             "even with both rounded (Tables 1-3: to the best Obj of the column; ablation: to the MMFL Obj "
-             "of the row); a sentence of the ablation text whose figures are not the column it names.", ""]
+    lines = [
+        "## The paper's internal inconsistencies",
+        "",
+        "Found by rule (`gtspbench.paper.cells`): a Gap that cannot follow from the paper's own Obj cells "
+        "even with both rounded (Tables 1-3: to the best Obj of the column; ablation: to the MMFL Obj "
+        "of the row); a sentence of the ablation text whose figures are not the column it names.",
+        "",
+    ]
     gaps = gap_inconsistencies(pd.concat([paper_tables(), paper_ablation()], ignore_index=True))
     for _, g in gaps.iterrows():
-        lines.append(f"- {g['table']}, {g['family']}, {g['paper_algorithm']}: Gap {g['gap']:.2f} printed, but "
-                     f"Obj {g['obj']:.2f} against the best {g['best']:.2f} gives "
-                     f"{100 * (g['obj'] - g['best']) / g['best']:.2f} ({g['implied_low']:.2f} - "
-                     f"{g['implied_high']:.2f} with rounding).")
+        lines.append(
+            f"- {g['table']}, {g['family']}, {g['paper_algorithm']}: Gap {g['gap']:.2f} printed, but "
+            f"Obj {g['obj']:.2f} against the best {g['best']:.2f} gives "
+            f"{100 * (g['obj'] - g['best']) / g['best']:.2f} ({g['implied_low']:.2f} - "
+            f"{g['implied_high']:.2f} with rounding)."
+        )
     for _, c in ablation_text_claims().iterrows():
         if c["matches"]:
             continue
-        claimed = (f"up to {c['claimed_high']:.2f}" if np.isnan(c["claimed_low"])
-                   else f"{c['claimed_low']:.2f} to {c['claimed_high']:.2f}")
+        claimed = (
+            f"up to {c['claimed_high']:.2f}"
+            if np.isnan(c["claimed_low"])
+            else f"{c['claimed_low']:.2f} to {c['claimed_high']:.2f}"
+        )
         other = f"; the figures fit the {c['matching_column']} column" if c["matching_column"] else ""
-        lines.append(f"- Ablation text: \"{c['claim']}\": gaps {claimed} for {c['variant']}, whose column's "
-                     f"nonzero Gaps range {c['column_low']:.2f} - {c['column_high']:.2f}{other}.")
+        lines.append(
+            f'- Ablation text: "{c["claim"]}": gaps {claimed} for {c["variant"]}, whose column\'s '
+            f"nonzero Gaps range {c['column_low']:.2f} - {c['column_high']:.2f}{other}."
+        )
     if len(lines) == 4:
         lines.append("- none found.")
     return lines + [""]
@@ -447,19 +554,25 @@ def _inconsistency_notes() -> list[str]:
 def _interval_notes(optimum: pd.DataFrame, n_paper: int) -> list[str]:
     half = (optimum["opt_high"] - optimum["opt_low"]) / 2
     rel = (100 * half / optimum["opt"]).sort_values(ascending=False)
-    lines = ["## Interval widths per family", "",
-             f"Our optimal mean per family ({CONFIDENCE:.0%} interval over instances) and the half-width of "
-             f"the {CONFIDENCE:.0%} interval of a difference from it (paper's {n_paper} instances added), "
-             f"widest first: where it exceeds {100 * EQUIVALENCE_MARGIN:g}%, no cell of the family can be "
-             "found equivalent.", "",
-             "| family | optimal mean | certified | half-width % of mean | difference half-width % |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "## Interval widths per family",
+        "",
+        f"Our optimal mean per family ({CONFIDENCE:.0%} interval over instances) and the half-width of "
+        f"the {CONFIDENCE:.0%} interval of a difference from it (paper's {n_paper} instances added), "
+        f"widest first: where it exceeds {100 * EQUIVALENCE_MARGIN:g}%, no cell of the family can be "
+        "found equivalent.",
+        "",
+        "| family | optimal mean | certified | half-width % of mean | difference half-width % |",
+        "|---|---|---|---|---|",
+    ]
     for fam in rel.index:
         r = optimum.loc[fam]
         low, high = widened(Measured(Interval(r["opt"], r["opt_low"], r["opt_high"]), r["opt_sd"]), n_paper, 0.0)
-        lines.append(f"| {fam} | {format_interval(r['opt'], r['opt_low'], r['opt_high'])} | "
-                     f"{int(r['certified'])}/{int(r['instances'])} | {rel[fam]:.2f} | "
-                     f"{100 * (high - low) / 2 / r['opt']:.2f} |")
+        lines.append(
+            f"| {fam} | {format_interval(r['opt'], r['opt_low'], r['opt_high'])} | "
+            f"{int(r['certified'])}/{int(r['instances'])} | {rel[fam]:.2f} | "
+            f"{100 * (high - low) / 2 / r['opt']:.2f} |"
+        )
     return lines + [""]
 
 
@@ -471,11 +584,15 @@ def _summary(cells: pd.DataFrame) -> list[str]:
     lines = ["## Summary", ""]
     for label, title in TABLES:
         lines.append(f"- {title}: {_counts(cells[cells['table'] == label])}.")
-    lines += [f"- All distinct cells ({int(repeat.sum())} ablation MMFL cells repeat Tables 1-3 and are "
-              f"counted there only): {_counts(distinct)}."]
+    lines += [
+        f"- All distinct cells ({int(repeat.sum())} ablation MMFL cells repeat Tables 1-3 and are "
+        f"counted there only): {_counts(distinct)}."
+    ]
     neural = distinct[distinct["solver"].isin(NEURAL)]
-    lines += [f"- Of which neural rows: {_counts(neural)}; classical rows: "
-              f"{_counts(distinct[~distinct['solver'].isin(NEURAL)])}."]
+    lines += [
+        f"- Of which neural rows: {_counts(neural)}; classical rows: "
+        f"{_counts(distinct[~distinct['solver'].isin(NEURAL)])}."
+    ]
     return lines
 
 

@@ -8,11 +8,12 @@ instance of a collection: GTSPLIB), ``summary`` (one row per solver and family: 
 hits, certified references, times) and ``paired`` (:mod:`gtspbench.analysis.paired`, one pair of files
 per family).
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import pandas as pd
 
@@ -49,40 +50,57 @@ TABLES = (
     TableSpec("table1_scale", "Comparison of algorithms on GTSP with various problem sizes.", SCALE),
     TableSpec("table2_grouping", "Performance on different GTSP instance types (n=100).", GROUPING),
     TableSpec("table3_group_size", "Performance on GTSP with varying group sizes (n=100).", GROUP_SIZE),
-    TableSpec("table5_robotics", "Robot task planning: warehouse picking, indoor inspection, Dubins headings.",
-              ROBOTICS),
-    TableSpec("table6_scale_up", "Scale-up beyond the paper's sizes (n=200 with n=500 and n=1000).",
-              ("n200-m40",) + SCALE_UP),
-    TableSpec("table4_ablation", "Ablation study (Gap to the reference, not to MMFL).",
-              SCALE + GROUPING + GROUP_SIZE, "variants", tuple(ABLATION_OF.values())),
+    TableSpec(
+        "table5_robotics", "Robot task planning: warehouse picking, indoor inspection, Dubins headings.", ROBOTICS
+    ),
+    TableSpec(
+        "table6_scale_up", "Scale-up beyond the paper's sizes (n=200 with n=500 and n=1000).", ("n200-m40",) + SCALE_UP
+    ),
+    TableSpec(
+        "table4_ablation",
+        "Ablation study (Gap to the reference, not to MMFL).",
+        SCALE + GROUPING + GROUP_SIZE,
+        "variants",
+        tuple(ABLATION_OF.values()),
+    ),
     TableSpec("gtsplib", "GTSPLIB instances.", ("gtsplib",), "instances"),
-    TableSpec("summary", "Per solver and family: runs, gaps, hits, certified references, times.",
-              ALL_FAMILIES, "summary"),
+    TableSpec(
+        "summary", "Per solver and family: runs, gaps, hits, certified references, times.", ALL_FAMILIES, "summary"
+    ),
     TableSpec("paired", "Paired comparisons per family (one file per family).", ALL_FAMILIES, "paired"),
 )
 FAMILY_TITLES = {
-    "n20-m4": "$n{=}20,\\,m{=}4$", "n50-m10": "$n{=}50,\\,m{=}10$",
-    "n100-m20": "$n{=}100,\\,m{=}20$", "n150-m30": "$n{=}150,\\,m{=}30$",
-    "n200-m40": "$n{=}200,\\,m{=}40$", "n500-m100": "$n{=}500,\\,m{=}100$",
+    "n20-m4": "$n{=}20,\\,m{=}4$",
+    "n50-m10": "$n{=}50,\\,m{=}10$",
+    "n100-m20": "$n{=}100,\\,m{=}20$",
+    "n150-m30": "$n{=}150,\\,m{=}30$",
+    "n200-m40": "$n{=}200,\\,m{=}40$",
+    "n500-m100": "$n{=}500,\\,m{=}100$",
     "n1000-m200": "$n{=}1000,\\,m{=}200$",
 }
 # notes of the tables beyond the paper's (the neural solvers and exact on their instances)
 EXTRA_NOTES = {
     "table5_robotics": "Costs: integer millimetres (walking distance along the aisles, shortest path "
-                       "around the walls, Dubins path length). The neural solvers (trained on Euclidean "
-                       "instances in the unit square) get the display coordinates and are scored on these "
-                       "costs; on dubins (asymmetric) they and `exact` (symmetric only) are unsupported.",
+    "around the walls, Dubins path length). The neural solvers (trained on Euclidean "
+    "instances in the unit square) get the display coordinates and are scored on these "
+    "costs; on dubins (asymmetric) they and `exact` (symmetric only) are unsupported.",
     "table6_scale_up": "The neural solvers were trained at n <= 200.",
 }
-OBJ_NOTE = ("Obj: mean tour length over the instances with a valid tour; an entry marked with a "
-            "count (Markdown) or a dagger (LaTeX) misses some instances. Time: total CPU seconds "
-            "over the dataset; t/inst: mean CPU seconds per instance.")
-GEO_RATIO_NOTE = ("geo_ratio: geometric mean over the runs with a tour of cost / Ref; with mean_gap, "
-                  "the summary across instances of different sizes (GTSPLIB), where a mean of raw "
-                  "lengths would mean nothing.")
-INTERVAL_NOTE = ("Obj ± h and Gap ± h: h is half the width of the 95% BCa bootstrap interval of "
-                 "the mean over the instances (seeded, gtspbench.analysis.statistics; the CSV gives the "
-                 "bounds as *_lo and *_hi).")
+OBJ_NOTE = (
+    "Obj: mean tour length over the instances with a valid tour; an entry marked with a "
+    "count (Markdown) or a dagger (LaTeX) misses some instances. Time: total CPU seconds "
+    "over the dataset; t/inst: mean CPU seconds per instance."
+)
+GEO_RATIO_NOTE = (
+    "geo_ratio: geometric mean over the runs with a tour of cost / Ref; with mean_gap, "
+    "the summary across instances of different sizes (GTSPLIB), where a mean of raw "
+    "lengths would mean nothing."
+)
+INTERVAL_NOTE = (
+    "Obj ± h and Gap ± h: h is half the width of the 95% BCa bootstrap interval of "
+    "the mean over the instances (seeded, gtspbench.analysis.statistics; the CSV gives the "
+    "bounds as *_lo and *_hi)."
+)
 
 
 def family_title(family: str) -> str:
@@ -105,8 +123,11 @@ def _families(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str)
     notes += [n for n in (EXTRA_NOTES.get(spec.key), bound_note(refs, spec.families)) if n]
     notes += budget_notes(sub) + machine_notes(sub)
     bounds = bound_markdown(sub, refs, spec.families) if spec.key in EXTRA_NOTES else ""
-    return (render.flat(table, "solver"), render.family_markdown(table, spec.caption, notes) + bounds,
-            render.family_latex(table, spec.caption, notes, f"table:{spec.key}", family_title))
+    return (
+        render.flat(table, "solver"),
+        render.family_markdown(table, spec.caption, notes) + bounds,
+        render.family_latex(table, spec.caption, notes, f"table:{spec.key}", family_title),
+    )
 
 
 def _variants(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str) -> Rendered | None:
@@ -115,8 +136,11 @@ def _variants(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str)
         return None
     sub = runs[runs["solver"].isin(spec.solvers) & runs["family"].isin(spec.families)]
     notes = [INTERVAL_NOTE] + budget_notes(sub) + machine_notes(sub)
-    return (render.flat(table), render.variants_markdown(table, spec.caption, notes),
-            render.variants_latex(table, spec.caption, notes, f"table:{spec.key.split('_')[-1]}"))
+    return (
+        render.flat(table),
+        render.variants_markdown(table, spec.caption, notes),
+        render.variants_latex(table, spec.caption, notes, f"table:{spec.key.split('_')[-1]}"),
+    )
 
 
 def _instances(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str) -> Rendered | None:
@@ -126,8 +150,11 @@ def _instances(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str
         return None
     sub = runs[runs["family"] == family]
     notes = [best_known_note(table)] + budget_notes(sub) + machine_notes(sub)
-    return (render.flat(table), render.instance_markdown(table, spec.caption, notes),
-            render.instance_latex(table, spec.caption, notes, f"table:{spec.key}"))
+    return (
+        render.flat(table),
+        render.instance_markdown(table, spec.caption, notes),
+        render.instance_latex(table, spec.caption, notes, f"table:{spec.key}"),
+    )
 
 
 def _summary(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str) -> Rendered | None:
@@ -135,18 +162,27 @@ def _summary(spec: TableSpec, runs: pd.DataFrame, refs: pd.DataFrame, gap: str) 
     table = summary_table(sub)
     if table.empty:
         return None
-    notes = [gap_note(refs, spec.families, runs=sub), GEO_RATIO_NOTE, SUMMARY_HIT_NOTE,
-             "Times: mean per run."] + machine_notes(sub)
+    notes = [
+        gap_note(refs, spec.families, runs=sub),
+        GEO_RATIO_NOTE,
+        SUMMARY_HIT_NOTE,
+        "Times: mean per run.",
+    ] + machine_notes(sub)
     return table.set_index("solver"), render.summary_markdown(table, spec.caption, notes), None
 
 
 KINDS: dict[str, Callable[..., Rendered | None]] = {
-    "families": _families, "variants": _variants, "instances": _instances, "summary": _summary}
+    "families": _families,
+    "variants": _variants,
+    "instances": _instances,
+    "summary": _summary,
+}
 MULTI_FILE_KINDS: dict[str, Callable[..., dict[str, str]]] = {"paired": _paired}
 
 
-def table_files(runs: pd.DataFrame, refs: pd.DataFrame, keys: tuple[str, ...] | None = None,
-                gap: str = GAP_REFERENCE) -> dict[str, str]:
+def table_files(
+    runs: pd.DataFrame, refs: pd.DataFrame, keys: tuple[str, ...] | None = None, gap: str = GAP_REFERENCE
+) -> dict[str, str]:
     """File name -> text of every table in :data:`TABLES` (or those named in ``keys``) that
     ``runs`` (selected, with gaps) has data for."""
     out = {}

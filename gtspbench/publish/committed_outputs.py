@@ -8,6 +8,7 @@ store they refuse in one line unless ``--out`` names another place, so that tabl
 sweep never silently replace the committed ones.  A study without committed outputs (a user's
 config, ``bench-quick``) writes under ``results/scratch/`` instead, which git ignores.
 """
+
 from __future__ import annotations
 
 import zlib
@@ -45,15 +46,15 @@ def checked_default(default: Path, store: Path, runs: pd.DataFrame) -> Path:
         raise GtspbenchError(
             f"not overwriting {default}: it is committed, rebuilt from {export} by `gtspbench "
             f"rebuild`, and the store {store} {problem}; give --out DIR to write elsewhere "
-            "(e.g. --out my-tables, which git ignores)")
+            "(e.g. --out my-tables, which git ignores)"
+        )
     return default
 
 
 def _difference(runs: pd.DataFrame, export: Path) -> str:
     """How the store's runs differ from the export's ('' when they are the same runs)."""
     try:
-        committed = _runs(pd.read_csv(export, usecols=list(RUN_COLUMNS), dtype=str,
-                                      keep_default_na=False))
+        committed = _runs(pd.read_csv(export, usecols=list(RUN_COLUMNS), dtype=str, keep_default_na=False))
     except FileNotFoundError:
         return f"cannot be compared with it ({export} does not exist)"
     except (OSError, EOFError, ValueError, zlib.error) as exc:
@@ -62,6 +63,8 @@ def _difference(runs: pd.DataFrame, export: Path) -> str:
     extra, lacking = len(stored - committed), len(committed - stored)
     if not extra and not lacking:
         return ""
-    parts = [f"holds {extra:,} runs the export lacks" if extra else "",
-             f"lacks {lacking:,} of its {len(committed):,} runs" if lacking else ""]
+    parts = [
+        f"holds {extra:,} runs the export lacks" if extra else "",
+        f"lacks {lacking:,} of its {len(committed):,} runs" if lacking else "",
+    ]
     return " and ".join(p for p in parts if p)

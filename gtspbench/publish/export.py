@@ -14,6 +14,7 @@ export never silently shrinks the record: when the file it would replace holds r
 run and time stored) that the new one lacks -- a fresh store exported over the committed runs -- it is
 refused with one line unless ``force`` is given.  (Merging is ``gtspbench import`` first.)
 """
+
 from __future__ import annotations
 
 import csv
@@ -41,11 +42,40 @@ from gtspbench.solver_api import Status
 from gtspbench.store import ROW_COLUMNS
 
 # columns read as text whatever they hold ("NA" is an instance name, not a missing value)
-TEXT_COLUMNS = ("family", "instance", "solver", "solver_name", "solver_version", "options",
-                "budget", "config_hash", "tour", "status", "message", "metadata", "machine",
-                "created_at", "environment", "backend", "worker", "instance_hash", "files_hash")
-REQUIRED_COLUMNS = ("family", "instance", "solver", "solver_name", "solver_version", "options",
-                    "seed", "budget", "config_hash", "status", "created_at")
+TEXT_COLUMNS = (
+    "family",
+    "instance",
+    "solver",
+    "solver_name",
+    "solver_version",
+    "options",
+    "budget",
+    "config_hash",
+    "tour",
+    "status",
+    "message",
+    "metadata",
+    "machine",
+    "created_at",
+    "environment",
+    "backend",
+    "worker",
+    "instance_hash",
+    "files_hash",
+)
+REQUIRED_COLUMNS = (
+    "family",
+    "instance",
+    "solver",
+    "solver_name",
+    "solver_version",
+    "options",
+    "seed",
+    "budget",
+    "config_hash",
+    "status",
+    "created_at",
+)
 
 # a run as a record, whatever identity it is keyed by (re-keying changes config hashes)
 RUN_COLUMNS = ("family", "instance", "solver", "seed", "budget", "created_at")
@@ -71,8 +101,7 @@ def _bounded_text(path: Path) -> io.StringIO:
     except (OSError, EOFError, zlib.error) as exc:
         raise FormatError(str(path), None, f"cannot read an export: {exc}") from None
     if len(data) > MAX_EXPORT_BYTES:
-        raise FormatError(str(path), None, f"more than {MAX_EXPORT_BYTES >> 20} MiB of text: "
-                          "not an export")
+        raise FormatError(str(path), None, f"more than {MAX_EXPORT_BYTES >> 20} MiB of text: not an export")
     try:
         return io.StringIO(data.decode("utf-8"))
     except UnicodeDecodeError as exc:
@@ -89,16 +118,21 @@ def read_export(path: Path, validate: bool = True) -> pd.DataFrame:
         raise FormatError(str(path), 1, "no header line") from None
     unknown = [c for c in header if c != "id" and c not in ROW_COLUMNS]
     if unknown:  # never pasted into SQL or used: only the schema's own names are
-        raise FormatError(str(path), 1, "columns that are not the store's: "
-                          + ", ".join(repr(c[:40]) for c in unknown[:3]))
+        raise FormatError(
+            str(path), 1, "columns that are not the store's: " + ", ".join(repr(c[:40]) for c in unknown[:3])
+        )
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing or len(set(header)) != len(header):
         raise FormatError(str(path), 1, f"the columns must include {', '.join(missing) or 'each name once'}")
     text.seek(0)
     try:
-        runs = pd.read_csv(text, dtype={c: object for c in TEXT_COLUMNS if c in header},
-                           keep_default_na=False, na_values={c: [""] for c in header},
-                           low_memory=False)
+        runs = pd.read_csv(
+            text,
+            dtype={c: object for c in TEXT_COLUMNS if c in header},
+            keep_default_na=False,
+            na_values={c: [""] for c in header},
+            low_memory=False,
+        )
     except (ValueError, pd.errors.ParserError) as exc:
         raise FormatError(str(path), None, f"not a CSV export: {str(exc).splitlines()[0]}") from None
     if len(runs) > MAX_ROWS:
@@ -107,8 +141,9 @@ def read_export(path: Path, validate: bool = True) -> pd.DataFrame:
         if column in runs:
             too_long = runs[column].fillna("").str.len() > MAX_FIELD_CHARS
             if too_long.any():
-                raise FormatError(str(path), int(too_long.idxmax()) + 2,
-                                  f"{column} longer than {MAX_FIELD_CHARS} characters")
+                raise FormatError(
+                    str(path), int(too_long.idxmax()) + 2, f"{column} longer than {MAX_FIELD_CHARS} characters"
+                )
     if validate:  # before sorting: a row's position is its line in the file
         problem = first_bad_row(runs)
         if problem is not None:
@@ -159,21 +194,18 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
             return position, f"a tour with status {status}"
         try:
             tour = json.loads(tour_text)
-            if not (isinstance(tour, list) and all(isinstance(v, int) and not isinstance(v, bool)
-                                                   for v in tour)):
+            if not (isinstance(tour, list) and all(isinstance(v, int) and not isinstance(v, bool) for v in tour)):
                 raise ValueError("not a list of vertex indices")
             checked = instance.validate(tour)
         except (ValueError, InvalidTourError) as exc:
             return position, f"invalid tour: {str(exc)[:80]}"
         true_cost = instance.tour_cost(checked)
-        if not isinstance(cost, (int, float)) or not math.isclose(cost, true_cost, rel_tol=COST_RTOL,
-                                                                  abs_tol=1e-12):
+        if not isinstance(cost, (int, float)) or not math.isclose(cost, true_cost, rel_tol=COST_RTOL, abs_tol=1e-12):
             return position, f"cost {str(cost)[:20]} is not the tour's cost {true_cost:.12g}"
         bound = r.get("lower_bound")
         if isinstance(bound, float) and not math.isnan(bound) and bound > true_cost * (1 + 1e-9) + 1e-9:
             return position, f"lower bound {bound:.12g} above the tour's cost {true_cost:.12g}"
-        if status == Status.OPTIMAL.value and not (isinstance(bound, float) and
-                                                   bound >= true_cost * (1 - 1e-6) - 1e-9):
+        if status == Status.OPTIMAL.value and not (isinstance(bound, float) and bound >= true_cost * (1 - 1e-6) - 1e-9):
             return position, "optimal without a lower bound that meets the cost"
     return None
 
@@ -192,8 +224,7 @@ def _integer_problem(row: dict) -> str:
         if isinstance(value, bool) or not isinstance(value, int):
             return f"{column} {str(value)[:20]!r} is not an integer"
         if not low <= value <= high or (column != "seed" and value < 0):
-            return (f"{column} {str(value)[:24]} is out of range "
-                    f"({'-2**63' if column == 'seed' else '0'}..2**63-1)")
+            return f"{column} {str(value)[:24]} is out of range ({'-2**63' if column == 'seed' else '0'}..2**63-1)"
     return ""
 
 
@@ -221,7 +252,7 @@ class _Instances:
             path = gtsplib_dir() / f"{name}.gtsp"
             return read_gtsplib(path) if name.isprintable() and "/" not in name and path.is_file() else None
         prefix = f"{family}-"
-        index = name[len(prefix):]
+        index = name[len(prefix) :]
         if not name.startswith(prefix) or not index.isdigit() or len(index) != 3:
             return None
         try:
@@ -238,15 +269,17 @@ def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
     output_file(out)  # a folder, a file for a folder, a read-only place: one line, first
     if out.exists() and not force:
         try:
-            previous = pd.read_csv(out, usecols=list(RUN_COLUMNS), dtype=str,
-                                   keep_default_na=False)
+            previous = pd.read_csv(out, usecols=list(RUN_COLUMNS), dtype=str, keep_default_na=False)
         except (OSError, ValueError) as exc:
-            raise GtspbenchError(f"{out}: exists and is not a readable export ({exc}); "
-                                 "give --force to replace it") from None
+            raise GtspbenchError(
+                f"{out}: exists and is not a readable export ({exc}); give --force to replace it"
+            ) from None
         lost = _runs(previous) - _runs(runs.fillna(""))
         if lost:
-            raise GtspbenchError(f"{out}: holds {len(lost)} runs the store lacks; "
-                                 "`gtspbench import` it first, or give --force to replace it")
+            raise GtspbenchError(
+                f"{out}: holds {len(lost)} runs the store lacks; "
+                "`gtspbench import` it first, or give --force to replace it"
+            )
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         fd, temp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)

@@ -9,13 +9,15 @@ datasets (the generators' instances, checked by `gtspbench datasets verify`).  E
 drawn from its sidecar's data (and the instance it names), so a check of the sidecar is a check
 of every drawn point.
 """
+
 from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import pandas as pd
 
@@ -50,13 +52,24 @@ class Figure:
 def _robot_figure(family: str) -> Figure:
     """A robot family's figure (racks, walls, headings: :mod:`gtspbench.publish.site_figures`)."""
     insts = [load(family, i) for i in FAMILY_FIGURE_INDICES]
-    data = {"family": family, "instances": [
-        {"name": inst.name, "n": int(inst.n), "m": int(inst.m),
-         "costs_sha256": hashlib.sha256(inst.costs.tobytes()).hexdigest()} for inst in insts]}
+    data = {
+        "family": family,
+        "instances": [
+            {
+                "name": inst.name,
+                "n": int(inst.n),
+                "m": int(inst.m),
+                "costs_sha256": hashlib.sha256(inst.costs.tobytes()).hexdigest(),
+            }
+            for inst in insts
+        ],
+    }
 
     def draw(path: Path, f: str = family) -> Path:
         from gtspbench.publish.site_figures import robot_family_figure
+
         return robot_family_figure(f, path.parent, FAMILY_FIGURE_INDICES, path)
+
     return Figure(f"family-{family}", data, draw, 0)
 
 
@@ -65,12 +78,22 @@ def family_figures() -> list[Figure]:
     out = [_robot_figure(f) for f in ROBOTICS]
     for family in FAMILIES + SCALE_UP:
         insts = [load(family, i) for i in FAMILY_FIGURE_INDICES]  # the committed datasets
-        data = {"family": family, "instances": [
-            {"name": inst.name, "n": int(inst.n), "m": int(inst.m),
-             "coords_sha256": hashlib.sha256(inst.coords.tobytes()).hexdigest(),
-             "clusters": [int(c) for c in inst.cluster_of]} for inst in insts]}
-        out.append(Figure(f"family-{family}", data,
-                          lambda path, f=family, i=insts: _plots().family_figure(f, i, path), 0))
+        data = {
+            "family": family,
+            "instances": [
+                {
+                    "name": inst.name,
+                    "n": int(inst.n),
+                    "m": int(inst.m),
+                    "coords_sha256": hashlib.sha256(inst.coords.tobytes()).hexdigest(),
+                    "clusters": [int(c) for c in inst.cluster_of],
+                }
+                for inst in insts
+            ],
+        }
+        out.append(
+            Figure(f"family-{family}", data, lambda path, f=family, i=insts: _plots().family_figure(f, i, path), 0)
+        )
     return out
 
 
@@ -102,17 +125,25 @@ def route_maps(runs: pd.DataFrame) -> list[Figure]:
         for solver, g in sorted(rows.groupby("solver"), key=lambda kv: kv[0]):
             r = g.sort_values(["cost", "id"]).iloc[0]
             tour = [int(v) for v in json.loads(r["tour"])]
-            panel = panels.setdefault(_canonical(tour), {
-                "solvers": [], "tour": tour, "cost": float(r["cost"]), "gap": float(r["gap"]),
-                "construction": False})
+            panel = panels.setdefault(
+                _canonical(tour),
+                {"solvers": [], "tour": tour, "cost": float(r["cost"]), "gap": float(r["gap"]), "construction": False},
+            )
             panel["solvers"].append(solver)
             panel["construction"] |= construction_only(parse(r["metadata"]))
-        data = {"instance": f"{family}-000",  # the drawn points: these coordinates, these tours
-                "coords_sha256": hashlib.sha256(load(family, 0).coords.tobytes()).hexdigest(),
-                "panels": sorted(panels.values(), key=lambda d: (d["cost"], d["solvers"]))}
-        out.append(Figure(f"routes-{family}", data,
-                          lambda path, f=family, d=data: _plots().route_map(load(f, 0), d, path),
-                          len(rows)))
+        data = {
+            "instance": f"{family}-000",  # the drawn points: these coordinates, these tours
+            "coords_sha256": hashlib.sha256(load(family, 0).coords.tobytes()).hexdigest(),
+            "panels": sorted(panels.values(), key=lambda d: (d["cost"], d["solvers"])),
+        }
+        out.append(
+            Figure(
+                f"routes-{family}",
+                data,
+                lambda path, f=family, d=data: _plots().route_map(load(f, 0), d, path),
+                len(rows),
+            )
+        )
     return out
 
 
@@ -132,19 +163,26 @@ def performance_profile(runs: pd.DataFrame) -> list[Figure]:
         data["budgets"][budget] = {
             "solvers": [str(c) for c in costs.columns],
             "instances": [f"{f}/{i}" for f, i in costs.index],
-            "costs": [[None if pd.isna(v) else float(v) for v in row] for row in costs.to_numpy()]}
+            "costs": [[None if pd.isna(v) else float(v) for v in row] for row in costs.to_numpy()],
+        }
     if not data["budgets"]:
         return []
-    return [Figure("performance-profile", data,
-                   lambda path, d=data: _plots().performance_profile(_profile_panels(d), path),
-                   len(ok))]
+    return [
+        Figure(
+            "performance-profile",
+            data,
+            lambda path, d=data: _plots().performance_profile(_profile_panels(d), path),
+            len(ok),
+        )
+    ]
 
 
 def _profile_panels(data: dict[str, Any]) -> dict[str, pd.DataFrame]:
     """The sidecar's costs back as one frame per budget (what the profile draws)."""
-    return {f"budget {b}": pd.DataFrame(d["costs"], index=d["instances"], columns=d["solvers"],
-                                        dtype=float)
-            for b, d in data["budgets"].items()}
+    return {
+        f"budget {b}": pd.DataFrame(d["costs"], index=d["instances"], columns=d["solvers"], dtype=float)
+        for b, d in data["budgets"].items()
+    }
 
 
 def gap_vs_time(runs: pd.DataFrame) -> list[Figure]:
@@ -163,19 +201,37 @@ def gap_vs_time(runs: pd.DataFrame) -> list[Figure]:
         ci = mean_interval(ok["gap"])
         built = sum(construction_only(parse(m)) for m in ok["metadata"])
         stopped = sum(own_stop(parse(m)) for m in g["metadata"])
-        rows.append({"solver": solver, "limit_s": float(limit), "runs": len(g), "tours": len(ok),
-                     "mean_gap": ci.mean, "gap_low": ci.low, "gap_high": ci.high,
-                     "construction_tours": int(built), "own_stop": int(stopped)})
+        rows.append(
+            {
+                "solver": solver,
+                "limit_s": float(limit),
+                "runs": len(g),
+                "tours": len(ok),
+                "mean_gap": ci.mean,
+                "gap_low": ci.low,
+                "gap_high": ci.high,
+                "construction_tours": int(built),
+                "own_stop": int(stopped),
+            }
+        )
     curve = pd.DataFrame(rows)
     family = str(timed["family"].iloc[0])
     notes = [f"{len(common)} instances, the same for every solver and limit: {common[0]} to {common[-1]}"]
-    notes += [f"{s}: {int(g['own_stop'].sum())} of {int(g['runs'].sum())} runs ended before their "
-              "limit on its own stopping rule" for s, g in curve.groupby("solver") if g["own_stop"].sum()]
-    data = {"family": f"{family} (the anytime study)", "instances": common,
-            "curve": curve.to_csv(index=False, float_format="%.6g"), "points": "", "paper": "",
-            "notes": notes}
-    return [Figure("gap-vs-time", data, lambda path, d=data: _ttq_plots().gap_vs_time(d, path),
-                   len(timed))]
+    notes += [
+        f"{s}: {int(g['own_stop'].sum())} of {int(g['runs'].sum())} runs ended before their "
+        "limit on its own stopping rule"
+        for s, g in curve.groupby("solver")
+        if g["own_stop"].sum()
+    ]
+    data = {
+        "family": f"{family} (the anytime study)",
+        "instances": common,
+        "curve": curve.to_csv(index=False, float_format="%.6g"),
+        "points": "",
+        "paper": "",
+        "notes": notes,
+    }
+    return [Figure("gap-vs-time", data, lambda path, d=data: _ttq_plots().gap_vs_time(d, path), len(timed))]
 
 
 def _ttq_plots():

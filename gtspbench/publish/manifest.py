@@ -15,6 +15,7 @@ FLOP count of the training cost), too slow to recompute in a check.  The manifes
 one's digest and the digest of the code that writes it; the full check fails when a file
 changed while that code did not (:func:`recorded_problems`).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -33,10 +34,12 @@ GENERATED_DIRS = ("results/tables", "results/figures", TIME_TO_QUALITY_DIR, MMFL
 RECORDED = {
     f"{MMFL_DIR}/validation-optima-n*-m*.csv": (
         "python -m solvers.mmfl.learning_curve certify --size {size}",
-        ("solvers/mmfl/learning_curve.py", "solvers/mmfl/train.py", "solvers/mmfl/problem.py",
-         "solvers/exact/*.py")),
+        ("solvers/mmfl/learning_curve.py", "solvers/mmfl/train.py", "solvers/mmfl/problem.py", "solvers/exact/*.py"),
+    ),
     f"{MMFL_DIR}/training_cost.csv": (
-        f"python -m solvers.mmfl.cost > {MMFL_DIR}/training_cost.csv", ("solvers/mmfl/*.py",)),
+        f"python -m solvers.mmfl.cost > {MMFL_DIR}/training_cost.csv",
+        ("solvers/mmfl/*.py",),
+    ),
 }
 _SECTION = re.compile(r"(<!-- ([\w-]+):start -->).*?(<!-- \2:end -->)", re.S)
 _LIBRARIES = ("pandas", "numpy", "scipy")
@@ -47,12 +50,18 @@ def text_digest(text: str) -> str:
 
 
 def _input_files(root: Path) -> list[Path]:
-    files = [*root.glob("gtspbench/**/*.py"), *root.glob("gtspbench/configs/*.yaml"),
-             *root.glob("solvers/**/*.py"), *root.glob(f"{MMFL_CHECKPOINTS}/**/*.json"),
-             *root.glob(f"{MMFL_CHECKPOINTS}/**/*.log.csv"), *root.glob(f"{MMFL_CHECKPOINTS}/*.pt"),
-             root / "results" / "identity" / "equivalences.csv",  # which runs are current
-             *(root / r for r in recorded_files(root)),
-             root / "pyproject.toml", root / "datasets" / "manifest.csv"]
+    files = [
+        *root.glob("gtspbench/**/*.py"),
+        *root.glob("gtspbench/configs/*.yaml"),
+        *root.glob("solvers/**/*.py"),
+        *root.glob(f"{MMFL_CHECKPOINTS}/**/*.json"),
+        *root.glob(f"{MMFL_CHECKPOINTS}/**/*.log.csv"),
+        *root.glob(f"{MMFL_CHECKPOINTS}/*.pt"),
+        root / "results" / "identity" / "equivalences.csv",  # which runs are current
+        *(root / r for r in recorded_files(root)),
+        root / "pyproject.toml",
+        root / "datasets" / "manifest.csv",
+    ]
     return sorted(p for p in files if p.is_file() and "__pycache__" not in p.parts)
 
 
@@ -73,13 +82,23 @@ def inputs_digest(root: Path, runs: Path, paper: Path) -> str:
     return h.hexdigest()
 
 
-def manifest_text(inputs: str, artifacts: dict[str, str], figures: list[str],
-                  recorded: dict[str, dict[str, str]] | None = None) -> str:
+def manifest_text(
+    inputs: str, artifacts: dict[str, str], figures: list[str], recorded: dict[str, dict[str, str]] | None = None
+) -> str:
     """``artifacts``: path -> text; ``figures``: the PNG paths that must exist; ``recorded``:
     :func:`recorded_digests`."""
-    return json.dumps({"inputs": inputs, "artifacts": {p: text_digest(t) for p, t in sorted(artifacts.items())},
-                       "figures": sorted(figures), "recorded": dict(sorted((recorded or {}).items()))},
-                      indent=1) + "\n"
+    return (
+        json.dumps(
+            {
+                "inputs": inputs,
+                "artifacts": {p: text_digest(t) for p, t in sorted(artifacts.items())},
+                "figures": sorted(figures),
+                "recorded": dict(sorted((recorded or {}).items())),
+            },
+            indent=1,
+        )
+        + "\n"
+    )
 
 
 def _recorded_entry(rel: str) -> tuple[str, tuple[str, ...]] | None:
@@ -111,9 +130,10 @@ def _recorded_inputs_digest(root: Path, inputs: tuple[str, ...]) -> str:
 
 def recorded_digests(root: Path) -> dict[str, dict[str, str]]:
     """Each recorded output: the digest of its text and of its inputs (for the manifest)."""
-    return {rel: {"digest": text_digest((root / rel).read_text()),
-                  "inputs": _recorded_inputs_digest(root, inputs)}
-            for rel, (_, inputs) in recorded_files(root).items()}
+    return {
+        rel: {"digest": text_digest((root / rel).read_text()), "inputs": _recorded_inputs_digest(root, inputs)}
+        for rel, (_, inputs) in recorded_files(root).items()
+    }
 
 
 def recorded_problems(root: Path) -> list[str]:
@@ -133,10 +153,12 @@ def recorded_problems(root: Path) -> list[str]:
         file = root / rel
         if not file.exists():
             problems.append(f"{rel}: missing (a recorded output of `{command}`)")
-        elif (text_digest(file.read_text()) != was.get("digest")
-              and _recorded_inputs_digest(root, inputs) == was.get("inputs")):
-            problems.append(f"{rel}: changed without its inputs ({', '.join(inputs)}); "
-                            f"rerun `{command}`, then `gtspbench rebuild`")
+        elif text_digest(file.read_text()) != was.get("digest") and _recorded_inputs_digest(root, inputs) == was.get(
+            "inputs"
+        ):
+            problems.append(
+                f"{rel}: changed without its inputs ({', '.join(inputs)}); rerun `{command}`, then `gtspbench rebuild`"
+            )
     return problems
 
 
@@ -160,20 +182,22 @@ def quick_check(root: Path, runs: Path, paper: Path) -> list[str] | None:
     for rel in recorded["figures"]:
         if not (root / rel).exists():
             problems.append(f"{rel}: missing")
-    expected = (set(recorded["artifacts"]) | set(recorded["figures"]) | {MANIFEST}
-                | set(recorded.get("recorded", {})))
+    expected = set(recorded["artifacts"]) | set(recorded["figures"]) | {MANIFEST} | set(recorded.get("recorded", {}))
     return problems + recorded_problems(root) + stale_files(root, expected)
 
 
 def ungenerated_files(root: Path, expected: set[str], kept: list[str] | tuple = ()) -> list[str]:
     """The files of the generated folders that nothing generates (``kept``: folders not built
     in this rebuild, left as committed)."""
-    return [rel for folder in GENERATED_DIRS if folder not in kept
-            for file in sorted((root / folder).rglob("*"))
-            if file.is_file() and (rel := str(file.relative_to(root))) not in expected]
+    return [
+        rel
+        for folder in GENERATED_DIRS
+        if folder not in kept
+        for file in sorted((root / folder).rglob("*"))
+        if file.is_file() and (rel := str(file.relative_to(root))) not in expected
+    ]
 
 
 def stale_files(root: Path, expected: set[str], kept: list[str] | tuple = ()) -> list[str]:
     """A problem line for each file of a generated folder that nothing generates."""
-    return [f"{rel}: not generated by any study (stale)"
-            for rel in ungenerated_files(root, expected, kept)]
+    return [f"{rel}: not generated by any study (stale)" for rel in ungenerated_files(root, expected, kept)]

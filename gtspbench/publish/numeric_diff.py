@@ -20,6 +20,7 @@ A number is a decimal literal (optional sign, optional fraction, optional expone
 alone: digits inside a word (``n20-m4``, a hex digest, ``0.1.0``) are text and compared exactly.
 Line endings are not compared (the texts are read with universal newlines).
 """
+
 from __future__ import annotations
 
 import re
@@ -36,7 +37,7 @@ def tokens(line: str) -> list[str]:
     indices numbers."""
     out, at = [], 0
     for m in NUMBER.finditer(line):
-        out += [line[at:m.start()], m.group()]
+        out += [line[at : m.start()], m.group()]
         at = m.end()
     return out + [line[at:]]
 
@@ -80,8 +81,10 @@ def first_difference(expected: str, committed: str) -> tuple[int, str, str, int]
 
 def _line_difference(expected: str | None, committed: str | None) -> tuple[str, str] | None:
     if expected is None or committed is None:
-        return (expected if expected is not None else "(end of file)",
-                committed if committed is not None else "(end of file)")
+        return (
+            expected if expected is not None else "(end of file)",
+            committed if committed is not None else "(end of file)",
+        )
     te, tc = tokens(expected), tokens(committed)
     if len(te) != len(tc):
         return expected, committed
@@ -98,12 +101,10 @@ def describe(path: str, expected: str, committed: str) -> str | None:
     if diff is None:
         return None
     line, e, c, count = diff
-    more = (f"; {count - 1} more line{'s differ' if count > 2 else ' differs'}" if count > 1
-            else "")
-    return (f"{path}: differs from its rebuild (line {line}: expected {_short(e)}, "
-            f"committed {_short(c)}{more})")
+    more = f"; {count - 1} more line{'s differ' if count > 2 else ' differs'}" if count > 1 else ""
+    return f"{path}: differs from its rebuild (line {line}: expected {_short(e)}, committed {_short(c)}{more})"
 
 
 def _short(part: str, width: int = 60) -> str:
     part = part.strip() or part
-    return repr(part if len(part) <= width else part[:width - 3] + "...")
+    return repr(part if len(part) <= width else part[: width - 3] + "...")

@@ -3,21 +3,22 @@ time: :mod:`gtspbench.publish.time_to_quality_plots`).
 
 Kept apart from the reports so that tables never need a plotting backend.
 """
+
 from __future__ import annotations
 
 import textwrap
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-from gtspbench.instance import Instance  # noqa: E402
-from gtspbench.instances.families import rule_doc  # noqa: E402
+from gtspbench.instance import Instance
+from gtspbench.instances.families import rule_doc
 
 
 def _draw_clusters(ax, inst: Instance) -> None:
@@ -45,7 +46,7 @@ def rule_title(family: str) -> tuple[str, str]:
 def titled(fig, family: str, width: int = 170) -> None:
     """The family's one-line title above the panels and the rest of its rule below them."""
     head, rest = rule_title(family)
-    fig.suptitle(head if len(head) <= width else head[:width - 3] + "...", fontsize=9)
+    fig.suptitle(head if len(head) <= width else head[: width - 3] + "...", fontsize=9)
     fig.tight_layout()
     if rest:  # below the panels; bbox_inches="tight" grows the PNG to hold it
         fig.text(0.01, 0.0, textwrap.fill(rest, width), fontsize=7, va="top", ha="left")
@@ -85,19 +86,30 @@ def route_map(inst: Instance, data: dict, path: Path, cols: int = 4) -> Path:
         tour = [int(v) for v in panel["tour"]]
         t = np.asarray(tour + [tour[0]])
         built = bool(panel["construction"])
-        ax.plot(inst.coords[t, 0], inst.coords[t, 1], "--" if built else "-", color="0.25",
-                lw=1.1, zorder=3)
+        ax.plot(inst.coords[t, 0], inst.coords[t, 1], "--" if built else "-", color="0.25", lw=1.1, zorder=3)
         colours = [cmap(int(inst.cluster_of[v]) % 20) for v in tour]
-        ax.scatter(inst.coords[tour, 0], inst.coords[tour, 1], s=46, zorder=5, linewidths=1.0,
-                   edgecolors=colours if built else "black",
-                   facecolors="white" if built else colours)
+        ax.scatter(
+            inst.coords[tour, 0],
+            inst.coords[tour, 1],
+            s=46,
+            zorder=5,
+            linewidths=1.0,
+            edgecolors=colours if built else "black",
+            facecolors="white" if built else colours,
+        )
         names = " = ".join(panel["solvers"])
-        ax.set_title(textwrap.fill(f"{names}: {panel['cost']:.4g}, gap {panel['gap']:.2f}%"
-                                   + (" (construction)" if built else ""), 48), fontsize=8)
-    for ax in list(axes.flat)[len(panels):]:
+        ax.set_title(
+            textwrap.fill(
+                f"{names}: {panel['cost']:.4g}, gap {panel['gap']:.2f}%" + (" (construction)" if built else ""), 48
+            ),
+            fontsize=8,
+        )
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
-    fig.suptitle(f"{data['instance']}: {len(panels)} distinct best tours (large dots: the vertex "
-                 "visited in each cluster)", fontsize=10)
+    fig.suptitle(
+        f"{data['instance']}: {len(panels)} distinct best tours (large dots: the vertex visited in each cluster)",
+        fontsize=10,
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -115,8 +127,7 @@ def profile_axes(ax, costs: pd.DataFrame, tau_max: float, colours: dict[str, obj
     ratios = costs.div(costs.min(axis=1), axis=0)
     for solver in sorted(costs.columns):
         r = np.nan_to_num(ratios[solver].to_numpy(), nan=np.inf)
-        ax.step(taus, [(r <= t).mean() for t in taus], where="post", label=solver,
-                color=colours.get(solver))
+        ax.step(taus, [(r <= t).mean() for t in taus], where="post", label=solver, color=colours.get(solver))
     ax.set_xlim(1.0 - 0.01 * (tau_max - 1), tau_max)
     ax.set_ylim(-0.03, 1.03)  # a share of 0 or 1 stays inside the frame
     ax.grid(alpha=0.3)
@@ -128,8 +139,9 @@ def solver_colours(solvers) -> dict[str, object]:
     return {s: cmap(i % 10) for i, s in enumerate(sorted(set(solvers)))}
 
 
-def performance_profile(panels: dict[str, pd.DataFrame], path: Path, tau_max: float = 1.2,
-                        unit: str = "instances") -> Path:
+def performance_profile(
+    panels: dict[str, pd.DataFrame], path: Path, tau_max: float = 1.2, unit: str = "instances"
+) -> Path:
     """Dolan-More profiles, one panel per budget (``panels``: budget label -> costs, a column
     per solver tried under that budget, a row per instance)."""
     k = max(len(panels), 1)
@@ -141,7 +153,7 @@ def performance_profile(panels: dict[str, pd.DataFrame], path: Path, tau_max: fl
         profile_axes(ax, costs, tau_max, colours)
         ax.set_title(f"{label}: {len(costs)} {unit}", fontsize=9)
         ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.supxlabel("tau (cost / best cost of the row)", fontsize=9)
     fig.supylabel(f"share of {unit} within tau", fontsize=9)
@@ -150,8 +162,7 @@ def performance_profile(panels: dict[str, pd.DataFrame], path: Path, tau_max: fl
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
     fig.tight_layout()
-    fig.legend(list(handles.values()), list(handles), fontsize=8, loc="center left",
-               bbox_to_anchor=(1.0, 0.5))
+    fig.legend(list(handles.values()), list(handles), fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -16,6 +16,7 @@ changed since the last rebuild (:mod:`gtspbench.publish.manifest`), it checks th
 against their recorded digests instead, in about a second.  Nothing here reads the clock or
 the working tree's commit, so the check passes until the runs or the code change.
 """
+
 from __future__ import annotations
 
 import importlib.metadata
@@ -34,9 +35,11 @@ from gtspbench.publish import figures, manifest, numeric_diff
 from gtspbench.publish.export import read_export
 from gtspbench.publish.studies import COMMITTED, load_study
 
-README_SECTIONS = {"table1": "results/tables/bench/table1_scale.md",  # marker -> generated file
-                   "gtsplib": "results/tables/gtsplib/summary.md",
-                   "time-to-quality": f"{manifest.TIME_TO_QUALITY_DIR}/readme.md"}
+README_SECTIONS = {
+    "table1": "results/tables/bench/table1_scale.md",  # marker -> generated file
+    "gtsplib": "results/tables/gtsplib/summary.md",
+    "time-to-quality": f"{manifest.TIME_TO_QUALITY_DIR}/readme.md",
+}
 TIME_TO_QUALITY_STUDY = "time-to-quality"
 CLAIMS_STUDY = "bench"
 ROUTES_STUDY = "bench"
@@ -89,23 +92,33 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
         sel = study.select(gapped)  # as studies.study_runs, with the references computed once
         chosen[name] = sel
         for fname, text in table_files(sel, refs, study.tables).items():
-            out.artifacts.append(Artifact(f"results/tables/{name}/{fname}", text, name,
-                                          f"gtspbench report --config {name}", sel))
+            out.artifacts.append(
+                Artifact(f"results/tables/{name}/{fname}", text, name, f"gtspbench report --config {name}", sel)
+            )
     out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
     out.artifacts += _time_to_quality(runs, out)
     out.artifacts += _plugin_artifacts(out, root)
     out.artifacts += _readme(out, root)
-    figs = ([(f, "generators") for f in figures.family_figures()]
-            + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
-            + [(f, ROUTES_STUDY) for f in figures.performance_profile(chosen[ROUTES_STUDY])]
-            + [(f, ANYTIME_STUDY) for f in figures.gap_vs_time(chosen[ANYTIME_STUDY])])
+    figs = (
+        [(f, "generators") for f in figures.family_figures()]
+        + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
+        + [(f, ROUTES_STUDY) for f in figures.performance_profile(chosen[ROUTES_STUDY])]
+        + [(f, ANYTIME_STUDY) for f in figures.gap_vs_time(chosen[ANYTIME_STUDY])]
+    )
     for fig, study in figs:
         behind = None if study == "generators" else chosen[study]
-        out.artifacts.append(Artifact(f"results/figures/{fig.name}.json", fig.sidecar(),
-                                      study, "gtspbench figures", behind, fig))
-    out.artifacts.append(Artifact("results/README.md",
-                                  provenance(out.artifacts, runs, manifest.recorded_files(root)),
-                                  "all", "gtspbench rebuild", runs))
+        out.artifacts.append(
+            Artifact(f"results/figures/{fig.name}.json", fig.sidecar(), study, "gtspbench figures", behind, fig)
+        )
+    out.artifacts.append(
+        Artifact(
+            "results/README.md",
+            provenance(out.artifacts, runs, manifest.recorded_files(root)),
+            "all",
+            "gtspbench rebuild",
+            runs,
+        )
+    )
     return out
 
 
@@ -117,8 +130,9 @@ def with_manifest(built: Rebuild, root: Path, runs_path: Path, paper: Path | Non
         return built
     texts = {a.path: a.text for a in built.artifacts}
     pngs = [a.png for a in built.artifacts if a.figure is not None]
-    text = manifest.manifest_text(manifest.inputs_digest(root, runs_path, paper or PAPER_SOURCE), texts, pngs,
-                                  manifest.recorded_digests(root))
+    text = manifest.manifest_text(
+        manifest.inputs_digest(root, runs_path, paper or PAPER_SOURCE), texts, pngs, manifest.recorded_digests(root)
+    )
     built.artifacts.append(Artifact(manifest.MANIFEST, text, "all", "gtspbench rebuild"))
     return built
 
@@ -130,8 +144,15 @@ def _claims(runs: pd.DataFrame, chosen: pd.DataFrame, out: Rebuild) -> list[Arti
     if not PAPER_SOURCE.exists():
         out.skipped.append(f"results/CLAIMS.md: the paper's source {PAPER_SOURCE} is not here")
         return []
-    return [Artifact("results/CLAIMS.md", claims_text(runs, chosen), CLAIMS_STUDY,
-                     f"gtspbench claims --config {CLAIMS_STUDY}", chosen)]
+    return [
+        Artifact(
+            "results/CLAIMS.md",
+            claims_text(runs, chosen),
+            CLAIMS_STUDY,
+            f"gtspbench claims --config {CLAIMS_STUDY}",
+            chosen,
+        )
+    ]
 
 
 def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
@@ -144,18 +165,31 @@ def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
     from gtspbench.run.config import build_config, load_yaml
 
     if not gtsplib_dir().is_dir():
-        out.skipped.append(f"{manifest.TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
-                           f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)")
+        out.skipped.append(
+            f"{manifest.TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
+            f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)"
+        )
         out.kept.append(manifest.TIME_TO_QUALITY_DIR)
         return []
     sweep = build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep
     behind = study_runs(runs, sweep)
     texts, figs = report(runs, sweep)
     command = f"gtspbench time-to-quality --config {TIME_TO_QUALITY_STUDY}"
-    arts = [Artifact(f"{manifest.TIME_TO_QUALITY_DIR}/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
-            for name, text in texts.items()]
-    arts += [Artifact(f"{manifest.TIME_TO_QUALITY_DIR}/{fig.name}.json", fig.sidecar(),
-                      TIME_TO_QUALITY_STUDY, command, behind, fig) for fig in figs]
+    arts = [
+        Artifact(f"{manifest.TIME_TO_QUALITY_DIR}/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
+        for name, text in texts.items()
+    ]
+    arts += [
+        Artifact(
+            f"{manifest.TIME_TO_QUALITY_DIR}/{fig.name}.json",
+            fig.sidecar(),
+            TIME_TO_QUALITY_STUDY,
+            command,
+            behind,
+            fig,
+        )
+        for fig in figs
+    ]
     return arts
 
 
@@ -190,13 +224,19 @@ def _readme(out: Rebuild, root: Path) -> list[Artifact]:
         if source not in made or start not in text:
             continue
         section = f"{start}\n{made[source].text}\n{end}"
-        text = re.sub(re.escape(start) + ".*?" + re.escape(end), lambda _, s=section: s, text,
-                      flags=re.S)
+        text = re.sub(re.escape(start) + ".*?" + re.escape(end), lambda _, s=section: s, text, flags=re.S)
         runs.append(made[source].runs)
         studies.append(made[source].study)
     behind = pd.concat(runs).drop_duplicates("id") if runs else None
-    return [Artifact("README.md", text, ", ".join(dict.fromkeys(studies)) or "-",
-                     "gtspbench rebuild (generated sections)", behind)]
+    return [
+        Artifact(
+            "README.md",
+            text,
+            ", ".join(dict.fromkeys(studies)) or "-",
+            "gtspbench rebuild (generated sections)",
+            behind,
+        )
+    ]
 
 
 def _newest(runs: pd.DataFrame | None) -> tuple[int, str, str]:
@@ -208,31 +248,43 @@ def _newest(runs: pd.DataFrame | None) -> tuple[int, str, str]:
     return len(runs), str(last["created_at"]), commit
 
 
-def provenance(artifacts: list[Artifact], runs: pd.DataFrame,
-               recorded: dict[str, tuple[str, tuple[str, ...]]] | None = None) -> str:
+def provenance(
+    artifacts: list[Artifact], runs: pd.DataFrame, recorded: dict[str, tuple[str, tuple[str, ...]]] | None = None
+) -> str:
     """results/README.md: each artifact, who wrote it, from how many runs, how recent; then the
     recorded outputs (``manifest.recorded_files``: path -> (command, its inputs))."""
-    lines = ["# Provenance of the committed results", "",
-             "Generated by `gtspbench rebuild` from `results/runs.csv.gz` "
-             f"({len(runs)} runs); `gtspbench rebuild --check` fails when a file below differs "
-             "from what the runs give. Nothing in `results/` is edited by hand.", "",
-             "Newest run: the most recent run behind the artifact (`created_at`) and the "
-             "gtspbench commit that run recorded. Figures: the PNG is drawn from the data in "
-             "its `.json` sidecar, which the check compares.", "",
-             "| artifact | study | command | runs | newest run | its commit |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "# Provenance of the committed results",
+        "",
+        "Generated by `gtspbench rebuild` from `results/runs.csv.gz` "
+        f"({len(runs)} runs); `gtspbench rebuild --check` fails when a file below differs "
+        "from what the runs give. Nothing in `results/` is edited by hand.",
+        "",
+        "Newest run: the most recent run behind the artifact (`created_at`) and the "
+        "gtspbench commit that run recorded. Figures: the PNG is drawn from the data in "
+        "its `.json` sidecar, which the check compares.",
+        "",
+        "| artifact | study | command | runs | newest run | its commit |",
+        "|---|---|---|---|---|---|",
+    ]
     for a in sorted(artifacts, key=lambda a: a.path):
         n, date, commit = _newest(a.runs)
         path = a.path if a.figure is None else f"{a.png} (+ {Path(a.path).suffix})"
         lines.append(f"| `{path}` | {a.study} | `{a.command}` | {n} | {date} | {commit} |")
     if recorded:
-        lines += ["", "## Recorded outputs (not rebuilt)", "",
-                  "Written by their own command from inputs other than the runs (an exact solver's "
-                  "certificates, FLOP counts); the check cannot recompute them in reasonable time. "
-                  "`results/rebuild-manifest.json` keeps each file's digest and the digest of its "
-                  "inputs: `gtspbench rebuild --check` fails when a file changes while its inputs "
-                  "did not (rerun its command, then `gtspbench rebuild`).", "",
-                  "| file | command | its inputs |", "|---|---|---|"]
+        lines += [
+            "",
+            "## Recorded outputs (not rebuilt)",
+            "",
+            "Written by their own command from inputs other than the runs (an exact solver's "
+            "certificates, FLOP counts); the check cannot recompute them in reasonable time. "
+            "`results/rebuild-manifest.json` keeps each file's digest and the digest of its "
+            "inputs: `gtspbench rebuild --check` fails when a file changes while its inputs "
+            "did not (rerun its command, then `gtspbench rebuild`).",
+            "",
+            "| file | command | its inputs |",
+            "|---|---|---|",
+        ]
         for rel, (command, inputs) in sorted(recorded.items()):
             lines.append(f"| `{rel}` | `{command}` | {', '.join(f'`{i}`' for i in inputs)} |")
     return "\n".join(lines) + "\n"
@@ -256,12 +308,12 @@ def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
         path = root / a.path
         if not path.exists():
             problems.append(f"{a.path}: missing")
-        elif (committed := path.read_text()) != a.text:
-            if (problem := numeric_diff.describe(a.path, a.text, committed)) is not None:
-                problems.append(problem)
+        elif (committed := path.read_text()) != a.text and (
+            problem := numeric_diff.describe(a.path, a.text, committed)
+        ) is not None:
+            problems.append(problem)
     expected |= set(manifest.recorded_files(root))
-    return (problems + manifest.recorded_problems(root)
-            + manifest.stale_files(root, expected, built.kept))
+    return problems + manifest.recorded_problems(root) + manifest.stale_files(root, expected, built.kept)
 
 
 def manifest_is_stale(built: Rebuild, root: Path = REPO_ROOT) -> bool:

@@ -6,6 +6,7 @@ and fails when a (solver, family) cell's mean Obj is worse than the baseline by 
 baseline on purpose.  The runs are work-limited, so on one machine they repeat exactly; the
 tolerance only absorbs floating-point differences between CPUs.
 """
+
 from __future__ import annotations
 
 import tempfile
@@ -63,8 +64,12 @@ def compare(current: pd.DataFrame, baseline: pd.DataFrame, rtol: float = OBJ_RTO
             out.append(Difference(*key, f"solved {int(now['solved'])} instances, baseline {int(row['solved'])}"))
         elif now["obj"] > row["obj"] * (1 + rtol):
             worse = 100 * (now["obj"] / row["obj"] - 1)
-            out.append(Difference(*key, f"Obj {now['obj']:.6f} vs baseline {row['obj']:.6f} "
-                                        f"(+{worse:.2f}%, tolerance {100 * rtol:.1f}%)"))
+            out.append(
+                Difference(
+                    *key,
+                    f"Obj {now['obj']:.6f} vs baseline {row['obj']:.6f} (+{worse:.2f}%, tolerance {100 * rtol:.1f}%)",
+                )
+            )
     return out
 
 

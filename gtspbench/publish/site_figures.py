@@ -1,22 +1,23 @@
 """Figures of the robot and scale-up families: three instances each, clusters coloured, with
 the racks (warehouse), walls (indoor) and headings (dubins) drawn from the generator's site.
 Kept apart from :mod:`gtspbench.publish.plots`, which draws the paper's families and the results."""
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Rectangle
 
-from gtspbench.instances.datasets import load  # noqa: E402
-from gtspbench.instances.families import ROBOTICS, SCALE_UP, site  # noqa: E402
-from gtspbench.instances.generators import Site  # noqa: E402
-from gtspbench.publish.plots import family_figure, titled  # noqa: E402
+from gtspbench.instances.datasets import load
+from gtspbench.instances.families import ROBOTICS, SCALE_UP, site
+from gtspbench.instances.generators import Site
+from gtspbench.publish.plots import family_figure, titled
 
 
 def _draw_site(ax, s: Site) -> None:
@@ -32,14 +33,29 @@ def _draw_site(ax, s: Site) -> None:
         if s.headings is not None:  # a dot per target, a tick per heading
             r = 0.03 * float(np.ptp(s.coords[:, 0]))
             h = s.headings[members]
-            ax.quiver(xy[:, 0], xy[:, 1], np.cos(h) * r, np.sin(h) * r, color=colour, angles="xy",
-                      scale_units="xy", scale=1, width=0.003, zorder=2)
+            ax.quiver(
+                xy[:, 0],
+                xy[:, 1],
+                np.cos(h) * r,
+                np.sin(h) * r,
+                color=colour,
+                angles="xy",
+                scale_units="xy",
+                scale=1,
+                width=0.003,
+                zorder=2,
+            )
         ax.scatter(xy[:, 0], xy[:, 1], s=12, color=colour, zorder=3)
     ax.scatter([s.coords[0, 0]], [s.coords[0, 1]], marker="*", s=160, color="red", zorder=4)
     if s.headings is not None:  # the depot's one heading
         r = 0.06 * float(np.ptp(s.coords[:, 0]))
-        ax.annotate("", xy=s.coords[0] + r * np.array([np.cos(s.headings[0]), np.sin(s.headings[0])]),
-                    xytext=s.coords[0], arrowprops={"arrowstyle": "->", "color": "red", "lw": 1.5}, zorder=4)
+        ax.annotate(
+            "",
+            xy=s.coords[0] + r * np.array([np.cos(s.headings[0]), np.sin(s.headings[0])]),
+            xytext=s.coords[0],
+            arrowprops={"arrowstyle": "->", "color": "red", "lw": 1.5},
+            zorder=4,
+        )
     ax.set_aspect("equal", adjustable="datalim")  # equal boxes: panel titles on one line
     ax.autoscale_view()
     ax.set_xlabel("m", fontsize=8)
@@ -48,12 +64,13 @@ def _draw_site(ax, s: Site) -> None:
 
 def _title(family: str, index: int, s: Site) -> str:
     sizes = np.bincount(s.cluster_of)[1:]
-    extra = (f", radius {s.meta['turning_radius_m']:.1f} m" if "turning_radius_m" in s.meta else "")
+    extra = f", radius {s.meta['turning_radius_m']:.1f} m" if "turning_radius_m" in s.meta else ""
     return f"{family}-{index:03d}: n={len(s.cluster_of) - 1}, m={len(sizes)}, sizes {sizes.min()}-{sizes.max()}{extra}"
 
 
-def robot_family_figure(family: str, out_dir: Path, indices: Sequence[int] = (0, 1, 2),
-                        path: Path | None = None) -> Path:
+def robot_family_figure(
+    family: str, out_dir: Path, indices: Sequence[int] = (0, 1, 2), path: Path | None = None
+) -> Path:
     """Three sites of the robot family ``family`` with their obstacles, depot as a red star
     (written to ``path``, default ``out_dir/family-<family>.png``)."""
     sites = [site(family, i) for i in indices]

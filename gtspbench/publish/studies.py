@@ -5,6 +5,7 @@ families and instances its tables count, and which tables it writes.
 ``results/tables/NAME/``.  The embedded configs listed in :data:`COMMITTED` have committed
 tables, rebuilt and checked by `gtspbench rebuild`.
 """
+
 from __future__ import annotations
 
 import re
@@ -23,8 +24,7 @@ from gtspbench.paper.layout import TABLES, table_files, write_files
 from gtspbench.run.config import build_config, embedded_config, kind_of, load_yaml
 
 # the embedded studies whose tables are committed under results/tables/<name>/
-COMMITTED = ("bench", "gtsplib", "glns", "glns-compare", "lkh-gtsplib", "ortools-time", "mmfl",
-             "anytime")
+COMMITTED = ("bench", "gtsplib", "glns", "glns-compare", "lkh-gtsplib", "ortools-time", "mmfl", "anytime")
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,10 @@ class Study:
         """The current runs (:func:`gtspbench.analysis.selection.current_runs`) of this study's rows,
         families, instances and seeds: another study's extra seeds of the same solver and
         budget (glns-compare's seeds 4-10 on two instances) are not this study's runs."""
-        keep = [(s, b) in self.pairs and f in self.families
-                for s, b, f in zip(runs["solver"], runs["budget"], runs["family"])]
+        keep = [
+            (s, b) in self.pairs and f in self.families
+            for s, b, f in zip(runs["solver"], runs["budget"], runs["family"])
+        ]
         chosen = runs[keep]
         chosen = chosen[chosen["seed"].isin(self.seeds)]
         if self.instances is not None:
@@ -65,8 +67,9 @@ def check_tables(data: dict) -> None:
     value, path, line = data["tables"], data["__path__"], data["__lines__"].get("tables")
     known = [table.key for table in TABLES]
     if not isinstance(value, list) or not all(isinstance(t, str) for t in value):
-        raise FormatError(path, line, f"tables must be a list of table names, not "
-                          f"{kind_of(value)}; known: {', '.join(known)}")
+        raise FormatError(
+            path, line, f"tables must be a list of table names, not {kind_of(value)}; known: {', '.join(known)}"
+        )
     for table in value:
         if table not in known:
             raise FormatError(path, line, f"unknown table {table!r}; known: {', '.join(known)}")
@@ -86,8 +89,15 @@ def load_study(name: str) -> Study:
     cfg = build_config(data)
     # an external program absent here still has its stored rows in the study's tables
     pairs = sweep_pairs(replace(cfg.sweep, solvers=[*cfg.sweep.solvers, *cfg.unavailable_specs]))
-    return Study(path.stem, path, frozenset(pairs), families, names,
-                 None if tables is None else tuple(tables), frozenset(cfg.sweep.seeds))
+    return Study(
+        path.stem,
+        path,
+        frozenset(pairs),
+        families,
+        names,
+        None if tables is None else tuple(tables),
+        frozenset(cfg.sweep.seeds),
+    )
 
 
 def _instance_names(data: dict, families: tuple[str, ...]) -> frozenset[str] | None:
@@ -100,8 +110,9 @@ def _instance_names(data: dict, families: tuple[str, ...]) -> frozenset[str] | N
             names.update(s.strip() for s in sel.split(","))
         else:
             sel = data.get("instances")
-            names.update(f"{fam}-{i:03d}" for i in parse_selection(
-                None if sel is None else str(sel), INSTANCES_PER_FAMILY))
+            names.update(
+                f"{fam}-{i:03d}" for i in parse_selection(None if sel is None else str(sel), INSTANCES_PER_FAMILY)
+            )
     return frozenset(names)
 
 
@@ -113,8 +124,7 @@ def study_runs(runs: pd.DataFrame, study: Study | None = None) -> tuple[pd.DataF
     return (current_runs(gapped) if study is None else study.select(gapped)), refs
 
 
-def write_report(runs: pd.DataFrame, out_dir: Path, study: Study | None = None,
-                 gap: str = GAP_REFERENCE) -> list[Path]:
+def write_report(runs: pd.DataFrame, out_dir: Path, study: Study | None = None, gap: str = GAP_REFERENCE) -> list[Path]:
     """Write the study's tables (every table with data, without a study) into ``out_dir``."""
     chosen, refs = study_runs(runs, study)
     return write_files(table_files(chosen, refs, study.tables if study else None, gap), out_dir)

@@ -1,6 +1,7 @@
 """The time-to-quality figures (matplotlib, PNG), apart from the tables so that they need no
 plotting backend: gap against time per family, and performance profiles per limit.  Each is
 drawn from its sidecar's data alone, so `gtspbench rebuild --check` covers every drawn point."""
+
 from __future__ import annotations
 
 import io
@@ -10,23 +11,27 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import pandas as pd
 
-from gtspbench.publish.plots import performance_profile, solver_colours  # noqa: E402
+from gtspbench.publish.plots import performance_profile, solver_colours
 
 _MARKERS = "s^vDPX*<>"
 CONSTRUCTION_SHARE = 0.5  # a point is hollow when at least this share of its tours is construction
 _LINTHRESH = 0.1  # symlog: 0.1% apart from 1% apart from 30%
 
-CURVE_NOTE = ("Bands and bars: 95% BCa bootstrap interval of the mean gap over instances.  A line "
-              "is drawn only at limits where every instance had a tour.  Hollow circles: at least "
-              "half of the tours at that limit are only the solver's construction tour (no search "
-              "ran, or its first round did not finish).")
+CURVE_NOTE = (
+    "Bands and bars: 95% BCa bootstrap interval of the mean gap over instances.  A line "
+    "is drawn only at limits where every instance had a tour.  Hollow circles: at least "
+    "half of the tours at that limit are only the solver's construction tour (no search "
+    "ran, or its first round did not finish)."
+)
 POINTS_NOTE = "Neural points: each setting's own median time per instance, net of core waits."
-PAPER_NOTE = ("Star: the paper's MMFL, its mean Obj over its own 30 draws relative to our mean "
-              "reference on these instances (different draws, so not a gap), at its Time / 30 on "
-              "a GPU: a throughput over its dataset, not a latency.")
+PAPER_NOTE = (
+    "Star: the paper's MMFL, its mean Obj over its own 30 draws relative to our mean "
+    "reference on these instances (different draws, so not a gap), at its Time / 30 on "
+    "a GPU: a throughput over its dataset, not a latency."
+)
 
 
 def _frame(text: str) -> pd.DataFrame:
@@ -47,8 +52,11 @@ def gap_vs_time(data: dict, path: Path) -> Path:
     bootstrap band per anytime solver, a point with an interval per neural setting, the paper's
     MMFL as a star at its Obj relative to our reference; notes below for what the lines hide."""
     cur, pts, paper = _frame(data["curve"]), _frame(data["points"]), _frame(data["paper"])
-    notes = [*data.get("notes", []), CURVE_NOTE] + ([POINTS_NOTE] if len(pts) else []) \
+    notes = (
+        [*data.get("notes", []), CURVE_NOTE]
+        + ([POINTS_NOTE] if len(pts) else [])
         + ([PAPER_NOTE] if len(paper) else [])
+    )
     wrapped = [line for n in notes for line in textwrap.wrap(n, 150)]
     fig, ax = plt.subplots(figsize=(10, 4.6))
     xs, ys = [], []
@@ -60,8 +68,7 @@ def gap_vs_time(data: dict, path: Path) -> Path:
         colour = colours[solver]
         ax.plot(g["limit_s"], g["mean_gap"], "-", color=colour, lw=1.2, label=solver)
         band = g[g["gap_low"].notna()]
-        ax.fill_between(band["limit_s"], band["gap_low"], band["gap_high"], color=colour,
-                        alpha=0.15, lw=0)
+        ax.fill_between(band["limit_s"], band["gap_low"], band["gap_high"], color=colour, alpha=0.15, lw=0)
         hollow = g["construction_tours"] >= CONSTRUCTION_SHARE * g["tours"]
         ax.plot(g["limit_s"][~hollow], g["mean_gap"][~hollow], "o", ms=3.5, color=colour)
         ax.plot(g["limit_s"][hollow], g["mean_gap"][hollow], "o", ms=4.5, mfc="white", color=colour)
@@ -70,15 +77,29 @@ def gap_vs_time(data: dict, path: Path) -> Path:
     for marker, row in zip(_MARKERS, pts.itertuples() if len(pts) else []):
         if pd.isna(row.mean_gap):
             continue
-        err = (None if pd.isna(row.gap_low)
-               else [[row.mean_gap - row.gap_low], [row.gap_high - row.mean_gap]])
-        ax.errorbar([row.net_s_median], [row.mean_gap], yerr=err, fmt=marker, ms=7, color="black",
-                    capsize=2, lw=0.8, label=f"{row.solver} ({row.device}, net of core waits)")
+        err = None if pd.isna(row.gap_low) else [[row.mean_gap - row.gap_low], [row.gap_high - row.mean_gap]]
+        ax.errorbar(
+            [row.net_s_median],
+            [row.mean_gap],
+            yerr=err,
+            fmt=marker,
+            ms=7,
+            color="black",
+            capsize=2,
+            lw=0.8,
+            label=f"{row.solver} ({row.device}, net of core waits)",
+        )
         xs.append(row.net_s_median)
         ys += [row.mean_gap] + ([] if err is None else [row.gap_low, row.gap_high])
     for row in paper.itertuples() if len(paper) else []:
-        ax.plot([row.paper_s], [row.obj_vs_ref_pct], "*", ms=13, color="crimson",
-                label="paper's MMFL: Obj vs our reference (different draws; GPU throughput)")
+        ax.plot(
+            [row.paper_s],
+            [row.obj_vs_ref_pct],
+            "*",
+            ms=13,
+            color="crimson",
+            label="paper's MMFL: Obj vs our reference (different draws; GPU throughput)",
+        )
         xs.append(row.paper_s)
         ys.append(row.obj_vs_ref_pct)
     ax.set_xscale("log")
@@ -86,8 +107,11 @@ def gap_vs_time(data: dict, path: Path) -> Path:
     if xs:
         ax.set_xlim(*_limits(xs, log=True))
         ax.set_ylim(*_limits(ys, log=False))
-    ax.set_xlabel("time per instance (s): the wall limit, or a neural setting's median time"
-                  if len(pts) else "wall-clock limit per instance (s)")
+    ax.set_xlabel(
+        "time per instance (s): the wall limit, or a neural setting's median time"
+        if len(pts)
+        else "wall-clock limit per instance (s)"
+    )
     ax.set_ylabel("mean gap to reference (%, symlog)")
     ax.set_title(f"{data['family']}: gap against time")
     ax.grid(alpha=0.3, which="both")
@@ -115,4 +139,3 @@ def profile(data: dict, path: Path, tau_max: float = 1.5) -> Path:
 
 def _limit_label(seconds: float) -> str:
     return f"limit {seconds * 1000:g} ms" if seconds < 1 else f"limit {seconds:g} s"
-

@@ -8,8 +8,10 @@ competes with the next timed one.  Its output is read as it comes and only its l
 :data:`TAIL_BYTES` are kept: a grandchild holding the pipes open cannot make the run wait,
 nor a flood of output fill the harness's memory.
 """
+
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import select
@@ -18,9 +20,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 from gtspbench.run.orphans import adopting, children, kill_adopted
 
@@ -50,14 +52,10 @@ def die_with_parent(parent_pid: int | None = None, oom_first: bool = False) -> N
 
 def kill_group(process: subprocess.Popen) -> None:
     """SIGKILL ``process`` and everything in its process group; reap it."""
-    try:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(process.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-    try:
+    with contextlib.suppress(subprocess.TimeoutExpired):  # a process in uninterruptible sleep
         process.wait(timeout=5)
-    except subprocess.TimeoutExpired:  # pragma: no cover - a process in uninterruptible sleep
-        pass
 
 
 TAIL_BYTES = 64 << 10  # of each stream: enough for an error's last lines, never a flood
@@ -130,8 +128,7 @@ def _has_exited(process: subprocess.Popen) -> bool:
     return process.poll() is not None
 
 
-def _read_until_exit(process: subprocess.Popen, output: _Output, pidfd: int | None,
-                     deadline: float | None) -> bool:
+def _read_until_exit(process: subprocess.Popen, output: _Output, pidfd: int | None, deadline: float | None) -> bool:
     """Read the output until ``process`` exits (True) or ``deadline`` passes (False)."""
     while not _has_exited(process):
         left = None if deadline is None else deadline - time.monotonic()
@@ -142,18 +139,22 @@ def _read_until_exit(process: subprocess.Popen, output: _Output, pidfd: int | No
     return True
 
 
-def run_child(argv: Sequence[str], timeout: float | None,
-              cwd: str | Path | None = None) -> ChildResult:
+def run_child(argv: Sequence[str], timeout: float | None, cwd: str | Path | None = None) -> ChildResult:
     """Run ``argv`` in its own process group, reading its output; when it exits, or after
     ``timeout`` seconds, kill the group and every process that left it, and reap them all."""
     with _ONE_RUN, adopting():
         before = children()
         start = time.perf_counter()
         parent = os.getpid()
-        process = subprocess.Popen(list(argv), cwd=cwd, stdin=subprocess.DEVNULL,
-                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                   start_new_session=True,
-                                   preexec_fn=lambda: die_with_parent(parent))
+        process = subprocess.Popen(
+            list(argv),
+            cwd=cwd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+            preexec_fn=lambda: die_with_parent(parent),
+        )
         pidfd = _pidfd(process.pid)
         output = _Output(process, pidfd)
         deadline = None if timeout is None else time.monotonic() + timeout
@@ -172,5 +173,9 @@ def run_child(argv: Sequence[str], timeout: float | None,
             for stream in (process.stdout, process.stderr):
                 if stream is not None:
                     stream.close()
-        return ChildResult(process.returncode if exited else None, output.text(output.out),
-                           output.text(output.err), time.perf_counter() - start)
+        return ChildResult(
+            process.returncode if exited else None,
+            output.text(output.out),
+            output.text(output.err),
+            time.perf_counter() - start,
+        )

@@ -14,15 +14,17 @@ solver's own range, and a label names one row (never another solver's name, neve
 spec's label but the same spec's at another budget).  :func:`apply_overrides` lays the
 command line's flags over a config: each applies, or is refused in one line.
 """
+
 from __future__ import annotations
 
 import math
 import os
 import sys
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import yaml
 
@@ -36,8 +38,19 @@ from gtspbench.run.solver_labels import parse_spec
 
 MAX_WORKERS = 1024
 
-CONFIG_KEYS = {"families", "instances", "gtsplib", "solvers", "solver_budgets", "seeds", "budget",
-               "order", "workers", "store", "tables"}
+CONFIG_KEYS = {
+    "families",
+    "instances",
+    "gtsplib",
+    "solvers",
+    "solver_budgets",
+    "seeds",
+    "budget",
+    "order",
+    "workers",
+    "store",
+    "tables",
+}
 BUDGET_KEYS = {"time_limit", "time_per_cluster", "work_limit"}
 GTSPLIB_KEYS = {"max_vertices", "min_vertices", "symmetric", "instances"}
 
@@ -51,12 +64,13 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             if not isinstance(key_node, yaml.ScalarNode):  # `? [1, 2]`: a list as a key
                 kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"a key must be a name, not a {kind}", key_node.start_mark)
+                    None, None, f"a key must be a name, not a {kind}", key_node.start_mark
+                )
             key = self.construct_object(key_node, deep=deep)
             if key in seen:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})",
-                    key_node.start_mark)
+                    None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})", key_node.start_mark
+                )
             seen[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep)
 
@@ -85,9 +99,11 @@ class RunConfig:
         cores = usable_cores()
         if self.workers <= cores:
             return []
-        return [f"gtspbench: warning: {self.workers} workers on {cores} usable cores: the "
-                "solves compete for the CPU, so their times and time-limited results are not "
-                "comparable"]
+        return [
+            f"gtspbench: warning: {self.workers} workers on {cores} usable cores: the "
+            "solves compete for the CPU, so their times and time-limited results are not "
+            "comparable"
+        ]
 
 
 def usable_cores() -> int:
@@ -106,8 +122,7 @@ def _read_text(path: Path) -> str:
     """The file as UTF-8 text, or a FormatError naming the line of the first bad byte."""
     try:
         if not path.is_file():
-            raise FormatError(str(path), None, "not a regular file" if path.exists()
-                              else "no such file")
+            raise FormatError(str(path), None, "not a regular file" if path.exists() else "no such file")
         with path.open("rb") as fh:
             data = fh.read(MAX_CONFIG_BYTES + 1)
     except OSError as exc:
@@ -117,8 +132,11 @@ def _read_text(path: Path) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise FormatError(str(path), data[:exc.start].count(b"\n") + 1,
-                          f"not UTF-8 text: byte 0x{data[exc.start]:02x} (a binary file?)") from None
+        raise FormatError(
+            str(path),
+            data[: exc.start].count(b"\n") + 1,
+            f"not UTF-8 text: byte 0x{data[exc.start]:02x} (a binary file?)",
+        ) from None
 
 
 def _check_expansion(text: str, path: Path) -> None:
@@ -131,18 +149,20 @@ def _check_expansion(text: str, path: Path) -> None:
         key = id(node)
         if key not in sizes:
             sizes[key] = 0  # a recursive alias counts once (SafeLoader builds it as a cycle)
-            children = (node.value if isinstance(node, yaml.SequenceNode) else
-                        [n for pair in node.value for n in pair]
-                        if isinstance(node, yaml.MappingNode) else [])
+            children = (
+                node.value
+                if isinstance(node, yaml.SequenceNode)
+                else [n for pair in node.value for n in pair]
+                if isinstance(node, yaml.MappingNode)
+                else []
+            )
             sizes[key] = min(1 + sum(size(c) for c in children), MAX_YAML_NODES + 1)
         return sizes[key]
 
     if root is not None and size(root) > MAX_YAML_NODES:
         pairs = root.value if isinstance(root, yaml.MappingNode) else []
-        line = next((k.start_mark.line + 1 for k, v in pairs if size(v) > MAX_YAML_NODES // 2),
-                    None)
-        raise FormatError(str(path), line, f"aliases expand to more than {MAX_YAML_NODES} "
-                          "values: not a sweep file")
+        line = next((k.start_mark.line + 1 for k, v in pairs if size(v) > MAX_YAML_NODES // 2), None)
+        raise FormatError(str(path), line, f"aliases expand to more than {MAX_YAML_NODES} values: not a sweep file")
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
@@ -153,11 +173,13 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
         data = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        raise FormatError(str(path), mark.line + 1 if mark else None,
-                          ", ".join(filter(None, (exc.context, exc.problem)))) from None
+        raise FormatError(
+            str(path), mark.line + 1 if mark else None, ", ".join(filter(None, (exc.context, exc.problem)))
+        ) from None
     except yaml.reader.ReaderError as exc:  # a character YAML does not allow
-        raise FormatError(str(path), text[:exc.position].count("\n") + 1,
-                          f"character {chr(exc.character)!r} is not allowed in YAML") from None
+        raise FormatError(
+            str(path), text[: exc.position].count("\n") + 1, f"character {chr(exc.character)!r} is not allowed in YAML"
+        ) from None
     except yaml.YAMLError as exc:
         raise FormatError(str(path), None, " ".join(str(exc).split())) from None
     except RecursionError:
@@ -167,8 +189,9 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     lines = _key_lines(text)
     for key in data:
         if key not in CONFIG_KEYS:
-            raise FormatError(str(path), lines.get(key),
-                              f"unknown key {key!r}; expected one of {', '.join(sorted(CONFIG_KEYS))}")
+            raise FormatError(
+                str(path), lines.get(key), f"unknown key {key!r}; expected one of {', '.join(sorted(CONFIG_KEYS))}"
+            )
     data["__lines__"] = lines
     data["__path__"] = str(path)
     return data
@@ -208,12 +231,13 @@ def _at(where: str) -> Iterator[None]:
 
 def _gtsplib_filter(value: Any) -> dict[str, Any]:
     """The ``gtsplib`` mapping, each filter of its type."""
-    filt = dict(_expect(value, (dict, type(None)), "gtsplib must be a mapping of "
-                        + ", ".join(sorted(GTSPLIB_KEYS))) or {})
+    filt = dict(
+        _expect(value, (dict, type(None)), "gtsplib must be a mapping of " + ", ".join(sorted(GTSPLIB_KEYS))) or {}
+    )
     if not set(filt) <= GTSPLIB_KEYS:
         raise ConfigError(f"gtsplib keys are {', '.join(sorted(GTSPLIB_KEYS))}")
     for key in ("max_vertices", "min_vertices"):
-        if key in filt and not 0 <= _expect(filt[key], int, f"gtsplib {key} must be an integer"):
+        if key in filt and not _expect(filt[key], int, f"gtsplib {key} must be an integer") >= 0:
             raise ConfigError(f"gtsplib {key} must be >= 0, got {filt[key]}")
     if "symmetric" in filt:
         _expect(filt["symmetric"], bool, "gtsplib symmetric must be true or false")
@@ -224,8 +248,14 @@ def _gtsplib_filter(value: Any) -> dict[str, Any]:
 
 def kind_of(value: Any) -> str:
     """What a YAML value is, for a message: "a list", "a boolean", ..."""
-    for types, kind in ((bool, "a boolean"), ((int, float), "a number"), (str, "text"),
-                        (list, "a list"), (dict, "a mapping"), (type(None), "empty")):
+    for types, kind in (
+        (bool, "a boolean"),
+        ((int, float), "a number"),
+        (str, "text"),
+        (list, "a list"),
+        (dict, "a mapping"),
+        (type(None), "empty"),
+    ):
         if isinstance(value, types):
             return kind
     return f"a {type(value).__name__}"
@@ -234,8 +264,9 @@ def kind_of(value: Any) -> str:
 def _expect(value: Any, types: type | tuple[type, ...], what: str) -> Any:
     """``value`` if it has one of ``types`` (a boolean is no number), else a ConfigError
     that says what ``what`` must be and what it was."""
-    if isinstance(value, types) and not (isinstance(value, bool) and bool not in (
-            types if isinstance(types, tuple) else (types,))):
+    if isinstance(value, types) and not (
+        isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,))
+    ):
         return value
     raise ConfigError(f"{what}, not {kind_of(value)} ({value!r})")
 
@@ -284,8 +315,7 @@ def _solver(item: Any, unavailable: list[tuple[SolverSpec, str]]) -> list[Solver
         budget = _budget(item["budget"]) if "budget" in item else None
         spec = SolverSpec(item["name"], tuple(opts.items()), label, budget)
     else:
-        raise ConfigError(f"bad solver entry {item!r}; expected a name or a mapping "
-                          "with name, options, label, budget")
+        raise ConfigError(f"bad solver entry {item!r}; expected a name or a mapping with name, options, label, budget")
     try:
         spec.build()  # unknown / unavailable solvers and bad options fail here, with the reason
     except UnavailableError as exc:  # an external program this machine lacks: not a failure
@@ -337,14 +367,17 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                 _expect(item, str, "a family is a name")
                 for fam in expand_families([item]):
                     if fam != GTSPLIB and fam not in ALL_FAMILIES:
-                        raise ConfigError(f"unknown family {fam!r}" + (did_you_mean(
-                            fam, [*ALL_FAMILIES, GTSPLIB, "all", "paper"]) or "; known: "
-                            f"{', '.join(ALL_FAMILIES)}, {GTSPLIB}, all, paper"))
+                        raise ConfigError(
+                            f"unknown family {fam!r}"
+                            + (
+                                did_you_mean(fam, [*ALL_FAMILIES, GTSPLIB, "all", "paper"])
+                                or f"; known: {', '.join(ALL_FAMILIES)}, {GTSPLIB}, all, paper"
+                            )
+                        )
                     if fam not in [f for f, _ in families]:
                         families.append((fam, loc))
         with _at(where("instances")):
-            _expect(data.get("instances"), (str, int, type(None)),
-                    "instances must be a selection such as 0-9,12")
+            _expect(data.get("instances"), (str, int, type(None)), "instances must be a selection such as 0-9,12")
         with _at(where("gtsplib")):  # checked even when the family is not selected
             filt = _gtsplib_filter(data.get("gtsplib"))
         instances = []
@@ -359,8 +392,7 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                     instances += load_collection(fam, None if sel is None else str(sel))
         with _at(where("families")):
             if not instances:
-                raise ConfigError("no instances selected (check families, instances and the "
-                                  "gtsplib filters)")
+                raise ConfigError("no instances selected (check families, instances and the gtsplib filters)")
         seeds = []
         for loc, item in _items(data.get("seeds", [0]), "seeds"):
             with _at(where(loc)):
@@ -372,7 +404,7 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                 raise ConfigError("seeds: the list is empty")
         budgets = []
         raw = data.get("budget") or {}
-        for loc, item in (_items(raw, "budget") if isinstance(raw, list) else [("budget", raw)]):
+        for loc, item in _items(raw, "budget") if isinstance(raw, list) else [("budget", raw)]:
             with _at(where(loc)):
                 budgets.append(_budget(item))
         solvers: list[SolverSpec] = []
@@ -404,15 +436,15 @@ def build_config(data: dict[str, Any]) -> RunConfig:
         for name, value in overrides.items():
             with _at(where(f"solver_budgets.{name}")):
                 if name not in registry.names() and name not in {
-                        s.name for s in solvers + [spec for spec, _ in skipped]}:
+                    s.name for s in solvers + [spec for spec, _ in skipped]
+                }:
                     raise ConfigError(f"solver_budgets: unknown solver {name!r}")
                 solver_budgets[name] = _budget(value)
         solvers = [_with_budget(s, solver_budgets) for s in solvers]
         skipped = [(_with_budget(s, solver_budgets), why) for s, why in skipped]
         with _at(where("workers")):
             workers = data.get("workers", 1)
-            if (isinstance(workers, bool) or not str(workers).isdigit()
-                    or not 1 <= int(workers) <= MAX_WORKERS):
+            if isinstance(workers, bool) or not str(workers).isdigit() or not 1 <= int(workers) <= MAX_WORKERS:
                 raise ConfigError(f"workers must be an integer in 1..{MAX_WORKERS}, got {workers!r}")
             workers = int(workers)
         with _at(where("order")):
@@ -426,17 +458,21 @@ def build_config(data: dict[str, Any]) -> RunConfig:
     except GtspbenchError as exc:
         raise ConfigError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
     store = Path(data.get("store") or default_store())
-    return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order),
-                     workers, store, tuple(skipped))
+    return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order), workers, store, tuple(skipped))
 
 
-_FILTER_FLAGS = {"max_vertices": "--max-vertices", "min_vertices": "--min-vertices",
-                 "symmetric": "--symmetric-only"}
+_FILTER_FLAGS = {"max_vertices": "--max-vertices", "min_vertices": "--min-vertices", "symmetric": "--symmetric-only"}
 
 
-def apply_overrides(data: dict[str, Any], *, families: list[str] | None = None,
-                    instances: str | None = None, budget: dict[str, Any] | None = None,
-                    gtsplib: dict[str, Any] | None = None, **settings: Any) -> dict[str, Any]:
+def apply_overrides(
+    data: dict[str, Any],
+    *,
+    families: list[str] | None = None,
+    instances: str | None = None,
+    budget: dict[str, Any] | None = None,
+    gtsplib: dict[str, Any] | None = None,
+    **settings: Any,
+) -> dict[str, Any]:
     """A config's settings with the command line's: every flag given replaces the config's
     setting, or a ConfigError says why it cannot apply (a flag dropped quietly would run a
     sweep the user did not ask for).
@@ -459,8 +495,10 @@ def apply_overrides(data: dict[str, Any], *, families: list[str] | None = None,
     filters = dict(data["gtsplib"]) if isinstance(data.get("gtsplib"), dict) else {}
     for key, value in (gtsplib or {}).items():
         if not with_gtsplib:
-            raise ConfigError(f"{_FILTER_FLAGS[key]} filters GTSPLIB files, and the gtsplib "
-                              "family is not selected (add --family gtsplib)")
+            raise ConfigError(
+                f"{_FILTER_FLAGS[key]} filters GTSPLIB files, and the gtsplib "
+                "family is not selected (add --family gtsplib)"
+            )
         filters[key] = value
     if instances is not None:
         if with_gtsplib:
@@ -493,12 +531,15 @@ def _check_label(spec: SolverSpec, labels: dict[str, list[SolverSpec]]) -> None:
     solver at several budgets: each budget is a column of its own)."""
     head = spec.label.split(":")[0]
     if head != spec.name and head in registry.names():
-        raise ConfigError(f"solver {spec.name!r}: label {spec.label!r} names the solver "
-                          f"{head!r}; choose a label of its own")
+        raise ConfigError(
+            f"solver {spec.name!r}: label {spec.label!r} names the solver {head!r}; choose a label of its own"
+        )
     for other in labels.setdefault(spec.label, []):
         if (other.name, other.options) != (spec.name, spec.options) or other.budget == spec.budget:
-            raise ConfigError(f"solver label {spec.label!r} is already the label of another "
-                              "solver spec; give each spec a label of its own")
+            raise ConfigError(
+                f"solver label {spec.label!r} is already the label of another "
+                "solver spec; give each spec a label of its own"
+            )
     labels[spec.label].append(spec)
 
 
@@ -521,6 +562,7 @@ def embedded_config(name: str) -> Path:
     """A configuration shipped with the package (``bench``, ``bench-quick``)."""
     path = CONFIGS_DIR / f"{name}.yaml"
     if name not in embedded_names():
-        raise ConfigError(f"no embedded config {name!r}{did_you_mean(name, embedded_names())} "
-                          "(`gtspbench configs` lists them)")
+        raise ConfigError(
+            f"no embedded config {name!r}{did_you_mean(name, embedded_names())} (`gtspbench configs` lists them)"
+        )
     return path

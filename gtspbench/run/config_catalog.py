@@ -1,5 +1,6 @@
 """The embedded studies with a one-line description each (`gtspbench configs`): the line is
 the opening of the config's own leading comment, so the list never drifts from the files."""
+
 from __future__ import annotations
 
 import re
@@ -20,8 +21,8 @@ def summary(path: Path) -> str:
         lines.append(line.lstrip("#").strip())
     text = " ".join(lines).strip()
     found = _DETAILS.search(text)
-    text = text[:found.start()] if found else text.rstrip(".")
-    return text if len(text) <= MAX_WIDTH else text[:MAX_WIDTH - 3].rstrip() + "..."
+    text = text[: found.start()] if found else text.rstrip(".")
+    return text if len(text) <= MAX_WIDTH else text[: MAX_WIDTH - 3].rstrip() + "..."
 
 
 def catalog() -> list[tuple[str, str]]:

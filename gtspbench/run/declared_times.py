@@ -4,6 +4,7 @@
 these rows, because a declared time comes from another machine and another clock and is
 not comparable with the harness's own measurements.
 """
+
 from __future__ import annotations
 
 import json

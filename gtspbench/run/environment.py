@@ -5,6 +5,7 @@ under every table, so a number can be traced to the code and settings that produ
 Versions come from package metadata, so nothing heavy (torch, ortools) is imported to learn
 them; thread counts are read from libraries only when the solver already imported them.
 """
+
 from __future__ import annotations
 
 import functools
@@ -19,8 +20,7 @@ from typing import Any
 from gtspbench.paths import REPO_ROOT
 
 PACKAGES = ("numpy", "torch", "ortools", "elkai", "numba", "highspy", "pyvrp")
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                    "NUMBA_NUM_THREADS")
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
 def _version(package: str) -> str | None:
@@ -32,8 +32,7 @@ def _version(package: str) -> str | None:
 
 def _git(*args: str) -> str | None:
     try:
-        out = subprocess.run(["git", "-C", str(REPO_ROOT), *args], capture_output=True,
-                             text=True, timeout=10)
+        out = subprocess.run(["git", "-C", str(REPO_ROOT), *args], capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.TimeoutExpired):
         return None
     return out.stdout.strip() if out.returncode == 0 else None
@@ -75,13 +74,17 @@ def environment_info() -> dict[str, Any]:
 def _describe(env: dict[str, Any]) -> str:
     got = env.get("versions", {})
     order = ["python", *PACKAGES, "gtspbench"]
-    versions = ", ".join(f"{k} {got[k]}" for k in sorted(got, key=lambda k: (k not in order,
-                         order.index(k) if k in order else k)) if got[k])
+    versions = ", ".join(
+        f"{k} {got[k]}"
+        for k in sorted(got, key=lambda k: (k not in order, order.index(k) if k in order else k))
+        if got[k]
+    )
     threads = env.get("threads", {})
     variables = [f"{k}={threads[k]}" for k in THREAD_VARIABLES if threads.get(k) is not None]
     counts = [f"{k}={v}" for k, v in threads.items() if k not in THREAD_VARIABLES and v is not None]
-    return (f"{versions}; threads: {', '.join(variables) or 'no thread variables set'}"
-            + (f" ({', '.join(counts)})" if counts else ""))
+    return f"{versions}; threads: {', '.join(variables) or 'no thread variables set'}" + (
+        f" ({', '.join(counts)})" if counts else ""
+    )
 
 
 def environment_notes(runs) -> list[str]:
@@ -94,8 +97,7 @@ def environment_notes(runs) -> list[str]:
     if len(described) == 1:
         notes.append(f"Software: {described[0]}.")
     elif described:
-        notes.append(f"Software differs across runs ({len(described)} settings): "
-                     + " | ".join(described) + ".")
+        notes.append(f"Software differs across runs ({len(described)} settings): " + " | ".join(described) + ".")
     missing = len(runs) - sum(1 for e in recorded if e and e != "{}")
     if missing:
         notes.append(f"Software not recorded for {missing} of {len(runs)} runs.")

@@ -12,6 +12,7 @@ paper's and the robot families, every deterministic solver under its work limit)
 It compares tours, not speed: a change meant to change speed must bump the solver's
 ``version`` instead, which no equivalence bridges.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -31,8 +32,7 @@ from gtspbench.paths import REPO_ROOT
 from gtspbench.run.config import build_config, embedded_config, load_yaml
 
 PROBE_CONFIG = "regress"
-_ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                                "NUMBA_NUM_THREADS")}
+_ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")}
 
 
 @dataclass
@@ -64,8 +64,14 @@ def probe_tasks(config: str | Path = PROBE_CONFIG) -> dict[str, list[dict]]:
         if file is None:
             raise GtspbenchError(f"probe: instance {inst.name} has no file")
         tasks.setdefault(spec.name, []).append(
-            {"solver": spec.name, "options": spec.options_dict, "file": str(Path(file).resolve()),
-             "seed": seed, "work_limit": bspec.work_limit})
+            {
+                "solver": spec.name,
+                "options": spec.options_dict,
+                "file": str(Path(file).resolve()),
+                "seed": seed,
+                "work_limit": bspec.work_limit,
+            }
+        )
     return tasks
 
 
@@ -78,9 +84,13 @@ def run_probe(tree: Path, tasks: list[dict]) -> list[dict]:
         env = {**os.environ, **_ONE_THREAD, "PYTHONPATH": str(tree)}
         # -P: the worker's own folder (gtspbench/, whose statistics.py and collections.py
         # would shadow the standard library's) is not put on sys.path
-        done = subprocess.run([sys.executable, "-P", str(worker), str(tree), str(task_file),
-                               str(out_file)], env=env, capture_output=True, text=True,
-                              cwd=tree)
+        done = subprocess.run(
+            [sys.executable, "-P", str(worker), str(tree), str(task_file), str(out_file)],
+            env=env,
+            capture_output=True,
+            text=True,
+            cwd=tree,
+        )
         if done.returncode != 0:
             last = (done.stderr.strip().splitlines() or ["no message"])[-1]
             raise GtspbenchError(f"probe on {tree}: failed: {last}")
@@ -91,8 +101,9 @@ def _digest(results: list[dict]) -> str:
     return hashlib.sha256(json.dumps(results, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def prove(rev: str, solvers: list[str] | None = None, config: str | Path = PROBE_CONFIG,
-          progress=lambda _: None) -> list[Verdict]:
+def prove(
+    rev: str, solvers: list[str] | None = None, config: str | Path = PROBE_CONFIG, progress=lambda _: None
+) -> list[Verdict]:
     """Probe every solver whose code hash differs between ``rev`` and the working tree."""
     try:
         commit = str(_git("rev-parse", "--verify", f"{rev}^{{commit}}"))
@@ -102,8 +113,7 @@ def prove(rev: str, solvers: list[str] | None = None, config: str | Path = PROBE
     wanted = solvers or list(tasks)
     unknown = [s for s in wanted if s not in tasks]
     if unknown:
-        raise GtspbenchError(f"probe: {', '.join(unknown)} not in the probe "
-                             f"({', '.join(tasks)})")
+        raise GtspbenchError(f"probe: {', '.join(unknown)} not in the probe ({', '.join(tasks)})")
     verdicts = []
     with tempfile.TemporaryDirectory(prefix="gtspbench-prove-") as folder:
         old = CommitSource(commit, Path(folder))
@@ -128,12 +138,13 @@ def prove(rev: str, solvers: list[str] | None = None, config: str | Path = PROBE
             difference = None
             for task, a, b in zip(tasks[name], old_results, new_results):
                 if a != b:
-                    difference = (f"{Path(task['file']).name} seed {task['seed']}: "
-                                  f"{a['status']} {a['cost']} -> {b['status']} {b['cost']}")
+                    difference = (
+                        f"{Path(task['file']).name} seed {task['seed']}: "
+                        f"{a['status']} {a['cost']} -> {b['status']} {b['cost']}"
+                    )
                     break
             progress(f"{name}: " + ("identical tours" if difference is None else difference))
-            verdicts.append(Verdict(name, before[1], now, len(new_results),
-                                    _digest(new_results), difference))
+            verdicts.append(Verdict(name, before[1], now, len(new_results), _digest(new_results), difference))
     return verdicts
 
 
@@ -144,5 +155,7 @@ def record(verdicts: list[Verdict], rev: str, reason: str) -> int:
     dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
     to_commit = f"{head[:12]}+changes" if dirty else head[:12]
     return append_equivalences(
-        Equivalence(v.solver, v.from_code, v.to_code, v.runs, v.digest, commit[:12], to_commit,
-                    reason) for v in verdicts if v.equal)
+        Equivalence(v.solver, v.from_code, v.to_code, v.runs, v.digest, commit[:12], to_commit, reason)
+        for v in verdicts
+        if v.equal
+    )

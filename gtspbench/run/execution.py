@@ -16,8 +16,10 @@ as ``killed`` with the reason, and the sweep goes on.
 Warm-up (compilation, model loading) happens in the child before its ``started`` message and
 is never part of the timed solve; it has its own, longer limit.
 """
+
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import faulthandler
 import fcntl
@@ -35,9 +37,10 @@ import tempfile
 import threading
 import time
 import uuid
+from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
-from typing import Any, Iterable, Iterator
+from typing import Any
 
 import cloudpickle
 
@@ -94,8 +97,10 @@ class Isolation:
     def describe_limit(self, budget: Budget) -> str:
         if budget.time_limit is None:
             return f"{self.default_limit_s:g} s (no time limit: the default hard limit)"
-        return (f"{self.hard_limit(budget):g} s (time limit {budget.time_limit:g} s "
-                f"x {self.factor:g} + {self.margin_s:g} s)")
+        return (
+            f"{self.hard_limit(budget):g} s (time limit {budget.time_limit:g} s "
+            f"x {self.factor:g} + {self.margin_s:g} s)"
+        )
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,7 @@ class Outcome:
 
 # --- the child process -------------------------------------------------------------------
 
+
 def _frame(obj: Any) -> bytes:
     """One message: its length, then its pickle (raises if ``obj`` cannot be pickled)."""
     data = cloudpickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
@@ -131,7 +137,7 @@ def _frame(obj: Any) -> bytes:
 def _write(fd: int, data: bytes) -> None:
     view = memoryview(data)
     while view:
-        view = view[os.write(fd, view):]
+        view = view[os.write(fd, view) :]
 
 
 def _read_exact(fd: int, size: int) -> bytes:
@@ -218,12 +224,19 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             task: Task = _read(read_fd)
         except EOFError:
             return
-        except Exception as exc:  # noqa: BLE001 - e.g. the solver's module is not here
-            _write(write_fd, _frame(("done", _failed(f"the worker cannot load the task: "
-                                     f"{type(exc).__name__}: {exc}"), environment_info())))
+        except Exception as exc:
+            _write(
+                write_fd,
+                _frame(
+                    (
+                        "done",
+                        _failed(f"the worker cannot load the task: {type(exc).__name__}: {exc}"),
+                        environment_info(),
+                    )
+                ),
+            )
             continue
-        key = (task.solver.__module__, task.solver.__qualname__, task.solver.version,
-               repr(task.options))
+        key = (task.solver.__module__, task.solver.__qualname__, task.solver.version, repr(task.options))
         try:
             if key not in solvers:
                 solver = task.solver(**dict(task.options))
@@ -233,7 +246,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
                 solvers[key] = solver
                 gc.collect()
                 gc.freeze()  # modules, models and kernels live as long as the worker
-        except BaseException as exc:  # noqa: BLE001 - any fault is this run's result
+        except BaseException as exc:
             result = _failed(f"warm-up failed: {type(exc).__name__}: {_one_line(str(exc))}")
         else:
             _write(write_fd, _frame(("started", _cpu_now())))
@@ -241,7 +254,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             gc.disable()
             try:
                 result = solvers[key].solve(task.instance, task.budget, task.seed)
-            except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt
+            except BaseException as exc:
                 result = _failed(f"{type(exc).__name__}: {_one_line(str(exc))}")
             finally:
                 gc.enable()
@@ -250,15 +263,27 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             result.metadata[_SOLVE_STARTED] = solve_started  # the parent turns it into harness_wall_s
         try:
             reply = _frame(("done", result, environment_info()))
-        except Exception as exc:  # noqa: BLE001 - unpicklable metadata
-            reply = _frame(("done", dataclasses.replace(
-                result, tour=None, cost=None, status=Status.FAILED, metadata={},
-                message=f"the solver's result cannot be sent back: {exc}"), environment_info()))
+        except Exception as exc:
+            reply = _frame(
+                (
+                    "done",
+                    dataclasses.replace(
+                        result,
+                        tour=None,
+                        cost=None,
+                        status=Status.FAILED,
+                        metadata={},
+                        message=f"the solver's result cannot be sent back: {exc}",
+                    ),
+                    environment_info(),
+                )
+            )
         _write(write_fd, reply)
         gc.collect()  # while the sweep stores the result
 
 
 # --- the parent's side -------------------------------------------------------------------
+
 
 class _WorkerDied(Exception):
     """The child could not take or finish a task; the message says why."""
@@ -283,9 +308,12 @@ def _death_reason(returncode: int) -> str:
             name = signal.Signals(-returncode).name
         except ValueError:
             name = f"signal {-returncode}"
-        hint = {"SIGKILL": " (killed from outside the harness, e.g. by the out-of-memory killer)",
-                "SIGSEGV": " (segmentation fault)", "SIGABRT": " (aborted)",
-                "SIGBUS": " (bus error)"}.get(name, "")
+        hint = {
+            "SIGKILL": " (killed from outside the harness, e.g. by the out-of-memory killer)",
+            "SIGSEGV": " (segmentation fault)",
+            "SIGABRT": " (aborted)",
+            "SIGBUS": " (bus error)",
+        }.get(name, "")
         return f"worker process died from {name}{hint}"
     return f"worker process exited with status {returncode}"
 
@@ -333,24 +361,28 @@ class WorkerProcess:
         self._greeted = False
         child_read, self._to = os.pipe()
         self._from, child_write = os.pipe()
-        try:  # big instances (a 1000-vertex matrix is 8 MB) pass in fewer round trips
+        # big instances (a 1000-vertex matrix is 8 MB) pass in fewer round trips
+        with contextlib.suppress(AttributeError, OSError):
             fcntl.fcntl(self._to, fcntl.F_SETPIPE_SZ, 1 << 20)
-        except (AttributeError, OSError):
-            pass
         fd, path = tempfile.mkstemp(prefix="gtspbench-worker-", suffix=".log")
         os.close(fd)
         self._log = os.open(path, os.O_RDWR | os.O_APPEND)  # shared with the child
         os.unlink(path)
-        code = (f"import sys; sys.path[:0] = {sys.path!r}; "
-                "from gtspbench.run.execution import worker_main; "
-                f"worker_main({child_read}, {child_write}, {self.isolation.memory_limit_mb!r}, "
-                f"{os.getpid()})")
+        code = (
+            f"import sys; sys.path[:0] = {sys.path!r}; "
+            "from gtspbench.run.execution import worker_main; "
+            f"worker_main({child_read}, {child_write}, {self.isolation.memory_limit_mb!r}, "
+            f"{os.getpid()})"
+        )
         try:
-            self.proc = subprocess.Popen([sys.executable, "-c", code],
-                                         pass_fds=(child_read, child_write),
-                                         env=self.isolation.worker_environment(),
-                                         stdin=subprocess.DEVNULL, stdout=self._log,
-                                         stderr=self._log)
+            self.proc = subprocess.Popen(
+                [sys.executable, "-c", code],
+                pass_fds=(child_read, child_write),
+                env=self.isolation.worker_environment(),
+                stdin=subprocess.DEVNULL,
+                stdout=self._log,
+                stderr=self._log,
+            )
         finally:
             os.close(child_read)
             os.close(child_write)
@@ -359,8 +391,11 @@ class WorkerProcess:
         msg = self._receive(self.isolation.startup_limit_s)
         if msg is None or msg[0] != "hello":
             _, returncode, tail = self._stop(kill=True)
-            why = (f"did not start within {self.isolation.startup_limit_s:g} s" if msg is None
-                   else _death_reason(returncode) + " while starting")
+            why = (
+                f"did not start within {self.isolation.startup_limit_s:g} s"
+                if msg is None
+                else _death_reason(returncode) + " while starting"
+            )
             raise _HarnessFault(f"worker process {why}" + (f"; last output: {tail}" if tail else ""))
         _, self.machine, self.environment = msg
         self._greeted = True
@@ -419,10 +454,8 @@ class WorkerProcess:
     def _close_fds(self) -> None:
         for fd in (self._to, self._from, self._log):
             if fd >= 0:
-                try:
+                with contextlib.suppress(OSError):
                     os.close(fd)
-                except OSError:
-                    pass
         self._to = self._from = self._log = -1
 
     def close(self) -> None:
@@ -441,13 +474,23 @@ class WorkerProcess:
             self.proc.kill()
 
     # running tasks
-    def _outcome(self, status: Status = Status.KILLED, message: str = "", wall: float = 0.0,
-                 cpu: float = 0.0, solution: Solution | None = None) -> Outcome:
+    def _outcome(
+        self,
+        status: Status = Status.KILLED,
+        message: str = "",
+        wall: float = 0.0,
+        cpu: float = 0.0,
+        solution: Solution | None = None,
+    ) -> Outcome:
         solution = solution or Solution(None, None, status, wall, cpu, message=message)
         solution.message = capped_message(solution.message)  # every run's, stored as it is
         pid = self.proc.pid if self.proc is not None else 0
-        return Outcome(solution, self.machine or machine_info(), self.environment,
-                       f"{self.label} {self.machine.get('host', '?')} pid {pid}")
+        return Outcome(
+            solution,
+            self.machine or machine_info(),
+            self.environment,
+            f"{self.label} {self.machine.get('host', '?')} pid {pid}",
+        )
 
     def run(self, task: Task) -> Outcome:
         """Solve ``task`` in the child; a crash or overrun is a ``killed`` outcome, not an
@@ -464,15 +507,16 @@ class WorkerProcess:
                 except _HarnessFault as exc:
                     problem = str(exc)
                     time.sleep(0.05 * (attempt + 1))
-            return self._outcome(Status.HARNESS, f"{problem} ({HARNESS_TRIES} tries; not the "
-                                 "solver's fault: a rerun of the sweep retries it)")
+            return self._outcome(
+                Status.HARNESS,
+                f"{problem} ({HARNESS_TRIES} tries; not the solver's fault: a rerun of the sweep retries it)",
+            )
 
     def _send(self, task: Task) -> None:
         try:
             data = _frame(task)
-        except Exception as exc:  # noqa: BLE001 - e.g. an option that cannot be pickled
-            raise _HarnessFault(f"the task cannot be sent to a worker: "
-                                f"{type(exc).__name__}: {exc}") from None
+        except Exception as exc:
+            raise _HarnessFault(f"the task cannot be sent to a worker: {type(exc).__name__}: {exc}") from None
         for attempt in range(2):  # a child that died while idle is replaced once
             if not self.alive:
                 if self.proc is not None and self._from >= 0:
@@ -498,9 +542,11 @@ class WorkerProcess:
             msg = self._receive(warm_until - time.monotonic())
         if msg is None or msg is _GONE:
             _, returncode, tail = self._stop(kill=msg is None)
-            why = (f"warm-up of {task.solver.__name__} exceeded the limit of "
-                   f"{self.isolation.warmup_limit_s:g} s" if msg is None
-                   else f"{_death_reason(returncode)} during warm-up")
+            why = (
+                f"warm-up of {task.solver.__name__} exceeded the limit of {self.isolation.warmup_limit_s:g} s"
+                if msg is None
+                else f"{_death_reason(returncode)} during warm-up"
+            )
             raise _WorkerDied(why + (f"; last output: {tail}" if tail else ""))
         if msg[0] == "started":
             started, cpu_at_start = time.monotonic(), msg[1]
@@ -511,9 +557,12 @@ class WorkerProcess:
                     self.proc.send_signal(signal.SIGUSR1)
                     time.sleep(0.2)
                 cpu, returncode, tail = self._stop(kill=msg is None)
-                why = (f"killed after {wall:.1f} s: exceeded the hard wall-clock limit of "
-                       f"{self.isolation.describe_limit(task.budget)}" if msg is None
-                       else f"{_death_reason(returncode)} after {wall:.2f} s of solving")
+                why = (
+                    f"killed after {wall:.1f} s: exceeded the hard wall-clock limit of "
+                    f"{self.isolation.describe_limit(task.budget)}"
+                    if msg is None
+                    else f"{_death_reason(returncode)} after {wall:.2f} s of solving"
+                )
                 why += f"; last output: {tail}" if tail else ""
                 return self._outcome(message=why, wall=wall, cpu=max(cpu - cpu_at_start, 0.0))
         _, solution, self.environment = msg
@@ -524,6 +573,7 @@ class WorkerProcess:
 
 
 # --- backends ----------------------------------------------------------------------------
+
 
 class LocalBackend:
     """``workers`` persistent worker processes on this machine, fed in task order."""
@@ -600,8 +650,7 @@ class DaskBackend:
 
     name = "dask"
 
-    def __init__(self, scheduler: str | None = None, workers: int = 1,
-                 isolation: Isolation | None = None):
+    def __init__(self, scheduler: str | None = None, workers: int = 1, isolation: Isolation | None = None):
         self.scheduler = scheduler
         self.workers = max(1, workers)
         self.isolation = isolation or Isolation()
@@ -612,9 +661,14 @@ class DaskBackend:
         from distributed import Client, LocalCluster
 
         if self.scheduler is None:
-            cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+            cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
             return Client(cluster), cluster
         try:
             return Client(self.scheduler, timeout=30), None
@@ -636,8 +690,9 @@ class DaskBackend:
             def submit_more() -> None:
                 ahead = 2 * max(1, sum(client.nthreads().values()))
                 for task in queue:
-                    fut = client.submit(run_on_dask_worker, task, self.isolation,
-                                        key=f"gtspbench-{tag}-{task.key}", pure=False)
+                    fut = client.submit(
+                        run_on_dask_worker, task, self.isolation, key=f"gtspbench-{tag}-{task.key}", pure=False
+                    )
                     in_flight[fut] = task
                     done.add(fut)
                     if len(in_flight) >= ahead:
@@ -654,7 +709,7 @@ class DaskBackend:
                 task = in_flight.pop(fut)
                 try:
                     outcome = fut.result()
-                except Exception as exc:  # noqa: BLE001 - a lost Dask worker, not a solver fault
+                except Exception as exc:
                     yield task, None, f"{type(exc).__name__}: {exc}"
                 else:
                     yield task, outcome, ""
@@ -667,8 +722,9 @@ class DaskBackend:
                 cluster.close()
 
 
-def make_backend(name: str, workers: int = 1, scheduler: str | None = None,
-                 isolation: Isolation | None = None) -> LocalBackend | DaskBackend:
+def make_backend(
+    name: str, workers: int = 1, scheduler: str | None = None, isolation: Isolation | None = None
+) -> LocalBackend | DaskBackend:
     if name == "local":
         if scheduler is not None:
             raise ConfigError("--scheduler needs --backend dask")

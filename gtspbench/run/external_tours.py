@@ -27,6 +27,7 @@ re-evaluating a changed file gives new rows, the same file again gives none.  Ho
 times were obtained is recorded in the ``environment`` JSON (:mod:`gtspbench.run.declared_times`),
 which is what makes the tables mark them.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -34,9 +35,10 @@ import json
 import math
 import re
 from collections import Counter
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
 
 from gtspbench import registry
 from gtspbench.errors import ConfigError, FormatError
@@ -101,10 +103,12 @@ class Evaluation:
     def line(self, tours_path: Path, store_path: Path) -> str:
         statuses = ", ".join(f"{k} {v}" for k, v in sorted(self.by_status.items()))
         failure = f"; first failure: {self.first_failure}" if self.first_failure else ""
-        return (f"{self.label} on {self.family}: {self.tours} tours of {self.instances} of "
-                f"{self.family_size} instances from {tours_path} "
-                f"({statuses}; times {self.timing}); {self.new} runs new, "
-                f"{self.tours - self.new} already stored; store {store_path}{failure}")
+        return (
+            f"{self.label} on {self.family}: {self.tours} tours of {self.instances} of "
+            f"{self.family_size} instances from {tours_path} "
+            f"({statuses}; times {self.timing}); {self.new} runs new, "
+            f"{self.tours - self.new} already stored; store {store_path}{failure}"
+        )
 
 
 # --- reading -------------------------------------------------------------------------------
@@ -126,8 +130,9 @@ def _json_lines(path: Path, data: bytes) -> Iterator[tuple[int, dict[str, Any]]]
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise FormatError(str(path), data[:exc.start].count(b"\n") + 1,
-                          f"not UTF-8 text: byte 0x{data[exc.start]:02x}") from None
+        raise FormatError(
+            str(path), data[: exc.start].count(b"\n") + 1, f"not UTF-8 text: byte 0x{data[exc.start]:02x}"
+        ) from None
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
             continue
@@ -137,8 +142,9 @@ def _json_lines(path: Path, data: bytes) -> Iterator[tuple[int, dict[str, Any]]]
             message = exc.msg if isinstance(exc, json.JSONDecodeError) else "nested too deeply"
             raise FormatError(str(path), number, f"not JSON ({message})") from None
         if not isinstance(value, dict):
-            raise FormatError(str(path), number, "expected a JSON object such as "
-                              '{"instance": "n20-m4-000", "tour": [1, 2, 3]}')
+            raise FormatError(
+                str(path), number, 'expected a JSON object such as {"instance": "n20-m4-000", "tour": [1, 2, 3]}'
+            )
         yield number, value
 
 
@@ -149,8 +155,7 @@ def _is_int(value: Any) -> bool:
 def _keys(path: Path, line: int, obj: dict[str, Any], allowed: set[str], required: set[str]) -> None:
     unknown = sorted(set(obj) - allowed)
     if unknown:
-        raise FormatError(str(path), line, f"unknown key {unknown[0][:40]!r}; keys: "
-                          + ", ".join(sorted(allowed)))
+        raise FormatError(str(path), line, f"unknown key {unknown[0][:40]!r}; keys: " + ", ".join(sorted(allowed)))
     missing = sorted(required - set(obj))
     if missing:
         raise FormatError(str(path), line, f"missing key {missing[0]!r}")
@@ -174,8 +179,10 @@ class FamilyInstances:
         if family == GTSPLIB:
             self._loaders = {p.stem: (lambda p=p: read_gtsplib(p)) for p in gtsplib_files()}
         else:
-            self._loaders = {f"{family}-{i:03d}": (lambda i=i: datasets.load(family, i))
-                             for i in range(datasets.INSTANCES_PER_FAMILY)}
+            self._loaders = {
+                f"{family}-{i:03d}": (lambda i=i: datasets.load(family, i))
+                for i in range(datasets.INSTANCES_PER_FAMILY)
+            }
         self._loaded: dict[str, Instance] = {}
 
     def name_of(self, given: Any) -> str | None:
@@ -201,16 +208,15 @@ def read_tours(path: Path, data: bytes, instances: FamilyInstances) -> list[Give
         _keys(path, line, obj, TOUR_KEYS, {"instance", "tour"})
         name = instances.name_of(obj["instance"])
         if name is None:
-            raise FormatError(str(path), line, f"unknown instance {str(obj['instance'])[:40]!r} "
-                              f"of {instances.family}")
+            raise FormatError(str(path), line, f"unknown instance {str(obj['instance'])[:40]!r} of {instances.family}")
         ids = obj["tour"]
         if not isinstance(ids, list) or not all(_is_int(v) for v in ids):
-            raise FormatError(str(path), line, "tour must be a list of integer vertex ids "
-                              "(1-based, as in GTSPLIB)")
+            raise FormatError(str(path), line, "tour must be a list of integer vertex ids (1-based, as in GTSPLIB)")
         seed = _seed(path, line, obj)
         if (name, seed) in first_line:
-            raise FormatError(str(path), line, f"{name} seed {seed} is given twice "
-                              f"(first on line {first_line[(name, seed)]})")
+            raise FormatError(
+                str(path), line, f"{name} seed {seed} is given twice (first on line {first_line[(name, seed)]})"
+            )
         first_line[(name, seed)] = line
         tours.append(GivenTour(line, name, seed, tuple(ids)))
     if not tours:
@@ -219,15 +225,16 @@ def read_tours(path: Path, data: bytes, instances: FamilyInstances) -> list[Give
 
 
 def _seconds(path: Path, line: int, key: str, value: Any) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or \
-            not (math.isfinite(value) and 0 <= value <= MAX_SECONDS):
-        raise FormatError(str(path), line, f"{key} {str(value)[:20]} is not a number of "
-                          f"seconds in 0..{MAX_SECONDS:g}")
+    if (
+        not isinstance(value, (int, float))
+        or isinstance(value, bool)
+        or not (math.isfinite(value) and 0 <= value <= MAX_SECONDS)
+    ):
+        raise FormatError(str(path), line, f"{key} {str(value)[:20]} is not a number of seconds in 0..{MAX_SECONDS:g}")
     return float(value)
 
 
-def read_times(path: Path | None, data: bytes, tours: list[GivenTour],
-               instances: FamilyInstances) -> GivenTimes:
+def read_times(path: Path | None, data: bytes, tours: list[GivenTour], instances: FamilyInstances) -> GivenTimes:
     """The declared times of ``tours`` (see the module docstring); no path: not given."""
     if path is None:
         return GivenTimes(NOT_GIVEN, {})
@@ -250,16 +257,21 @@ def read_times(path: Path | None, data: bytes, tours: list[GivenTour],
         name = instances.name_of(obj["instance"])
         key = (name or "", _seed(path, line, obj))
         if key not in wanted:
-            raise FormatError(str(path), line, f"{str(obj['instance'])[:40]!r} seed {key[1]} "
-                              "has no tour in the tours file")
+            raise FormatError(
+                str(path), line, f"{str(obj['instance'])[:40]!r} seed {key[1]} has no tour in the tours file"
+            )
         if key in seconds:
             raise FormatError(str(path), line, f"{key[0]} seed {key[1]} is given twice")
         seconds[key] = _seconds(path, line, "seconds", obj["seconds"])
     missing = [t for t in tours if (t.instance, t.seed) not in seconds]
     if missing:
-        raise FormatError(str(path), None, f"no time for {missing[0].instance} seed "
-                          f"{missing[0].seed} (tours file line {missing[0].line}); give every "
-                          "tour a time, or one batch total")
+        raise FormatError(
+            str(path),
+            None,
+            f"no time for {missing[0].instance} seed "
+            f"{missing[0].seed} (tours file line {missing[0].line}); give every "
+            "tour a time, or one batch total",
+        )
     return GivenTimes(PER_INSTANCE, seconds)
 
 
@@ -268,11 +280,9 @@ def check_label(label: str) -> str:
     harness's measurements, never to be confused with declared ones)."""
     label = label.strip()
     if not label or len(label) > MAX_LABEL_CHARS or not _LABEL.match(label):
-        raise ConfigError(f"label {label[:40]!r}: 1 to {MAX_LABEL_CHARS} letters, digits or "
-                          "._+-:=@/ characters")
+        raise ConfigError(f"label {label[:40]!r}: 1 to {MAX_LABEL_CHARS} letters, digits or ._+-:=@/ characters")
     if label.partition(":")[0] in (*registry.names(), EXTERNAL):
-        raise ConfigError(f"label {label!r} names a gtspbench solver; choose another for tours "
-                          "made elsewhere")
+        raise ConfigError(f"label {label!r} names a gtspbench solver; choose another for tours made elsewhere")
     return label
 
 
@@ -282,9 +292,13 @@ def score(instance: Instance, ids: tuple[int, ...], seconds: float) -> Solution:
     (:func:`gtspbench.solver_api.checked_solution`, as for every solver)."""
     out_of_range = [v for v in ids if not 1 <= v <= instance.n]
     if out_of_range:
-        out = SolverOutput(None, Status.FAILED, message=(
-            f"invalid tour: vertex id {out_of_range[0]} is not in 1..{instance.n} "
-            "(ids are 1-based, as in GTSPLIB)"))
+        out = SolverOutput(
+            None,
+            Status.FAILED,
+            message=(
+                f"invalid tour: vertex id {out_of_range[0]} is not in 1..{instance.n} (ids are 1-based, as in GTSPLIB)"
+            ),
+        )
     else:
         out = SolverOutput([v - 1 for v in ids])
     return checked_solution(instance, out, seconds, seconds)
@@ -303,8 +317,7 @@ class Submission:
     options: dict[str, str | None]  # the files' content hashes: the runs' identity
 
 
-def read_submission(family: str, tours_path: Path, label: str,
-                    times_path: Path | None = None) -> Submission:
+def read_submission(family: str, tours_path: Path, label: str, times_path: Path | None = None) -> Submission:
     """The checked tours and times of ``family``; a malformed file raises one FormatError,
     a bad label or family one ConfigError."""
     label = check_label(label)
@@ -313,10 +326,13 @@ def read_submission(family: str, tours_path: Path, label: str,
     times_data = b"" if times_path is None else read_bytes(times_path)
     tours = read_tours(tours_path, tours_data, instances)
     times = read_times(times_path, times_data, tours, instances)
-    options = {"tours_sha256": hashlib.sha256(tours_data).hexdigest(),
-               "times_sha256": None if times_path is None else hashlib.sha256(times_data).hexdigest()}
-    return Submission(label, instances, tours, times, tours_path.name,
-                      None if times_path is None else times_path.name, options)
+    options = {
+        "tours_sha256": hashlib.sha256(tours_data).hexdigest(),
+        "times_sha256": None if times_path is None else hashlib.sha256(times_data).hexdigest(),
+    }
+    return Submission(
+        label, instances, tours, times, tours_path.name, None if times_path is None else times_path.name, options
+    )
 
 
 def record_submission(sub: Submission, store: Store) -> Evaluation:
@@ -327,9 +343,16 @@ def record_submission(sub: Submission, store: Store) -> Evaluation:
     environment: dict[str, Any] = {"versions": software_versions(), TIMING_KEY: times.timing}
     if times.batch_size is not None:
         environment.update(batch_total_s=times.batch_total_s, batch_size=times.batch_size)
-    result = Evaluation(sub.label, sub.instances.family, len(sub.tours),
-                        len({t.instance for t in sub.tours}), len(sub.instances), 0, Counter(),
-                        times.timing)
+    result = Evaluation(
+        sub.label,
+        sub.instances.family,
+        len(sub.tours),
+        len({t.instance for t in sub.tours}),
+        len(sub.instances),
+        0,
+        Counter(),
+        times.timing,
+    )
     for given in sub.tours:
         inst = sub.instances.get(given.instance)
         sol = score(inst, given.ids, times.seconds.get((given.instance, given.seed), math.nan))
@@ -337,14 +360,33 @@ def record_submission(sub: Submission, store: Store) -> Evaluation:
         if sol.status is Status.FAILED and not result.first_failure:
             result.first_failure = f"{given.instance} (line {given.line}): {sol.message}"
         record = RunRecord(
-            family=inst.family, instance=inst.name, n=inst.n, m=inst.m, solver=sub.label,
-            solver_name=EXTERNAL, solver_version=VERSION, options=sub.options, seed=given.seed,
-            budget=BUDGET, time_limit=None, work_limit=None, config_hash=identity,
-            tour=sol.tour, cost=sol.cost, lower_bound=None, status=sol.status.value,
-            message=sol.message, wall_s=sol.wall_s, cpu_s=sol.cpu_s,
-            metadata={"tours_file": sub.tours_file, "times_file": sub.times_file,
-                      "line": given.line},
-            machine=MACHINE, environment=environment, backend=EXTERNAL, worker="",
-            instance_hash=instance_hash(inst), files_hash=str(sub.options["tours_sha256"])[:12])
+            family=inst.family,
+            instance=inst.name,
+            n=inst.n,
+            m=inst.m,
+            solver=sub.label,
+            solver_name=EXTERNAL,
+            solver_version=VERSION,
+            options=sub.options,
+            seed=given.seed,
+            budget=BUDGET,
+            time_limit=None,
+            work_limit=None,
+            config_hash=identity,
+            tour=sol.tour,
+            cost=sol.cost,
+            lower_bound=None,
+            status=sol.status.value,
+            message=sol.message,
+            wall_s=sol.wall_s,
+            cpu_s=sol.cpu_s,
+            metadata={"tours_file": sub.tours_file, "times_file": sub.times_file, "line": given.line},
+            machine=MACHINE,
+            environment=environment,
+            backend=EXTERNAL,
+            worker="",
+            instance_hash=instance_hash(inst),
+            files_hash=str(sub.options["tours_sha256"])[:12],
+        )
         result.new += store.add(record)
     return result

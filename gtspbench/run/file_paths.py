@@ -6,6 +6,7 @@ raised before a store is read or a table is computed: never a traceback from dee
 the writer, and never after minutes of work.  Nothing is created here: an output's missing
 folders are made by its writer, so a command refused later leaves no empty folder behind.
 """
+
 from __future__ import annotations
 
 import tempfile

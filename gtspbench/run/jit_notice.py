@@ -7,12 +7,13 @@ not fire it), and the worker then tells its parent once.  In the parent, the wor
 calls :func:`compiling`, which hands the solver's name to the listener the sweep installed
 with :func:`printing` (none outside a sweep: ``gtspbench solve`` stays quiet).
 """
+
 from __future__ import annotations
 
 import sys
 import threading
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Callable, Iterator
 
 _listener: Callable[[str], None] | None = None
 _told: set[str] = set()
@@ -60,8 +61,9 @@ def printing(write: Callable[[str], None]) -> Iterator[None]:
     global _listener
     with _lock:
         _told.clear()
-        _listener = lambda solver: write(  # noqa: E731
-            f"gtspbench: compiling kernels of {solver} (numba; cached for later sweeps) ...")
+        _listener = lambda solver: write(
+            f"gtspbench: compiling kernels of {solver} (numba; cached for later sweeps) ..."
+        )
     try:
         yield
     finally:

@@ -7,6 +7,7 @@ machines can be expressed in one normalised unit, as the DIMACS implementation c
 normalise by a CPU benchmark score.  ``speed_score`` is REFERENCE_CALIBRATION_S / calibration_s:
 1.0 on the machine that set the reference, 2.0 on one twice as fast.
 """
+
 from __future__ import annotations
 
 import functools
@@ -34,7 +35,7 @@ def _nearest_neighbour_tour(points: list[tuple[float, float]]) -> float:
             if d < best_d:
                 best_j, best_d = j, d
         k = left.pop(best_j)
-        total += best_d ** 0.5
+        total += best_d**0.5
         x, y = points[k]
     return total
 
@@ -67,10 +68,15 @@ def machine_info() -> dict[str, str]:
     except OSError:
         pass
     seconds = calibration_seconds()
-    return {"host": socket.gethostname(), "cpu": cpu, "cores": str(os.cpu_count()),
-            "platform": platform.platform(), "python": platform.python_version(),
-            "calibration_s": f"{seconds:.6f}",
-            "speed_score": f"{REFERENCE_CALIBRATION_S / seconds:.3f}"}
+    return {
+        "host": socket.gethostname(),
+        "cpu": cpu,
+        "cores": str(os.cpu_count()),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "calibration_s": f"{seconds:.6f}",
+        "speed_score": f"{REFERENCE_CALIBRATION_S / seconds:.3f}",
+    }
 
 
 def run_queue_wait() -> float:

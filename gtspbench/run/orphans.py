@@ -8,6 +8,7 @@ run, with all of its descendants, and reaps them, so none outlives the run and t
 joins this process's ``RUSAGE_CHILDREN``.  Elsewhere than Linux (no ``prctl``, no ``/proc``)
 both do nothing, and only the process group is killed.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -15,8 +16,8 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 PR_SET_CHILD_SUBREAPER = 36
 PR_GET_CHILD_SUBREAPER = 37

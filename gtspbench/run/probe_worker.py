@@ -8,6 +8,7 @@ had: ``gtspbench.registry.solver_class``, ``gtspbench.solver_api.Budget`` and a 
 Each task is ``{"solver", "options", "file", "seed", "work_limit"}``; each result is the
 solver's status, tour and cost, with the time left out (a probe compares tours, not speed).
 """
+
 import importlib
 import json
 import sys
@@ -40,10 +41,14 @@ def main(tree: str, tasks_path: str, out_path: str) -> int:
             solvers[key] = solver
         if task["file"] not in instances:
             instances[task["file"]] = read(task["file"])
-        solution = solvers[key].solve(instances[task["file"]], budget_class(None, task["work_limit"]),
-                                      task["seed"])
-        results.append({"status": str(getattr(solution.status, "value", solution.status)),
-                        "tour": solution.tour, "cost": solution.cost})
+        solution = solvers[key].solve(instances[task["file"]], budget_class(None, task["work_limit"]), task["seed"])
+        results.append(
+            {
+                "status": str(getattr(solution.status, "value", solution.status)),
+                "tour": solution.tour,
+                "cost": solution.cost,
+            }
+        )
     with open(out_path, "w") as fh:
         json.dump(results, fh)
     return 0

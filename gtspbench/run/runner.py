@@ -5,13 +5,15 @@ The runner never trusts a solver: every solve runs in an isolated worker process
 validates each tour and recomputes its cost, and each row is committed as it arrives, so an
 interrupted sweep loses at most the runs in progress and a rerun skips everything stored.
 """
+
 from __future__ import annotations
 
 import json
 import math
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 from tqdm import tqdm
 
@@ -41,14 +43,13 @@ class SolverSpec:
     name: str
     options: tuple[tuple[str, Any], ...] = ()
     label: str = ""
-    budget: "BudgetSpec | None" = None  # overrides the sweep budget (e.g. the exact solver)
+    budget: BudgetSpec | None = None  # overrides the sweep budget (e.g. the exact solver)
 
     @classmethod
-    def parse(cls, text: str) -> "SolverSpec":
+    def parse(cls, text: str) -> SolverSpec:
         """``"lkh"``, ``"lkh:preset=best:runs=3"`` or ``"mypkg.fast:FastGTSP:beam=8"``."""
         name, *opts = text.strip().split(":")
-        if (opts and "=" not in opts[0] and name not in registry.names()
-                and registry.is_class_spec(f"{name}:{opts[0]}")):
+        if opts and "=" not in opts[0] and name not in registry.names() and registry.is_class_spec(f"{name}:{opts[0]}"):
             name = f"{name}:{opts.pop(0)}"
         options = []
         for opt in opts:
@@ -99,13 +100,18 @@ class BudgetSpec:
             raise ConfigError("give either a time limit or a time per cluster, not both")
         for value in (self.time_limit, self.time_per_cluster):
             if value is not None and not (0 < value <= MAX_SECONDS):
-                raise ConfigError(f"budget values must be positive and finite, got {value} "
-                                  f"(a time limit: at most {MAX_SECONDS:g} s)")
-        if self.work_limit is not None and (isinstance(self.work_limit, bool) or not
-                                            isinstance(self.work_limit, int) or
-                                            not 0 < self.work_limit <= MAX_COUNT):
-            raise ConfigError(f"budget values must be positive and finite, got {self.work_limit} "
-                              f"(a work limit: an integer in 1..{MAX_COUNT})")
+                raise ConfigError(
+                    f"budget values must be positive and finite, got {value} (a time limit: at most {MAX_SECONDS:g} s)"
+                )
+        if self.work_limit is not None and (
+            isinstance(self.work_limit, bool)
+            or not isinstance(self.work_limit, int)
+            or not 0 < self.work_limit <= MAX_COUNT
+        ):
+            raise ConfigError(
+                f"budget values must be positive and finite, got {self.work_limit} "
+                f"(a work limit: an integer in 1..{MAX_COUNT})"
+            )
 
     @property
     def label(self) -> str:
@@ -159,8 +165,7 @@ class Sweep:
         """The runs in :attr:`order` (a worker warms each solver up once and keeps it)."""
         pairs = [(spec, budget) for spec in self.solvers for budget in self.budgets_of(spec)]
         if self.order == "limit":  # a stable sort: solvers keep their order within a limit
-            pairs.sort(key=lambda pair: math.inf if pair[1].time_limit is None
-                       else pair[1].time_limit)
+            pairs.sort(key=lambda pair: math.inf if pair[1].time_limit is None else pair[1].time_limit)
         if self.order == "instance":
             for inst in self.instances:
                 for seed in self.seeds:
@@ -173,19 +178,48 @@ class Sweep:
                     yield spec, inst, seed, budget
 
 
-def _record(spec: SolverSpec, identity: SolverIdentity, inst: Instance, inst_hash: str, seed: int,
-            bspec: BudgetSpec, budget: Budget, outcome: Outcome, backend: str) -> RunRecord:
+def _record(
+    spec: SolverSpec,
+    identity: SolverIdentity,
+    inst: Instance,
+    inst_hash: str,
+    seed: int,
+    bspec: BudgetSpec,
+    budget: Budget,
+    outcome: Outcome,
+    backend: str,
+) -> RunRecord:
     cls = spec.solver_class()
     sol = outcome.solution
     return RunRecord(
-        family=inst.family, instance=inst.name, n=inst.n, m=inst.m, solver=spec.label,
-        solver_name=spec.name, solver_version=cls.version, options=spec.options_dict, seed=seed,
-        budget=bspec.label, time_limit=budget.time_limit, work_limit=budget.work_limit,
-        config_hash=identity.config_hash, tour=sol.tour, cost=sol.cost,
-        lower_bound=sol.lower_bound, status=sol.status.value, message=sol.message,
-        wall_s=sol.wall_s, cpu_s=sol.cpu_s, metadata=sol.metadata, machine=outcome.machine,
-        environment=outcome.environment, backend=backend, worker=outcome.worker,
-        instance_hash=inst_hash, files_hash=identity.files)
+        family=inst.family,
+        instance=inst.name,
+        n=inst.n,
+        m=inst.m,
+        solver=spec.label,
+        solver_name=spec.name,
+        solver_version=cls.version,
+        options=spec.options_dict,
+        seed=seed,
+        budget=bspec.label,
+        time_limit=budget.time_limit,
+        work_limit=budget.work_limit,
+        config_hash=identity.config_hash,
+        tour=sol.tour,
+        cost=sol.cost,
+        lower_bound=sol.lower_bound,
+        status=sol.status.value,
+        message=sol.message,
+        wall_s=sol.wall_s,
+        cpu_s=sol.cpu_s,
+        metadata=sol.metadata,
+        machine=outcome.machine,
+        environment=outcome.environment,
+        backend=backend,
+        worker=outcome.worker,
+        instance_hash=inst_hash,
+        files_hash=identity.files,
+    )
 
 
 @dataclass
@@ -235,9 +269,15 @@ def plan_sweep(sweep: Sweep, store: Store) -> SweepPlan:
     return plan
 
 
-def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = True,
-              backend: str = "local", scheduler: str | None = None,
-              isolation: Isolation | None = None) -> SweepSummary:
+def run_sweep(
+    sweep: Sweep,
+    store: Store,
+    workers: int = 1,
+    progress: bool = True,
+    backend: str = "local",
+    scheduler: str | None = None,
+    isolation: Isolation | None = None,
+) -> SweepSummary:
     """Run every task not yet in ``store``, each in an isolated worker process.
 
     ``backend`` is ``local`` (``workers`` processes here) or ``dask`` (the cluster at
@@ -265,9 +305,19 @@ def run_sweep(sweep: Sweep, store: Store, workers: int = 1, progress: bool = Tru
                     status = "lost"
                 else:
                     status = outcome.solution.status.value
-                    if store.add(_record(spec, plan.identities[id(spec)], inst,
-                                         plan.instance_hashes[id(inst)], seed, bspec, budget,
-                                         outcome, executor.name)):
+                    if store.add(
+                        _record(
+                            spec,
+                            plan.identities[id(spec)],
+                            inst,
+                            plan.instance_hashes[id(inst)],
+                            seed,
+                            bspec,
+                            budget,
+                            outcome,
+                            executor.name,
+                        )
+                    ):
                         summary.count(status)
                     else:  # a concurrent sweep stored this identity first: its row, not ours
                         summary.stored_elsewhere += 1

@@ -7,15 +7,16 @@ the folders of that pid (:func:`remove_scratch_of`); if the sweep itself is kill
 workers die with it and the next sweep or solve removes the folders of processes that are
 gone (:func:`remove_orphaned_scratch`).
 """
+
 from __future__ import annotations
 
 import os
 import re
 import shutil
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 PREFIX = "gtspbench-"
 _NAME = re.compile(rf"^{PREFIX}[a-z]+-(\d+)-")

@@ -7,6 +7,7 @@ for a ``module.path:ClassName`` spec, from the class's ``name`` (with the spec's
 the committed rows).  ``label`` is taken out of the options: it names a row and is no part of
 the run's configuration, so relabelling never makes a run stale.
 """
+
 from __future__ import annotations
 
 from gtspbench import registry
@@ -20,8 +21,10 @@ def parse_spec(text: str) -> SolverSpec:
     """The :class:`SolverSpec` of ``text``, labelled as the module docstring says."""
     text = text.strip()
     if text.startswith(f"{LABEL_OPTION}="):
-        raise ConfigError(f"solver spec {text!r}: a label goes inside its solver's spec, after "
-                          f"a colon (e.g. command:run=./my_solver {{instance}} {{tour}}:label=mine)")
+        raise ConfigError(
+            f"solver spec {text!r}: a label goes inside its solver's spec, after "
+            f"a colon (e.g. command:run=./my_solver {{instance}} {{tour}}:label=mine)"
+        )
     spec = SolverSpec.parse(text)
     labels = [value for key, value in spec.options if key == LABEL_OPTION]
     if labels:
@@ -30,7 +33,7 @@ def parse_spec(text: str) -> SolverSpec:
     if registry.is_class_spec(spec.name) and spec.name not in registry.names():
         name = getattr(spec.solver_class(), "name", None)
         if isinstance(name, str) and name.strip() and name not in registry.names():
-            return SolverSpec(spec.name, spec.options, name.strip() + text[len(spec.name):])
+            return SolverSpec(spec.name, spec.options, name.strip() + text[len(spec.name) :])
     return spec
 
 
@@ -40,6 +43,7 @@ def _checked_label(label: str, solver: str, text: str) -> str:
     if not label:
         raise ConfigError(f"solver spec {text!r}: {LABEL_OPTION}= is empty")
     if label != solver and label in registry.names():
-        raise ConfigError(f"solver spec {text!r}: {LABEL_OPTION}={label} is the name of another "
-                          "solver; choose a label of its own")
+        raise ConfigError(
+            f"solver spec {text!r}: {LABEL_OPTION}={label} is the name of another solver; choose a label of its own"
+        )
     return label

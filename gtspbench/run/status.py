@@ -7,6 +7,7 @@ old code, an older version, or an edited instance), and those never stored, with
 the stale and missing ones need: the median wall time of the stored runs of the same solver,
 family and budget (at most the time limit), else the time limit.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,8 +17,17 @@ from dataclasses import asdict, dataclass, field
 from gtspbench.run.runner import Sweep, plan_sweep
 from gtspbench.store import Store
 
-STUDIES_WITH_TABLES = ("bench", "gtsplib", "glns", "glns-compare", "lkh-gtsplib",
-                       "ortools-time", "mmfl", "anytime", "time-to-quality")
+STUDIES_WITH_TABLES = (
+    "bench",
+    "gtsplib",
+    "glns",
+    "glns-compare",
+    "lkh-gtsplib",
+    "ortools-time",
+    "mmfl",
+    "anytime",
+    "time-to-quality",
+)
 
 
 @dataclass
@@ -47,7 +57,7 @@ class StudyStatus:
 
 def study_status(name: str, sweep: Sweep, store: Store) -> StudyStatus:
     plan = plan_sweep(sweep, store)
-    heads = {key[:5] for key in store.keys()}
+    heads = {key[:5] for key in store}
     times = store.wall_times()
     rows: dict[str, SolverStatus] = {}
     for spec, *_ in plan.stored:
@@ -70,8 +80,9 @@ def study_status(name: str, sweep: Sweep, store: Store) -> StudyStatus:
         else:
             row.unknown_time += 1
     order = [spec.label for spec in sweep.solvers]
-    return StudyStatus(name, sorted(rows.values(), key=lambda r: order.index(r.solver)
-                                    if r.solver in order else len(order)))
+    return StudyStatus(
+        name, sorted(rows.values(), key=lambda r: order.index(r.solver) if r.solver in order else len(order))
+    )
 
 
 def committed_status(store: Store) -> list[StudyStatus]:
@@ -97,17 +108,23 @@ def _duration(seconds: float) -> str:
 
 def plan_lines(studies: list[StudyStatus]) -> list[str]:
     """The plan as a table a person reads."""
-    lines = [f"{'study':16s} {'solver':28s} {'planned':>7s} {'current':>7s} {'stale':>6s} "
-             f"{'missing':>7s}  time to run (one worker)"]
+    lines = [
+        f"{'study':16s} {'solver':28s} {'planned':>7s} {'current':>7s} {'stale':>6s} "
+        f"{'missing':>7s}  time to run (one worker)"
+    ]
     for study in studies:
         for s in study.solvers:
             unknown = f" + {s.unknown_time} of unknown time" if s.unknown_time else ""
-            lines.append(f"{study.study:16s} {s.solver[:28]:28s} {s.planned:7d} {s.current:7d} "
-                         f"{s.stale:6d} {s.missing:7d}  {_duration(s.estimate_s)}{unknown}")
+            lines.append(
+                f"{study.study:16s} {s.solver[:28]:28s} {s.planned:7d} {s.current:7d} "
+                f"{s.stale:6d} {s.missing:7d}  {_duration(s.estimate_s)}{unknown}"
+            )
         total = sum(s.estimate_s for s in study.solvers)
-        lines.append(f"{study.study:16s} {'(all)':28s} {sum(s.planned for s in study.solvers):7d} "
-                     f"{sum(s.current for s in study.solvers):7d} "
-                     f"{sum(s.stale for s in study.solvers):6d} "
-                     f"{sum(s.missing for s in study.solvers):7d}  {_duration(total)}")
+        lines.append(
+            f"{study.study:16s} {'(all)':28s} {sum(s.planned for s in study.solvers):7d} "
+            f"{sum(s.current for s in study.solvers):7d} "
+            f"{sum(s.stale for s in study.solvers):6d} "
+            f"{sum(s.missing for s in study.solvers):7d}  {_duration(total)}"
+        )
         lines.extend(f"{study.study:16s} {line}" for line in study.skipped)
     return lines

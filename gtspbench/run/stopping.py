@@ -8,12 +8,13 @@ signal, and the sweep's loop polls :func:`check` between results and stops itsel
 its workers.  Outside it (reading the config, loading instances: no pool, no lock of ours)
 the handler raises :class:`Stopped` at once, as Python's own Ctrl-C does.
 """
+
 from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _requested: list[int] = []  # the signals received since handled() began

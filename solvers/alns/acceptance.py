@@ -4,6 +4,7 @@ A trial starts at T0 = 0.05 cost / ln 2 (a tour 5% worse is accepted with probab
 cools geometrically to about 0.0005 cost after ``num_iterations``; warm restarts start at
 the temperature reached half-way.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,8 +17,7 @@ INV_LN2 = 1.0 / math.log(2.0)
 
 
 @allocation_free(inline=True)
-def accept(rng: np.random.Generator, trial: float, current: float, temperature: float,
-           prob_accept: float) -> bool:
+def accept(rng: np.random.Generator, trial: float, current: float, temperature: float, prob_accept: float) -> bool:
     """Take a trial no worse than the current tour; a worse one with probability
     ``prob_accept``, or else ``exp(-(trial - current) / T)``."""
     if trial <= current:
@@ -30,8 +30,9 @@ def accept(rng: np.random.Generator, trial: float, current: float, temperature: 
 
 
 @allocation_free
-def schedule(best: float, lowest: float, accept_percentage: float, num_iterations: float,
-             warm: bool) -> tuple[float, float]:
+def schedule(
+    best: float, lowest: float, accept_percentage: float, num_iterations: float, warm: bool
+) -> tuple[float, float]:
     """(initial temperature, cooling rate per iteration) of a trial starting from ``best``;
     ``lowest`` is the best cost over all trials so far."""
     if best <= 0.0:

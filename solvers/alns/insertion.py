@@ -10,6 +10,7 @@ The operators keep ``edges[i] = costs[tour[i - 1], tour[i]]`` beside the tour
 reads the cost matrix only where the bound cannot prune (scans about 20% faster on 212u1060,
 whose 9 MB matrix does not fit in the cache).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,8 +24,9 @@ RANDPDF, CHEAPEST = 0, 1
 
 
 @njit(cache=True)
-def set_vertex_distances(costs: np.ndarray, cluster_of: np.ndarray,
-                         m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def set_vertex_distances(
+    costs: np.ndarray, cluster_of: np.ndarray, m: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(from_set, to_set, near_set), each (m, n): the cheapest arc from cluster c to vertex v,
     from v to c, and in either direction.  Indexed [c, v] so that scanning a tour for one
     cluster reads one row."""
@@ -52,8 +54,7 @@ def fill_edges(tour: np.ndarray, k: int, costs: np.ndarray, edges: np.ndarray) -
 
 
 @allocation_free(inline=True)
-def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
-                  costs: np.ndarray) -> int:
+def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int, costs: np.ndarray) -> int:
     """Insert ``v`` at position ``pos`` (0..k) and update ``edges``; returns the new length."""
     k = insert_at(tour, k, pos - 1, v)
     insert_at(edges, k - 1, pos - 1, 0.0)
@@ -64,8 +65,7 @@ def insert_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, v: int,
 
 
 @allocation_free(inline=True)
-def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int,
-                  costs: np.ndarray) -> int:
+def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int, costs: np.ndarray) -> int:
     """Remove position ``pos`` and update ``edges``; returns the new length."""
     k = remove_at(tour, k, pos)
     remove_at(edges, k + 1, pos)
@@ -76,10 +76,22 @@ def remove_vertex(tour: np.ndarray, edges: np.ndarray, k: int, pos: int,
 
 
 @allocation_free
-def best_insertion(rng: np.random.Generator, tour: np.ndarray, edges: np.ndarray, k: int,
-                   c: int, noise: float, best_v: int, best_pos: int, best_cost: float,
-                   costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                   from_set: np.ndarray, to_set: np.ndarray) -> tuple[int, int, float]:
+def best_insertion(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    edges: np.ndarray,
+    k: int,
+    c: int,
+    noise: float,
+    best_v: int,
+    best_pos: int,
+    best_cost: float,
+    costs: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+) -> tuple[int, int, float]:
     """Cheapest (vertex, position, cost) of cluster ``c`` in ``tour[:k]`` if it beats the
     given best; each cost gets ``noise * U(0,1) * |cost|`` added (GLNS's additive noise)."""
     to_c, from_c = to_set[c], from_set[c]
@@ -103,11 +115,24 @@ def best_insertion(rng: np.random.Generator, tour: np.ndarray, edges: np.ndarray
 
 
 @allocation_free
-def randpdf_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: np.ndarray,
-                      r: int, power: float, noise: float, costs: np.ndarray, ptr: np.ndarray,
-                      verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
-                      near_set: np.ndarray, buf: np.ndarray, edges: np.ndarray,
-                      scratch: np.ndarray) -> int:
+def randpdf_insertion(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    k: int,
+    sets: np.ndarray,
+    r: int,
+    power: float,
+    noise: float,
+    costs: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+    near_set: np.ndarray,
+    buf: np.ndarray,
+    edges: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
     """GLNS's unified insertion: pick the next cluster of ``sets[:r]`` by rank of its distance
     to the tour (power < 0 nearest first, 0 random, > 0 farthest first) and insert its best
     vertex at its best (noisy) position; returns the new length.  ``sets`` is consumed;
@@ -129,8 +154,9 @@ def randpdf_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: 
                 if x < buf[i]:
                     buf[i] = x
         idx = pdf_select(rng, buf, r, power, scratch)
-        v, pos, _ = best_insertion(rng, tour, edges, k, sets[idx], noise, -1, 0, np.inf, costs,
-                                   ptr, verts, from_set, to_set)
+        v, pos, _ = best_insertion(
+            rng, tour, edges, k, sets[idx], noise, -1, 0, np.inf, costs, ptr, verts, from_set, to_set
+        )
         k = insert_vertex(tour, edges, k, pos, v, costs)
         last = v
         for i in range(idx, r - 1):
@@ -141,10 +167,22 @@ def randpdf_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: 
 
 
 @allocation_free
-def cheapest_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets: np.ndarray,
-                       r: int, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                       from_set: np.ndarray, to_set: np.ndarray, best_cost: np.ndarray,
-                       best_v: np.ndarray, best_tail: np.ndarray, edges: np.ndarray) -> int:
+def cheapest_insertion(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    k: int,
+    sets: np.ndarray,
+    r: int,
+    costs: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+    best_cost: np.ndarray,
+    best_v: np.ndarray,
+    best_tail: np.ndarray,
+    edges: np.ndarray,
+) -> int:
     """Insert, at each step, the globally cheapest (cluster, vertex, position) of ``sets[:r]``.
 
     Each cluster's best insertion is cached by the tail vertex of its edge: inserting v into
@@ -154,8 +192,9 @@ def cheapest_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets:
     """
     fill_edges(tour, k, costs, edges)
     for i in range(r):
-        v, pos, d = best_insertion(rng, tour, edges, k, sets[i], 0.0, -1, 0, np.inf, costs,
-                                   ptr, verts, from_set, to_set)
+        v, pos, d = best_insertion(
+            rng, tour, edges, k, sets[i], 0.0, -1, 0, np.inf, costs, ptr, verts, from_set, to_set
+        )
         best_cost[i] = d
         best_v[i] = v
         best_tail[i] = tour[pos - 1] if pos > 0 else tour[k - 1]
@@ -176,8 +215,9 @@ def cheapest_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets:
         for i in range(r):
             c = sets[i]
             if best_tail[i] == a:
-                u, pos, d = best_insertion(rng, tour, edges, k, c, 0.0, -1, 0, np.inf, costs,
-                                           ptr, verts, from_set, to_set)
+                u, pos, d = best_insertion(
+                    rng, tour, edges, k, c, 0.0, -1, 0, np.inf, costs, ptr, verts, from_set, to_set
+                )
                 best_cost[i] = d
                 best_v[i] = u
                 best_tail[i] = tour[pos - 1] if pos > 0 else tour[k - 1]
@@ -199,9 +239,16 @@ def cheapest_insertion(rng: np.random.Generator, tour: np.ndarray, k: int, sets:
 
 
 @njit(cache=True)
-def random_insertion_tour(rng: np.random.Generator, tour: np.ndarray, m: int,
-                          costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                          from_set: np.ndarray, to_set: np.ndarray) -> None:
+def random_insertion_tour(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    m: int,
+    costs: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+) -> None:
     """GLNS's initial tour: clusters in random order, each inserted with its best vertex at its
     best position under noise 0.75 (the first one a random vertex)."""
     order = rng.permutation(m)
@@ -210,14 +257,14 @@ def random_insertion_tour(rng: np.random.Generator, tour: np.ndarray, m: int,
     k = 1
     edges = np.zeros(m)
     for i in range(1, m):
-        v, pos, _ = best_insertion(rng, tour, edges, k, order[i], 0.75, -1, 0, np.inf, costs,
-                                   ptr, verts, from_set, to_set)
+        v, pos, _ = best_insertion(
+            rng, tour, edges, k, order[i], 0.75, -1, 0, np.inf, costs, ptr, verts, from_set, to_set
+        )
         k = insert_vertex(tour, edges, k, pos, v, costs)
 
 
 @njit(cache=True)
-def random_tour(rng: np.random.Generator, tour: np.ndarray, m: int, ptr: np.ndarray,
-                verts: np.ndarray) -> None:
+def random_tour(rng: np.random.Generator, tour: np.ndarray, m: int, ptr: np.ndarray, verts: np.ndarray) -> None:
     """A random cluster order with a random vertex of each cluster."""
     order = rng.permutation(m)
     for i in range(m):
@@ -226,8 +273,7 @@ def random_tour(rng: np.random.Generator, tour: np.ndarray, m: int, ptr: np.ndar
 
 
 @allocation_free
-def shuffle_clusters(rng: np.random.Generator, verts: np.ndarray, ptr: np.ndarray,
-                     sets: np.ndarray, r: int) -> None:
+def shuffle_clusters(rng: np.random.Generator, verts: np.ndarray, ptr: np.ndarray, sets: np.ndarray, r: int) -> None:
     """Shuffle the vertex order inside the clusters ``sets[:r]`` so that first-minimum ties
     are broken at random (GLNS's randomize_sets)."""
     for i in range(r):

@@ -9,6 +9,7 @@ tries ``iters`` random positions once each.  Nothing here allocates (every kerne
 :func:`solvers.kernels.jit.allocation_free`): the work arrays are the rows of ``iwork``
 (int64) and ``fwork`` (float64), each of length >= n (:func:`work_arrays`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,7 +22,7 @@ from solvers.kernels.jit import allocation_free
 IMPROVEMENT_TOL = 1e-9  # relative: smaller cost changes are rounding, not improvement
 MAX_MOVES = 10  # GLNS's moveopt stops after this many moves, improving or not
 ORDER, ROT, PRED, NEW, POS = range(5)  # rows of iwork
-DIST, EDGES = range(2)                 # rows of fwork
+DIST, EDGES = range(2)  # rows of fwork
 
 
 def work_arrays(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -36,24 +37,40 @@ def improves(new: float, old: float) -> bool:
 
 
 @allocation_free
-def reopt(tour: np.ndarray, m: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-          verts: np.ndarray, iwork: np.ndarray, fwork: np.ndarray) -> None:
+def reopt(
+    tour: np.ndarray,
+    m: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    iwork: np.ndarray,
+    fwork: np.ndarray,
+) -> None:
     """Replace the vertices of ``tour[:m]`` by the best ones for its cluster order, if better."""
     order, new = iwork[ORDER], iwork[NEW]
     for i in range(m):
         order[i] = cluster_of[tour[i]]
-    cost = cluster_optimise_into(order, m, costs, ptr, verts, iwork[ROT], fwork[DIST],
-                                 iwork[PRED], new)
+    cost = cluster_optimise_into(order, m, costs, ptr, verts, iwork[ROT], fwork[DIST], iwork[PRED], new)
     if improves(cost, tour_length(tour, m, costs)):
         for i in range(m):
             tour[i] = new[i]
 
 
 @allocation_free(inline=True)
-def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving: float,
-                     costs: np.ndarray, cluster_of: np.ndarray,
-                     ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray,
-                     to_set: np.ndarray) -> tuple[int, int]:
+def best_reinsertion(
+    tour: np.ndarray,
+    edges: np.ndarray,
+    k: int,
+    i: int,
+    saving: float,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+) -> tuple[int, int]:
     """What ``best_insertion`` (no noise) finds for the cluster of ``tour[i]`` in the tour with
     position i removed, starting from (that vertex, i, ``saving``), without removing it: the
     shortened tour's edges are visited in its own order, the edge that closes the gap in its
@@ -87,16 +104,24 @@ def best_reinsertion(tour: np.ndarray, edges: np.ndarray, k: int, i: int, saving
 
 
 @allocation_free(inline=True)
-def move_vertex(tour: np.ndarray, edges: np.ndarray, k: int, i: int, costs: np.ndarray,
-                cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                from_set: np.ndarray, to_set: np.ndarray) -> int:
+def move_vertex(
+    tour: np.ndarray,
+    edges: np.ndarray,
+    k: int,
+    i: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+) -> int:
     """Take ``tour[i]`` out and put the best vertex of its cluster at its best position, if
     that is strictly cheaper (:func:`best_reinsertion`); returns the position it went to, or
     -1 when the tour is unchanged."""
     v = tour[i]
     saving = removal_delta(tour, k, i, costs)
-    bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts,
-                                from_set, to_set)
+    bv, bpos = best_reinsertion(tour, edges, k, i, saving, costs, cluster_of, ptr, verts, from_set, to_set)
     if bv == v and bpos == i:
         return -1
     k1 = remove_vertex(tour, edges, k, i, costs)
@@ -105,10 +130,20 @@ def move_vertex(tour: np.ndarray, edges: np.ndarray, k: int, i: int, costs: np.n
 
 
 @allocation_free
-def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: int,
-                   costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-                   verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
-                   iwork: np.ndarray, fwork: np.ndarray) -> None:
+def moveopt_random(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    k: int,
+    iters: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+    iwork: np.ndarray,
+    fwork: np.ndarray,
+) -> None:
     """:func:`move_vertex` at ``iters`` distinct random positions, once each."""
     positions, edges = iwork[POS], fwork[EDGES]
     for i in range(k):
@@ -117,14 +152,21 @@ def moveopt_random(rng: np.random.Generator, tour: np.ndarray, k: int, iters: in
     for it in range(min(iters, k)):
         j = it + below(rng, k - it)
         positions[it], positions[j] = positions[j], positions[it]
-        move_vertex(tour, edges, k, positions[it], costs, cluster_of, ptr, verts, from_set,
-                    to_set)
+        move_vertex(tour, edges, k, positions[it], costs, cluster_of, ptr, verts, from_set, to_set)
 
 
 @allocation_free
-def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
-            ptr: np.ndarray, verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray,
-            fwork: np.ndarray) -> None:
+def moveopt(
+    tour: np.ndarray,
+    k: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+    fwork: np.ndarray,
+) -> None:
     """GLNS's moveopt: scan the positions from the start; at the first one whose vertex moves
     (:func:`move_vertex`), rescan from where the tour changed; stop after ``MAX_MOVES`` moves
     or a scan without one."""
@@ -134,8 +176,7 @@ def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
     while moved and moves < MAX_MOVES:
         moved = False
         for i in range(start, k):
-            pos = move_vertex(tour, edges, k, i, costs, cluster_of, ptr, verts, from_set,
-                              to_set)
+            pos = move_vertex(tour, edges, k, i, costs, cluster_of, ptr, verts, from_set, to_set)
             if pos >= 0:
                 moves += 1
                 start = min(pos, i)
@@ -144,10 +185,22 @@ def moveopt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
 
 
 @allocation_free
-def opt_cycle(rng: np.random.Generator, tour: np.ndarray, m: int, partial: bool, fast: bool,
-              moveopt_iters: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-              verts: np.ndarray, from_set: np.ndarray, to_set: np.ndarray, iwork: np.ndarray,
-              fwork: np.ndarray) -> float:
+def opt_cycle(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    m: int,
+    partial: bool,
+    fast: bool,
+    moveopt_iters: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    from_set: np.ndarray,
+    to_set: np.ndarray,
+    iwork: np.ndarray,
+    fwork: np.ndarray,
+) -> float:
     """Up to 5 rounds re-opt / moveopt / re-opt ... while they improve (partial: one re-opt
     and one random moveopt); returns the tour's cost."""
     prev = tour_length(tour, m, costs)
@@ -156,8 +209,7 @@ def opt_cycle(rng: np.random.Generator, tour: np.ndarray, m: int, partial: bool,
         if i % 2 == 1:
             reopt(tour, m, costs, cluster_of, ptr, verts, iwork, fwork)
         elif partial or fast:
-            moveopt_random(rng, tour, m, moveopt_iters, costs, cluster_of, ptr, verts, from_set,
-                           to_set, iwork, fwork)
+            moveopt_random(rng, tour, m, moveopt_iters, costs, cluster_of, ptr, verts, from_set, to_set, iwork, fwork)
         else:
             moveopt(tour, m, costs, cluster_of, ptr, verts, from_set, to_set, fwork)
         cost = tour_length(tour, m, costs)

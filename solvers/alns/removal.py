@@ -3,6 +3,7 @@
 Each removes ``num`` vertices, writes their clusters to ``removed[:num]`` and returns the new
 length.  ``buf`` and ``scratch`` are float work arrays of length >= k.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,9 +16,18 @@ WORST, DISTANCE, SEGMENT = 0, 1, 2
 
 
 @allocation_free
-def worst_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int, power: float,
-                  costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
-                  buf: np.ndarray, scratch: np.ndarray) -> int:
+def worst_removal(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    k: int,
+    num: int,
+    power: float,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    removed: np.ndarray,
+    buf: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
     """Remove vertices one at a time, picked by rank of the cost they add to the tour
     (power > 0 favours the costliest, 0 is uniform, < 0 favours the cheapest)."""
     for i in range(k):
@@ -36,10 +46,19 @@ def worst_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int, 
 
 
 @allocation_free
-def distance_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int,
-                     power: float, costs: np.ndarray, cluster_of: np.ndarray,
-                     removed: np.ndarray, buf: np.ndarray, removed_vertices: np.ndarray,
-                     scratch: np.ndarray) -> int:
+def distance_removal(
+    rng: np.random.Generator,
+    tour: np.ndarray,
+    k: int,
+    num: int,
+    power: float,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    removed: np.ndarray,
+    buf: np.ndarray,
+    removed_vertices: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
     """Remove a random vertex, then vertices picked by rank of their distance (either
     direction) to a random already-removed vertex (power < 0 favours the nearest)."""
     idx = below(rng, k)
@@ -59,8 +78,9 @@ def distance_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: in
 
 
 @allocation_free
-def segment_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int,
-                    cluster_of: np.ndarray, removed: np.ndarray) -> int:
+def segment_removal(
+    rng: np.random.Generator, tour: np.ndarray, k: int, num: int, cluster_of: np.ndarray, removed: np.ndarray
+) -> int:
     """Remove ``num`` consecutive vertices of the cycle from a random start."""
     i = below(rng, k)
     for r in range(num):
@@ -72,13 +92,23 @@ def segment_removal(rng: np.random.Generator, tour: np.ndarray, k: int, num: int
 
 
 @allocation_free
-def apply_removal(rng: np.random.Generator, kind: int, power: float, tour: np.ndarray, k: int,
-                  num: int, costs: np.ndarray, cluster_of: np.ndarray, removed: np.ndarray,
-                  buf: np.ndarray, removed_vertices: np.ndarray, scratch: np.ndarray) -> int:
+def apply_removal(
+    rng: np.random.Generator,
+    kind: int,
+    power: float,
+    tour: np.ndarray,
+    k: int,
+    num: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    removed: np.ndarray,
+    buf: np.ndarray,
+    removed_vertices: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
     """Dispatch on the operator ``kind`` (WORST, DISTANCE, SEGMENT)."""
     if kind == WORST:
         return worst_removal(rng, tour, k, num, power, costs, cluster_of, removed, buf, scratch)
     if kind == DISTANCE:
-        return distance_removal(rng, tour, k, num, power, costs, cluster_of, removed, buf,
-                                removed_vertices, scratch)
+        return distance_removal(rng, tour, k, num, power, costs, cluster_of, removed, buf, removed_vertices, scratch)
     return segment_removal(rng, tour, k, num, cluster_of, removed)

@@ -5,6 +5,7 @@ in small arrays, so Python can run it in batches of iterations and look at the c
 batches without changing the result.  A run is thus a function of its seed and its iteration
 count: a work limit gives the same tour whatever the batch sizes were.
 """
+
 from __future__ import annotations
 
 import time
@@ -53,9 +54,31 @@ BATCH_SECONDS = 0.02  # wall time of one numba call: bounds the overshoot of a t
 
 
 @allocation_free
-def remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
-                  counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork,
-                  fwork, opt_iwork, opt_fwork) -> float:
+def remove_insert(
+    rng,
+    ist,
+    fst,
+    ip,
+    fp,
+    tours,
+    kinds,
+    values,
+    offsets,
+    weights,
+    scores,
+    counts,
+    costs,
+    cluster_of,
+    ptr,
+    verts,
+    from_set,
+    to_set,
+    near_set,
+    iwork,
+    fwork,
+    opt_iwork,
+    opt_fwork,
+) -> float:
     """One GLNS iteration's trial: rotate the current tour at random, remove 2..max_removals
     vertices, re-insert their clusters, maybe re-optimise; score the three operators used.
     Returns the trial's cost (the trial is ``tours[TRIAL]``)."""
@@ -70,21 +93,76 @@ def remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
     w = weights[phase]
     removed = iwork[REMOVED]
     rem = roulette(rng, w, offsets[0], offsets[1])
-    k = apply_removal(rng, kinds[rem], values[rem], trial, m, num, costs, cluster_of, removed,
-                      fwork[FBUF], iwork[REMOVED_V], fwork[SCRATCH])
+    k = apply_removal(
+        rng,
+        kinds[rem],
+        values[rem],
+        trial,
+        m,
+        num,
+        costs,
+        cluster_of,
+        removed,
+        fwork[FBUF],
+        iwork[REMOVED_V],
+        fwork[SCRATCH],
+    )
     shuffle_clusters(rng, verts, ptr, removed, num)
     ins = roulette(rng, w, offsets[1], offsets[2])
     noi = roulette(rng, w, offsets[2], offsets[3])
     if kinds[ins] == CHEAPEST:
-        cheapest_insertion(rng, trial, k, removed, num, costs, ptr, verts, from_set, to_set,
-                           fwork[CH_COST], iwork[CH_V], iwork[CH_TAIL], fwork[EDGES])
+        cheapest_insertion(
+            rng,
+            trial,
+            k,
+            removed,
+            num,
+            costs,
+            ptr,
+            verts,
+            from_set,
+            to_set,
+            fwork[CH_COST],
+            iwork[CH_V],
+            iwork[CH_TAIL],
+            fwork[EDGES],
+        )
     else:
-        randpdf_insertion(rng, trial, k, removed, num, values[ins], values[noi], costs, ptr,
-                          verts, from_set, to_set, near_set, fwork[FBUF], fwork[EDGES],
-                          fwork[SCRATCH])
+        randpdf_insertion(
+            rng,
+            trial,
+            k,
+            removed,
+            num,
+            values[ins],
+            values[noi],
+            costs,
+            ptr,
+            verts,
+            from_set,
+            to_set,
+            near_set,
+            fwork[FBUF],
+            fwork[EDGES],
+            fwork[SCRATCH],
+        )
     if rng.random() < fp[P_REOPT]:
-        cost = opt_cycle(rng, trial, m, True, ip[Q_FAST] == 1, ip[Q_MAX_REM], costs,
-                         cluster_of, ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+        cost = opt_cycle(
+            rng,
+            trial,
+            m,
+            True,
+            ip[Q_FAST] == 1,
+            ip[Q_MAX_REM],
+            costs,
+            cluster_of,
+            ptr,
+            verts,
+            from_set,
+            to_set,
+            opt_iwork,
+            opt_fwork,
+        )
     else:
         cost = tour_length(trial, m, costs)
     current = fst[CUR]
@@ -102,9 +180,32 @@ def copy_tour(src: np.ndarray, dst: np.ndarray, m: int) -> None:
 
 
 @allocation_free
-def trial_iterations(rng, budget, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
-                     scores, counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set,
-                     iwork, fwork, opt_iwork, opt_fwork) -> int:
+def trial_iterations(
+    rng,
+    budget,
+    ist,
+    fst,
+    ip,
+    fp,
+    tours,
+    kinds,
+    values,
+    offsets,
+    weights,
+    scores,
+    counts,
+    costs,
+    cluster_of,
+    ptr,
+    verts,
+    from_set,
+    to_set,
+    near_set,
+    iwork,
+    fwork,
+    opt_iwork,
+    opt_fwork,
+) -> int:
     """Iterations of the trial in progress until it ends (no improvement for too long: the
     stage becomes NEW_WARM, before the budget is checked) or ``budget`` have run; returns
     the number run."""
@@ -124,13 +225,49 @@ def trial_iterations(rng, budget, ist, fst, ip, fp, tours, kinds, values, offset
             return done
         if ist[ITER] > fp[P_NUM_ITER] / 2.0 and ist[PHASE] == EARLY:
             ist[PHASE] = MID
-        cost = remove_insert(rng, ist, fst, ip, fp, tours, kinds, values, offsets, weights,
-                             scores, counts, costs, cluster_of, ptr, verts, from_set, to_set,
-                             near_set, iwork, fwork, opt_iwork, opt_fwork)
+        cost = remove_insert(
+            rng,
+            ist,
+            fst,
+            ip,
+            fp,
+            tours,
+            kinds,
+            values,
+            offsets,
+            weights,
+            scores,
+            counts,
+            costs,
+            cluster_of,
+            ptr,
+            verts,
+            from_set,
+            to_set,
+            near_set,
+            iwork,
+            fwork,
+            opt_iwork,
+            opt_fwork,
+        )
         if accept(rng, cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
             if slow:
-                cost = opt_cycle(rng, trial, m, False, False, ip[Q_MAX_REM], costs, cluster_of,
-                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+                cost = opt_cycle(
+                    rng,
+                    trial,
+                    m,
+                    False,
+                    False,
+                    ip[Q_MAX_REM],
+                    costs,
+                    cluster_of,
+                    ptr,
+                    verts,
+                    from_set,
+                    to_set,
+                    opt_iwork,
+                    opt_fwork,
+                )
             copy_tour(trial, cur, m)
             fst[CUR] = cost
         if improves(fst[CUR], fst[BEST]):
@@ -138,8 +275,22 @@ def trial_iterations(rng, budget, ist, fst, ip, fp, tours, kinds, values, offset
             ist[FIRST] = 1
             if ist[COLD] > 1 and ist[WARM] > 1:
                 ist[WARM] = 1
-            fst[CUR] = opt_cycle(rng, cur, m, False, fast, ip[Q_MAX_REM], costs, cluster_of,
-                                 ptr, verts, from_set, to_set, opt_iwork, opt_fwork)
+            fst[CUR] = opt_cycle(
+                rng,
+                cur,
+                m,
+                False,
+                fast,
+                ip[Q_MAX_REM],
+                costs,
+                cluster_of,
+                ptr,
+                verts,
+                from_set,
+                to_set,
+                opt_iwork,
+                opt_fwork,
+            )
             copy_tour(cur, best, m)
             fst[BEST] = fst[CUR]
         else:
@@ -151,9 +302,32 @@ def trial_iterations(rng, budget, ist, fst, ip, fp, tours, kinds, values, offset
 
 
 @njit(cache=True)
-def advance(rng, max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, weights, scores,
-            counts, costs, cluster_of, ptr, verts, from_set, to_set, near_set, iwork, fwork,
-            opt_iwork, opt_fwork) -> int:
+def advance(
+    rng,
+    max_iters,
+    ist,
+    fst,
+    ip,
+    fp,
+    tours,
+    kinds,
+    values,
+    offsets,
+    weights,
+    scores,
+    counts,
+    costs,
+    cluster_of,
+    ptr,
+    verts,
+    from_set,
+    to_set,
+    near_set,
+    iwork,
+    fwork,
+    opt_iwork,
+    opt_fwork,
+) -> int:
     """Run the search for at most ``max_iters`` iterations; returns the number run.  Stage
     changes (new trials) are free and happen before the budget is checked, so the first call
     always builds an initial tour.  ``ist[STAGE] == DONE`` once every cold trial has ended.
@@ -196,16 +370,37 @@ def advance(rng, max_iters, ist, fst, ip, fp, tours, kinds, values, offsets, wei
             ist[ITER] = 1
             cur[:] = best
             fst[CUR] = fst[BEST]
-            fst[TEMP], fst[COOL] = schedule(fst[BEST], fst[LOWEST], fp[P_PCT], fp[P_NUM_ITER],
-                                            ist[WARM] > 0)
+            fst[TEMP], fst[COOL] = schedule(fst[BEST], fst[LOWEST], fp[P_PCT], fp[P_NUM_ITER], ist[WARM] > 0)
             if ist[WARM] > 0:
                 ist[PHASE] = LATE
             ist[STAGE] = IN_TRIAL
             continue
-        done += trial_iterations(rng, max_iters - done, ist, fst, ip, fp, tours, kinds, values,
-                                 offsets, weights, scores, counts, costs, cluster_of, ptr,
-                                 verts, from_set, to_set, near_set, iwork, fwork, opt_iwork,
-                                 opt_fwork)
+        done += trial_iterations(
+            rng,
+            max_iters - done,
+            ist,
+            fst,
+            ip,
+            fp,
+            tours,
+            kinds,
+            values,
+            offsets,
+            weights,
+            scores,
+            counts,
+            costs,
+            cluster_of,
+            ptr,
+            verts,
+            from_set,
+            to_set,
+            near_set,
+            iwork,
+            fwork,
+            opt_iwork,
+            opt_fwork,
+        )
         if ist[STAGE] == IN_TRIAL:  # the budget ran out
             break
     return done
@@ -235,7 +430,8 @@ class SearchState:
         self.cluster_of = instance.cluster_of.astype(np.int64)
         self.from_set, self.to_set, self.near_set = (
             bound.astype(self.costs.dtype)  # minima of costs: the same type, still exact
-            for bound in set_vertex_distances(self.costs, self.cluster_of, m))
+            for bound in set_vertex_distances(self.costs, self.cluster_of, m)
+        )
         self.kinds, self.values, self.offsets = operator_table(params.use_cheapest)
         n_ops = self.kinds.shape[0]
         self.weights = np.ones((3, n_ops))
@@ -245,12 +441,29 @@ class SearchState:
         self.ist[STAGE], self.ist[COLD], self.ist[LATEST] = NEW_COLD, 1, 1
         self.fst = np.zeros(5)
         self.fst[LOWEST] = np.inf
-        self.ip = np.array([params.cold_trials, params.warm_trials, params.min_removals,
-                            params.max_removals, params.random_initial_tour,
-                            params.mode == "fast", params.mode == "slow"], dtype=np.int64)
-        self.fp = np.array([params.num_iterations, params.latest_improvement,
-                            params.first_improvement, params.prob_reopt, params.prob_accept,
-                            params.accept_percentage, params.epsilon])
+        self.ip = np.array(
+            [
+                params.cold_trials,
+                params.warm_trials,
+                params.min_removals,
+                params.max_removals,
+                params.random_initial_tour,
+                params.mode == "fast",
+                params.mode == "slow",
+            ],
+            dtype=np.int64,
+        )
+        self.fp = np.array(
+            [
+                params.num_iterations,
+                params.latest_improvement,
+                params.first_improvement,
+                params.prob_reopt,
+                params.prob_accept,
+                params.accept_percentage,
+                params.epsilon,
+            ]
+        )
         self.tours = np.zeros((4, m), dtype=np.int64)
         self.iwork = np.zeros((4, m), dtype=np.int64)
         self.fwork = np.zeros((4, m))
@@ -259,11 +472,32 @@ class SearchState:
 
     def advance(self, max_iters: int) -> int:
         """Run at most ``max_iters`` more iterations; returns how many ran."""
-        return advance(self.rng, max_iters, self.ist, self.fst, self.ip, self.fp, self.tours,
-                       self.kinds, self.values, self.offsets, self.weights, self.scores,
-                       self.counts, self.costs, self.cluster_of, self.ptr, self.verts,
-                       self.from_set, self.to_set, self.near_set, self.iwork, self.fwork,
-                       self.opt_iwork, self.opt_fwork)
+        return advance(
+            self.rng,
+            max_iters,
+            self.ist,
+            self.fst,
+            self.ip,
+            self.fp,
+            self.tours,
+            self.kinds,
+            self.values,
+            self.offsets,
+            self.weights,
+            self.scores,
+            self.counts,
+            self.costs,
+            self.cluster_of,
+            self.ptr,
+            self.verts,
+            self.from_set,
+            self.to_set,
+            self.near_set,
+            self.iwork,
+            self.fwork,
+            self.opt_iwork,
+            self.opt_fwork,
+        )
 
     @property
     def converged(self) -> bool:
@@ -278,12 +512,17 @@ class SearchState:
         use_best = self.fst[BEST] < self.fst[LOWEST]
         tour = self.tours[BEST_T if use_best else LOWEST_T].copy()
         cost = float(min(self.fst[BEST], self.fst[LOWEST]))
-        return SearchResult(tour, cost, self.iterations,
-                            int(min(self.ist[COLD], self.params.cold_trials)), stopped_by)
+        return SearchResult(tour, cost, self.iterations, int(min(self.ist[COLD], self.params.cold_trials)), stopped_by)
 
 
-def run_search(instance: Instance, params: Parameters, seed: int, time_limit: float,
-               work_limit: int | None = None, incumbent: Incumbent | None = None) -> SearchResult:
+def run_search(
+    instance: Instance,
+    params: Parameters,
+    seed: int,
+    time_limit: float,
+    work_limit: int | None = None,
+    incumbent: Incumbent | None = None,
+) -> SearchResult:
     """Run GLNS on ``instance`` (m >= 2) until its stopping rule, ``time_limit`` seconds or
     ``work_limit`` iterations, whichever comes first; returns the best tour found.  The clock
     is read between numba calls of about ``BATCH_SECONDS`` each (the first is one iteration,

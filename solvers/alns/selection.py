@@ -6,6 +6,7 @@ count, whatever the Python loop around it does.  A numba kernel calls the genera
 (about 4 ns a draw); numba's legacy ``np.random`` functions look up a thread-local state on
 every draw and took about twice as long.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,7 +32,7 @@ def select_rank(rng: np.random.Generator, num: int, power: float) -> int:
     """A rank in 1..num from a geometric law of ratio 2^-|power|: power > 0 favours rank num
     (the largest), power < 0 rank 1 (the smallest); each step away halves (power 1) the odds."""
     base = 0.5 ** abs(power)
-    r = (1.0 - base ** num) / (1.0 - base) * rng.random()
+    r = (1.0 - base**num) / (1.0 - base) * rng.random()
     weight = 1.0
     for k in range(1, num + 1):
         if r < weight:
@@ -42,8 +43,7 @@ def select_rank(rng: np.random.Generator, num: int, power: float) -> int:
 
 
 @allocation_free(inline=True)
-def random_index_of(rng: np.random.Generator, values: np.ndarray, n: int,
-                    target: float) -> int:
+def random_index_of(rng: np.random.Generator, values: np.ndarray, n: int, target: float) -> int:
     """A uniformly random index i < n with values[i] == target (ties are broken at random)."""
     count = 0
     for i in range(n):
@@ -96,8 +96,7 @@ def extreme(values: np.ndarray, n: int, largest: bool) -> float:
 
 
 @allocation_free
-def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: float,
-               scratch: np.ndarray) -> int:
+def pdf_select(rng: np.random.Generator, values: np.ndarray, n: int, power: float, scratch: np.ndarray) -> int:
     """Index into ``values[:n]`` of a value drawn by rank: power 0 uniform, |power| > 9 the
     extreme itself (max for positive, min for negative), otherwise :func:`select_rank`.
     ``scratch`` (length >= n) holds the copy that quickselect reorders."""

@@ -5,6 +5,7 @@ insertions, noises (``offsets`` = block bounds).  Weights, scores and counts are
 (3 phases, operators) arrays.  A trial scores ``100 max(gain, 0) / cost`` for each of the three
 operators it used; after each cold trial a weight moves half-way (epsilon) to its mean score.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -41,13 +42,11 @@ def record(scores: np.ndarray, counts: np.ndarray, phase: int, op: int, score: f
 
 
 @allocation_free
-def update_weights(weights: np.ndarray, scores: np.ndarray, counts: np.ndarray,
-                   epsilon: float) -> None:
+def update_weights(weights: np.ndarray, scores: np.ndarray, counts: np.ndarray, epsilon: float) -> None:
     """Move each used operator's weight towards its mean score; reset scores and counts."""
     for ph in range(weights.shape[0]):
         for op in range(weights.shape[1]):
             if counts[ph, op] > 0:
-                weights[ph, op] = (epsilon * scores[ph, op] / counts[ph, op]
-                                   + (1.0 - epsilon) * weights[ph, op])
+                weights[ph, op] = epsilon * scores[ph, op] / counts[ph, op] + (1.0 - epsilon) * weights[ph, op]
             scores[ph, op] = 0.0
             counts[ph, op] = 0

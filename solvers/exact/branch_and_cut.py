@@ -26,6 +26,7 @@ Bounds are clamped to the incumbent's cost: reduced-cost fixing removes only tou
 beat it, so a bound of the restricted problem is valid for min(restricted optimum, incumbent).
 With integral costs the bound is rounded up (less a relative 1e-6 for LP round-off).
 """
+
 from __future__ import annotations
 
 import heapq
@@ -48,17 +49,17 @@ PRICING_EPS = 1e-9
 class Settings:
     """Tolerances and limits of one run."""
 
-    gap_tolerance: float = 1e-6      # optimal when UB - LB <= gap_tolerance * max(1, UB)
-    min_violation: float = 1e-3      # fractional cuts violated by less are not added
-    stall_rounds: int = 10           # cut rounds without a 1e-5 relative bound gain end the loop
-    max_cuts_per_round: int = 30     # most violated pairwise GSECs added per LP round
-    core_neighbours: int = 8         # nearest other-cluster vertices of each vertex in the core
-    purge_age: int = 3               # cut rows slack in this many LP points in a row are deleted
-    node_rounds: int = 3             # cut rounds at a node (not the root) before branching
-    strong_candidates: int = 8       # y variables probed by strong branching
-    strong_iterations: int = 30      # dual simplex iterations per probe
-    max_nodes: int | None = None     # branch-and-bound nodes after the root (the work limit)
-    deadline: float | None = None    # time.perf_counter() value
+    gap_tolerance: float = 1e-6  # optimal when UB - LB <= gap_tolerance * max(1, UB)
+    min_violation: float = 1e-3  # fractional cuts violated by less are not added
+    stall_rounds: int = 10  # cut rounds without a 1e-5 relative bound gain end the loop
+    max_cuts_per_round: int = 30  # most violated pairwise GSECs added per LP round
+    core_neighbours: int = 8  # nearest other-cluster vertices of each vertex in the core
+    purge_age: int = 3  # cut rows slack in this many LP points in a row are deleted
+    node_rounds: int = 3  # cut rounds at a node (not the root) before branching
+    strong_candidates: int = 8  # y variables probed by strong branching
+    strong_iterations: int = 30  # dual simplex iterations per probe
+    max_nodes: int | None = None  # branch-and-bound nodes after the root (the work limit)
+    deadline: float | None = None  # time.perf_counter() value
 
 
 @dataclass
@@ -86,12 +87,13 @@ class Node:
     """An open node: its parent's bound and the branching decisions that define it."""
 
     bound: float
-    order: tuple[int, int]                                        # (-depth, creation number)
+    order: tuple[int, int]  # (-depth, creation number)
     fixings: tuple[tuple[int, float], ...] = field(compare=False)  # (full index, value)
 
 
-def edge_tables(costs: np.ndarray, cluster_of: np.ndarray, k: int, clock: Clock
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def edge_tables(
+    costs: np.ndarray, cluster_of: np.ndarray, k: int, clock: Clock
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(eu, ev, edge_id, edge cost, core): every edge u < v between vertices of different
     clusters in row-major order (:func:`~solvers.exact.model.inter_cluster_edges`), the
     (n, n) table of edge ids (-1: no edge; read at [min, max]), the edge costs, and the core:
@@ -122,14 +124,12 @@ def edge_tables(costs: np.ndarray, cluster_of: np.ndarray, k: int, clock: Clock
         at["row"], at["edges"] = r1, at["edges"] + bu.size
         return float((r1 - r0) * n)
 
-    clock.batches("edges", rows, lambda: at["row"] >= n, lambda count: float(count * n),
-                  largest=n)
+    clock.batches("edges", rows, lambda: at["row"] >= n, lambda count: float(count * n), largest=n)
     eu, ev, cost = (np.concatenate(a) for a in zip(*parts))
     u = np.repeat(index, k)
     v = np.concatenate(nears).reshape(-1)
     ids = edge_id[np.minimum(u, v), np.maximum(u, v)]
-    return (eu.astype(np.int64), ev.astype(np.int64), edge_id, cost,
-            np.unique(ids[ids >= 0]))
+    return (eu.astype(np.int64), ev.astype(np.int64), edge_id, cost, np.unique(ids[ids >= 0]))
 
 
 class BranchAndCut:
@@ -141,14 +141,15 @@ class BranchAndCut:
         self.instance = instance
         self.settings = settings
         self.clock = Clock(settings.deadline)
-        self.out_of_time = False      # True once the deadline ended (or stopped) the search
+        self.out_of_time = False  # True once the deadline ended (or stopped) the search
         self.t0 = time.perf_counter()
         self.clock.check()
         n = instance.n
         self.eu, self.ev, self.edge_id, edge_cost, start = edge_tables(
-            instance.costs, instance.cluster_of, settings.core_neighbours, self.clock)
+            instance.costs, instance.cluster_of, settings.core_neighbours, self.clock
+        )
         self.n_edges = self.eu.shape[0]
-        self.setup_rate = self.clock.last.get("edges", 0.0)   # seconds per vertex pair
+        self.setup_rate = self.clock.last.get("edges", 0.0)  # seconds per vertex pair
         self.clock.check(self._expect_pass(1.0))
         self.model = GtspModel(instance.costs, instance.cluster_of, self.eu, self.ev, edge_cost)
         self.sep = Separator(instance.cluster_of, instance.costs, self.eu, self.ev)
@@ -159,11 +160,11 @@ class BranchAndCut:
         self.ub = instance.tour_cost(self.tour)
         self.lb = -math.inf
         self.integral_costs = bool(np.all(instance.costs == np.round(instance.costs)))
-        self.fixed = np.zeros(self.n_edges + n, dtype=bool)      # globally, full index space
+        self.fixed = np.zeros(self.n_edges + n, dtype=bool)  # globally, full index space
         self.fixed_value = np.zeros(self.n_edges + n)
-        self.eliminated = np.zeros(self.n_edges, dtype=bool)     # edges proven out, never columns
-        self.branched: tuple[tuple[int, float], ...] = ()         # bounds of the current node
-        self.root: tuple | None = None                            # root (point, bound, cands, rc)
+        self.eliminated = np.zeros(self.n_edges, dtype=bool)  # edges proven out, never columns
+        self.branched: tuple[tuple[int, float], ...] = ()  # bounds of the current node
+        self.root: tuple | None = None  # root (point, bound, cands, rc)
         self.stats = Stats()
         self.clock.check(self._expect_pass(1.0))
         self._activate(np.union1d(start, self._tour_edges(self.tour)))
@@ -175,7 +176,7 @@ class BranchAndCut:
     def _expect_pass(self, passes: float) -> float:
         """Expected seconds of ``passes`` numpy passes over the vertex pairs, at the rate the
         edge tables were built (a pass there did several operations per pair)."""
-        return passes * self.setup_rate * self.instance.n ** 2
+        return passes * self.setup_rate * self.instance.n**2
 
     def _timed(self, step: str, work: float, fallback_passes: float, fn, *args):
         """``fn(*args)`` if it is expected to end by the deadline (else OutOfTime): ``step``'s
@@ -203,7 +204,7 @@ class BranchAndCut:
 
     def _refresh_alive(self) -> None:
         """Rows hold the edge columns not fixed to zero (an edge fixed to one stays in)."""
-        fixed_zero = self.fixed[:self.n_edges] & (self.fixed_value[:self.n_edges] == 0.0)
+        fixed_zero = self.fixed[: self.n_edges] & (self.fixed_value[: self.n_edges] == 0.0)
         self.sep.alive = self.model.active & ~fixed_zero
 
     def _activate(self, edges: np.ndarray) -> None:
@@ -214,7 +215,7 @@ class BranchAndCut:
         """The tour of an integral point, or None if it is fractional or has subtours."""
         if np.any(np.abs(values - np.round(values)) > INTEGRALITY_EPS):
             return None
-        x, y = values[:self.n_edges], values[self.n_edges:]
+        x, y = values[: self.n_edges], values[self.n_edges :]
         if len(self.sep.components(x, y)) != 1:
             return None
         chosen = np.flatnonzero(y > 0.5)
@@ -243,7 +244,8 @@ class BranchAndCut:
             self._activate(self._tour_edges(tour))
             # fixing is a speed-up only: skipped when it would end past the deadline
             if self.root is not None and self.clock.fits(
-                    self.clock.expect("fix", self.n_edges, self._expect_pass(2.0))):
+                self.clock.expect("fix", self.n_edges, self._expect_pass(2.0))
+            ):
                 self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, *self.root)
 
     # --- bounds from an LP point -----------------------------------------------------------
@@ -262,8 +264,7 @@ class BranchAndCut:
             return self.ub - 1.0 + 1e-6 * max(1.0, abs(self.ub))
         return self.ub + 1e-7 * max(1.0, abs(self.ub))
 
-    def reduced_cost_fixing(self, point: LpPoint, bound: float, candidates: np.ndarray,
-                            rc: np.ndarray) -> None:
+    def reduced_cost_fixing(self, point: LpPoint, bound: float, candidates: np.ndarray, rc: np.ndarray) -> None:
         """Fix columns and eliminate non-column edges whose reduced cost at the root proves
         that they cannot be in a tour cheaper than the incumbent."""
         limit = self._fixing_limit()
@@ -272,14 +273,14 @@ class BranchAndCut:
         to_zero = free & (v < INTEGRALITY_EPS) & (bound + d > limit)
         to_one = free & (v > 1 - INTEGRALITY_EPS) & (bound - d > limit)
         out = candidates[bound + np.maximum(rc, 0.0) > limit]
-        to_zero[out[self.model.active[out]]] = True          # priced in after the root
+        to_zero[out[self.model.active[out]]] = True  # priced in after the root
         self.eliminated[out[~self.model.active[out]]] = True
         for mask, value in ((to_zero, 0.0), (to_one, 1.0)):
             idx = np.flatnonzero(mask)
             self.model.set_bounds(idx, np.full(idx.size, value), np.full(idx.size, value))
             self.fixed[idx] = True
             self.fixed_value[idx] = value
-        dead_y = np.flatnonzero(to_zero[self.n_edges:])
+        dead_y = np.flatnonzero(to_zero[self.n_edges :])
         if dead_y.size:  # edges at a vertex that cannot be visited
             at_dead = np.isin(self.eu, dead_y) | np.isin(self.ev, dead_y)
             self.eliminated |= at_dead & ~self.model.active
@@ -290,7 +291,7 @@ class BranchAndCut:
     # --- cut loop --------------------------------------------------------------------------
     def integer_cuts(self, values: np.ndarray) -> list[Cut]:
         """Cuts that remove an integral point with subtours."""
-        x, y = values[:self.n_edges], values[self.n_edges:]
+        x, y = values[: self.n_edges], values[self.n_edges :]
         components = self.sep.components(x, y)
         if len(components) == 1:
             return []
@@ -303,14 +304,16 @@ class BranchAndCut:
         return cuts + self.sep.pairwise(x, y, 0.5, clock=self.clock)
 
     def _separate(self, values: np.ndarray) -> list[Cut]:
-        x, y = values[:self.n_edges], values[self.n_edges:]
+        x, y = values[: self.n_edges], values[self.n_edges :]
         if np.all(np.abs(values - np.round(values)) <= INTEGRALITY_EPS):
             return self.integer_cuts(np.round(values))
-        cuts = self._timed("vertex-cluster", self.n_edges, 2.0, self.sep.vertex_cluster, x, y,
-                           self.settings.min_violation)
+        cuts = self._timed(
+            "vertex-cluster", self.n_edges, 2.0, self.sep.vertex_cluster, x, y, self.settings.min_violation
+        )
         self.clock.check(self.clock.expect("support", self.n_edges, self._expect_pass(2.0)))
-        return cuts + self.sep.pairwise(x, y, self.settings.min_violation,
-                                        self.settings.max_cuts_per_round, clock=self.clock)
+        return cuts + self.sep.pairwise(
+            x, y, self.settings.min_violation, self.settings.max_cuts_per_round, clock=self.clock
+        )
 
     def cut_loop(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         """LP rounds at the current node until no cut is violated (or the bound stalls) and no
@@ -339,7 +342,7 @@ class BranchAndCut:
                 if self.model.infeasible:
                     self.stats.infeasible_lps += 1
                     missing = np.flatnonzero(~self.model.active & ~self.eliminated)
-                    if missing.size:   # the columns may be what is missing
+                    if missing.size:  # the columns may be what is missing
                         self._activate(missing)
                         continue
                     return None, math.inf, True
@@ -353,8 +356,9 @@ class BranchAndCut:
             began, gemm = time.perf_counter(), self.clock.spent.get("gemm", 0.0)
             candidates, rc, bound = self._priced(new_point)
             if self.clock.limited:
-                self.clock.record("price", self.n_edges, time.perf_counter() - began
-                                  - (self.clock.spent.get("gemm", 0.0) - gemm))
+                self.clock.record(
+                    "price", self.n_edges, time.perf_counter() - began - (self.clock.spent.get("gemm", 0.0) - gemm)
+                )
             point = new_point
             node_bound = max(node_bound, bound)
             self._last_point, self._last_bound = point, node_bound
@@ -364,8 +368,7 @@ class BranchAndCut:
             if self.prunable(node_bound):
                 break
             if at_root:
-                self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, point, bound,
-                            candidates, rc)
+                self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, point, bound, candidates, rc)
             # edges eliminated since pricing no longer weaken the bound
             keep = ~self.eliminated[candidates]
             candidates, rc = candidates[keep], rc[keep]
@@ -384,8 +387,7 @@ class BranchAndCut:
                     break
             integral = bool(np.all(np.abs(point.values - np.round(point.values)) <= INTEGRALITY_EPS))
             rounds += 1
-            tired = stalled >= self.settings.stall_rounds or (
-                not at_root and rounds > self.settings.node_rounds)
+            tired = stalled >= self.settings.stall_rounds or (not at_root and rounds > self.settings.node_rounds)
             stop_cutting = tired and not integral
             cuts = [] if stop_cutting else self._separate(point.values)
             negative = np.flatnonzero(rc < -PRICING_EPS)
@@ -399,7 +401,7 @@ class BranchAndCut:
                 else:
                     stalled += 1
             if negative.size:
-                order = negative[np.argsort(rc[negative])][:self.instance.n]
+                order = negative[np.argsort(rc[negative])][: self.instance.n]
                 self._activate(candidates[order])
                 self.stats.priced_edges += order.size
         return point, node_bound, True
@@ -432,13 +434,16 @@ class BranchAndCut:
         vertices in halves (SOS-style) gave larger trees here.  With y integral: the x_e
         closest to 1/2.
         """
-        y = point.values[self.n_edges:]
+        y = point.values[self.n_edges :]
         frac = np.minimum(y, 1.0 - y)
-        candidates = [self.n_edges + int(v) for v in np.argsort(-frac, kind="stable")
-                      [:self.settings.strong_candidates] if frac[v] > INTEGRALITY_EPS]
+        candidates = [
+            self.n_edges + int(v)
+            for v in np.argsort(-frac, kind="stable")[: self.settings.strong_candidates]
+            if frac[v] > INTEGRALITY_EPS
+        ]
         candidates = [i for i in candidates if i not in decided and not self.fixed[i]]
         if not candidates:
-            x = point.values[:self.n_edges]
+            x = point.values[: self.n_edges]
             frac = np.minimum(x, 1.0 - x)
             e = int(np.argmax(frac))
             if frac[e] <= INTEGRALITY_EPS:
@@ -447,8 +452,9 @@ class BranchAndCut:
         best, best_score = candidates[0], -1.0
         if len(candidates) > 1:
             for i in candidates:
-                down, up = self.clock.run("probe", 1.0, self.model.probe, i, (0.0, 1.0),
-                                          self.settings.strong_iterations, self.time_left())
+                down, up = self.clock.run(
+                    "probe", 1.0, self.model.probe, i, (0.0, 1.0), self.settings.strong_iterations, self.time_left()
+                )
                 score = max(down - point.objective, 1e-6) * max(up - point.objective, 1e-6)
                 if score > best_score:
                     best, best_score = i, score
@@ -458,13 +464,13 @@ class BranchAndCut:
         """Best-first branch and cut until the gap closes or a limit is reached."""
         point, bound, finished = self.cut_loop(at_root=True)
         if point is None and bound == math.inf:
-            self._raise_bound(bound)   # nothing beats the incumbent: the restricted LP is empty
+            self._raise_bound(bound)  # nothing beats the incumbent: the restricted LP is empty
         self.stats.root_bound = self.lb
         self.stats.root_seconds = time.perf_counter() - self.t0
         if point is None or self.closed() or not finished:
             return
         heap: list[Node] = []
-        pruned_floor = math.inf      # the least bound of a pruned node: the final bound's cap
+        pruned_floor = math.inf  # the least bound of a pruned node: the final bound's cap
         created = 0
 
         def branch(point: LpPoint, bound: float, fixings) -> None:
@@ -474,7 +480,7 @@ class BranchAndCut:
                 return
             try:
                 split = self.branching_split(point, {i for i, _ in fixings})
-            except OutOfTime:   # strong branching cut short: the node stays open, its bound too
+            except OutOfTime:  # strong branching cut short: the node stays open, its bound too
                 created += 1
                 heapq.heappush(heap, Node(bound, (-len(fixings), created), fixings))
                 raise
@@ -502,16 +508,17 @@ class BranchAndCut:
                 self.stats.nodes += 1
                 self.stats.max_depth = max(self.stats.max_depth, len(node.fixings))
                 if not self._enter(node.fixings):
-                    continue   # contradicts reduced-cost fixing: no tour there beats the incumbent
+                    continue  # contradicts reduced-cost fixing: no tour there beats the incumbent
                 point, bound, finished = self.cut_loop(at_root=False)
                 if not finished:
-                    heapq.heappush(heap, node)     # out of time: its parent's bound still holds
+                    heapq.heappush(heap, node)  # out of time: its parent's bound still holds
                     break
-                if point is not None:              # else infeasible
+                if point is not None:  # else infeasible
                     branch(point, max(bound, node.bound), node.fixings)
         except OutOfTime:
             self.out_of_time = True
         self._enter(())
         self.stats.open_nodes = len(heap)
-        self.lb = min(self.ub, self._rounded(pruned_floor),
-                      min((self._rounded(n.bound) for n in heap), default=math.inf))
+        self.lb = min(
+            self.ub, self._rounded(pruned_floor), min((self._rounded(n.bound) for n in heap), default=math.inf)
+        )

@@ -9,15 +9,17 @@ the deadline.  Expected lengths come from the same step measured earlier in the 
 units times the slowest rate seen in this solve, or in this process when this solve has not
 run the step yet), with a margin; a step never measured gets the caller's fallback.
 """
+
 from __future__ import annotations
 
 import math
 import time
-from typing import Callable, TypeVar
+from collections.abc import Callable
+from typing import TypeVar
 
 T = TypeVar("T")
 
-MARGIN = 1.5        # expected time = MARGIN * work * rate
+MARGIN = 1.5  # expected time = MARGIN * work * rate
 
 
 class OutOfTime(Exception):
@@ -29,10 +31,10 @@ class Clock:
 
     def __init__(self, deadline: float | None):
         self.deadline = deadline
-        self.rates: dict[str, float] = {}     # of each step: see record()
-        self.basis: dict[str, float] = {}     # the work those rates were measured on
-        self.last: dict[str, float] = {}      # the latest (of batches: the largest batch)
-        self.spent: dict[str, float] = {}     # seconds measured in all
+        self.rates: dict[str, float] = {}  # of each step: see record()
+        self.basis: dict[str, float] = {}  # the work those rates were measured on
+        self.last: dict[str, float] = {}  # the latest (of batches: the largest batch)
+        self.spent: dict[str, float] = {}  # seconds measured in all
 
     @property
     def limited(self) -> bool:
@@ -76,8 +78,7 @@ class Clock:
             self.basis[step] = max(work, basis)
         self.last[step] = rate
 
-    def run(self, step: str, work: float, fn: Callable[..., T], *args, fallback: float = 0.0,
-            **kwargs) -> T:
+    def run(self, step: str, work: float, fn: Callable[..., T], *args, fallback: float = 0.0, **kwargs) -> T:
         """``fn(*args, **kwargs)`` if it is expected to fit (else :class:`OutOfTime`), timed."""
         if self.deadline is None:
             return fn(*args, **kwargs)
@@ -87,8 +88,14 @@ class Clock:
         self.record(step, work, time.perf_counter() - began)
         return out
 
-    def batches(self, step: str, run: Callable[[int], float], done: Callable[[], bool],
-                cost: Callable[[int], float] = float, largest: int = 1 << 30) -> None:
+    def batches(
+        self,
+        step: str,
+        run: Callable[[int], float],
+        done: Callable[[], bool],
+        cost: Callable[[int], float] = float,
+        largest: int = 1 << 30,
+    ) -> None:
         """Call ``run(size)`` (it returns the work units it did) until ``done()``.  Without a
         deadline one call of size ``largest``; with one, sizes start at 1 and then double up
         to the largest batch expected to take a quarter of the time left at most (``cost``:

@@ -10,6 +10,7 @@ Each cut is written in whichever form has fewer non-zeros over the current colum
 of S = {v} | C_B with a = B, x(v : C_B) <= y_v (a visited vertex has one edge at most to
 another cluster), is checked directly because it is cheap and often the most violated one.
 """
+
 from __future__ import annotations
 
 import time
@@ -56,15 +57,20 @@ class Rows:
         return int(self.lower.shape[0])
 
     @staticmethod
-    def stack(cuts: list[Cut]) -> "Rows":
+    def stack(cuts: list[Cut]) -> Rows:
         lengths = np.array([c.index.size for c in cuts], dtype=np.int64)
         starts = np.zeros(len(cuts), dtype=np.int32)
         if len(cuts) > 1:
             starts[1:] = np.cumsum(lengths)[:-1]
         index = np.concatenate([c.index for c in cuts]).astype(np.int64) if cuts else np.zeros(0, np.int64)
         value = np.concatenate([c.value for c in cuts]).astype(np.float64) if cuts else np.zeros(0)
-        return Rows(np.array([c.lower for c in cuts], dtype=np.float64),
-                    np.array([c.upper for c in cuts], dtype=np.float64), starts, index, value)
+        return Rows(
+            np.array([c.lower for c in cuts], dtype=np.float64),
+            np.array([c.upper for c in cuts], dtype=np.float64),
+            starts,
+            index,
+            value,
+        )
 
 
 class Separator:
@@ -116,21 +122,34 @@ class Separator:
         nnz_inside_t = inside_t.size + self.n - int(in_s.sum()) + n_a
         if crossing.size + n_a <= min(nnz_inside_s, nnz_inside_t):
             a = np.flatnonzero(in_a)
-            return Cut(np.concatenate([crossing, self.n_edges + a]),
-                       np.concatenate([np.ones(crossing.size), np.full(a.size, 2.0)]),
-                       2.0, np.inf, in_s, True, key)
+            return Cut(
+                np.concatenate([crossing, self.n_edges + a]),
+                np.concatenate([np.ones(crossing.size), np.full(a.size, 2.0)]),
+                2.0,
+                np.inf,
+                in_s,
+                True,
+                key,
+            )
         if nnz_inside_s <= nnz_inside_t:
             in_u, edges = in_s, inside_s
         else:
             in_u, edges = ~in_s, inside_t
         ycoef = -(in_u.astype(np.float64) + in_a.astype(np.float64))
         verts = np.flatnonzero(ycoef)
-        return Cut(np.concatenate([edges, self.n_edges + verts]),
-                   np.concatenate([np.ones(edges.size), ycoef[verts]]),
-                   -np.inf, -1.0, in_u, False, key)
+        return Cut(
+            np.concatenate([edges, self.n_edges + verts]),
+            np.concatenate([np.ones(edges.size), ycoef[verts]]),
+            -np.inf,
+            -1.0,
+            in_u,
+            False,
+            key,
+        )
 
-    def lhs(self, x: np.ndarray, y: np.ndarray, in_s: np.ndarray, in_a: np.ndarray,
-            nonzero: np.ndarray | None = None) -> float:
+    def lhs(
+        self, x: np.ndarray, y: np.ndarray, in_s: np.ndarray, in_a: np.ndarray, nonzero: np.ndarray | None = None
+    ) -> float:
         """x(delta(S)) + 2 y(A) at the point (x, y); ``nonzero``: the alive edges with
         x_e != 0, if known."""
         if nonzero is None:
@@ -160,13 +179,22 @@ class Separator:
             in_u = self.cluster_of == b
             in_u[w] = True
             edges = alive[in_u[au] & in_u[av]]
-            cuts.append(Cut(np.concatenate([edges, [self.n_edges + w]]),
-                            np.concatenate([np.ones(edges.size), [-1.0]]),
-                            -np.inf, 0.0, in_u, False, key))
+            cuts.append(
+                Cut(
+                    np.concatenate([edges, [self.n_edges + w]]),
+                    np.concatenate([np.ones(edges.size), [-1.0]]),
+                    -np.inf,
+                    0.0,
+                    in_u,
+                    False,
+                    key,
+                )
+            )
         return cuts
 
-    def pairwise(self, x: np.ndarray, y: np.ndarray, min_violation: float,
-                 limit: int | None = None, clock: Clock | None = None) -> list[Cut]:
+    def pairwise(
+        self, x: np.ndarray, y: np.ndarray, min_violation: float, limit: int | None = None, clock: Clock | None = None
+    ) -> list[Cut]:
         """GSECs from a minimum cut for every cluster pair, violated by > ``min_violation``;
         the ``limit`` most violated.  With a ``clock`` the max-flows run in batches and
         :class:`~solvers.exact.clock.OutOfTime` ends them (m = 200 clusters: 20,000 pairs,
@@ -187,7 +215,7 @@ class Separator:
         cverts = np.argsort(clusters, kind="stable").astype(np.int64)
         cptr = np.zeros(self.m + 1, dtype=np.int64)
         cptr[1:] = np.cumsum(np.bincount(clusters, minlength=self.m))
-        threshold = int(round((2.0 - min_violation) * SCALE))
+        threshold = round((2.0 - min_violation) * SCALE)
         scan = PairScan(k, su, sv, ecap, ycap, cptr, cverts, threshold)
         if clock.limited:
             clock.record("support", self.n_edges, time.perf_counter() - began)
@@ -196,8 +224,9 @@ class Separator:
         if pa.shape[0] == 0:
             return []
         # the rows of the cuts found: about 15 passes over the vertices each
-        clock.check(clock.expect("cut-rows", pa.shape[0], 15.0 * MARGIN * self.n * pa.shape[0]
-                                 * (clock.rate("support") or 0.0)))
+        clock.check(
+            clock.expect("cut-rows", pa.shape[0], 15.0 * MARGIN * self.n * pa.shape[0] * (clock.rate("support") or 0.0))
+        )
         began = time.perf_counter()
         # vertices outside the support go to the side of their nearest support vertex, except
         # those of C_a (to S) and C_b (to the complement), which makes the cut strongest

@@ -26,6 +26,7 @@ root cut loop.  The time limit: HiGHS gets the time left (and a MIP solve is als
 a callback at the deadline, see :mod:`.directed_model`), the separation runs under the solve's
 :class:`~solvers.exact.clock.Clock`.
 """
+
 from __future__ import annotations
 
 import math
@@ -43,7 +44,7 @@ from solvers.exact.directed_model import ArcModel
 
 OPTIMAL = highspy.HighsModelStatus.kOptimal
 TIME_LIMIT = highspy.HighsModelStatus.kTimeLimit
-INTERRUPTED = highspy.HighsModelStatus.kInterrupt    # by the deadline callback
+INTERRUPTED = highspy.HighsModelStatus.kInterrupt  # by the deadline callback
 # statuses of a MIP stopped by its node limit (the work limit)
 NODE_LIMIT = (highspy.HighsModelStatus.kSolutionLimit, highspy.HighsModelStatus.kIterationLimit)
 
@@ -103,7 +104,7 @@ class DirectedBranchAndCut:
             self.stats.incumbent_updates += 1
 
     def _split(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return values[:self.model.n_arcs], values[self.model.n_arcs:]
+        return values[: self.model.n_arcs], values[self.model.n_arcs :]
 
     def _integral_cuts(self, values: np.ndarray) -> list:
         """Subtour cuts of an integral point; a point that is one tour is offered instead."""
@@ -144,7 +145,7 @@ class DirectedBranchAndCut:
             self.stats.lp_solves += 1
             if status == TIME_LIMIT or (status != OPTIMAL and self.clock.left() <= 0):
                 raise OutOfTime
-            if status != OPTIMAL:   # the start tour satisfies every row: never infeasible
+            if status != OPTIMAL:  # the start tour satisfies every row: never infeasible
                 raise RuntimeError(f"HiGHS LP ended with status {status}")
             self._raise_bound(objective)
             if self.closed():
@@ -156,8 +157,9 @@ class DirectedBranchAndCut:
                     return objective, values
                 x, y = self._split(values)
                 cuts = self.sep.vertex_cluster(x, y, self.settings.min_violation)
-                cuts += self.sep.pairwise(x, y, self.settings.min_violation,
-                                          self.settings.max_cuts_per_round, self.clock)
+                cuts += self.sep.pairwise(
+                    x, y, self.settings.min_violation, self.settings.max_cuts_per_round, self.clock
+                )
             if not cuts:
                 return objective, values
             self._add(cuts)
@@ -173,8 +175,7 @@ class DirectedBranchAndCut:
             limit = self.ub - 1.0 + 1e-6 * max(1.0, abs(self.ub))
         else:
             limit = self.ub + 1e-7 * max(1.0, abs(self.ub))
-        out = np.flatnonzero((values < INTEGRALITY_EPS)
-                             & (objective + self.model.reduced_costs() > limit))
+        out = np.flatnonzero((values < INTEGRALITY_EPS) & (objective + self.model.reduced_costs() > limit))
         self.model.set_bounds(out, np.zeros(out.size), np.zeros(out.size))
         self.stats.fixed_columns = int(out.size)
 
@@ -185,8 +186,7 @@ class DirectedBranchAndCut:
             nodes_left = None if limit is None else limit - self.stats.nodes
             if nodes_left is not None and nodes_left <= 0:
                 return
-            result = self.model.solve_mip(self.settings.deadline, nodes_left,
-                                          self.model.point_of(self.tour))
+            result = self.model.solve_mip(self.settings.deadline, nodes_left, self.model.point_of(self.tour))
             self.stats.mip_solves += 1
             self.stats.nodes += result.nodes
             cuts = [] if result.values is None else self._integral_cuts(result.values)
@@ -200,7 +200,7 @@ class DirectedBranchAndCut:
                 continue
             if math.isfinite(result.dual_bound):
                 self._raise_bound(result.dual_bound)
-            self._add(cuts)   # they hold for the next solve, if any
+            self._add(cuts)  # they hold for the next solve, if any
             if result.status in (TIME_LIMIT, INTERRUPTED) or self.clock.left() <= 0:
                 self.out_of_time = True
                 return

@@ -14,6 +14,7 @@ minimum cut of the support graph (:mod:`.maxflow`, directed).  Also checked dire
 visited vertex v has at most one arc to and from another cluster B together,
 x(v -> C_B) + x(C_B -> v) <= y_v (m >= 3), which forbids the 2-cycles through v.
 """
+
 from __future__ import annotations
 
 import time
@@ -42,17 +43,20 @@ class ArcSeparator:
         st, sh = in_s[self.tail], in_s[self.head]
         ya = self.n_arcs + np.flatnonzero(in_a)
         leaving = np.flatnonzero(st & ~sh)
-        forms = [(leaving.size, None), (int((st & sh).sum()) + int(in_s.sum()), in_s),
-                 (int((~st & ~sh).sum()) + self.n - int(in_s.sum()), ~in_s)]
+        forms = [
+            (leaving.size, None),
+            (int((st & sh).sum()) + int(in_s.sum()), in_s),
+            (int((~st & ~sh).sum()) + self.n - int(in_s.sum()), ~in_s),
+        ]
         _, inside = min(forms, key=lambda f: f[0])
         if inside is None:
-            return ArcCut(np.concatenate([leaving, ya]), np.ones(leaving.size + ya.size),
-                          1.0, np.inf, key)
+            return ArcCut(np.concatenate([leaving, ya]), np.ones(leaving.size + ya.size), 1.0, np.inf, key)
         arcs = np.flatnonzero(inside[self.tail] & inside[self.head])
         ys = np.flatnonzero(inside | in_a)
         coef = -(inside[ys].astype(np.float64) + in_a[ys].astype(np.float64))
-        return ArcCut(np.concatenate([arcs, self.n_arcs + ys]),
-                      np.concatenate([np.ones(arcs.size), coef]), -np.inf, -1.0, key)
+        return ArcCut(
+            np.concatenate([arcs, self.n_arcs + ys]), np.concatenate([np.ones(arcs.size), coef]), -np.inf, -1.0, key
+        )
 
     def lhs(self, x: np.ndarray, y: np.ndarray, in_s: np.ndarray, in_a: np.ndarray) -> float:
         """x(delta+(S)) + y(A) at the point (x, y)."""
@@ -71,14 +75,21 @@ class ArcSeparator:
             if key in self.model.keys:
                 continue
             in_b = self.cluster_of == b
-            arcs = np.flatnonzero(((self.tail == w) & in_b[self.head])
-                                  | ((self.head == w) & in_b[self.tail]))
-            cuts.append(ArcCut(np.concatenate([arcs, [self.n_arcs + w]]),
-                               np.concatenate([np.ones(arcs.size), [-1.0]]), -np.inf, 0.0, key))
+            arcs = np.flatnonzero(((self.tail == w) & in_b[self.head]) | ((self.head == w) & in_b[self.tail]))
+            cuts.append(
+                ArcCut(
+                    np.concatenate([arcs, [self.n_arcs + w]]),
+                    np.concatenate([np.ones(arcs.size), [-1.0]]),
+                    -np.inf,
+                    0.0,
+                    key,
+                )
+            )
         return cuts
 
-    def pairwise(self, x: np.ndarray, y: np.ndarray, min_violation: float,
-                 limit: int | None = None, clock: Clock | None = None) -> list[ArcCut]:
+    def pairwise(
+        self, x: np.ndarray, y: np.ndarray, min_violation: float, limit: int | None = None, clock: Clock | None = None
+    ) -> list[ArcCut]:
         """GSECs from a minimum cut for every cluster pair, violated by > ``min_violation``;
         the ``limit`` most violated.  With a ``clock`` the max-flows run in batches and
         :class:`~solvers.exact.clock.OutOfTime` ends them."""
@@ -94,17 +105,28 @@ class ArcSeparator:
         cverts = np.argsort(clusters, kind="stable").astype(np.int64)
         cptr = np.zeros(self.m + 1, dtype=np.int64)
         cptr[1:] = np.cumsum(np.bincount(clusters, minlength=self.m))
-        scan = PairScan(support_v.size, su, sv, np.rint(x[support] * SCALE).astype(np.int64),
-                        np.rint(y[support_v] * SCALE).astype(np.int64), cptr, cverts,
-                        int(round((1.0 - min_violation) * SCALE)), directed=True)
+        scan = PairScan(
+            support_v.size,
+            su,
+            sv,
+            np.rint(x[support] * SCALE).astype(np.int64),
+            np.rint(y[support_v] * SCALE).astype(np.int64),
+            cptr,
+            cverts,
+            round((1.0 - min_violation) * SCALE),
+            directed=True,
+        )
         clock.batches("flow", scan.step, lambda: scan.done)
         pa, pb, _, sides = scan.result()
         began = time.perf_counter()
         # vertices outside the support go to the side of their nearest support vertex, except
         # those of C_a (to S) and C_b (to the complement), which makes the cut strongest
         zero_v = np.flatnonzero(y <= SUPPORT_EPS)
-        nearest = (np.argmin(self.costs[np.ix_(zero_v, support_v)], axis=1) if zero_v.size
-                   and support_v.size else np.zeros(zero_v.size, dtype=np.int64))
+        nearest = (
+            np.argmin(self.costs[np.ix_(zero_v, support_v)], axis=1)
+            if zero_v.size and support_v.size
+            else np.zeros(zero_v.size, dtype=np.int64)
+        )
         found: dict[bytes, tuple[float, np.ndarray, np.ndarray]] = {}
         for a, b, side in zip(pa, pb, sides):
             in_s = np.zeros(self.n, dtype=bool)
@@ -143,8 +165,7 @@ class ArcSeparator:
             out.append(np.array(cycle, dtype=np.int64))
         return out
 
-    def subtour_cuts(self, x: np.ndarray, y: np.ndarray, clock: Clock | None = None
-                     ) -> list[ArcCut]:
+    def subtour_cuts(self, x: np.ndarray, y: np.ndarray, clock: Clock | None = None) -> list[ArcCut]:
         """Cuts that remove an integral point made of several cycles: for each cycle, the
         union S of the clusters it visits must be left, x(delta+(S)) >= 1, plus the pairwise
         minimum cuts of the point."""

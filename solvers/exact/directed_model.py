@@ -11,6 +11,7 @@ Unlike the undirected :mod:`.model`, every arc is a column from the start: the a
 instances at hand have at most 217 vertices (about 45,000 arcs), where an LP over all arcs
 solves in well under a second, so neither a sparse core nor pricing is needed.
 """
+
 from __future__ import annotations
 
 import math
@@ -57,8 +58,9 @@ class MipResult:
     nodes: int
 
 
-def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n_rows: int
-         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _csr(
+    rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n_rows: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(starts, index, value) of the rows given as (row, col, value) triples."""
     order = np.lexsort((cols, rows))
     starts = np.zeros(n_rows, dtype=np.int32)
@@ -81,24 +83,21 @@ class ArcModel:
         self.cost = instance.costs[self.tail, self.head]
         self.keys: set[bytes] = set()
         self.n_cuts = 0
-        self._interrupt_at: float | None = None   # the deadline of the MIP solve under way
+        self._interrupt_at: float | None = None  # the deadline of the MIP solve under way
         self.h = h = new_highs()
-        check_status(h.addVars(self.n_cols, np.zeros(self.n_cols), np.ones(self.n_cols)),
-                     "addVars")
-        check_status(h.changeColsCost(self.n_arcs, np.arange(self.n_arcs, dtype=np.int32),
-                                      self.cost), "changeColsCost")
+        check_status(h.addVars(self.n_cols, np.zeros(self.n_cols), np.ones(self.n_cols)), "addVars")
+        check_status(h.changeColsCost(self.n_arcs, np.arange(self.n_arcs, dtype=np.int32), self.cost), "changeColsCost")
         arcs, ys = np.arange(self.n_arcs), self.n_arcs + np.arange(self.n)
         # rows 0..n-1: out-degree of v; n..2n-1: in-degree of v; 2n..2n+m-1: cluster of c
-        rows = np.concatenate([self.tail, self.n + self.head, np.arange(self.n),
-                               self.n + np.arange(self.n), 2 * self.n + cluster_of])
+        rows = np.concatenate(
+            [self.tail, self.n + self.head, np.arange(self.n), self.n + np.arange(self.n), 2 * self.n + cluster_of]
+        )
         cols = np.concatenate([arcs, arcs, ys, ys, ys])
-        vals = np.concatenate([np.ones(2 * self.n_arcs), np.full(2 * self.n, -1.0),
-                               np.ones(self.n)])
+        vals = np.concatenate([np.ones(2 * self.n_arcs), np.full(2 * self.n, -1.0), np.ones(self.n)])
         n_rows = 2 * self.n + self.m
         lower = np.concatenate([np.zeros(2 * self.n), np.ones(self.m)])
         starts, index, value = _csr(rows, cols, vals, n_rows)
-        check_status(h.addRows(n_rows, lower, lower, index.size, starts, index, value),
-                     "addRows")
+        check_status(h.addRows(n_rows, lower, lower, index.size, starts, index, value), "addRows")
 
     @property
     def n_rows(self) -> int:
@@ -113,9 +112,18 @@ class ArcModel:
         starts[1:] = np.cumsum(lengths)[:-1]
         index = np.concatenate([c.index for c in cuts]).astype(np.int32)
         value = np.concatenate([c.value for c in cuts]).astype(np.float64)
-        check_status(self.h.addRows(len(cuts), np.array([c.lower for c in cuts]),
-                                    np.array([c.upper for c in cuts]), index.size, starts,
-                                    index, value), "addRows")
+        check_status(
+            self.h.addRows(
+                len(cuts),
+                np.array([c.lower for c in cuts]),
+                np.array([c.upper for c in cuts]),
+                index.size,
+                starts,
+                index,
+                value,
+            ),
+            "addRows",
+        )
         self.keys.update(c.key for c in cuts)
         self.n_cuts += len(cuts)
 
@@ -149,10 +157,15 @@ class ArcModel:
     def set_bounds(self, index: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
         """Column bounds (no repeated index: HiGHS returns kError without raising on one)."""
         if index.size:
-            check_status(self.h.changeColsBounds(index.size, index.astype(np.int32),
-                                                 np.asarray(lower, dtype=np.float64),
-                                                 np.asarray(upper, dtype=np.float64)),
-                         "changeColsBounds")
+            check_status(
+                self.h.changeColsBounds(
+                    index.size,
+                    index.astype(np.int32),
+                    np.asarray(lower, dtype=np.float64),
+                    np.asarray(upper, dtype=np.float64),
+                ),
+                "changeColsBounds",
+            )
 
     def reduced_costs(self) -> np.ndarray:
         """The column duals of the last LP solved."""
@@ -164,22 +177,20 @@ class ArcModel:
         for key, value in MIP_OPTIONS.items():
             check_status(self.h.setOptionValue(key, value), f"setOptionValue({key})")
         integrality = np.full(self.n_cols, highspy.HighsVarType.kInteger)
-        check_status(self.h.changeColsIntegrality(self.n_cols,
-                                                  np.arange(self.n_cols, dtype=np.int32),
-                                                  integrality), "changeColsIntegrality")
+        check_status(
+            self.h.changeColsIntegrality(self.n_cols, np.arange(self.n_cols, dtype=np.int32), integrality),
+            "changeColsIntegrality",
+        )
 
-    def solve_mip(self, deadline: float | None, node_limit: int | None,
-                  start: np.ndarray) -> MipResult:
+    def solve_mip(self, deadline: float | None, node_limit: int | None, start: np.ndarray) -> MipResult:
         """The integer program with the current cuts, from the feasible point ``start``,
         stopped at ``deadline`` (a time.perf_counter() value; None: no limit)."""
         h = self.h
         limit = node_limit if node_limit is not None else highspy.kHighsIInf
-        check_status(h.setOptionValue("mip_max_nodes", int(limit)),
-                     "setOptionValue(mip_max_nodes)")
-        check_status(h.setSolution(self.n_cols, np.arange(self.n_cols, dtype=np.int32),
-                                   start), "setSolution")
+        check_status(h.setOptionValue("mip_max_nodes", int(limit)), "setOptionValue(mip_max_nodes)")
+        check_status(h.setSolution(self.n_cols, np.arange(self.n_cols, dtype=np.int32), start), "setSolution")
         self._interrupt_at = deadline
-        if deadline is not None:   # once each: a repeat is ignored
+        if deadline is not None:  # once each: a repeat is ignored
             h.cbMipInterrupt.subscribe(self._interrupt)
             h.cbSimplexInterrupt.subscribe(self._interrupt)
         status = self._run(math.inf if deadline is None else deadline - time.perf_counter())
@@ -187,5 +198,4 @@ class ArcModel:
         values = None
         if info.primal_solution_status == highspy.SolutionStatus.kSolutionStatusFeasible:
             values = np.asarray(h.getSolution().col_value, dtype=np.float64)
-        return MipResult(status, values, info.objective_function_value, info.mip_dual_bound,
-                         int(info.mip_node_count))
+        return MipResult(status, values, info.objective_function_value, info.mip_dual_bound, int(info.mip_node_count))

@@ -23,6 +23,7 @@ in its own arithmetic; the caller re-checks every cut in floating point.  Python
 the bottleneck of an earlier HiGHS cut loop, and networkx with float capacities gave invalid
 cuts, hence Dinic's algorithm in numba.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -50,7 +51,7 @@ def build_network(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, dire
         deg[eu[i] + 1] += 1
         deg[ev[i] + 1] += 1
     for v in range(k):
-        deg[v + 1] += 2          # v -> s (reverse of s -> v) and v -> t
+        deg[v + 1] += 2  # v -> s (reverse of s -> v) and v -> t
     deg[s + 1] += k
     deg[t + 1] += k
     ptr = np.cumsum(deg)
@@ -156,7 +157,7 @@ def max_flow(ptr, head, rev, cap, s, t, limit, level, queue, it, path) -> int:
             if not advanced:
                 if u == s:
                     break
-                level[u] = -2            # dead end for this phase
+                level[u] = -2  # dead end for this phase
                 depth -= 1
                 u = head[rev[path[depth]]]
                 it[u] += 1
@@ -164,8 +165,16 @@ def max_flow(ptr, head, rev, cap, s, t, limit, level, queue, it, path) -> int:
 
 
 @njit(cache=True)
-def _prepare_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, ycap: np.ndarray,
-                   cptr: np.ndarray, cverts: np.ndarray, directed: bool):
+def _prepare_pairs(
+    k: int,
+    eu: np.ndarray,
+    ev: np.ndarray,
+    ecap: np.ndarray,
+    ycap: np.ndarray,
+    cptr: np.ndarray,
+    cverts: np.ndarray,
+    directed: bool,
+):
     """The network and output buffers of a pair scan (see :func:`separate_cluster_pairs`).
     Output rows are initialised when a cut is found: zeroing m(m - 1)/2 rows of k + m
     entries up front (50 MB at m = 200, k = 1,000) cost more than the flows."""
@@ -182,21 +191,32 @@ def _prepare_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray, yca
     pb = np.empty(max_cuts, dtype=np.int64)
     val = np.empty(max_cuts, dtype=np.int64)
     sides = np.empty((max_cuts, k), dtype=np.bool_)
-    crossing = np.empty(max_cuts, dtype=np.int64)      # x(delta(S)) of each cut found
-    inside = np.empty((max_cuts, m), dtype=np.int64)   # 2 y(C_c & S) of each cut found
-    return (ptr, head, rev, base, src_arc, snk_arc, cluster_mass, vertex_cluster,
-            pa, pb, val, sides, crossing, inside)
+    crossing = np.empty(max_cuts, dtype=np.int64)  # x(delta(S)) of each cut found
+    inside = np.empty((max_cuts, m), dtype=np.int64)  # 2 y(C_c & S) of each cut found
+    return (ptr, head, rev, base, src_arc, snk_arc, cluster_mass, vertex_cluster, pa, pb, val, sides, crossing, inside)
 
 
 @njit(cache=True)
-def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
-                ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int,
-                directed: bool, a0: int, b0: int, found: int, max_flows: int):
+def _scan_pairs(
+    state,
+    k: int,
+    eu: np.ndarray,
+    ev: np.ndarray,
+    ecap: np.ndarray,
+    ycap: np.ndarray,
+    cptr: np.ndarray,
+    cverts: np.ndarray,
+    threshold: int,
+    directed: bool,
+    a0: int,
+    b0: int,
+    found: int,
+    max_flows: int,
+):
     """Scan the pairs (a, b) from (a0, b0) on, in the order a < b, until ``max_flows``
     max-flows have run or every pair is done.  Returns (found, next a, next b, flows run);
     next a = m when the scan is complete."""
-    (ptr, head, rev, base, src_arc, snk_arc, cluster_mass, vertex_cluster,
-     pa, pb, val, sides, crossing, inside) = state
+    (ptr, head, rev, base, src_arc, snk_arc, cluster_mass, vertex_cluster, pa, pb, val, sides, crossing, inside) = state
     n_nodes = k + 2
     s = k
     t = k + 1
@@ -238,7 +258,7 @@ def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
                 cross = 0
                 for i in range(eu.shape[0]):
                     tail_in, head_in = level[eu[i]] >= 0, level[ev[i]] >= 0
-                    if tail_in and not head_in or not directed and head_in and not tail_in:
+                    if (tail_in and not head_in) or (not directed and head_in and not tail_in):
                         cross += ecap[i]
                 crossing[found] = cross
                 inside[found, :] = 0
@@ -253,9 +273,17 @@ def _scan_pairs(state, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
 
 
 @njit(cache=True)
-def separate_cluster_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
-                           ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray,
-                           threshold: int, directed: bool = False):
+def separate_cluster_pairs(
+    k: int,
+    eu: np.ndarray,
+    ev: np.ndarray,
+    ecap: np.ndarray,
+    ycap: np.ndarray,
+    cptr: np.ndarray,
+    cverts: np.ndarray,
+    threshold: int,
+    directed: bool = False,
+):
     """Minimum GSEC cut for the cluster pairs (a < b) of the support graph.
 
     ``cptr, cverts``: support vertices of each cluster (CSR over 0..k-1); ``ycap[v]`` is
@@ -267,8 +295,9 @@ def separate_cluster_pairs(k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndar
     :class:`PairScan` runs the same scan in batches.
     """
     state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts, directed)
-    found, _, _, _ = _scan_pairs(state, k, eu, ev, ecap, ycap, cptr, cverts, threshold, directed,
-                                 0, 1, 0, np.iinfo(np.int64).max)
+    found, _, _, _ = _scan_pairs(
+        state, k, eu, ev, ecap, ycap, cptr, cverts, threshold, directed, 0, 1, 0, np.iinfo(np.int64).max
+    )
     pa, pb, val, sides = state[8], state[9], state[10], state[11]
     return pa[:found], pb[:found], val[:found], sides[:found]
 
@@ -277,9 +306,18 @@ class PairScan:
     """:func:`separate_cluster_pairs` in batches of max-flows, so that a caller with a
     deadline can stop between two batches (the cuts found so far stay valid)."""
 
-    def __init__(self, k: int, eu: np.ndarray, ev: np.ndarray, ecap: np.ndarray,
-                 ycap: np.ndarray, cptr: np.ndarray, cverts: np.ndarray, threshold: int,
-                 directed: bool = False):
+    def __init__(
+        self,
+        k: int,
+        eu: np.ndarray,
+        ev: np.ndarray,
+        ecap: np.ndarray,
+        ycap: np.ndarray,
+        cptr: np.ndarray,
+        cverts: np.ndarray,
+        threshold: int,
+        directed: bool = False,
+    ):
         self.args = (k, eu, ev, ecap, ycap, cptr, cverts, threshold, directed)
         self.state = _prepare_pairs(k, eu, ev, ecap, ycap, cptr, cverts, directed)
         self.m = cptr.shape[0] - 1
@@ -291,8 +329,7 @@ class PairScan:
 
     def step(self, max_flows: int) -> int:
         """Run up to ``max_flows`` more max-flows; returns how many ran."""
-        self.found, self.a, self.b, flows = _scan_pairs(self.state, *self.args, self.a, self.b,
-                                                        self.found, max_flows)
+        self.found, self.a, self.b, flows = _scan_pairs(self.state, *self.args, self.a, self.b, self.found, max_flows)
         return int(flows)
 
     def result(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

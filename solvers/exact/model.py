@@ -13,6 +13,7 @@ column is priced from the duals: its reduced cost is c_e - pi_u - pi_v - the dua
 GSEC rows it would belong to, so every GSEC row keeps its vertex set.  Cut rows that stay slack
 for a while are deleted (the separator finds them again if they are ever violated).
 """
+
 from __future__ import annotations
 
 import math
@@ -37,7 +38,7 @@ class LpPoint:
 
     objective: float
     values: np.ndarray
-    reduced_costs: np.ndarray   # of active columns; NaN for inactive edges
+    reduced_costs: np.ndarray  # of active columns; NaN for inactive edges
     row_duals: np.ndarray
     row_values: np.ndarray
 
@@ -104,8 +105,14 @@ def inter_cluster_edges(cluster_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 class GtspModel:
     """The HiGHS object holding the formulation, the active edge columns and every cut."""
 
-    def __init__(self, costs: np.ndarray, cluster_of: np.ndarray, eu: np.ndarray, ev: np.ndarray,
-                 edge_cost: np.ndarray | None = None):
+    def __init__(
+        self,
+        costs: np.ndarray,
+        cluster_of: np.ndarray,
+        eu: np.ndarray,
+        ev: np.ndarray,
+        edge_cost: np.ndarray | None = None,
+    ):
         self.n = cluster_of.shape[0]
         self.m = int(cluster_of.max()) + 1
         self.eu, self.ev = eu, ev
@@ -114,25 +121,39 @@ class GtspModel:
         self.edge_col = np.full(self.n_edges, -1, dtype=np.int64)
         self.col_edge: list[int] = []
         self.first_cut_row = self.n + self.m
-        self.cuts: list[Cut] = []               # row first_cut_row + i holds cuts[i]
-        self.keys: set[bytes] = set()           # keys of the cuts in the model
+        self.cuts: list[Cut] = []  # row first_cut_row + i holds cuts[i]
+        self.keys: set[bytes] = set()  # keys of the cuts in the model
         self.slack_age = np.zeros(0, dtype=np.int64)
         self._set_cache: dict[bool, tuple[np.ndarray, np.ndarray]] | None = None
         h = new_highs()
         self.h = h
         self.infeasible = self.timed_out = False
         self.last_status = highspy.HighsModelStatus.kNotset
-        h.addCols(self.n, np.zeros(self.n), np.zeros(self.n), np.ones(self.n), 0,
-                  np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
+        h.addCols(
+            self.n,
+            np.zeros(self.n),
+            np.zeros(self.n),
+            np.ones(self.n),
+            0,
+            np.zeros(0, np.int32),
+            np.zeros(0, np.int32),
+            np.zeros(0),
+        )
         # degree rows 0..n-1 (edge entries come with the columns), cluster rows n..n+m-1
         ys = np.arange(self.n)
         order = np.argsort(cluster_of, kind="stable")
         starts = np.zeros(self.m, dtype=np.int32)
         starts[1:] = np.cumsum(np.bincount(cluster_of, minlength=self.m))[:-1]
-        h.addRows(self.n, np.zeros(self.n), np.zeros(self.n), self.n, ys.astype(np.int32),
-                  ys.astype(np.int32), np.full(self.n, -2.0))
-        h.addRows(self.m, np.ones(self.m), np.ones(self.m), self.n, starts,
-                  order.astype(np.int32), np.ones(self.n))
+        h.addRows(
+            self.n,
+            np.zeros(self.n),
+            np.zeros(self.n),
+            self.n,
+            ys.astype(np.int32),
+            ys.astype(np.int32),
+            np.full(self.n, -2.0),
+        )
+        h.addRows(self.m, np.ones(self.m), np.ones(self.m), self.n, starts, order.astype(np.int32), np.ones(self.n))
 
     # --- columns ---------------------------------------------------------------------------
     @property
@@ -152,10 +173,8 @@ class GtspModel:
         if self._set_cache is None:
             cache = {}
             for form in (False, True):
-                idx = [i for i, c in enumerate(self.cuts)
-                       if c.crossing == form]
-                sets = (np.array([self.cuts[i].vertex_set for i in idx]) if idx
-                        else np.zeros((0, self.n), dtype=bool))
+                idx = [i for i, c in enumerate(self.cuts) if c.crossing == form]
+                sets = np.array([self.cuts[i].vertex_set for i in idx]) if idx else np.zeros((0, self.n), dtype=bool)
                 cache[form] = (self.first_cut_row + np.array(idx, dtype=np.int64), sets)
             self._set_cache = cache
         return self._set_cache[crossing]
@@ -169,25 +188,39 @@ class GtspModel:
         u, v = self.eu[edges], self.ev[edges]
         rows_in, sets_in = self._gsec_sets(False)
         rows_x, sets_x = self._gsec_sets(True)
-        member_in = sets_in[:, u] & sets_in[:, v]           # (K_in, new)
-        member_x = sets_x[:, u] != sets_x[:, v]             # (K_x, new)
+        member_in = sets_in[:, u] & sets_in[:, v]  # (K_in, new)
+        member_x = sets_x[:, u] != sets_x[:, v]  # (K_x, new)
         # column j: its degree rows u_j, v_j, then its "inside" GSEC rows, then its crossing
         # ones, each in row order (a per-column Python loop cost 50-80 ms on n = 1,000)
         j_in, k_in = np.nonzero(member_in.T)
         j_x, k_x = np.nonzero(member_x.T)
         new = np.arange(edges.size)
         column = np.concatenate([new, new, j_in, j_x])
-        group = np.concatenate([np.zeros(2 * edges.size, dtype=np.int64),
-                                np.ones(j_in.size, dtype=np.int64),
-                                np.full(j_x.size, 2, dtype=np.int64)])
+        group = np.concatenate(
+            [
+                np.zeros(2 * edges.size, dtype=np.int64),
+                np.ones(j_in.size, dtype=np.int64),
+                np.full(j_x.size, 2, dtype=np.int64),
+            ]
+        )
         rows = np.concatenate([u, v, rows_in[k_in], rows_x[k_x]])
         order = np.lexsort((rows, group, column))
         index = rows[order].astype(np.int32)
         starts = np.zeros(edges.size, dtype=np.int32)
         starts[1:] = np.cumsum(np.bincount(column, minlength=edges.size))[:-1]
-        check_status(self.h.addCols(edges.size, self.edge_cost[edges], np.zeros(edges.size),
-                              np.ones(edges.size), index.size, starts, index,
-                              np.ones(index.size)), "addCols")
+        check_status(
+            self.h.addCols(
+                edges.size,
+                self.edge_cost[edges],
+                np.zeros(edges.size),
+                np.ones(edges.size),
+                index.size,
+                starts,
+                index,
+                np.ones(index.size),
+            ),
+            "addCols",
+        )
         self.edge_col[edges] = self.n_cols + np.arange(edges.size)
         self.col_edge.extend(edges.tolist())
 
@@ -204,8 +237,8 @@ class GtspModel:
     def to_full(self, col_values: np.ndarray) -> np.ndarray:
         """HiGHS column values -> the full index space (edges that are not columns: 0)."""
         full = np.zeros(self.n_edges + self.n)
-        full[self.n_edges:] = col_values[:self.n]
-        full[np.array(self.col_edge, dtype=np.int64)] = col_values[self.n:]
+        full[self.n_edges :] = col_values[: self.n]
+        full[np.array(self.col_edge, dtype=np.int64)] = col_values[self.n :]
         return full
 
     # --- rows ------------------------------------------------------------------------------
@@ -215,8 +248,9 @@ class GtspModel:
             return
         rows = Rows.stack(cuts)
         cols = self._to_cols(rows.index).astype(np.int32)
-        check_status(self.h.addRows(rows.count, rows.lower, rows.upper, cols.size, rows.starts, cols,
-                              rows.value), "addRows")
+        check_status(
+            self.h.addRows(rows.count, rows.lower, rows.upper, cols.size, rows.starts, cols, rows.value), "addRows"
+        )
         self.cuts.extend(cuts)
         self.keys.update(c.key for c in cuts)
         self.slack_age = np.concatenate([self.slack_age, np.zeros(len(cuts), dtype=np.int64)])
@@ -227,7 +261,7 @@ class GtspModel:
         points in a row; returns how many."""
         if not self.cuts:
             return 0
-        act = point.row_values[self.first_cut_row:]
+        act = point.row_values[self.first_cut_row :]
         lower = np.array([c.lower for c in self.cuts])
         upper = np.array([c.upper for c in self.cuts])
         slack = np.minimum(act - lower, upper - act)
@@ -235,8 +269,7 @@ class GtspModel:
         drop = np.flatnonzero(self.slack_age >= max_age)
         if drop.size == 0:
             return 0
-        check_status(self.h.deleteRows(drop.size, (self.first_cut_row + drop).astype(np.int32)),
-               "deleteRows")
+        check_status(self.h.deleteRows(drop.size, (self.first_cut_row + drop).astype(np.int32)), "deleteRows")
         keep = np.ones(len(self.cuts), dtype=bool)
         keep[drop] = False
         for i in drop:
@@ -250,9 +283,12 @@ class GtspModel:
         """Bounds of active variables (full index space, no repeats): fixing and branching."""
         if index.size:
             cols = self._to_cols(index).astype(np.int32)
-            check_status(self.h.changeColsBounds(cols.size, cols, np.asarray(lower, dtype=np.float64),
-                                           np.asarray(upper, dtype=np.float64)),
-                   "changeColsBounds")
+            check_status(
+                self.h.changeColsBounds(
+                    cols.size, cols, np.asarray(lower, dtype=np.float64), np.asarray(upper, dtype=np.float64)
+                ),
+                "changeColsBounds",
+            )
 
     def reduced_costs(self, row_duals: np.ndarray, clock: Clock | None = None) -> np.ndarray:
         """Reduced cost of every edge (a column or not) under the given row duals: every cut
@@ -301,14 +337,19 @@ class GtspModel:
         sol = self.h.getSolution()
         col_dual = np.asarray(sol.col_dual)
         rc = np.full(self.n_edges + self.n, np.nan)
-        rc[self.n_edges:] = col_dual[:self.n]
-        rc[np.array(self.col_edge, dtype=np.int64)] = col_dual[self.n:]
-        return LpPoint(self.h.getInfo().objective_function_value,
-                       self.to_full(np.asarray(sol.col_value)), rc, np.asarray(sol.row_dual),
-                       np.asarray(sol.row_value))
+        rc[self.n_edges :] = col_dual[: self.n]
+        rc[np.array(self.col_edge, dtype=np.int64)] = col_dual[self.n :]
+        return LpPoint(
+            self.h.getInfo().objective_function_value,
+            self.to_full(np.asarray(sol.col_value)),
+            rc,
+            np.asarray(sol.row_dual),
+            np.asarray(sol.row_value),
+        )
 
-    def probe(self, index: int, values: tuple[float, ...], iteration_limit: int,
-              time_limit: float = math.inf) -> list[float]:
+    def probe(
+        self, index: int, values: tuple[float, ...], iteration_limit: int, time_limit: float = math.inf
+    ) -> list[float]:
         """Dual-simplex objective (a lower bound on the LP optimum) with variable ``index``
         fixed to each value in turn, from the current basis each time; inf if infeasible.
         The variable must be free in [0, 1]; bounds and basis are restored.  ``time_limit``:
@@ -317,7 +358,7 @@ class GtspModel:
         basis = h.getBasis()
         col = self._to_cols(np.array([index]))[0]
         out = []
-        if math.isfinite(time_limit):   # as in solve_lp: HiGHS counts its run time in total
+        if math.isfinite(time_limit):  # as in solve_lp: HiGHS counts its run time in total
             h.setOptionValue("time_limit", h.getRunTime() + max(time_limit, 1e-3))
         h.setOptionValue("simplex_iteration_limit", iteration_limit)
         try:

@@ -6,6 +6,7 @@ m <= 3 every tour is a choice of one vertex per cluster (and, for m = 3, one of 
 orientations), so enumeration is exact and cheap.  Every cost is read along the tour's
 direction (c[u, v] for the arc u -> v), so it is exact for asymmetric costs too.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -27,6 +27,7 @@ BLAS pool (the pricing's matrix products) is held at one thread during a solve: 
 OpenBLAS's default 2 threads a solve used 1.7-1.8 cores and was slower (n100-m20-000: 2.2 s
 of wall against 1.3 s on one thread).
 """
+
 from __future__ import annotations
 
 import math
@@ -66,6 +67,7 @@ def one_blas_thread() -> AbstractContextManager:
     global _BLAS
     if _BLAS is None or _BLAS[1] != len(sys.modules):
         from threadpoolctl import ThreadpoolController
+
         _BLAS = (ThreadpoolController(), len(sys.modules))
     return _BLAS[0].limit(limits=1, user_api="blas")
 
@@ -73,13 +75,17 @@ def one_blas_thread() -> AbstractContextManager:
 # the fields of Settings a user may set (the limits come from the budget), with their ranges:
 # no tolerance or count that stops the search from ending (a 0 violation re-adds a cut forever)
 TUNING_RANGES = {
-    "gap_tolerance": Range(0.0, 1.0), "min_violation": Range(1e-6, 1.0),
-    "stall_rounds": Range(1, 1000), "max_cuts_per_round": Range(1, 10_000),
-    "core_neighbours": Range(1, 1000), "purge_age": Range(1, 1000), "node_rounds": Range(0, 1000),
-    "strong_candidates": Range(1, 1000), "strong_iterations": Range(1, 100_000),
+    "gap_tolerance": Range(0.0, 1.0),
+    "min_violation": Range(1e-6, 1.0),
+    "stall_rounds": Range(1, 1000),
+    "max_cuts_per_round": Range(1, 10_000),
+    "core_neighbours": Range(1, 1000),
+    "purge_age": Range(1, 1000),
+    "node_rounds": Range(0, 1000),
+    "strong_candidates": Range(1, 1000),
+    "strong_iterations": Range(1, 100_000),
 }
-TUNING_TYPES = {f.name: float if f.type == "float" else int for f in fields(Settings)
-                if f.name in TUNING_RANGES}
+TUNING_TYPES = {f.name: float if f.type == "float" else int for f in fields(Settings) if f.name in TUNING_RANGES}
 
 
 class ExactSolver(Solver):
@@ -91,10 +97,14 @@ class ExactSolver(Solver):
     ...) except the limits, which come from the budget."""
 
     name = "exact"
-    version = "2"   # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits
+    version = "2"  # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits
     capabilities = Capabilities(asymmetric=True, deterministic=True)
-    option_types = {"initial_tour": (list, str, type(None)), "store": (str, type(None)),
-                    "heuristic_starts": int, **TUNING_TYPES}
+    option_types = {
+        "initial_tour": (list, str, type(None)),
+        "store": (str, type(None)),
+        "heuristic_starts": int,
+        **TUNING_TYPES,
+    }
     option_ranges = {"heuristic_starts": Range(1, 10_000), **TUNING_RANGES}
 
     def warm_up(self) -> None:
@@ -104,7 +114,7 @@ class ExactSolver(Solver):
 
         symmetric = generate("n20-m4", 0)
         c = symmetric.costs.copy()
-        c[np.triu_indices_from(c, 1)] *= 1.5    # the same vertices, asymmetric costs
+        c[np.triu_indices_from(c, 1)] *= 1.5  # the same vertices, asymmetric costs
         asymmetric = Instance(name="warm-up", cluster_of=symmetric.cluster_of, costs=c)
         for inst in (symmetric, asymmetric):
             for budget in (Budget(), Budget(time_limit=60.0)):
@@ -118,27 +128,28 @@ class ExactSolver(Solver):
         start = time.perf_counter()
         if instance.m <= 3:
             tour, cost = enumerate_small(instance)
-            return SolverOutput(tour, Status.OPTIMAL, lower_bound=cost,
-                                metadata={"method": "enumeration", "gap": 0.0})
+            return SolverOutput(tour, Status.OPTIMAL, lower_bound=cost, metadata={"method": "enumeration", "gap": 0.0})
         opts = self.options
         t = budget.time_limit
         deadline = None if t is None else start + (1.0 - RESERVE) * t
         # the local search may use a fifth of the time: a bound matters more than its polish;
         # all of it when the edge tables and a first LP are not expected to fit in the rest
-        bound_in_time = t is None or SETUP_SECONDS_PER_PAIR * instance.n ** 2 < 0.8 * t
+        bound_in_time = t is None or SETUP_SECONDS_PER_PAIR * instance.n**2 < 0.8 * t
         ls_deadline = None
         if t is not None:
             ls_deadline = start + 0.2 * t if bound_in_time else deadline
-        tour, cost, source = initial_tour(instance, opts.get("initial_tour"),
-                                          opts.get("store"),
-                                          int(opts.get("heuristic_starts", 4)), ls_deadline)
+        tour, cost, source = initial_tour(
+            instance, opts.get("initial_tour"), opts.get("store"), int(opts.get("heuristic_starts", 4)), ls_deadline
+        )
         if tour is None:
-            return SolverOutput(None, Status.TIMEOUT, metadata={"method": "branch-and-cut",
-                                                               "start_source": source},
-                                message="no tour by the time limit")
+            return SolverOutput(
+                None,
+                Status.TIMEOUT,
+                metadata={"method": "branch-and-cut", "start_source": source},
+                message="no tour by the time limit",
+            )
         if not bound_in_time:
-            return self._start_tour_only(tour, cost, source,
-                                         "a limit too short for a bound: the start tour")
+            return self._start_tour_only(tour, cost, source, "a limit too short for a bound: the start tour")
         tuning = {k: v for k, v in opts.items() if k in Settings.__dataclass_fields__}
         settings = Settings(**tuning, max_nodes=budget.work_limit, deadline=deadline)
         if not instance.is_symmetric:
@@ -146,59 +157,86 @@ class ExactSolver(Solver):
         try:
             bc = BranchAndCut(instance, tour, settings)
         except OutOfTime:
-            return self._start_tour_only(tour, cost, source,
-                                         "time limit before the first LP: the start tour")
+            return self._start_tour_only(tour, cost, source, "time limit before the first LP: the start tour")
         bc.run()
         s = bc.stats
-        bounded = math.isfinite(bc.lb)   # False only if the time ran out before any LP
+        bounded = math.isfinite(bc.lb)  # False only if the time ran out before any LP
         metadata = {
-            "method": "branch-and-cut", "start_source": source, "start_cost": cost,
+            "method": "branch-and-cut",
+            "start_source": source,
+            "start_cost": cost,
             "gap": (bc.ub - bc.lb) / max(1.0, abs(bc.ub)) if bounded else None,
             "root_bound": s.root_bound if bounded else None,
-            "root_seconds": s.root_seconds, "nodes": s.nodes, "open_nodes": s.open_nodes,
+            "root_seconds": s.root_seconds,
+            "nodes": s.nodes,
+            "open_nodes": s.open_nodes,
             "infeasible_lps": s.infeasible_lps,
-            "max_depth": s.max_depth, "lp_solves": s.lp_solves, "cuts": s.cuts,
-            "purged_cuts": s.purged_cuts, "priced_edges": s.priced_edges,
-            "subtour_points": s.subtour_points, "fixed_columns": s.fixed_columns,
-            "eliminated_edges": s.eliminated_edges, "edges": bc.n_edges,
-            "columns": bc.model.n_cols, "rows": bc.model.n_rows,
+            "max_depth": s.max_depth,
+            "lp_solves": s.lp_solves,
+            "cuts": s.cuts,
+            "purged_cuts": s.purged_cuts,
+            "priced_edges": s.priced_edges,
+            "subtour_points": s.subtour_points,
+            "fixed_columns": s.fixed_columns,
+            "eliminated_edges": s.eliminated_edges,
+            "edges": bc.n_edges,
+            "columns": bc.model.n_cols,
+            "rows": bc.model.n_rows,
             "incumbent_updates": s.incumbent_updates,
         }
-        return SolverOutput(bc.tour, self._status(bc.closed(), bc.out_of_time),
-                            lower_bound=bc.lb if bounded else None, metadata=metadata)
+        return SolverOutput(
+            bc.tour,
+            self._status(bc.closed(), bc.out_of_time),
+            lower_bound=bc.lb if bounded else None,
+            metadata=metadata,
+        )
 
     @staticmethod
     def _status(closed: bool, out_of_time: bool) -> Status:
         if closed:
             return Status.OPTIMAL
         if out_of_time:
-            return Status.TIMEOUT   # the limit ended it: the best tour and bound by then
-        return Status.FEASIBLE      # the work limit ended it
+            return Status.TIMEOUT  # the limit ended it: the best tour and bound by then
+        return Status.FEASIBLE  # the work limit ended it
 
-    def _solve_directed(self, instance: Instance, tour, cost: float, source: str,
-                        settings: Settings) -> SolverOutput:
+    def _solve_directed(self, instance: Instance, tour, cost: float, source: str, settings: Settings) -> SolverOutput:
         """An asymmetric instance (m >= 4) from its start tour; the tree's settings
         (core_neighbours, purge_age, node_rounds, strong_*) do not apply to it."""
         try:
             bc = DirectedBranchAndCut(instance, tour, settings)
         except OutOfTime:
-            return self._start_tour_only(tour, cost, source,
-                                         "time limit before the first LP: the start tour")
+            return self._start_tour_only(tour, cost, source, "time limit before the first LP: the start tour")
         bc.run()
-        bounded = math.isfinite(bc.lb)   # False only if the time ran out before any LP
+        bounded = math.isfinite(bc.lb)  # False only if the time ran out before any LP
         metadata = {
-            "method": "directed branch-and-cut", "start_source": source, "start_cost": cost,
+            "method": "directed branch-and-cut",
+            "start_source": source,
+            "start_cost": cost,
             "gap": (bc.ub - bc.lb) / max(1.0, abs(bc.ub)) if bounded else None,
-            **asdict(bc.stats), "arcs": bc.model.n_arcs, "rows": bc.model.n_rows,
+            **asdict(bc.stats),
+            "arcs": bc.model.n_arcs,
+            "rows": bc.model.n_rows,
         }
-        return SolverOutput(bc.tour, self._status(bc.closed(), bc.out_of_time),
-                            lower_bound=bc.lb if bounded else None, metadata=metadata)
+        return SolverOutput(
+            bc.tour,
+            self._status(bc.closed(), bc.out_of_time),
+            lower_bound=bc.lb if bounded else None,
+            metadata=metadata,
+        )
 
     @staticmethod
     def _start_tour_only(tour, cost: float, source: str, message: str) -> SolverOutput:
         """The answer when the time limit came before any LP: the start tour, no bound."""
-        return SolverOutput(tour, Status.TIMEOUT,
-                            metadata={"method": "branch-and-cut", "start_source": source,
-                                      "start_cost": cost, "gap": None, "nodes": 0,
-                                      "lp_solves": 0},
-                            message=message)
+        return SolverOutput(
+            tour,
+            Status.TIMEOUT,
+            metadata={
+                "method": "branch-and-cut",
+                "start_source": source,
+                "start_cost": cost,
+                "gap": None,
+                "nodes": 0,
+                "lp_solves": 0,
+            },
+            message=message,
+        )

@@ -6,6 +6,7 @@ The local search is an iterated local search (double-bridge kicks; 2-opt and or-
 vertex sequence, cluster re-insertion, and the exact re-choice of vertices for the cluster
 order); it is always run, and the best of it, the stored tour and a given tour is kept.
 """
+
 from __future__ import annotations
 
 import os
@@ -34,7 +35,7 @@ from solvers.kernels import (
 # (20 m^2 + 6 n m) lookups at that rate on n200-m40 and 89pcb442, 4.7-4.9 times on 200dsj1000
 # and 217vm1084 (whose rows the scans read in order, a round at random).
 ROUND_VS_NEAREST = 8.0
-OR_VS_TWO_OPT = 9.0       # 3 segment lengths x 2 orientations x m^2 / (m^2 / 2) moves
+OR_VS_TWO_OPT = 9.0  # 3 segment lengths x 2 orientations x m^2 / (m^2 / 2) moves
 # a batch of insertion steps shorter than this says little about the rate (call overhead)
 RELIABLE_BATCH_S = 5e-4
 
@@ -57,7 +58,7 @@ def _two_opt_pass(tour: np.ndarray, costs: np.ndarray) -> bool:
         for j in range(i + 2, m if i > 0 else m - 1):
             c, d = tour[j], tour[(j + 1) % m]
             if costs[a, c] + costs[b, d] < costs[a, b] + costs[c, d] - 1e-12:
-                tour[i + 1:j + 1] = tour[i + 1:j + 1][::-1].copy()
+                tour[i + 1 : j + 1] = tour[i + 1 : j + 1][::-1].copy()
                 a, b = tour[i], tour[i + 1]
                 improved = True
     return improved
@@ -83,7 +84,7 @@ def _or_opt_pass(tour: np.ndarray, costs: np.ndarray) -> bool:
             best_j = -1
             best_rev = False
             for off in range(seg, m - 1):
-                j = (i + off) % m       # insert between tour[j] and tour[j + 1]
+                j = (i + off) % m  # insert between tour[j] and tour[j + 1]
                 u, w = tour[j], tour[(j + 1) % m]
                 base = -gain - costs[u, w]
                 fwd = base + costs[u, s0] + costs[s1, w]
@@ -119,8 +120,9 @@ def _or_opt_pass(tour: np.ndarray, costs: np.ndarray) -> bool:
 
 
 @njit(cache=True)
-def _descend(tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-             verts: np.ndarray) -> tuple[np.ndarray, float]:
+def _descend(
+    tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray
+) -> tuple[np.ndarray, float]:
     """2-opt / or-opt, cluster re-insertion and cluster optimisation until none improves."""
     m = tour.shape[0]
     tour, cost = cluster_optimise(cluster_of[tour], costs, ptr, verts)
@@ -137,9 +139,15 @@ def _descend(tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray, ptr: n
 
 
 @njit(cache=True)
-def _iterated_local_search(tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray,
-                           ptr: np.ndarray, verts: np.ndarray, kicks: int,
-                           seed: int) -> tuple[np.ndarray, float]:
+def _iterated_local_search(
+    tour: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    kicks: int,
+    seed: int,
+) -> tuple[np.ndarray, float]:
     """Descents from double-bridge kicks of the best tour; deterministic given ``seed``."""
     np.random.seed(seed)
     best, best_cost = _descend(tour, costs, cluster_of, ptr, verts)
@@ -157,8 +165,7 @@ def _iterated_local_search(tour: np.ndarray, costs: np.ndarray, cluster_of: np.n
 
 
 @njit(cache=True)
-def _nearest_neighbour(start: int, costs: np.ndarray, cluster_of: np.ndarray,
-                       m: int) -> np.ndarray:
+def _nearest_neighbour(start: int, costs: np.ndarray, cluster_of: np.ndarray, m: int) -> np.ndarray:
     """The tour from ``start`` that always moves to the nearest vertex of a cluster not
     visited yet: n * m lookups along rows, a tour within a millisecond at n = 1,000."""
     n = costs.shape[0]
@@ -181,8 +188,9 @@ def _nearest_neighbour(start: int, costs: np.ndarray, cluster_of: np.ndarray,
 
 
 @njit(cache=True)
-def _insert_clusters(tour: np.ndarray, k: int, visited: np.ndarray, costs: np.ndarray,
-                     ptr: np.ndarray, verts: np.ndarray, steps: int) -> tuple[int, float]:
+def _insert_clusters(
+    tour: np.ndarray, k: int, visited: np.ndarray, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray, steps: int
+) -> tuple[int, float]:
     """Up to ``steps`` steps of :func:`~solvers.kernels.cheapest_insertion_tour` on the
     partial tour ``tour[:k]`` (same choices, so the same tour in the end), so that a caller
     with a deadline can stop between batches.  Returns (new k, matrix lookups / 3 done)."""
@@ -218,14 +226,14 @@ class _Best:
         self.cost = np.inf
 
     def offer(self, tour: np.ndarray, cost: float) -> None:
-        if cost < self.cost:   # a copy: the local search goes on changing its tour in place
+        if cost < self.cost:  # a copy: the local search goes on changing its tour in place
             self.tour, self.cost = tour.copy(), float(cost)
 
 
 def _optimise_work(instance: Instance) -> float:
     """An upper bound on the lookups of :func:`cluster_optimise`: min |C| * sum |C_i|^2."""
     sizes = instance.cluster_sizes.astype(np.float64)
-    return float(sizes.min() * (sizes ** 2).sum())
+    return float(sizes.min() * (sizes**2).sum())
 
 
 def _timed_insertion(start: int, instance: Instance, clock: Clock) -> np.ndarray | None:
@@ -243,11 +251,11 @@ def _timed_insertion(start: int, instance: Instance, clock: Clock) -> np.ndarray
     def unvisited() -> float:
         return float(sizes[~visited].sum())
 
-    def cost(steps: int) -> float:   # an upper bound on the work of the next `steps` steps
+    def cost(steps: int) -> float:  # an upper bound on the work of the next `steps` steps
         k = state["k"]
         return unvisited() * (steps * k + steps * (steps - 1) / 2)
 
-    def rest() -> float:   # the work of all the steps left, with clusters of average size
+    def rest() -> float:  # the work of all the steps left, with clusters of average size
         k, r = state["k"], m - state["k"]
         return unvisited() * (k * r / 2 + r * r / 6)
 
@@ -284,8 +292,9 @@ def _round_seconds(instance: Instance, clock: Clock) -> float:
     """Expected seconds of a whole descent round (its steps as measured, or their fallbacks)."""
     m, n = instance.m, instance.n
     steps = (("2-opt", m * m), ("or-opt", m * m), ("move-opt", n * m))
-    return (sum(clock.expect(s, w, _step_fallback(s, instance, clock)) for s, w in steps)
-            + clock.expect("optimise", _optimise_work(instance)))
+    return sum(clock.expect(s, w, _step_fallback(s, instance, clock)) for s, w in steps) + clock.expect(
+        "optimise", _optimise_work(instance)
+    )
 
 
 def _timed_descent(tour: np.ndarray, instance: Instance, clock: Clock, best: _Best) -> np.ndarray:
@@ -297,17 +306,17 @@ def _timed_descent(tour: np.ndarray, instance: Instance, clock: Clock, best: _Be
     ptr, verts = instance.cluster_csr
     costs, cluster_of, m, n = instance.costs, instance.cluster_of, instance.m, instance.n
     optimise_work = _optimise_work(instance)
-    tour, cost = clock.run("optimise", optimise_work, cluster_optimise, cluster_of[tour], costs,
-                           ptr, verts)
+    tour, cost = clock.run("optimise", optimise_work, cluster_optimise, cluster_of[tour], costs, ptr, verts)
     best.offer(tour, cost)
     if m < 4:
         return tour
     while True:
         work, ran = tour.copy(), 0
         for step, units, fn, args in (
-                ("2-opt", m * m, _two_opt_pass, (work, costs)),
-                ("or-opt", m * m, _or_opt_pass, (work, costs)),
-                ("move-opt", n * m, move_opt, (work, m, costs, cluster_of, ptr, verts))):
+            ("2-opt", m * m, _two_opt_pass, (work, costs)),
+            ("or-opt", m * m, _or_opt_pass, (work, costs)),
+            ("move-opt", n * m, move_opt, (work, m, costs, cluster_of, ptr, verts)),
+        ):
             try:
                 clock.run(step, units, fn, *args, fallback=_step_fallback(step, instance, clock))
             except OutOfTime:
@@ -316,16 +325,16 @@ def _timed_descent(tour: np.ndarray, instance: Instance, clock: Clock, best: _Be
             best.offer(work, instance.tour_cost(work))
         if not ran:
             return tour
-        work, new_cost = clock.run("optimise", optimise_work, cluster_optimise,
-                                   cluster_of[work], costs, ptr, verts)
+        work, new_cost = clock.run("optimise", optimise_work, cluster_optimise, cluster_of[work], costs, ptr, verts)
         if new_cost >= cost - 1e-12:
             return tour
         tour, cost = work, new_cost
         best.offer(tour, cost)
 
 
-def _timed_heuristic(instance: Instance, starts: int, kicks_per_cluster: int, seed: int,
-                     clock: Clock) -> tuple[np.ndarray | None, float]:
+def _timed_heuristic(
+    instance: Instance, starts: int, kicks_per_cluster: int, seed: int, clock: Clock
+) -> tuple[np.ndarray | None, float]:
     """:func:`heuristic_tour` under a deadline, every step of it expected to end by then: a
     nearest-neighbour tour first (so that there is a tour at all), then for each start a
     cheapest-insertion tour, its descent and kicks, as far as the time goes."""
@@ -336,17 +345,17 @@ def _timed_heuristic(instance: Instance, starts: int, kicks_per_cluster: int, se
     best = _Best()
     optimise_work = _optimise_work(instance)
     try:
-        tour = clock.run("nearest", float(n * m), _nearest_neighbour, int(candidates[0]),
-                         costs, cluster_of, m)
+        tour = clock.run("nearest", float(n * m), _nearest_neighbour, int(candidates[0]), costs, cluster_of, m)
         best.offer(tour, instance.tour_cost(tour))
         # cluster optimisation: as fast per lookup as the row scans, at most (no rate yet)
         fallback = MARGIN * clock.rate("nearest") * optimise_work
-        tour, cost = clock.run("optimise", optimise_work, cluster_optimise, cluster_of[tour],
-                               costs, ptr, verts, fallback=fallback)
+        tour, cost = clock.run(
+            "optimise", optimise_work, cluster_optimise, cluster_of[tour], costs, ptr, verts, fallback=fallback
+        )
         best.offer(tour, cost)
         for i, s in enumerate(candidates):
             grown = _timed_insertion(int(s), instance, clock)
-            if grown is None:        # not in time: improve what there is instead
+            if grown is None:  # not in time: improve what there is instead
                 if i > 0:
                     break
                 grown = best.tour
@@ -357,8 +366,7 @@ def _timed_heuristic(instance: Instance, starts: int, kicks_per_cluster: int, se
                 kicks = int(min(100, left, max(1, 0.25 * clock.left() / max(per_kick, 1e-9))))
                 clock.check(per_kick * (kicks + 1))
                 began = time.perf_counter()
-                tour, cost = _iterated_local_search(tour, costs, cluster_of, ptr, verts, kicks,
-                                                    seed + 1000 * i + chunk)
+                tour, cost = _iterated_local_search(tour, costs, cluster_of, ptr, verts, kicks, seed + 1000 * i + chunk)
                 clock.record("kick", kicks + 1, time.perf_counter() - began)
                 best.offer(tour, cost)
                 left -= kicks
@@ -368,8 +376,9 @@ def _timed_heuristic(instance: Instance, starts: int, kicks_per_cluster: int, se
     return best.tour, best.cost
 
 
-def heuristic_tour(instance: Instance, starts: int = 4, kicks_per_cluster: int = 25,
-                   seed: int = 0, deadline: float | None = None) -> tuple[np.ndarray | None, float]:
+def heuristic_tour(
+    instance: Instance, starts: int = 4, kicks_per_cluster: int = 25, seed: int = 0, deadline: float | None = None
+) -> tuple[np.ndarray | None, float]:
     """Iterated local search (``kicks_per_cluster`` * m double-bridge kicks each) from
     cheapest-insertion tours grown from ``starts`` vertices, the kicks in chunks of 100.
     With a ``deadline`` (a time.perf_counter() value) :func:`_timed_heuristic` runs instead,
@@ -387,8 +396,9 @@ def heuristic_tour(instance: Instance, starts: int = 4, kicks_per_cluster: int =
         left = kicks_per_cluster * instance.m
         chunk, step = 0, 100
         while True:
-            tour, cost = _iterated_local_search(tour, instance.costs, instance.cluster_of, ptr,
-                                                verts, min(left, step), seed + 1000 * i + chunk)
+            tour, cost = _iterated_local_search(
+                tour, instance.costs, instance.cluster_of, ptr, verts, min(left, step), seed + 1000 * i + chunk
+            )
             if cost < best_cost:
                 best_tour, best_cost = tour, cost
             left -= step
@@ -417,9 +427,9 @@ def stored_tour(instance: Instance, store_path: str | None) -> tuple[np.ndarray,
     return tour, instance.tour_cost(tour)
 
 
-def initial_tour(instance: Instance, given=None, store_path: str | None = None,
-                 starts: int = 4, deadline: float | None = None
-                 ) -> tuple[np.ndarray | None, float, str]:
+def initial_tour(
+    instance: Instance, given=None, store_path: str | None = None, starts: int = 4, deadline: float | None = None
+) -> tuple[np.ndarray | None, float, str]:
     """The best of the given tour, the stored tour and the heuristic: (tour, cost, source);
     (None, inf, "none") if there is none (the heuristic found none by the deadline)."""
     options = []

@@ -11,6 +11,7 @@ Data layout used by every kernel:
 Kernels that never allocate are compiled :func:`solvers.kernels.jit.allocation_free`, without
 numba's reference counting.
 """
+
 from solvers.kernels.cluster_opt import cluster_optimise, cluster_optimise_into, tour_length
 from solvers.kernels.insertion import (
     best_cluster_insertion,

@@ -5,6 +5,7 @@ to its start; starting from every vertex of the smallest cluster makes it exact
 (O(min |C| * sum |C_i| |C_i+1|)).  Each vertex belongs to one cluster and so to one layer,
 which lets the labels live in arrays indexed by vertex.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,8 +26,9 @@ def tour_length(tour: np.ndarray, k: int, costs: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def cluster_optimise(order: np.ndarray, costs: np.ndarray, ptr: np.ndarray,
-                     verts: np.ndarray) -> tuple[np.ndarray, float]:
+def cluster_optimise(
+    order: np.ndarray, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray
+) -> tuple[np.ndarray, float]:
     """Best vertices for the cyclic cluster ``order``; returns (tour, cost).
 
     The tour lists one vertex per entry of ``order``, in that order, rotated to start at the
@@ -35,15 +37,24 @@ def cluster_optimise(order: np.ndarray, costs: np.ndarray, ptr: np.ndarray,
     m = order.shape[0]
     n = costs.shape[0]
     best_tour = np.empty(m, dtype=np.int64)
-    cost = cluster_optimise_into(order, m, costs, ptr, verts, np.empty(m, dtype=np.int64),
-                                 np.empty(n), np.empty(n, dtype=np.int64), best_tour)
+    cost = cluster_optimise_into(
+        order, m, costs, ptr, verts, np.empty(m, dtype=np.int64), np.empty(n), np.empty(n, dtype=np.int64), best_tour
+    )
     return best_tour, cost
 
 
 @allocation_free
-def cluster_optimise_into(order: np.ndarray, m: int, costs: np.ndarray, ptr: np.ndarray,
-                          verts: np.ndarray, rot: np.ndarray, dist: np.ndarray,
-                          pred: np.ndarray, best_tour: np.ndarray) -> float:
+def cluster_optimise_into(
+    order: np.ndarray,
+    m: int,
+    costs: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    rot: np.ndarray,
+    dist: np.ndarray,
+    pred: np.ndarray,
+    best_tour: np.ndarray,
+) -> float:
     """:func:`cluster_optimise` of ``order[:m]`` without allocating: writes the tour to
     ``best_tour[:m]`` and returns its cost.  Work arrays: ``rot`` (>= m), ``dist`` and ``pred``
     (>= n, indexed by vertex).

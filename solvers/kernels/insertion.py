@@ -6,6 +6,7 @@ insertion baseline, the ALNS repair operators and the memetic local search.  Nei
 the cycle are found by a comparison, not ``%``: a 64-bit division made the scans 2.5 times
 slower.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,8 +33,9 @@ def best_position(tour: np.ndarray, k: int, v: int, costs: np.ndarray) -> tuple[
 
 
 @allocation_free
-def best_cluster_insertion(tour: np.ndarray, k: int, cluster: int, ptr: np.ndarray,
-                           verts: np.ndarray, costs: np.ndarray) -> tuple[int, int, float]:
+def best_cluster_insertion(
+    tour: np.ndarray, k: int, cluster: int, ptr: np.ndarray, verts: np.ndarray, costs: np.ndarray
+) -> tuple[int, int, float]:
     """Best (vertex, position, delta) to insert one vertex of ``cluster`` into ``tour[:k]``."""
     bv = -1
     bp = -1
@@ -75,8 +77,9 @@ def removal_delta(tour: np.ndarray, k: int, p: int, costs: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def cheapest_insertion_tour(start: int, costs: np.ndarray, cluster_of: np.ndarray,
-                            ptr: np.ndarray, verts: np.ndarray) -> np.ndarray:
+def cheapest_insertion_tour(
+    start: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray
+) -> np.ndarray:
     """Tour grown from ``start`` by inserting, at each step, the globally cheapest
     (cluster, vertex, position) among the clusters not yet visited."""
     m = ptr.shape[0] - 1

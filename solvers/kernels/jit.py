@@ -10,6 +10,7 @@ developers to measure this cost, numba issue #2350); it also makes "no allocatio
 loop" a rule the compiler checks: an allocation, a slice assignment or an array returned
 fails to compile with "NRT required but not enabled".
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable

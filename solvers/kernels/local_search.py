@@ -3,6 +3,7 @@
 ``move_opt`` is GLNS's moveopt and the memetic algorithm's cluster-insertion move: take one
 vertex out and put the best vertex of its cluster at its best position, while that improves.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,8 +15,9 @@ IMPROVEMENT_EPS = 1e-9
 
 
 @allocation_free
-def move_opt(tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray,
-             ptr: np.ndarray, verts: np.ndarray) -> float:
+def move_opt(
+    tour: np.ndarray, k: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray
+) -> float:
     """Improve the cycle ``tour[:k]`` in place by cluster re-insertion until no move improves;
     returns the total cost decrease (>= 0)."""
     if k < 3:

@@ -5,11 +5,12 @@ footprint of the hot loops' reads, as the C++ GLNS stores its matrix.  Sums are 
 (numba widens) or float64, both exact for such values, so every comparison, and hence every
 tour, is the same as with the float64 matrix.  Other costs stay float64.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-INT32_MAX = 2 ** 31 - 1
+INT32_MAX = 2**31 - 1
 
 
 def compact_costs(costs: np.ndarray) -> np.ndarray:

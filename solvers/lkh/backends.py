@@ -8,6 +8,7 @@ LKH measures TIME_LIMIT in CPU seconds of its
 process, not wall-clock seconds (measured: TIME_LIMIT = 2 in a process starved of CPU took
 2.5 s of CPU and 18 s of wall time).
 """
+
 from __future__ import annotations
 
 import importlib.util
@@ -21,8 +22,9 @@ import subprocess
 import sys
 import threading
 import time
-from contextlib import contextmanager, nullcontext
-from typing import ContextManager, Iterator, Mapping, Protocol
+from collections.abc import Iterator, Mapping
+from contextlib import AbstractContextManager, contextmanager, nullcontext
+from typing import Protocol
 
 from gtspbench import registry
 from gtspbench.errors import ConfigError
@@ -37,15 +39,16 @@ ENV_EXECUTABLE = "LKH_EXECUTABLE"
 class LKHBackend(Protocol):
     name: str
 
-    def run(self, params: Mapping[str, object], problem: str, dimension: int,
-            wall_limit: float | None) -> list[int] | None:
+    def run(
+        self, params: Mapping[str, object], problem: str, dimension: int, wall_limit: float | None
+    ) -> list[int] | None:
         """Solve ``problem`` (``dimension`` nodes); None if LKH found no tour in time.
 
         A backend that can stop a call kills it after ``wall_limit`` seconds (None: no
         limit) and returns None; the in-process one cannot, and relies on TIME_LIMIT.
         """
 
-    def isolated(self) -> ContextManager["LKHBackend"]:
+    def isolated(self) -> AbstractContextManager[LKHBackend]:
         """A backend for a run of calls that may use INITIAL_TOUR_FILE and be killed."""
 
 
@@ -75,27 +78,30 @@ class ElkaiBackend:
         self._zygote: ElkaiZygote | None = None
         self._zygote_lock = threading.Lock()
 
-    def run(self, params: Mapping[str, object], problem: str, dimension: int,
-            wall_limit: float | None) -> list[int] | None:
+    def run(
+        self, params: Mapping[str, object], problem: str, dimension: int, wall_limit: float | None
+    ) -> list[int] | None:
         if "INITIAL_TOUR_FILE" in params:
-            raise ValueError("in-process elkai would keep INITIAL_TOUR_FILE for every later "
-                             "call: use ElkaiBackend.isolated()")
+            raise ValueError(
+                "in-process elkai would keep INITIAL_TOUR_FILE for every later call: use ElkaiBackend.isolated()"
+            )
         try:
-            tour = elkai_child.solve(self._solve, parameter_text(
-                {"PROBLEM_FILE": ":stdin:", **params}), problem, dimension, _timed(params))
+            tour = elkai_child.solve(
+                self._solve, parameter_text({"PROBLEM_FILE": ":stdin:", **params}), problem, dimension, _timed(params)
+            )
         except TypeError as exc:  # elkai reports LKH's own errors (eprintf) as TypeError
             raise RuntimeError(f"LKH: {exc}") from exc
         return None if tour is None else [v - 1 for v in tour]
 
     @contextmanager
-    def isolated(self) -> Iterator["ElkaiProcess"]:
+    def isolated(self) -> Iterator[ElkaiProcess]:
         child = ElkaiProcess(self.zygote())
         try:
             yield child
         finally:
             child.close()
 
-    def zygote(self) -> "ElkaiZygote":
+    def zygote(self) -> ElkaiZygote:
         """The process that forks this backend's children (started on first use, and kept:
         it dies with this process).  Start it from a thread that lives as long as the
         process: its death signal fires when the starting *thread* ends."""
@@ -118,8 +124,9 @@ class ElkaiZygote:
         self.control, theirs = socket.socketpair()
         # it asks for its death signal itself: a preexec_fn would force a full fork of this
         # process (about 20 ms with torch loaded, holding the GIL) instead of vfork
-        self.proc = subprocess.Popen([sys.executable, elkai_child.__file__, str(os.getpid())],
-                                     stdin=theirs, start_new_session=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, elkai_child.__file__, str(os.getpid())], stdin=theirs, start_new_session=True
+        )
         theirs.close()
         self.ready = False  # it has imported elkai (its first message)
         self.lock = threading.Lock()  # one fork request at a time
@@ -133,8 +140,7 @@ class ElkaiZygote:
             if not _readable(self.control, deadline):
                 return False
             if self.control.recv(1) != elkai_child.READY:
-                raise RuntimeError("elkai's zygote process died while importing elkai "
-                                   f"(exit code {self.proc.wait()})")
+                raise RuntimeError(f"elkai's zygote process died while importing elkai (exit code {self.proc.wait()})")
             self.ready = True
         return True
 
@@ -173,7 +179,7 @@ def proc_cpu_seconds(pid: int, parent: int) -> float | None:
     try:
         with open(f"/proc/{pid}/stat", "rb") as fh:
             stat = fh.read()
-        fields = stat[stat.rindex(b")") + 2:].split()  # after "pid (comm) ": field 3 on
+        fields = stat[stat.rindex(b")") + 2 :].split()  # after "pid (comm) ": field 3 on
         if int(fields[1]) != parent:  # field 4: ppid
             return None
         return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # fields 14, 15
@@ -203,8 +209,9 @@ class ElkaiProcess:
         self.cpu_s = 0.0  # CPU seconds of every child it forked, as far as they were read
         self._counted = 0.0  # of the current child's CPU since its fork, what cpu_s holds
 
-    def run(self, params: Mapping[str, object], problem: str, dimension: int,
-            wall_limit: float | None) -> list[int] | None:
+    def run(
+        self, params: Mapping[str, object], problem: str, dimension: int, wall_limit: float | None
+    ) -> list[int] | None:
         # the limit counts from here: forking the child and sending the problem take time too
         deadline = None if wall_limit is None else time.monotonic() + wall_limit
         text = parameter_text({"PROBLEM_FILE": ":stdin:", **params})
@@ -309,24 +316,24 @@ class ExecutableBackend:
     def __init__(self, executable: str | None = None) -> None:
         found = find_executable(executable)
         if found is None:
-            raise ConfigError(f"lkh backend 'executable': no LKH executable found "
-                              f"(give executable=PATH or set ${ENV_EXECUTABLE})")
+            raise ConfigError(
+                f"lkh backend 'executable': no LKH executable found (give executable=PATH or set ${ENV_EXECUTABLE})"
+            )
         self.executable = found
 
-    def run(self, params: Mapping[str, object], problem: str, dimension: int,
-            wall_limit: float | None) -> list[int] | None:
+    def run(
+        self, params: Mapping[str, object], problem: str, dimension: int, wall_limit: float | None
+    ) -> list[int] | None:
         with scratch_dir("lkh") as d:
             (d / "problem.tsp").write_text(problem)
-            all_params = {"PROBLEM_FILE": d / "problem.tsp", **params,
-                          "TOUR_FILE": d / "best.tour"}
+            all_params = {"PROBLEM_FILE": d / "problem.tsp", **params, "TOUR_FILE": d / "best.tour"}
             (d / "run.par").write_text(parameter_text(all_params))
             proc = run_child([self.executable, str(d / "run.par")], wall_limit, cwd=d)
             if proc.timed_out:
                 proc = None
             if proc is not None and proc.returncode != 0:
                 tail = (proc.stdout + proc.stderr).strip().splitlines()[-3:]
-                raise RuntimeError(f"{self.executable} exited with {proc.returncode}: "
-                                   + " | ".join(tail))
+                raise RuntimeError(f"{self.executable} exited with {proc.returncode}: " + " | ".join(tail))
             tour_file = d / "best.tour"
             if not tour_file.exists():
                 return None
@@ -337,7 +344,7 @@ class ExecutableBackend:
                     return None
                 raise
 
-    def isolated(self) -> ContextManager["ExecutableBackend"]:
+    def isolated(self) -> AbstractContextManager[ExecutableBackend]:
         return nullcontext(self)
 
 

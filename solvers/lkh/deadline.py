@@ -13,13 +13,15 @@ backend's isolated form keeps it from any later call).  ``child_cpu_s`` is the C
 used (a backend's ``cpu_s``, counted once the child is killed): the worker's clocks do not see
 a child that the zygote forked.
 """
+
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 from gtspbench.run.scratch import scratch_dir
 from solvers.lkh.backends import LKHBackend
@@ -45,8 +47,7 @@ def best_written_tour(directory: Path, dimension: int) -> list[int] | None:
     """The cheapest complete tour among LKH's ``best.<cost>.tour`` files, or None.
 
     The newest file may have been cut short by the kill; such a file is skipped."""
-    files = sorted(directory.glob(_WRITTEN),
-                   key=lambda p: int(p.name.split(".")[1]))
+    files = sorted(directory.glob(_WRITTEN), key=lambda p: int(p.name.split(".")[1]))
     for path in files:
         try:
             return read_tour_section(path.read_text(), dimension)
@@ -97,8 +98,7 @@ class DeadlineRun(IsolatedCalls):
             if self.initial_tour is not None:
                 (d / INITIAL_TOUR_NAME).write_text(tour_text(self.initial_tour))
                 params["INITIAL_TOUR_FILE"] = d / INITIAL_TOUR_NAME
-            tour = lkh.run(params, self.problem, self.dimension,
-                           max(deadline - time.monotonic(), 0.0))
+            tour = lkh.run(params, self.problem, self.dimension, max(deadline - time.monotonic(), 0.0))
             self.stats["stopped_at_deadline"] = tour is None
             self.stats["improvements_written"] = len(list(d.glob(_WRITTEN)))
             if self.keep_history:

@@ -24,6 +24,7 @@ requests and writes pickled ``("tour", [1-based nodes] or None, cpu_s)`` or
 the child's own CPU time since its fork (the worker's clocks cannot see a process it did not
 fork).  LKH's own messages go to stderr.
 """
+
 from __future__ import annotations
 
 import os
@@ -40,12 +41,13 @@ def tiny_problem(dimension: int) -> str:
     """A complete graph LKH solves in its ascent, of a size other than ``dimension``."""
     k = 3 if dimension != 3 else 4
     rows = "\n".join(" ".join("0" if i == j else "1" for j in range(k)) for i in range(k))
-    return (f"TYPE : TSP\nDIMENSION : {k}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
-            f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{rows}\nEOF\n")
+    return (
+        f"TYPE : TSP\nDIMENSION : {k}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+        f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{rows}\nEOF\n"
+    )
 
 
-def solve(solve_problem, params: str, problem: str, dimension: int,
-          timed: bool) -> list[int] | None:
+def solve(solve_problem, params: str, problem: str, dimension: int, timed: bool) -> list[int] | None:
     """elkai's tour (1-based), or None if LKH recorded none for this problem.
 
     elkai returns the tour it recorded last, which is the previous problem's when LKH records
@@ -94,8 +96,7 @@ def fork_children(control: socket.socket, solve_problem, die_with_parent) -> Non
             control.close()
             signal.signal(signal.SIGCHLD, signal.SIG_DFL)
             die_with_parent(zygote)
-            with socket.socket(fileno=fds[0]) as conn, conn.makefile("rb") as requests, \
-                    conn.makefile("wb") as replies:
+            with socket.socket(fileno=fds[0]) as conn, conn.makefile("rb") as requests, conn.makefile("wb") as replies:
                 serve(solve_problem, requests, replies)
             os._exit(0)
         os.close(fds[0])

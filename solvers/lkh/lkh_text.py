@@ -1,7 +1,8 @@
 """The text LKH reads and writes: TSPLIB problems, parameter files and tour files."""
+
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -9,9 +10,11 @@ import numpy as np
 def problem_text(matrix: np.ndarray, symmetric: bool, name: str = "gtspbench") -> str:
     """A TSPLIB ``TSP`` or ``ATSP`` problem with an explicit FULL_MATRIX of integer costs."""
     n = matrix.shape[0]
-    return (f"NAME : {name}\nTYPE : {'TSP' if symmetric else 'ATSP'}\nDIMENSION : {n}\n"
-            "EDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
-            f"EDGE_WEIGHT_SECTION\n{matrix_rows(matrix)}EOF\n")
+    return (
+        f"NAME : {name}\nTYPE : {'TSP' if symmetric else 'ATSP'}\nDIMENSION : {n}\n"
+        "EDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
+        f"EDGE_WEIGHT_SECTION\n{matrix_rows(matrix)}EOF\n"
+    )
 
 
 def matrix_rows(matrix: np.ndarray) -> str:

@@ -23,11 +23,13 @@ small share of the time, a cheaper candidate set replaces it (:mod:`solvers.lkh.
 The harness owns SEED (harness seed + 1: LKH reads 0 as "seed from the clock"), the time
 limits (from the budget) and the file names; a work limit sets RUNS x MAX_TRIALS.
 """
+
 from __future__ import annotations
 
 import math
 import re
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from gtspbench.errors import ConfigError
 from gtspbench.solver_api import Range
@@ -37,24 +39,63 @@ _GLKH = {**GLKH_ASCENT, "PRECISION": 10, "MAX_CANDIDATES": 10}
 PRESETS: dict[str, dict[str, float]] = {
     "fast": {**_GLKH, "RUNS": 1, "trials_per_vertex": 0.25, "min_trials": 50},
     "default": {**_GLKH, "RUNS": 1, "trials_per_vertex": 2, "min_trials": 500},
-    "best": {**_GLKH, "RUNS": 5, "POPULATION_SIZE": 5, "trials_per_vertex": 2,
-             "min_trials": 500},
+    "best": {**_GLKH, "RUNS": 5, "POPULATION_SIZE": 5, "trials_per_vertex": 2, "min_trials": 500},
 }
 _SIZING = ("trials_per_vertex", "min_trials")  # preset keys that are not LKH parameters
 
 # Keywords of an LKH-3 parameter file that a user may set (LKH checks their values).
-USER_KEYWORDS = frozenset("""
-ASCENT_CANDIDATES BACKBONE_TRIALS BACKTRACKING CANDIDATE_SET_TYPE EXCESS EXTRA_CANDIDATES
-EXTRA_CANDIDATE_SET_TYPE GAIN23 GAIN_CRITERION INITIAL_PERIOD INITIAL_STEP_SIZE
-INITIAL_TOUR_ALGORITHM KICK_TYPE KICKS MAX_BREADTH MAX_CANDIDATES MAX_SWAPS MAX_TRIALS
-MOVE_TYPE NONSEQUENTIAL_MOVE_TYPE PATCHING_A PATCHING_C POPULATION_SIZE PRECISION
-RECOMBINATION RESTRICTED_SEARCH RUNS SUBGRADIENT SUBSEQUENT_MOVE_TYPE SUBSEQUENT_PATCHING
-""".split())
+USER_KEYWORDS = frozenset(
+    [
+        "ASCENT_CANDIDATES",
+        "BACKBONE_TRIALS",
+        "BACKTRACKING",
+        "CANDIDATE_SET_TYPE",
+        "EXCESS",
+        "EXTRA_CANDIDATES",
+        "EXTRA_CANDIDATE_SET_TYPE",
+        "GAIN23",
+        "GAIN_CRITERION",
+        "INITIAL_PERIOD",
+        "INITIAL_STEP_SIZE",
+        "INITIAL_TOUR_ALGORITHM",
+        "KICK_TYPE",
+        "KICKS",
+        "MAX_BREADTH",
+        "MAX_CANDIDATES",
+        "MAX_SWAPS",
+        "MAX_TRIALS",
+        "MOVE_TYPE",
+        "NONSEQUENTIAL_MOVE_TYPE",
+        "PATCHING_A",
+        "PATCHING_C",
+        "POPULATION_SIZE",
+        "PRECISION",
+        "RECOMBINATION",
+        "RESTRICTED_SEARCH",
+        "RUNS",
+        "SUBGRADIENT",
+        "SUBSEQUENT_MOVE_TYPE",
+        "SUBSEQUENT_PATCHING",
+    ]
+)
 # Set by the harness: the seed, the budget's time limit, the backend's files.
-HARNESS_KEYWORDS = frozenset("""
-SEED TIME_LIMIT TOTAL_TIME_LIMIT PROBLEM_FILE TOUR_FILE OUTPUT_TOUR_FILE PI_FILE
-INITIAL_TOUR_FILE INPUT_TOUR_FILE MERGE_TOUR_FILE CANDIDATE_FILE OPTIMUM STOP_AT_OPTIMUM
-""".split())
+HARNESS_KEYWORDS = frozenset(
+    [
+        "SEED",
+        "TIME_LIMIT",
+        "TOTAL_TIME_LIMIT",
+        "PROBLEM_FILE",
+        "TOUR_FILE",
+        "OUTPUT_TOUR_FILE",
+        "PI_FILE",
+        "INITIAL_TOUR_FILE",
+        "INPUT_TOUR_FILE",
+        "MERGE_TOUR_FILE",
+        "CANDIDATE_FILE",
+        "OPTIMUM",
+        "STOP_AT_OPTIMUM",
+    ]
+)
 
 
 # A value that reaches LKH's parameter text is a number or a few plain words: nothing in it
@@ -63,13 +104,32 @@ INITIAL_TOUR_FILE INPUT_TOUR_FILE MERGE_TOUR_FILE CANDIDATE_FILE OPTIMUM STOP_AT
 _WORD = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 _MAX_INT = 2**31 - 1  # LKH reads its integers as C ints
 # what each keyword's value starts with: an integer (words may follow: "5 SPECIAL"), YES/NO
-_LEADING_INTEGER = frozenset("""
-ASCENT_CANDIDATES BACKBONE_TRIALS EXTRA_CANDIDATES INITIAL_PERIOD INITIAL_STEP_SIZE KICK_TYPE
-KICKS MAX_BREADTH MAX_CANDIDATES MAX_SWAPS MAX_TRIALS MOVE_TYPE NONSEQUENTIAL_MOVE_TYPE
-PATCHING_A PATCHING_C POPULATION_SIZE PRECISION RUNS SUBSEQUENT_MOVE_TYPE
-""".split())
-_YES_NO = frozenset("BACKTRACKING GAIN23 GAIN_CRITERION RESTRICTED_SEARCH SUBGRADIENT "
-                    "SUBSEQUENT_PATCHING".split())
+_LEADING_INTEGER = frozenset(
+    [
+        "ASCENT_CANDIDATES",
+        "BACKBONE_TRIALS",
+        "EXTRA_CANDIDATES",
+        "INITIAL_PERIOD",
+        "INITIAL_STEP_SIZE",
+        "KICK_TYPE",
+        "KICKS",
+        "MAX_BREADTH",
+        "MAX_CANDIDATES",
+        "MAX_SWAPS",
+        "MAX_TRIALS",
+        "MOVE_TYPE",
+        "NONSEQUENTIAL_MOVE_TYPE",
+        "PATCHING_A",
+        "PATCHING_C",
+        "POPULATION_SIZE",
+        "PRECISION",
+        "RUNS",
+        "SUBSEQUENT_MOVE_TYPE",
+    ]
+)
+_YES_NO = frozenset(
+    ["BACKTRACKING", "GAIN23", "GAIN_CRITERION", "RESTRICTED_SEARCH", "SUBGRADIENT", "SUBSEQUENT_PATCHING"]
+)
 # The numbers LKH survives: its own lower bounds (ReadParameters.c, where a value below one
 # ends the process), and upper bounds far above any useful setting but below what it cannot
 # allocate or finish (MAX_SWAPS = 2^31 - 1 crashed the worker, PRECISION = 2^31 - 1 left no
@@ -78,15 +138,25 @@ _YES_NO = frozenset("BACKTRACKING GAIN23 GAIN_CRITERION RESTRICTED_SEARCH SUBGRA
 # 2.3 s, PATCHING_C 3 10 s, MAX_CANDIDATES 100 2.8 s; MOVE_TYPE, SUBSEQUENT_MOVE_TYPE and
 # PATCHING_C 10 and INITIAL_PERIOD 10^5 (36 s) took more than 60 s or nearly.
 PARAMETER_RANGES: dict[str, Range] = {
-    "ASCENT_CANDIDATES": Range(2, 1000), "BACKBONE_TRIALS": Range(0, 1000),
-    "EXCESS": Range(0.0, 1e6), "EXTRA_CANDIDATES": Range(0, 100),
-    "INITIAL_PERIOD": Range(0, 10_000), "INITIAL_STEP_SIZE": Range(1, 1000),
-    "KICK_TYPE": Range(4, 20, or_zero=True), "KICKS": Range(0, 1000),
-    "MAX_BREADTH": Range(0, _MAX_INT), "MAX_CANDIDATES": Range(0, 100),
-    "MAX_SWAPS": Range(1, 10_000), "MAX_TRIALS": Range(1, 100_000_000),
-    "MOVE_TYPE": Range(2, 6), "NONSEQUENTIAL_MOVE_TYPE": Range(4, 20),
-    "PATCHING_A": Range(0, 10), "PATCHING_C": Range(0, 3), "POPULATION_SIZE": Range(0, 100),
-    "PRECISION": Range(1, 1000), "RUNS": Range(1, 10_000),
+    "ASCENT_CANDIDATES": Range(2, 1000),
+    "BACKBONE_TRIALS": Range(0, 1000),
+    "EXCESS": Range(0.0, 1e6),
+    "EXTRA_CANDIDATES": Range(0, 100),
+    "INITIAL_PERIOD": Range(0, 10_000),
+    "INITIAL_STEP_SIZE": Range(1, 1000),
+    "KICK_TYPE": Range(4, 20, or_zero=True),
+    "KICKS": Range(0, 1000),
+    "MAX_BREADTH": Range(0, _MAX_INT),
+    "MAX_CANDIDATES": Range(0, 100),
+    "MAX_SWAPS": Range(1, 10_000),
+    "MAX_TRIALS": Range(1, 100_000_000),
+    "MOVE_TYPE": Range(2, 6),
+    "NONSEQUENTIAL_MOVE_TYPE": Range(4, 20),
+    "PATCHING_A": Range(0, 10),
+    "PATCHING_C": Range(0, 3),
+    "POPULATION_SIZE": Range(0, 100),
+    "PRECISION": Range(1, 1000),
+    "RUNS": Range(1, 10_000),
     "SUBSEQUENT_MOVE_TYPE": Range(2, 6, or_zero=True),
 }
 
@@ -104,15 +174,20 @@ def plain_value(key: str, value: Any) -> str:
         return str(value)
     if isinstance(value, float):
         if key in _LEADING_INTEGER | _YES_NO:
-            raise ConfigError(f"lkh: {key} = {value!r} must be an integer" if key in
-                              _LEADING_INTEGER else f"lkh: {key} = {value!r} must be YES or NO")
+            raise ConfigError(
+                f"lkh: {key} = {value!r} must be an integer"
+                if key in _LEADING_INTEGER
+                else f"lkh: {key} = {value!r} must be YES or NO"
+            )
         if not math.isfinite(value) or value < 0:
             raise ConfigError(f"lkh: {key} = {value!r} must be a finite number >= 0")
         return repr(value)
     words = value.split(" ") if isinstance(value, str) else []
     if not 1 <= len(words) <= 3 or not all(_WORD.fullmatch(w) for w in words):
-        raise ConfigError(f"lkh: {key} = {_shown(value)} is not a plain LKH value (a number, "
-                          "YES/NO or up to three words of letters, digits, '_', '.', '+', '-')")
+        raise ConfigError(
+            f"lkh: {key} = {_shown(value)} is not a plain LKH value (a number, "
+            "YES/NO or up to three words of letters, digits, '_', '.', '+', '-')"
+        )
     if key in _LEADING_INTEGER and not (words[0].isdigit() and int(words[0]) <= _MAX_INT):
         raise ConfigError(f"lkh: {key} = {_shown(value)} must start with an integer")
     if key in _YES_NO and value.upper() not in ("YES", "NO"):
@@ -139,11 +214,13 @@ def user_parameters(params: Mapping[str, Any] | None) -> dict[str, Any]:
         if k in HARNESS_KEYWORDS:
             raise ConfigError(f"lkh: parameter {k} is set by the harness (seed, budget, files)")
         if k not in USER_KEYWORDS:
-            raise ConfigError(f"lkh: unknown LKH parameter {_shown(k)}; "
-                              f"known: {', '.join(sorted(USER_KEYWORDS))}")
+            raise ConfigError(f"lkh: unknown LKH parameter {_shown(k)}; known: {', '.join(sorted(USER_KEYWORDS))}")
         if k in PARAMETER_RANGES:  # first: its message names the range
-            number = (value if isinstance(value, (int, float)) and not isinstance(value, bool)
-                      else _leading_number(str(key), k, plain_value(k, value)))
+            number = (
+                value
+                if isinstance(value, (int, float)) and not isinstance(value, bool)
+                else _leading_number(str(key), k, plain_value(k, value))
+            )
             PARAMETER_RANGES[k].check("lkh", str(key), number)
         text = plain_value(k, value)
         out[k] = text if isinstance(value, bool) else value
@@ -156,8 +233,7 @@ def _leading_number(key: str, keyword: str, text: str) -> float:
     try:
         return float(word) if keyword == "EXCESS" else int(word)
     except ValueError:
-        raise ConfigError(f"lkh: {key} must be {PARAMETER_RANGES[keyword]}, "
-                          f"got {_shown(text)}") from None
+        raise ConfigError(f"lkh: {key} must be {PARAMETER_RANGES[keyword]}, got {_shown(text)}") from None
 
 
 def _shown(text: str, limit: int = 40) -> str:

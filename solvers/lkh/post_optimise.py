@@ -9,10 +9,11 @@ killed at the deadline by the backend, and cluster optimisation, which cannot be
 predicted from its work (``min |C| * sum |C_i| |C_i+1|`` steps: 40 ms on 10C1k.0, whose
 clusters hold 100 vertices, at 4e-9 s a step on a loaded 2-core machine).
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -47,9 +48,9 @@ class PostOptimiser:
     precision: int
     seed: int
     time_left: Callable[[], float | None]
-    stats: dict[str, int] = field(default_factory=lambda: {"kopt_improvements": 0,
-                                                            "copt_improvements": 0,
-                                                            "kopt_calls": 0})
+    stats: dict[str, int] = field(
+        default_factory=lambda: {"kopt_improvements": 0, "copt_improvements": 0, "kopt_calls": 0}
+    )
 
     def kopt(self, tour: np.ndarray) -> np.ndarray | None:
         """LKH on the tour's vertices; the new order, or None if LKH found no tour in time."""
@@ -57,15 +58,18 @@ class PostOptimiser:
         scaling = choose_scaling(sub, 1, self.precision)
         w = scaling.weights(sub)
         current = int(w[np.arange(len(tour)), np.roll(np.arange(len(tour)), -1)].sum())
-        params: dict[str, object] = {"RUNS": 1, "MAX_TRIALS": self.max_trials,
-                                     "PRECISION": scaling.precision, "SEED": self.seed,
-                                     "OPTIMUM": current}
+        params: dict[str, object] = {
+            "RUNS": 1,
+            "MAX_TRIALS": self.max_trials,
+            "PRECISION": scaling.precision,
+            "SEED": self.seed,
+            "OPTIMUM": current,
+        }
         left = self.time_left()
         if left is not None:
             params["TIME_LIMIT"] = f"{max(left, 1e-3):.3f}"
         self.stats["kopt_calls"] += 1
-        order = self.backend.run(params, problem_text(w, self.instance.is_symmetric),
-                                 len(tour), left)
+        order = self.backend.run(params, problem_text(w, self.instance.is_symmetric), len(tour), left)
         return None if order is None else tour[np.asarray(order)]
 
     def run(self, tour: np.ndarray) -> np.ndarray:
@@ -87,8 +91,7 @@ class PostOptimiser:
             first = False
             left = self.time_left()
             order = inst.cluster_of[best]
-            if left is not None and left < cluster_optimisation_seconds(order,
-                                                                       inst.cluster_sizes):
+            if left is not None and left < cluster_optimisation_seconds(order, inst.cluster_sizes):
                 break
             cand, _ = cluster_optimise(order, inst.costs, ptr, verts)
             cost = inst.tour_cost(cand)

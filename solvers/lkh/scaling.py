@@ -13,6 +13,7 @@ The second bound is the tighter one for PRECISION <= 64: ``M = 2^23 - 1``.  Inte
 Euclidean costs) they are multiplied by ``scale`` and rounded, so each arc is off by at most
 ``0.5 / scale``.  The tour returned is re-costed in float64 by the caller.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -56,8 +57,13 @@ class IntegerScaling:
         return np.rint(costs * self.scale).astype(np.int64)
 
     def metadata(self) -> dict[str, float | int | bool]:
-        return {"scale": self.scale, "precision": self.precision, "exact_costs": self.exact,
-                "arc_error": self.arc_error, "relative_arc_error": self.relative_arc_error}
+        return {
+            "scale": self.scale,
+            "precision": self.precision,
+            "exact_costs": self.exact,
+            "arc_error": self.arc_error,
+            "relative_arc_error": self.relative_arc_error,
+        }
 
 
 def choose_scaling(costs: np.ndarray, arcs: int, precision: int) -> IntegerScaling:

@@ -47,13 +47,15 @@ the harness, and its vertices are re-chosen exactly (in float) by cluster optimi
 
 Licence: LKH (and so elkai) is free for academic and non-commercial use only.
 """
+
 from __future__ import annotations
 
 import queue
 import threading
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -180,29 +182,25 @@ class LKHSolver(Solver):
     # 2: cpu_s counts the LKH child (it was the worker's alone); 3: timed runs choose a
     # cheaper candidate set, started from the insertion tour, where the ascent does not fit
     version = "3"
-    capabilities = Capabilities(asymmetric=True, needs_coordinates=False, needs_depot=False,
-                                deterministic=True)
+    capabilities = Capabilities(asymmetric=True, needs_coordinates=False, needs_depot=False, deterministic=True)
 
     option_types = None  # its own options and any LKH parameter, checked below
 
     def __init__(self, **options: Any):
         super().__init__(**options)
         if not isinstance(options.get("params") or {}, dict):
-            raise ConfigError("lkh: params must be a mapping of LKH parameters, e.g. "
-                              "{MAX_CANDIDATES: 10}")
+            raise ConfigError("lkh: params must be a mapping of LKH parameters, e.g. {MAX_CANDIDATES: 10}")
         raw = dict(options.get("params") or {})
         for key, value in options.items():
             if key in _OPTIONS:
                 continue
             if key.upper() not in USER_KEYWORDS:
-                raise ConfigError(f"lkh: unknown option {key!r}; options are {sorted(_OPTIONS)} "
-                                  "and LKH parameters")
+                raise ConfigError(f"lkh: unknown option {key!r}; options are {sorted(_OPTIONS)} and LKH parameters")
             raw[key] = value
         self.user_params = user_parameters(raw)
         self.params = preset_parameters(options.get("preset", "default"), self.user_params)
         self.backend = make_backend(options.get("backend", "elkai"), options.get("executable"))
-        self.timed_backend = (PrestartedElkai(self.backend)
-                              if isinstance(self.backend, ElkaiBackend) else self.backend)
+        self.timed_backend = PrestartedElkai(self.backend) if isinstance(self.backend, ElkaiBackend) else self.backend
 
     def warm_up(self) -> None:
         from gtspbench.instances.families import generate
@@ -217,10 +215,12 @@ class LKHSolver(Solver):
     def _first_tour(self, instance: Instance, best: Incumbent) -> np.ndarray:
         """The insertion kernel's tour, cluster-optimised: the answer until LKH beats it."""
         ptr, verts = instance.cluster_csr
-        start = (int(instance.depot) if instance.depot is not None
-                 else int(instance.clusters[int(np.argmin(instance.cluster_sizes))][0]))
-        order = instance.cluster_of[cheapest_insertion_tour(start, instance.costs,
-                                                            instance.cluster_of, ptr, verts)]
+        start = (
+            int(instance.depot)
+            if instance.depot is not None
+            else int(instance.clusters[int(np.argmin(instance.cluster_sizes))][0])
+        )
+        order = instance.cluster_of[cheapest_insertion_tour(start, instance.costs, instance.cluster_of, ptr, verts)]
         tour, cost = cluster_optimise(order, instance.costs, ptr, verts)
         best.offer(tour, cost)
         return tour
@@ -242,8 +242,9 @@ class LKHSolver(Solver):
             out.metadata["lkh_child_cpu_s"] = round(out.child_cpu_s, 6)
         return out
 
-    def _search(self, instance: Instance, budget: Budget, seed: int,
-                best: Incumbent, drivers: list[IsolatedCalls]) -> SolverOutput:
+    def _search(
+        self, instance: Instance, budget: Budget, seed: int, best: Incumbent, drivers: list[IsolatedCalls]
+    ) -> SolverOutput:
         if instance.m <= 2:  # one cyclic order: cluster optimisation is exact
             ptr, verts = instance.cluster_csr
             tour, cost = cluster_optimise(np.arange(instance.m), instance.costs, ptr, verts)
@@ -253,44 +254,58 @@ class LKHSolver(Solver):
         chosen: Setup | None = None
         if timed:
             insertion = self._first_tour(instance, best)
-            text = SETUP_FACTOR * _SETUP_RATE.predict(instance.n ** 2)
+            text = SETUP_FACTOR * _SETUP_RATE.predict(instance.n**2)
             # the finish (killing LKH, reading its files) must fit too, or LKH is only killed
             room = best.left() - text - FINISH_FLOOR_S
-            chosen = choose_setup(instance.n, room, _FIRST_TOUR_RATE.predict(1.0),
-                                  self.user_params)
+            chosen = choose_setup(instance.n, room, _FIRST_TOUR_RATE.predict(1.0), self.user_params)
             if chosen is None:  # GLKH's post-optimisation of the insertion tour is all
                 trials = int(sized_parameters(self.params, instance.n)["MAX_TRIALS"])
-                tour, stats = self._post_optimise(instance, insertion, best, trials,
-                                                  int(self.params["PRECISION"]), seed, drivers)
+                tour, stats = self._post_optimise(
+                    instance, insertion, best, trials, int(self.params["PRECISION"]), seed, drivers
+                )
                 # "insertion only" marks a construction tour (gtspbench.analysis.run_metadata)
-                done = ("post-optimisation only" if stats["kopt_improvements"]
-                        + stats["copt_improvements"] else "insertion only")
-                return best.output({"method": f"{done}: no LKH set-up's first tour would come "
-                                    f"in the {max(room, 0.0):.4f} s left after its problem "
-                                    f"text ({text:.4f} s predicted) and finish", **stats})
+                done = (
+                    "post-optimisation only"
+                    if stats["kopt_improvements"] + stats["copt_improvements"]
+                    else "insertion only"
+                )
+                return best.output(
+                    {
+                        "method": f"{done}: no LKH set-up's first tour would come "
+                        f"in the {max(room, 0.0):.4f} s left after its problem "
+                        f"text ({text:.4f} s predicted) and finish",
+                        **stats,
+                    }
+                )
 
         setup = time.perf_counter()
         nb = NoonBean.build(instance, int(self.params["PRECISION"]))
         sized = sized_parameters(self.params, instance.n)
         if chosen is not None:
             sized = {**timed_parameters(sized, self.user_params), **chosen.params}
-        params = {**apply_work_limit(sized, budget.work_limit),
-                  "PRECISION": nb.scaling.precision, "SEED": lkh_seed(seed)}
+        params = {
+            **apply_work_limit(sized, budget.work_limit),
+            "PRECISION": nb.scaling.precision,
+            "SEED": lkh_seed(seed),
+        }
         problem = problem_text(nb.matrix, symmetric=False)
         if instance.n >= MIN_RATE_N:
-            _SETUP_RATE.observe(time.perf_counter() - setup, instance.n ** 2)
-        metadata: dict[str, Any] = {"backend": self.backend.name, "lkh_params": params,
-                                    **nb.scaling.metadata()}
+            _SETUP_RATE.observe(time.perf_counter() - setup, instance.n**2)
+        metadata: dict[str, Any] = {"backend": self.backend.name, "lkh_params": params, **nb.scaling.metadata()}
         if chosen is None:  # untimed: in-process, deterministic
             atsp = self.backend.run(params, problem, instance.n, None)
             found_at = None
         else:
             metadata["lkh_setup"] = chosen.name
             left = best.left()
-            driver = DeadlineRun(self.timed_backend, params, problem, instance.n,
-                                 keep_history=True, initial_tour=(
-                                     nb.structured(insertion).tolist() if chosen.initial_tour
-                                     else None))
+            driver = DeadlineRun(
+                self.timed_backend,
+                params,
+                problem,
+                instance.n,
+                keep_history=True,
+                initial_tour=(nb.structured(insertion).tolist() if chosen.initial_tour else None),
+            )
             drivers.append(driver)
             sent = time.perf_counter()
             # all of it: keeping 10% or 20% for the post-optimisation did no better at 10 s
@@ -298,19 +313,16 @@ class LKHSolver(Solver):
             atsp = driver.solve(left - max(FINISH_FLOOR_S, FINISH_MARGIN * left))
             found_at = time.perf_counter()  # LKH's tour was written before this
             metadata.update(driver.stats)
-            if (driver.history and instance.n >= MIN_RATE_N
-                    and getattr(self.timed_backend, "used_spare", False)):
+            if driver.history and instance.n >= MIN_RATE_N and getattr(self.timed_backend, "used_spare", False):
                 # LKH's first tour, in units of the set-up without ascent
-                _FIRST_TOUR_RATE.observe(driver.history[0][0] - sent,
-                                         chosen.factor * instance.n ** 2)
+                _FIRST_TOUR_RATE.observe(driver.history[0][0] - sent, chosen.factor * instance.n**2)
             for at, written in driver.history:  # LKH's improvements, when it wrote them
                 gtsp = _gtsp_tour(nb, written)
                 best.offer(gtsp, instance.tour_cost(gtsp), at=min(at, found_at))
         lkh_s = best.elapsed()
         metadata["lkh_s"] = lkh_s
         if atsp is None:
-            return best.output(metadata, "" if best.tour else
-                               "LKH recorded no tour before its time limit")
+            return best.output(metadata, "" if best.tour else "LKH recorded no tour before its time limit")
         try:
             tour = nb.decode(np.asarray(atsp))
         except BrokenTransformedTour as exc:
@@ -324,14 +336,22 @@ class LKHSolver(Solver):
         metadata["lkh_cost"] = instance.tour_cost(tour)
         best.offer(tour, metadata["lkh_cost"], at=found_at)
 
-        tour, stats = self._post_optimise(instance, tour, best, int(params["MAX_TRIALS"]),
-                                          nb.scaling.precision, seed, drivers)
+        tour, stats = self._post_optimise(
+            instance, tour, best, int(params["MAX_TRIALS"]), nb.scaling.precision, seed, drivers
+        )
         metadata.update(stats, post_s=best.elapsed() - lkh_s)
         return best.output(metadata)
 
-    def _post_optimise(self, instance: Instance, tour: np.ndarray, best: Incumbent,
-                       max_trials: int, precision: int, seed: int,
-                       drivers: list[IsolatedCalls]) -> tuple[np.ndarray, dict[str, int]]:
+    def _post_optimise(
+        self,
+        instance: Instance,
+        tour: np.ndarray,
+        best: Incumbent,
+        max_trials: int,
+        precision: int,
+        seed: int,
+        drivers: list[IsolatedCalls],
+    ) -> tuple[np.ndarray, dict[str, int]]:
         """GLKH's post-optimisation of ``tour``, offered to ``best``; timed, its LKH calls run
         in a child killed at the deadline, the finish kept after them."""
         timed = best.left() is not None

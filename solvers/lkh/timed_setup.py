@@ -25,14 +25,15 @@ ascent's on n200-m40 0-3 at 2 s, 0.958-1.000 on 0-2 at 8 s, 0.988-1.000 on n100-
 and 200 trials it was 1.75% above the best known, a short ascent 2.13%.  So the ascent (and
 the tours of before) is kept only where it costs at most 5% of the time.
 """
+
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 # What a user sets to choose the candidate set themselves.
-CANDIDATE_KEYWORDS = frozenset({"ASCENT_CANDIDATES", "INITIAL_PERIOD", "SUBGRADIENT",
-                                "CANDIDATE_SET_TYPE"})
+CANDIDATE_KEYWORDS = frozenset({"ASCENT_CANDIDATES", "INITIAL_PERIOD", "SUBGRADIENT", "CANDIDATE_SET_TYPE"})
 
 
 @dataclass(frozen=True)
@@ -54,16 +55,19 @@ class Setup:
 # n = 100, 13 at 443 and 1,000).
 LADDER = (
     Setup("ascent", {}, factor=10.0, share=0.05),
-    Setup("alpha without ascent", {"SUBGRADIENT": "NO"}, factor=1.0, share=0.5,
-          initial_tour=True),
-    Setup("nearest neighbours", {"SUBGRADIENT": "NO", "CANDIDATE_SET_TYPE": "NEAREST-NEIGHBOR"},
-          factor=0.3, share=2.0, initial_tour=True),
+    Setup("alpha without ascent", {"SUBGRADIENT": "NO"}, factor=1.0, share=0.5, initial_tour=True),
+    Setup(
+        "nearest neighbours",
+        {"SUBGRADIENT": "NO", "CANDIDATE_SET_TYPE": "NEAREST-NEIGHBOR"},
+        factor=0.3,
+        share=2.0,
+        initial_tour=True,
+    ),
 )
 USERS = Setup("the user's", {}, factor=10.0, share=1.0)
 
 
-def choose_setup(n: int, seconds: float, rate: float,
-                 user: Mapping[str, Any] | None = None) -> Setup | None:
+def choose_setup(n: int, seconds: float, rate: float, user: Mapping[str, Any] | None = None) -> Setup | None:
     """The set-up for ``seconds`` left to LKH on ``n`` vertices at ``rate`` seconds per n^2,
     or None if not even the cheapest's first tour would come in time."""
     ladder = (USERS,) if CANDIDATE_KEYWORDS & set(user or {}) else LADDER

@@ -14,6 +14,7 @@ twice, or a forbidden arc) costs at least that, so the structure is never worth 
 LKH solves the ATSP as a symmetric problem on 2n nodes whose "same side" edges cost the
 largest weight given (``2 M``), so nothing larger than ``2 M`` ever enters its arithmetic.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -48,7 +49,7 @@ class NoonBean:
     cycles: tuple[np.ndarray, np.ndarray]  # (ptr, verts): cluster c's cycle is verts[ptr[c]:ptr[c+1]]
 
     @classmethod
-    def build(cls, instance: Instance, precision: int) -> "NoonBean":
+    def build(cls, instance: Instance, precision: int) -> NoonBean:
         scaling = choose_scaling(instance.costs, instance.m, precision)
         w = scaling.weights(instance.costs)
         succ = cluster_successors(instance)
@@ -106,6 +107,5 @@ class NoonBean:
         counts = np.bincount(self.cluster_of[entries], minlength=int(self.cluster_of.max()) + 1)
         if np.any(counts != 1):
             c = int(np.flatnonzero(counts != 1)[0])
-            raise BrokenTransformedTour(f"cluster {c} is entered {counts[c]} times "
-                                        "by the ATSP tour")
+            raise BrokenTransformedTour(f"cluster {c} is entered {counts[c]} times by the ATSP tour")
         return entries

@@ -14,6 +14,7 @@ stops one, and the best tour of all is returned.  Options: none.  The population
 stopping rule are GK's; the 16 near clusters of the neighbour-list moves are this
 implementation's (see :mod:`solvers.memetic.local_search`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,30 +34,35 @@ class MemeticSolver(Solver):
     version = "2"  # 2: the deadline is checked in set-up and inside the local search
     capabilities = Capabilities(asymmetric=True, deterministic=True)
 
-
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel, symmetric and asymmetric, for
         float and for integral costs (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
         from gtspbench.instances.families import generate
 
         inst = generate("n20-m4", 0)
-        asym = Instance("warm-up-asym", inst.cluster_of, inst.costs + inst.costs.max()
-                        * (inst.cluster_of[:, None] < inst.cluster_of[None, :]))
+        asym = Instance(
+            "warm-up-asym",
+            inst.cluster_of,
+            inst.costs + inst.costs.max() * (inst.cluster_of[:, None] < inst.cluster_of[None, :]),
+        )
         for case in (inst, asym):
             self._solve(case, Budget(work_limit=2), 0)
-            self._solve(Instance(f"{case.name}-int", case.cluster_of, np.rint(100 * case.costs)),
-                        Budget(work_limit=2), 0)
+            self._solve(
+                Instance(f"{case.name}-int", case.cluster_of, np.rint(100 * case.costs)), Budget(work_limit=2), 0
+            )
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         clock = Incumbent(budget)
         result = memetic_search(instance, seed, clock, budget.work_limit)
         if result is None:
             return clock.output({"stopped_by": "time_limit", "children": 0})
-        return clock.output({
-            "generations": result.generations,
-            "restarts": result.restarts,
-            "stopped_by": result.stopped_by,
-            "children": result.children,
-            "best_generation": result.best_generation,
-            "best_time_s": round(result.best_time_s, 4),
-        })
+        return clock.output(
+            {
+                "generations": result.generations,
+                "restarts": result.restarts,
+                "stopped_by": result.stopped_by,
+                "children": result.children,
+                "best_generation": result.best_generation,
+                "best_time_s": round(result.best_time_s, 4),
+            }
+        )

@@ -5,6 +5,7 @@ clusters in the cyclic order of the second parent; here that order starts after 
 last cluster in the second parent, so that adjacencies of both parents survive.  Every cluster keeps the vertex of
 the parent it came from; the local search then re-chooses vertices.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,8 +13,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def ordered_crossover(p1: np.ndarray, p2: np.ndarray, cluster_of: np.ndarray,
-                      position_in_p2: np.ndarray) -> np.ndarray:
+def ordered_crossover(p1: np.ndarray, p2: np.ndarray, cluster_of: np.ndarray, position_in_p2: np.ndarray) -> np.ndarray:
     """A child of the tours ``p1`` and ``p2``; ``position_in_p2`` is scratch of size m."""
     m = p1.shape[0]
     child = np.empty(m, dtype=np.int64)
@@ -21,7 +21,7 @@ def ordered_crossover(p1: np.ndarray, p2: np.ndarray, cluster_of: np.ndarray,
         child[:] = p1
         return child
     start = np.random.randint(0, m)
-    length = np.random.randint(1, m)           # 1 .. m-1 clusters from p1
+    length = np.random.randint(1, m)  # 1 .. m-1 clusters from p1
     taken = np.zeros(m, dtype=np.bool_)
     for s in range(length):
         v = p1[(start + s) % m]

@@ -31,6 +31,7 @@ looks at the clock every ``CLOCK_EVERY`` examined clusters and before each exact
 stops there, its tour a valid, partly improved one.  Without it (``inf``) the clock is never
 read, and the moves, hence the tours, are the same as with a deadline not yet reached.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,8 +54,7 @@ def _clock(deadline: float) -> float:
     if deadline == math.inf:
         return 0.0
     with objmode(now="float64"):
-        now = time.perf_counter()
-    return now
+        return time.perf_counter()
 
 
 @njit(cache=True)
@@ -85,9 +85,9 @@ def near_clusters(costs: np.ndarray, cluster_of: np.ndarray, m: int, k: int) -> 
     k = min(k, m - 1)
     near = np.empty((m, k), dtype=np.int64)
     for c in range(m):
-        dist[c, c] = -1.0                       # sorts first, then skipped
+        dist[c, c] = -1.0  # sorts first, then skipped
         order = np.argsort(dist[c], kind="mergesort")
-        near[c] = order[1:k + 1]
+        near[c] = order[1 : k + 1]
     return near
 
 
@@ -128,8 +128,7 @@ def _set_positions(tour: np.ndarray, pos: np.ndarray, cluster_of: np.ndarray) ->
 
 
 @njit(cache=True)
-def _reverse_path(tour: np.ndarray, pos: np.ndarray, cluster_of: np.ndarray, p: int,
-                  q: int) -> None:
+def _reverse_path(tour: np.ndarray, pos: np.ndarray, cluster_of: np.ndarray, p: int, q: int) -> None:
     """Reverse the cyclic stretch of positions p..q, or its complement when that is shorter
     (the same cycle on symmetric costs)."""
     m = tour.shape[0]
@@ -144,8 +143,15 @@ def _reverse_path(tour: np.ndarray, pos: np.ndarray, cluster_of: np.ndarray, p: 
 
 
 @njit(cache=True)
-def two_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-                 cluster_of: np.ndarray, near: np.ndarray, changed: np.ndarray) -> float:
+def two_opt_move(
+    c: int,
+    tour: np.ndarray,
+    pos: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    near: np.ndarray,
+    changed: np.ndarray,
+) -> float:
     """The first improving 2-opt exchange between an arc at cluster ``c`` and an arc at one of
     its near clusters (symmetric costs only); applies it and returns the gain, or 0."""
     m = tour.shape[0]
@@ -174,13 +180,12 @@ def two_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 
 
 @njit(cache=True)
-def _move_segment(tour: np.ndarray, i: int, seg_len: int, k: int, reverse: bool,
-                  buf: np.ndarray) -> None:
+def _move_segment(tour: np.ndarray, i: int, seg_len: int, k: int, reverse: bool, buf: np.ndarray) -> None:
     """Move the stretch of ``seg_len`` entries starting at position ``i`` (cyclic) between
     positions ``k`` and ``k + 1`` (k outside the stretch), reversed if ``reverse``."""
     m = tour.shape[0]
     w = 0
-    p = (i + seg_len) % m          # the entries after the stretch, up to and including k
+    p = (i + seg_len) % m  # the entries after the stretch, up to and including k
     while True:
         buf[w] = tour[p]
         w += 1
@@ -191,7 +196,7 @@ def _move_segment(tour: np.ndarray, i: int, seg_len: int, k: int, reverse: bool,
         q = i + (seg_len - 1 - s if reverse else s)
         buf[w] = tour[q % m]
         w += 1
-    p = (k + 1) % m                # the rest, up to the entry before the stretch
+    p = (k + 1) % m  # the rest, up to the entry before the stretch
     while w < m:
         buf[w] = tour[p]
         w += 1
@@ -200,9 +205,18 @@ def _move_segment(tour: np.ndarray, i: int, seg_len: int, k: int, reverse: bool,
 
 
 @njit(cache=True)
-def _segment_insertion(i0: int, seg_len: int, tour: np.ndarray, pos: np.ndarray,
-                       costs: np.ndarray, cluster_of: np.ndarray, near: np.ndarray,
-                       symmetric: bool, changed: np.ndarray, buf: np.ndarray) -> float:
+def _segment_insertion(
+    i0: int,
+    seg_len: int,
+    tour: np.ndarray,
+    pos: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    near: np.ndarray,
+    symmetric: bool,
+    changed: np.ndarray,
+    buf: np.ndarray,
+) -> float:
     """Move the stretch at positions i0..i0+seg_len-1 to the first improving arc next to a
     near cluster of one of its ends; returns the gain, or 0."""
     m = tour.shape[0]
@@ -219,7 +233,7 @@ def _segment_insertion(i0: int, seg_len: int, tour: np.ndarray, pos: np.ndarray,
             # the arc k -> k+1 leaving the near cluster, then the arc entering it
             for side in range(2):
                 k = j if side == 0 else (j - 1) % m
-                if (k - i0 + 1) % m <= seg_len:   # an arc at or inside the stretch
+                if (k - i0 + 1) % m <= seg_len:  # an arc at or inside the stretch
                     continue
                 x, y = tour[k], tour[(k + 1) % m]
                 # forward: x -> s0 ... s1 -> y; reversed: x -> s1 ... s0 -> y
@@ -240,28 +254,37 @@ def _segment_insertion(i0: int, seg_len: int, tour: np.ndarray, pos: np.ndarray,
 
 
 @njit(cache=True)
-def or_opt_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-                cluster_of: np.ndarray, near: np.ndarray, symmetric: bool, changed: np.ndarray,
-                buf: np.ndarray) -> float:
+def or_opt_move(
+    c: int,
+    tour: np.ndarray,
+    pos: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    near: np.ndarray,
+    symmetric: bool,
+    changed: np.ndarray,
+    buf: np.ndarray,
+) -> float:
     """The first improving move of a stretch of 2..OR_OPT_MAX_LEN clusters that starts or
     ends at cluster ``c``; applies it and returns the gain, or 0."""
     m = tour.shape[0]
     i = pos[c]
     for seg_len in range(2, min(OR_OPT_MAX_LEN, m - 2) + 1):
-        g = _segment_insertion(i, seg_len, tour, pos, costs, cluster_of, near, symmetric,
-                               changed, buf)
+        g = _segment_insertion(i, seg_len, tour, pos, costs, cluster_of, near, symmetric, changed, buf)
         if g > 0.0:
             return g
-        g = _segment_insertion((i - seg_len + 1) % m, seg_len, tour, pos, costs, cluster_of,
-                               near, symmetric, changed, buf)
+        g = _segment_insertion(
+            (i - seg_len + 1) % m, seg_len, tour, pos, costs, cluster_of, near, symmetric, changed, buf
+        )
         if g > 0.0:
             return g
     return 0.0
 
 
 @njit(cache=True)
-def _best_between(p: int, nx: int, cluster: int, costs: np.ndarray, ptr: np.ndarray,
-                  verts: np.ndarray) -> tuple[int, float]:
+def _best_between(
+    p: int, nx: int, cluster: int, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray
+) -> tuple[int, float]:
     """The vertex of ``cluster`` cheapest to visit between ``p`` and ``nx``, and that cost."""
     bv = -1
     bd = np.inf
@@ -275,8 +298,9 @@ def _best_between(p: int, nx: int, cluster: int, costs: np.ndarray, ptr: np.ndar
 
 
 @njit(cache=True)
-def _best_pair(p: int, nx: int, first: int, second: int, costs: np.ndarray, ptr: np.ndarray,
-               verts: np.ndarray) -> tuple[int, int, float]:
+def _best_pair(
+    p: int, nx: int, first: int, second: int, costs: np.ndarray, ptr: np.ndarray, verts: np.ndarray
+) -> tuple[int, int, float]:
     """The cheapest path p -> u -> v -> nx with u in cluster ``first``, v in ``second``."""
     bu = -1
     bv = -1
@@ -295,9 +319,17 @@ def _best_pair(p: int, nx: int, first: int, second: int, costs: np.ndarray, ptr:
 
 
 @njit(cache=True)
-def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-              cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray, near: np.ndarray,
-              changed: np.ndarray) -> float:
+def swap_move(
+    c: int,
+    tour: np.ndarray,
+    pos: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    near: np.ndarray,
+    changed: np.ndarray,
+) -> float:
     """The first improving exchange of cluster ``c`` with a near cluster, each with its best
     vertex for its new neighbours; applies it and returns the gain, or 0."""
     m = tour.shape[0]
@@ -306,7 +338,7 @@ def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
     for t in range(near.shape[1]):
         i, j = pos[c], pos[near[c, t]]
         if j == (i + 1) % m or i == (j + 1) % m:
-            f = i if j == (i + 1) % m else j      # p -> f -> s -> nx becomes p -> s' -> f' -> nx
+            f = i if j == (i + 1) % m else j  # p -> f -> s -> nx becomes p -> s' -> f' -> nx
             s = (f + 1) % m
             p, a, b, nx = tour[(f - 1) % m], tour[f], tour[s], tour[(s + 1) % m]
             old = costs[p, a] + costs[a, b] + costs[b, nx]
@@ -334,9 +366,17 @@ def swap_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 
 
 @njit(cache=True)
-def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-                   cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                   near: np.ndarray, changed: np.ndarray) -> float:
+def insertion_move(
+    c: int,
+    tour: np.ndarray,
+    pos: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    near: np.ndarray,
+    changed: np.ndarray,
+) -> float:
     """Take cluster ``c`` out and put its best vertex at the best arc next to one of its near
     clusters, or back in its own place; applies it if that improves and returns the gain."""
     m = tour.shape[0]
@@ -348,7 +388,7 @@ def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
     best_v, best_k, best_add = -1, -1, np.inf
     for t in range(-1, 2 * near.shape[1]):
         if t < 0:
-            k = (i - 1) % m                      # its own place, between ap and an
+            k = (i - 1) % m  # its own place, between ap and an
             x, y = ap, an
         else:
             j = pos[near[c, t // 2]]
@@ -366,7 +406,7 @@ def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
     x, y = tour[best_k], tour[(best_k + 1) % m]
     if best_k == (i - 1) % m:
         tour[i] = best_v
-    else:                                         # shift the entries between i and best_k
+    else:  # shift the entries between i and best_k
         if best_k > i:
             for q in range(i, best_k):
                 tour[q] = tour[q + 1]
@@ -382,10 +422,18 @@ def insertion_move(c: int, tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 
 
 @njit(cache=True)
-def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
-                     cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray,
-                     near: np.ndarray, symmetric: bool, dirty: np.ndarray,
-                     deadline: float = math.inf) -> float:
+def neighbour_search(
+    tour: np.ndarray,
+    pos: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    near: np.ndarray,
+    symmetric: bool,
+    dirty: np.ndarray,
+    deadline: float = math.inf,
+) -> float:
     """Apply the neighbour-list moves at dirty clusters until none is dirty (or the deadline
     passes); a cluster whose moves all fail is cleaned.  After a move, the clusters at the
     arcs it changed and those that have one of them as a near cluster are dirty again.
@@ -429,9 +477,17 @@ def neighbour_search(tour: np.ndarray, pos: np.ndarray, costs: np.ndarray,
 
 
 @njit(cache=True)
-def improve(tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-            verts: np.ndarray, near: np.ndarray, symmetric: bool,
-            deadline: float = math.inf, slowest=None) -> float:
+def improve(
+    tour: np.ndarray,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    near: np.ndarray,
+    symmetric: bool,
+    deadline: float = math.inf,
+    slowest=None,
+) -> float:
     """Improve ``tour`` in place until no move improves it, or until ``deadline``; returns
     its cost.
 
@@ -449,8 +505,7 @@ def improve(tour: np.ndarray, costs: np.ndarray, cluster_of: np.ndarray, ptr: np
             return tour_length(tour, m, costs)
         if m >= 3:
             _set_positions(tour, pos, cluster_of)
-            neighbour_search(tour, pos, costs, cluster_of, ptr, verts, near, symmetric, dirty,
-                             deadline)
+            neighbour_search(tour, pos, costs, cluster_of, ptr, verts, near, symmetric, dirty, deadline)
             cost = tour_length(tour, m, costs)
             if _past(deadline):
                 return cost

@@ -4,6 +4,7 @@ A stretch of 5-30% of the clusters, cut at a random point of the cycle, is put b
 random other position (never its own: the child always differs), keeping its direction: the
 move is safe on asymmetric costs.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,7 +25,7 @@ def reinsert_segment(parent: np.ndarray) -> np.ndarray:
     rot = np.random.randint(0, m)
     frac = MIN_FRACTION + (MAX_FRACTION - MIN_FRACTION) * np.random.random()
     length = min(max(1, int(m * frac)), m - 2)
-    new_pos = np.random.randint(1, m - length)   # after 1 .. m-length-1 entries of the rest
+    new_pos = np.random.randint(1, m - length)  # after 1 .. m-length-1 entries of the rest
     # the rotated parent is r[i] = parent[(rot + i) % m]; the stretch is r[:length]
     w = 0
     for i in range(new_pos):

@@ -6,6 +6,7 @@ has the smaller index (a reversed symmetric tour is the same solution).  The pop
 pair of arrays, ``tours`` (capacity x m) and ``costs`` (capacity), of which the first ``size``
 rows are used.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,8 +16,7 @@ from solvers.kernels.local_search import IMPROVEMENT_EPS
 
 
 @njit(cache=True)
-def canonicalise(tour: np.ndarray, cluster_of: np.ndarray, symmetric: bool,
-                 out: np.ndarray) -> None:
+def canonicalise(tour: np.ndarray, cluster_of: np.ndarray, symmetric: bool, out: np.ndarray) -> None:
     """Write the canonical form of the cycle ``tour`` into ``out``."""
     m = tour.shape[0]
     start = 0
@@ -24,8 +24,7 @@ def canonicalise(tour: np.ndarray, cluster_of: np.ndarray, symmetric: bool,
         if cluster_of[tour[i]] == 0:
             start = i
             break
-    backward = symmetric and m > 2 and (
-        cluster_of[tour[(start - 1) % m]] < cluster_of[tour[(start + 1) % m]])
+    backward = symmetric and m > 2 and (cluster_of[tour[(start - 1) % m]] < cluster_of[tour[(start + 1) % m]])
     for i in range(m):
         out[i] = tour[(start - i) % m] if backward else tour[(start + i) % m]
 
@@ -43,8 +42,15 @@ def random_tour(cluster_of: np.ndarray, ptr: np.ndarray, verts: np.ndarray) -> n
 
 
 @njit(cache=True)
-def add_unique(tours: np.ndarray, costs: np.ndarray, size: int, tour: np.ndarray, cost: float,
-               cluster_of: np.ndarray, symmetric: bool) -> int:
+def add_unique(
+    tours: np.ndarray,
+    costs: np.ndarray,
+    size: int,
+    tour: np.ndarray,
+    cost: float,
+    cluster_of: np.ndarray,
+    symmetric: bool,
+) -> int:
     """Append ``tour`` (canonicalised) unless an equal tour is present; returns the new size.
     Tours of different cost differ, so only equal-cost rows are compared entry by entry."""
     m = tour.shape[0]

@@ -26,6 +26,7 @@ the local search stops at the deadline (:func:`~solvers.memetic.local_search.imp
 0.05 s on 1,000 vertices the set-up alone took more than the limit before.  Without a time
 limit the clock is never read, so work-limited runs repeat the tours of version 1 exactly.
 """
+
 from __future__ import annotations
 
 import math
@@ -45,13 +46,13 @@ from solvers.memetic.local_search import NEAR_CLUSTERS, improve, near_clusters
 from solvers.memetic.mutation import reinsert_segment
 from solvers.memetic.population import add_unique, random_tour, sort_by_cost
 
-BATCH = 16                     # most children bred between two looks at the clock
+BATCH = 16  # most children bred between two looks at the clock
 CROSSOVER_PARENT_SHARE = 0.33  # the first parent of a crossover is among the best third
-MUTATION_PARENT_SHARE = 0.75   # mutants come from the best three quarters, biased to the top
+MUTATION_PARENT_SHARE = 0.75  # mutants come from the best three quarters, biased to the top
 CROSSOVERS_PER_ELITE = 8
 MUTATIONS_PER_ELITE = 2
-SAFETY = 1.5                   # a batch starts if 1.5 x its predicted time fits the time left
-INSERTION_PER_SCAN = 0.3       # see insertion_estimate
+SAFETY = 1.5  # a batch starts if 1.5 x its predicted time fits the time left
+INSERTION_PER_SCAN = 0.3  # see insertion_estimate
 
 
 @njit(cache=True)
@@ -61,9 +62,17 @@ def seed_numba(seed: int) -> None:
 
 
 @njit(cache=True)
-def random_children(count: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-                    verts: np.ndarray, near: np.ndarray, symmetric: bool, deadline: float,
-                    slowest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def random_children(
+    count: int,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    near: np.ndarray,
+    symmetric: bool,
+    deadline: float,
+    slowest: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """``count`` random tours, each improved by the local search (until ``deadline``; see
     :func:`~solvers.memetic.local_search.improve` for ``slowest``)."""
     m = ptr.shape[0] - 1
@@ -71,17 +80,26 @@ def random_children(count: int, costs: np.ndarray, cluster_of: np.ndarray, ptr: 
     values = np.empty(count, dtype=np.float64)
     for k in range(count):
         tour = random_tour(cluster_of, ptr, verts)
-        values[k] = improve(tour, costs, cluster_of, ptr, verts, near, symmetric, deadline,
-                            slowest)
+        values[k] = improve(tour, costs, cluster_of, ptr, verts, near, symmetric, deadline, slowest)
         tours[k] = tour
     return tours, values
 
 
 @njit(cache=True)
-def bred_children(parents: np.ndarray, size: int, count: int, crossover: bool,
-                  costs: np.ndarray, cluster_of: np.ndarray, ptr: np.ndarray,
-                  verts: np.ndarray, near: np.ndarray, symmetric: bool, deadline: float,
-                  slowest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def bred_children(
+    parents: np.ndarray,
+    size: int,
+    count: int,
+    crossover: bool,
+    costs: np.ndarray,
+    cluster_of: np.ndarray,
+    ptr: np.ndarray,
+    verts: np.ndarray,
+    near: np.ndarray,
+    symmetric: bool,
+    deadline: float,
+    slowest: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """``count`` improved children of the sorted generation ``parents[:size]``: crossover
     children, or mutants (improved until ``deadline``)."""
     m = ptr.shape[0] - 1
@@ -99,18 +117,23 @@ def bred_children(parents: np.ndarray, size: int, count: int, crossover: bool,
             u = np.random.random()
             i = int(u * u * int(size * MUTATION_PARENT_SHARE))
             child = reinsert_segment(parents[i])
-        values[k] = improve(child, costs, cluster_of, ptr, verts, near, symmetric, deadline,
-                            slowest)
+        values[k] = improve(child, costs, cluster_of, ptr, verts, near, symmetric, deadline, slowest)
         tours[k] = child
     return tours, values
 
 
 @njit(cache=True)
-def _add_all(tours: np.ndarray, values: np.ndarray, size: int, new_tours: np.ndarray,
-             new_values: np.ndarray, cluster_of: np.ndarray, symmetric: bool) -> int:
+def _add_all(
+    tours: np.ndarray,
+    values: np.ndarray,
+    size: int,
+    new_tours: np.ndarray,
+    new_values: np.ndarray,
+    cluster_of: np.ndarray,
+    symmetric: bool,
+) -> int:
     for k in range(new_tours.shape[0]):
-        size = add_unique(tours, values, size, new_tours[k], new_values[k], cluster_of,
-                          symmetric)
+        size = add_unique(tours, values, size, new_tours[k], new_values[k], cluster_of, symmetric)
     return size
 
 
@@ -137,12 +160,12 @@ def idle_limit(m: int, symmetric: bool, longest_idle: int) -> int:
 class SearchResult:
     tour: np.ndarray
     cost: float
-    generations: int           # generations bred after the first ones, over all populations
-    restarts: int              # fresh populations started after GK's rule stopped one
-    stopped_by: str            # "idle" (GK's rule), "work_limit" or "time_limit"
-    children: int              # tours improved by the local search, first generations included
-    best_generation: int       # the generation (counted over all populations) that found it
-    best_time_s: float         # seconds from the start until it was found
+    generations: int  # generations bred after the first ones, over all populations
+    restarts: int  # fresh populations started after GK's rule stopped one
+    stopped_by: str  # "idle" (GK's rule), "work_limit" or "time_limit"
+    children: int  # tours improved by the local search, first generations included
+    best_generation: int  # the generation (counted over all populations) that found it
+    best_time_s: float  # seconds from the start until it was found
 
 
 def clustered_labels(instance: Instance) -> tuple[np.ndarray, ...]:
@@ -185,15 +208,15 @@ class _Problem:
         return self.ptr.shape[0] - 1
 
 
-def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: np.ndarray,
-            constructed: np.ndarray | None) -> SearchResult | None:
+def _evolve(
+    pb: _Problem, clock: Incumbent, max_generations: int | None, label: np.ndarray, constructed: np.ndarray | None
+) -> SearchResult | None:
     """One population, from its first generation (``constructed``, if given, then random
     tours) until GK's rule, the generation limit or the clock stops it; None if the clock
     ran out before its first tour."""
     m, symmetric = pb.m, pb.symmetric
     deadline = math.inf if clock.deadline is None else clock.deadline  # perf_counter's clock
-    args = (pb.costs, pb.cluster_of, pb.ptr, pb.verts, pb.near, symmetric, deadline,
-            pb.slowest)
+    args = (pb.costs, pb.cluster_of, pb.ptr, pb.verts, pb.near, symmetric, deadline, pb.slowest)
 
     def new_generation(capacity: int) -> tuple[np.ndarray, np.ndarray]:
         return np.empty((capacity, m), dtype=np.int64), np.empty(capacity, dtype=np.float64)
@@ -219,8 +242,7 @@ def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: 
                 per_child[0], per_child[1] = (now - t0) / k, k
                 best = int(np.argmin(new_values))
                 clock.offer(label[new_tours[best]], new_values[best], at=now)
-                size = _add_all(tours, values, size, new_tours, new_values, pb.cluster_of,
-                                symmetric)
+                size = _add_all(tours, values, size, new_tours, new_values, pb.cluster_of, symmetric)
                 done += k
                 made += k
                 if clock.expired():
@@ -231,9 +253,11 @@ def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: 
     tours, values = new_generation(tries)
     first = []
     if constructed is not None:
+
         def constructed_child(k: int) -> tuple[np.ndarray, np.ndarray]:
             tour = constructed.copy()
             return tour[None, :], np.array([improve(tour, *args)])
+
         first.append((constructed_child, 1))
         tries -= 1
     first.append((lambda k: random_children(k, *args), tries))
@@ -259,11 +283,15 @@ def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: 
         tours, values = new_generation(r + (CROSSOVERS_PER_ELITE + MUTATIONS_PER_ELITE) * r)
         size = min(r, parent_size)
         tours[:size], values[:size] = parents[:size], parent_values[:size]
-        size, made, expired = fill(tours, values, size, [
-            (lambda k, p=parents, ps=parent_size: bred_children(p, ps, k, True, *args),
-             CROSSOVERS_PER_ELITE * r),
-            (lambda k, p=parents, ps=parent_size: bred_children(p, ps, k, False, *args),
-             MUTATIONS_PER_ELITE * r)])
+        size, made, expired = fill(
+            tours,
+            values,
+            size,
+            [
+                (lambda k, p=parents, ps=parent_size: bred_children(p, ps, k, True, *args), CROSSOVERS_PER_ELITE * r),
+                (lambda k, p=parents, ps=parent_size: bred_children(p, ps, k, False, *args), MUTATIONS_PER_ELITE * r),
+            ],
+        )
         children += made
         sort_by_cost(tours, values, size)
         if values[0] < best_cost - IMPROVEMENT_EPS:
@@ -275,12 +303,12 @@ def _evolve(pb: _Problem, clock: Incumbent, max_generations: int | None, label: 
             idle += 1
         if expired:
             stopped_by = "time_limit"
-    return SearchResult(best_tour, float(best_cost), generation, 0, stopped_by, children,
-                        best_generation, best_time)
+    return SearchResult(best_tour, float(best_cost), generation, 0, stopped_by, children, best_generation, best_time)
 
 
-def memetic_search(instance: Instance, seed: int, clock: Incumbent,
-                   max_generations: int | None = None) -> SearchResult | None:
+def memetic_search(
+    instance: Instance, seed: int, clock: Incumbent, max_generations: int | None = None
+) -> SearchResult | None:
     """Run GK's memetic algorithm on ``instance``, offering its tours to ``clock`` (which
     holds the answer: the best tour found by the time limit); see the module docstring.
 
@@ -297,7 +325,7 @@ def memetic_search(instance: Instance, seed: int, clock: Incumbent,
     if clock.expired():
         return None
     pb = _Problem(costs, cluster_of, ptr, verts, near, instance.is_symmetric)
-    seed_numba(int(seed) % (2 ** 32))
+    seed_numba(int(seed) % (2**32))
     start = 0 if instance.depot is None else int(np.flatnonzero(label == instance.depot)[0])
     constructed = None
     if not clock.stop_before(insertion_estimate(scan_s, instance.n, instance.m)):
@@ -320,11 +348,13 @@ def memetic_search(instance: Instance, seed: int, clock: Incumbent,
             best.best_generation += generations
         generations += run.generations
         children += run.children
-        done = (run.stopped_by != "idle" or not budgeted
-                or (max_generations is not None and generations >= max_generations))
+        done = (
+            run.stopped_by != "idle" or not budgeted or (max_generations is not None and generations >= max_generations)
+        )
         if done:
             stopped_by = "work_limit" if run.stopped_by == "idle" and budgeted else run.stopped_by
             break
         restarts += 1
-    return SearchResult(label[best.tour], best.cost, generations, restarts, stopped_by,
-                        children, best.best_generation, best.best_time_s)
+    return SearchResult(
+        label[best.tour], best.cost, generations, restarts, stopped_by, children, best.best_generation, best.best_time_s
+    )

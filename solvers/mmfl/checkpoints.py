@@ -7,6 +7,7 @@ Every checkpoint is read with ``torch.load(weights_only=True)``: tensors, number
 plain containers only, so a crafted file cannot run code; a refused or unreadable file is a
 :class:`CheckpointError` (one line naming the file).
 """
+
 from __future__ import annotations
 
 import json
@@ -51,12 +52,12 @@ def safe_load(path: Path) -> Any:
     except pickle.UnpicklingError as exc:
         lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
         why = next((ln for ln in lines if "GLOBAL" in ln or "Unsupported" in ln), lines[0] if lines else "")
-        raise CheckpointError(f"{path}: refused: not a plain checkpoint of tensors and "
-                              f"containers ({why.rstrip('.')})") from None
+        raise CheckpointError(
+            f"{path}: refused: not a plain checkpoint of tensors and containers ({why.rstrip('.')})"
+        ) from None
     except Exception as exc:  # the restricted unpickler raises many types on malformed input
         first = (str(exc).strip().splitlines() or [""])[0]
-        raise CheckpointError(f"{path}: cannot read checkpoint: {type(exc).__name__} {first}"
-                              .rstrip()) from None
+        raise CheckpointError(f"{path}: cannot read checkpoint: {type(exc).__name__} {first}".rstrip()) from None
 
 
 def load_resume(path: Path) -> dict[str, Any]:
@@ -69,8 +70,7 @@ def load_resume(path: Path) -> dict[str, Any]:
 
 def save_weights(model: MMFLModel, path: Path) -> None:
     """Weights only, float16, with the model config (what is committed)."""
-    half = {k: v.detach().to(torch.float16) if v.is_floating_point() else v
-            for k, v in model.state_dict().items()}
+    half = {k: v.detach().to(torch.float16) if v.is_floating_point() else v for k, v in model.state_dict().items()}
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.save({"config": model.cfg.to_dict(), "state_dict": half}, path)
 
@@ -81,8 +81,7 @@ def load_weights(path: Path, device: str | torch.device = "cpu") -> MMFLModel:
     if not isinstance(blob, dict) or not {"config", "state_dict"} <= blob.keys():
         raise CheckpointError(f"{path}: not a weights file (needs config and state_dict)")
     model = MMFLModel(ModelConfig(**blob["config"]))
-    model.load_state_dict({k: v.float() if v.is_floating_point() else v
-                           for k, v in blob["state_dict"].items()})
+    model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in blob["state_dict"].items()})
     return model.to(device).eval()
 
 
@@ -94,8 +93,10 @@ def hardware() -> str:
             cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
     except (OSError, StopIteration):
         pass
-    return (f"CPU {cpu}, {os.cpu_count()} cores shared with other jobs, "
-            f"torch {torch.__version__}, {torch.get_num_threads()} thread(s)")
+    return (
+        f"CPU {cpu}, {os.cpu_count()} cores shared with other jobs, "
+        f"torch {torch.__version__}, {torch.get_num_threads()} thread(s)"
+    )
 
 
 def write_card(path: Path, card: dict[str, Any]) -> None:
@@ -129,7 +130,8 @@ def training_budget(card: dict[str, Any]) -> dict[str, int]:
     source = card.get("init_from")
     if source:
         earlier = source.get("instances_by_size") or {
-            size_name(int(source["n"]), int(source["m"])): int(source["instances_seen"])}
+            size_name(int(source["n"]), int(source["m"])): int(source["instances_seen"])
+        }
         for size, count in earlier.items():
             budget[size] = budget.get(size, 0) + int(count)
     return budget
@@ -142,13 +144,24 @@ def training_note(model: str, directory: Path = COMMITTED_DIR) -> dict[str, Any]
     that says so."""
     path = directory / f"{model}.json"
     if not path.exists():
-        return {"model": model, "trained_size": None, "instances_total": None,
-                "instances_by_size": {}, "note": f"{model}: no card in {directory}"}
+        return {
+            "model": model,
+            "trained_size": None,
+            "instances_total": None,
+            "instances_by_size": {},
+            "note": f"{model}: no card in {directory}",
+        }
     card = read_card(path)
     budget = training_budget(card)
     own = size_name(int(card["n"]), int(card["m"]))
     others = [f"{budget[s]:,} at {s}" for s in budget if s != own]
     note = f"trained at {own} on {budget.get(own, 0):,} instances" + (
-        f" (after {' + '.join(others)})" if others else "")
-    return {"model": model, "trained_size": own, "instances_total": sum(budget.values()),
-            "instances_by_size": budget, "note": note}
+        f" (after {' + '.join(others)})" if others else ""
+    )
+    return {
+        "model": model,
+        "trained_size": own,
+        "instances_total": sum(budget.values()),
+        "instances_by_size": budget,
+        "note": note,
+    }

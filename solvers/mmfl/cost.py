@@ -9,6 +9,7 @@ assumed rates bracket the estimate; calibrate one epoch on a device to replace t
 
     python -m solvers.mmfl.cost
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,8 +45,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--instances", type=int, default=PAPER_INSTANCES)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
-    print("variant,size,gflops_per_instance,pflops_total,"
-          + ",".join(f"h100_hours_at_{r:g}_tflops" for r in RATES_TFLOPS))
+    print(
+        "variant,size,gflops_per_instance,pflops_total," + ",".join(f"h100_hours_at_{r:g}_tflops" for r in RATES_TFLOPS)
+    )
     total = dict.fromkeys(RATES_TFLOPS, 0.0)
     for variant in args.variants.split(","):
         for n, m in SIZES:
@@ -53,10 +55,12 @@ def main(argv: list[str] | None = None) -> int:
             hours = [f * args.instances / (r * 1e12) / 3600 for r in RATES_TFLOPS]
             for r, h in zip(RATES_TFLOPS, hours):
                 total[r] += h
-            print(f"{variant},n{n}-m{m},{f / 1e9:.3f},{f * args.instances / 1e15:.1f},"
-                  + ",".join(f"{h:.2f}" for h in hours), flush=True)
-    print("# all models: " + ", ".join(f"{h:.1f} H100-hours at {r:g} TFLOP/s"
-                                       for r, h in total.items()))
+            print(
+                f"{variant},n{n}-m{m},{f / 1e9:.3f},{f * args.instances / 1e15:.1f},"
+                + ",".join(f"{h:.2f}" for h in hours),
+                flush=True,
+            )
+    print("# all models: " + ", ".join(f"{h:.1f} H100-hours at {r:g} TFLOP/s" for r, h in total.items()))
     return 0
 
 

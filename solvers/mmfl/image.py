@@ -6,6 +6,7 @@ W = H = ceil(alpha sqrt(N) / w) w with N the number of points, alpha = 10 and pa
 48 px at N = 21, 112 at N = 101, 144 at N = 201.  Where two nodes share a pixel the larger
 value wins (deterministic; the authors' loop keeps the last one written).
 """
+
 from __future__ import annotations
 
 import math
@@ -18,7 +19,7 @@ PATCH = 16
 
 def ars_side(n_points: int, alpha: float = ALPHA, patch: int = PATCH) -> int:
     """Image side W = H = ceil(alpha sqrt(N) / patch) * patch."""
-    return int(math.ceil(alpha * math.sqrt(n_points) / patch)) * patch
+    return math.ceil(alpha * math.sqrt(n_points) / patch) * patch
 
 
 def ars_sides(n_points: torch.Tensor, alpha: float = ALPHA, patch: int = PATCH) -> torch.Tensor:
@@ -34,8 +35,9 @@ def pixel_of(coords: torch.Tensor, side: torch.Tensor) -> tuple[torch.Tensor, to
     return row, col
 
 
-def build_images(coords: torch.Tensor, labels: torch.Tensor,
-                 node_mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def build_images(
+    coords: torch.Tensor, labels: torch.Tensor, node_mask: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Images [B,1,S,S] (S = the largest ARS side in the batch, zero padded) and the side of
     each instance [B].  Padding nodes draw nothing."""
     n_points = node_mask.sum(dim=1)

@@ -16,6 +16,7 @@ instances: an extrapolation, labelled so, not a result.
     python -m solvers.mmfl.learning_curve certify --size n20-m4
     python -m solvers.mmfl.learning_curve curve
 """
+
 from __future__ import annotations
 
 import argparse
@@ -56,16 +57,16 @@ def certify(n: int, m: int, time_limit: float) -> int:
         if i in rows:
             continue
         sol = solver.solve(inst, Budget(time_limit=time_limit), 0)
-        rows[i] = {"index": i, "cost": f"{sol.cost:.9f}", "status": sol.status.value,
-                   "cpu_s": f"{sol.cpu_s:.3f}"}
+        rows[i] = {"index": i, "cost": f"{sol.cost:.9f}", "status": sol.status.value, "cpu_s": f"{sol.cpu_s:.3f}"}
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, ["index", "cost", "status", "cpu_s"])
         w.writeheader()
         w.writerows(rows[i] for i in sorted(rows))
     missing = [i for i, r in rows.items() if r["status"] != "optimal"]
-    print(f"{path}: {len(rows) - len(missing)} of {len(rows)} optimal"
-          + (f"; not proven: {missing}" if missing else ""))
+    print(
+        f"{path}: {len(rows) - len(missing)} of {len(rows)} optimal" + (f"; not proven: {missing}" if missing else "")
+    )
     return 0 if not missing else 1
 
 
@@ -95,12 +96,19 @@ def curve_rows(directory: Path = COMMITTED_DIR, optima: Path = RESULTS) -> list[
         final = int(card["instances_seen"])
         for r in csv.DictReader(log_path.open()):
             seen = int(float(r["instances_seen"]))
-            rows.append({"variant": card["variant"], "size": own, "stage": card_path.name,
-                         "in_fit": int(seen > 0 and seen >= final / 2),
-                         "instances_at_size": before_here + seen,
-                         "instances_total": before + seen, "val_len": float(r["val_len"]),
-                         "mean_optimum": round(ref, 6),
-                         "gap_pct": round(100 * (float(r["val_len"]) / ref - 1), 4)})
+            rows.append(
+                {
+                    "variant": card["variant"],
+                    "size": own,
+                    "stage": card_path.name,
+                    "in_fit": int(seen > 0 and seen >= final / 2),
+                    "instances_at_size": before_here + seen,
+                    "instances_total": before + seen,
+                    "val_len": float(r["val_len"]),
+                    "mean_optimum": round(ref, 6),
+                    "gap_pct": round(100 * (float(r["val_len"]) / ref - 1), 4),
+                }
+            )
     return sorted(rows, key=lambda r: (r["variant"], r["size"], r["instances_at_size"]))
 
 
@@ -158,17 +166,22 @@ def build_curve(directory: Path = COMMITTED_DIR, optima: Path = RESULTS) -> Curv
         fit = fit_trend(rs)
         if fit is not None:
             a, b = fit
-            trends.append({"variant": variant, "size": size, "intercept_log": round(a, 5),
-                           "slope_log": round(b, 5),
-                           "extrapolated_gap_pct_at_20M": round(math.exp(a + b * math.log(PAPER_INSTANCES)), 4)})
+            trends.append(
+                {
+                    "variant": variant,
+                    "size": size,
+                    "intercept_log": round(a, 5),
+                    "slope_log": round(b, 5),
+                    "extrapolated_gap_pct_at_20M": round(math.exp(a + b * math.log(PAPER_INSTANCES)), 4),
+                }
+            )
     return Curve(rows, groups, trends)
 
 
 def write_curve(out_dir: Path = RESULTS, directory: Path = COMMITTED_DIR) -> int:
     curve = build_curve(directory, out_dir)
     if curve is None:
-        print("no training log has a certified validation reference; run `certify` first",
-              file=sys.stderr)
+        print("no training log has a certified validation reference; run `certify` first", file=sys.stderr)
         return 2
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path, trend_path = out_dir / "learning_curve.csv", out_dir / "learning_curve_trend.csv"
@@ -188,8 +201,10 @@ def rebuild_artifacts(root: Path) -> tuple[list[Artifact], list[str]]:
         return [], [f"{MMFL_DIR}/learning_curve.*: no training log has a certified validation set"]
     fig = Figure("learning_curve", {}, curve.plot, 0)
     study = "mmfl (training logs)"
-    return [Artifact(f"{MMFL_DIR}/learning_curve.csv", curve.csv_text(), study, CURVE_COMMAND, None, fig),
-            Artifact(f"{MMFL_DIR}/learning_curve_trend.csv", curve.trend_text(), study, CURVE_COMMAND)], []
+    return [
+        Artifact(f"{MMFL_DIR}/learning_curve.csv", curve.csv_text(), study, CURVE_COMMAND, None, fig),
+        Artifact(f"{MMFL_DIR}/learning_curve_trend.csv", curve.trend_text(), study, CURVE_COMMAND),
+    ], []
 
 
 def _plot(groups, trends, path: Path) -> None:
@@ -211,34 +226,44 @@ def _plot(groups, trends, path: Path) -> None:
         for t in trends:  # the fit only where measured: no band, so no line beyond the data
             if t["size"] != size:
                 continue
-            seen = [r["instances_at_size"] for (v, s), rs in groups.items() if (v, s) == (t["variant"], size)
-                    for r in rs if r["instances_at_size"] > 0]
+            seen = [
+                r["instances_at_size"]
+                for (v, s), rs in groups.items()
+                if (v, s) == (t["variant"], size)
+                for r in rs
+                if r["instances_at_size"] > 0
+            ]
             if seen:
                 xs = np.logspace(np.log10(min(seen)), np.log10(max(seen)), 50)
-                ax.plot(xs, np.exp(t["intercept_log"] + t["slope_log"] * np.log(xs)), "--",
-                        color=colours.get(t["variant"]), lw=0.8, label=f"{t['variant']} log-log fit")
-            notes.append(f"{t['variant']}: the fit would give {t['extrapolated_gap_pct_at_20M']:.2g}% "
-                         "at the paper's 20M instances (not drawn: no interval)")
+                ax.plot(
+                    xs,
+                    np.exp(t["intercept_log"] + t["slope_log"] * np.log(xs)),
+                    "--",
+                    color=colours.get(t["variant"]),
+                    lw=0.8,
+                    label=f"{t['variant']} log-log fit",
+                )
+            notes.append(
+                f"{t['variant']}: the fit would give {t['extrapolated_gap_pct_at_20M']:.2g}% "
+                "at the paper's 20M instances (not drawn: no interval)"
+            )
         if notes:
             ax.text(0.0, -0.2, "\n".join(notes), transform=ax.transAxes, fontsize=6.5, va="top")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(f"training instances at {size} (warm starts at smaller sizes not counted)",
-                      fontsize=8)
+        ax.set_xlabel(f"training instances at {size} (warm starts at smaller sizes not counted)", fontsize=8)
         ax.set_ylabel("validation gap to certified optima, %")
         ax.set_title(f"{size}: 256 held-out instances, greedy, best of n/4 starts", fontsize=9)
         ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, which="both", lw=0.3)
-    fig.suptitle("MMFL learning curves on this CPU (dashed: log-log fit over the measured range)",
-                 fontsize=10)
+    fig.suptitle("MMFL learning curves on this CPU (dashed: log-log fit over the measured range)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m solvers.mmfl.learning_curve",
-                                 description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m solvers.mmfl.learning_curve", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True)
     c = sub.add_parser("certify", help="certified optima of a size's validation set")
     c.add_argument("--size", type=parse_size, required=True)

@@ -13,6 +13,7 @@ Variants: ``mmfl`` (everything), ``mmfl-nofusion`` (the same combination of the 
 outputs with the fusion layers removed), ``pomo`` (graph encoder only: no image at all).
 Padding: every attention takes a key-padding mask; means are over real nodes / patches only.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -117,13 +118,13 @@ class ImageEncoder(nn.Module):
         self.layers = nn.ModuleList(EncoderLayer(cfg) for _ in range(cfg.image_layers))
 
     def forward(self, images: torch.Tensor, sides: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        z = self.embed(images)                      # [B,d,G,G]
-        B, d, G, _ = z.shape
-        z = z.flatten(2).transpose(1, 2)            # [B,G*G,d], row-major patches
+        z = self.embed(images)  # [B,d,G,G]
+        _B, _d, G, _ = z.shape
+        z = z.flatten(2).transpose(1, 2)  # [B,G*G,d], row-major patches
         grid = torch.arange(G, device=images.device)
         gi, gj = torch.meshgrid(grid, grid, indexing="ij")
         gi, gj = gi.reshape(1, -1), gj.reshape(1, -1)
-        g = (sides // self.patch).unsqueeze(1)      # patches per side of each instance
+        g = (sides // self.patch).unsqueeze(1)  # patches per side of each instance
         mask = (gi < g) & (gj < g)
         pos_in = torch.stack([gi / g, gj / g], dim=-1).to(z.dtype)
         z = z + self.pos(pos_in)
@@ -167,7 +168,7 @@ class Fusion(nn.Module):
         im = _unless_full(torch.cat([i_mask, ones], dim=1))
         for layer in self.layers:
             g, i = layer(g, gm, i, im)
-        return g[:, :n], i[:, :h_i.shape[1]]
+        return g[:, :n], i[:, : h_i.shape[1]]
 
 
 class Decoder(nn.Module):
@@ -189,20 +190,24 @@ class Decoder(nn.Module):
         B, N, d = h.shape
         H = self.cfg.heads
         split = lambda t: t.view(B, N, H, d // H).transpose(1, 2)  # [B,H,N,dh]
-        return {"ql": self.q_last(h), "k": split(self.k(h)), "v": split(self.v(h)),
-                "ks": self.k_single(h), "qg": self.q_graph(context).unsqueeze(1)}
+        return {
+            "ql": self.q_last(h),
+            "k": split(self.k(h)),
+            "v": split(self.v(h)),
+            "ks": self.k_single(h),
+            "qg": self.q_graph(context).unsqueeze(1),
+        }
 
     def logits(self, cache: dict, last: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         """Clipped, masked compatibilities [B,P,N]; ``last`` [B,P] nodes, ``mask`` [B,P,N] true = allowed."""
         ql = cache["ql"]  # W_last h of every node, once per encoding (a row gather per step)
-        B, N, d = ql.shape
+        B, _N, d = ql.shape
         H, P = self.cfg.heads, last.shape[1]
         q_last = torch.gather(ql, 1, last.unsqueeze(-1).expand(-1, -1, d))
         q = (cache["qg"] + q_last).view(B, P, H, d // H).transpose(1, 2)
-        att = torch.nn.functional.scaled_dot_product_attention(
-            q, cache["k"], cache["v"], attn_mask=mask.unsqueeze(1))
+        att = torch.nn.functional.scaled_dot_product_attention(q, cache["k"], cache["v"], attn_mask=mask.unsqueeze(1))
         glimpse = self.combine(att.transpose(1, 2).reshape(B, P, d))
-        score = torch.matmul(glimpse, cache["ks"].transpose(1, 2)) / d ** 0.5
+        score = torch.matmul(glimpse, cache["ks"].transpose(1, 2)) / d**0.5
         score = self.cfg.clip * torch.tanh(score)
         return score.masked_fill(~mask, float("-inf"))
 

@@ -7,6 +7,7 @@ first nodes of every rollout (the multi-start).  The scale-family generator here
 rule of :mod:`gtspbench.instances.families` (depot uniform, n uniform points, random membership with
 every cluster non-empty), batched in torch so that training draws instances on the fly.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -39,27 +40,32 @@ class ProblemBatch:
     def batch_size(self) -> int:
         return int(self.coords.shape[0])
 
-    def to(self, device: torch.device | str) -> "ProblemBatch":
+    def to(self, device: torch.device | str) -> ProblemBatch:
         return ProblemBatch(*(getattr(self, f).to(device) for f in FIELDS))
 
-    def slice(self, lo: int, hi: int) -> "ProblemBatch":
+    def slice(self, lo: int, hi: int) -> ProblemBatch:
         return ProblemBatch(*(getattr(self, f)[lo:hi] for f in FIELDS))
 
-    def augmented(self, times: int) -> "ProblemBatch":
+    def augmented(self, times: int) -> ProblemBatch:
         """The batch ``times`` over, block a (rows a*B..(a+1)*B-1) under the a-th dihedral
         symmetry of the unit square: POMO's x8 augmentation in one batch."""
-        tiled = ProblemBatch(*(getattr(self, f).repeat(times, *[1] * (getattr(self, f).dim() - 1))
-                               for f in FIELDS))
+        tiled = ProblemBatch(*(getattr(self, f).repeat(times, *[1] * (getattr(self, f).dim() - 1)) for f in FIELDS))
         B = self.batch_size
         tiled.coords = torch.cat([dihedral(self.coords, a) for a in range(times)], dim=0)
         assert tiled.coords.shape[0] == times * B
         return tiled
 
-    def repeat_rollouts(self, times: int) -> "ProblemBatch":
+    def repeat_rollouts(self, times: int) -> ProblemBatch:
         """Each rollout ``times`` times in a row (several sampled tours per start)."""
-        return ProblemBatch(self.coords, self.labels, self.node_mask, self.n_clusters,
-                            self.prefix.repeat_interleave(times, dim=1), self.prefix_len,
-                            self.rollout_mask.repeat_interleave(times, dim=1))
+        return ProblemBatch(
+            self.coords,
+            self.labels,
+            self.node_mask,
+            self.n_clusters,
+            self.prefix.repeat_interleave(times, dim=1),
+            self.prefix_len,
+            self.rollout_mask.repeat_interleave(times, dim=1),
+        )
 
 
 FIELDS = ("coords", "labels", "node_mask", "n_clusters", "prefix", "prefix_len", "rollout_mask")
@@ -70,8 +76,7 @@ def rollouts_for(n_points: int) -> int:
     return max(1, n_points // 4)
 
 
-def nearest_prefix(coords: torch.Tensor, start: torch.Tensor, allowed: torch.Tensor,
-                   k: int) -> torch.Tensor:
+def nearest_prefix(coords: torch.Tensor, start: torch.Tensor, allowed: torch.Tensor, k: int) -> torch.Tensor:
     """[B,k',2] prefixes (start, j-th nearest allowed node of start), k' = min(k, fewest allowed):
     the paper's multi-start (start = the depot, allowed = every other node)."""
     origin = torch.gather(coords, 1, start.view(-1, 1, 1).expand(-1, 1, 2))
@@ -101,9 +106,15 @@ def random_scale_batch(batch: int, n: int, m: int, generator: torch.Generator) -
     labels = torch.cat([torch.zeros(batch, 1, dtype=torch.long), labels], dim=1)
     node_mask = torch.ones(batch, n + 1, dtype=torch.bool)
     k = rollouts_for(n)
-    return ProblemBatch(coords, labels, node_mask, torch.full((batch,), m + 1),
-                        depot_prefix(coords, node_mask, k), torch.full((batch,), 2),
-                        torch.ones(batch, k, dtype=torch.bool))
+    return ProblemBatch(
+        coords,
+        labels,
+        node_mask,
+        torch.full((batch,), m + 1),
+        depot_prefix(coords, node_mask, k),
+        torch.full((batch,), 2),
+        torch.ones(batch, k, dtype=torch.bool),
+    )
 
 
 def model_coords(instance: Instance) -> np.ndarray:
@@ -120,8 +131,11 @@ def model_coords(instance: Instance) -> np.ndarray:
 def start_labels(instance: Instance) -> tuple[np.ndarray, int]:
     """(labels, start cluster): with a depot, the instance's clusters with the depot's cluster
     renumbered 0; without one, the smallest cluster becomes 0 (its vertices are the starts)."""
-    start = (int(instance.cluster_of[instance.depot]) if instance.depot is not None
-             else int(np.argmin(instance.cluster_sizes)))
+    start = (
+        int(instance.cluster_of[instance.depot])
+        if instance.depot is not None
+        else int(np.argmin(instance.cluster_sizes))
+    )
     lab = instance.cluster_of.copy()
     lab[instance.cluster_of == 0] = start
     lab[instance.cluster_of == start] = 0
@@ -142,11 +156,11 @@ def instances_batch(instances: list[Instance], starts: int | None = None) -> Pro
     prefixes, prefix_len = [], torch.zeros(B, dtype=torch.long)
     for b, inst in enumerate(instances):
         lab, start = start_labels(inst)
-        coords[b, :inst.n] = torch.tensor(model_coords(inst), dtype=torch.float32)  # a copy
-        labels[b, :inst.n] = torch.from_numpy(lab)
-        node_mask[b, :inst.n] = True
+        coords[b, : inst.n] = torch.tensor(model_coords(inst), dtype=torch.float32)  # a copy
+        labels[b, : inst.n] = torch.from_numpy(lab)
+        node_mask[b, : inst.n] = True
         n_clusters[b] = inst.m
-        own = (coords[b:b + 1, :inst.n], node_mask[b:b + 1, :inst.n])
+        own = (coords[b : b + 1, : inst.n], node_mask[b : b + 1, : inst.n])
         if inst.depot is not None and inst.depot != 0:  # the families' layout
             raise ValueError(f"{inst.name}: depot must be vertex 0, got {inst.depot}")
         if inst.m == 1:
@@ -157,7 +171,7 @@ def instances_batch(instances: list[Instance], starts: int | None = None) -> Pro
         else:  # each vertex of the smallest cluster, then its nearest nodes of other clusters
             verts = torch.from_numpy(inst.clusters[start].copy())
             k = starts or rollouts_for(inst.n)
-            other = (labels[b:b + 1, :inst.n] != 0).expand(len(verts), -1)
+            other = (labels[b : b + 1, : inst.n] != 0).expand(len(verts), -1)
             pre = nearest_prefix(own[0].expand(len(verts), -1, -1), verts, other, k).reshape(-1, 2)
             prefix_len[b] = 2
         prefixes.append(pre)
@@ -165,15 +179,14 @@ def instances_batch(instances: list[Instance], starts: int | None = None) -> Pro
     prefix = torch.zeros(B, P, 2, dtype=torch.long)
     rollout_mask = torch.zeros(B, P, dtype=torch.bool)
     for b, pre in enumerate(prefixes):
-        prefix[b, :pre.shape[0]] = pre
-        prefix[b, pre.shape[0]:] = pre[0]
-        rollout_mask[b, :pre.shape[0]] = True
+        prefix[b, : pre.shape[0]] = pre
+        prefix[b, pre.shape[0] :] = pre[0]
+        rollout_mask[b, : pre.shape[0]] = True
     return ProblemBatch(coords, labels, node_mask, n_clusters, prefix, prefix_len, rollout_mask)
 
 
 def dihedral(coords: torch.Tensor, which: int) -> torch.Tensor:
     """The ``which``-th of POMO's 8 symmetries of the unit square (distances unchanged)."""
     x, y = coords[..., 0], coords[..., 1]
-    a, b = [(x, y), (1 - x, y), (x, 1 - y), (1 - x, 1 - y),
-            (y, x), (1 - y, x), (y, 1 - x), (1 - y, 1 - x)][which]
+    a, b = [(x, y), (1 - x, y), (x, 1 - y), (1 - x, 1 - y), (y, x), (1 - y, x), (y, 1 - x), (1 - y, 1 - x)][which]
     return torch.stack([a, b], dim=-1)

@@ -6,6 +6,7 @@ the nodes whose cluster is not yet visited; choosing a node masks its whole clus
 that has visited all its clusters repeats its last node (zero length, zero log-probability), so
 instances with different m share one loop.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,8 +35,9 @@ def tour_lengths(coords: torch.Tensor, nodes: torch.Tensor) -> torch.Tensor:
     return step.sum(-1)
 
 
-def construct(model: MMFLModel, batch: ProblemBatch, sample: bool,
-              generator: torch.Generator | None = None) -> Rollouts:
+def construct(
+    model: MMFLModel, batch: ProblemBatch, sample: bool, generator: torch.Generator | None = None
+) -> Rollouts:
     """Run every rollout of ``batch`` to a complete tour (one node of each cluster)."""
     cache = model.encode(batch.coords, batch.labels, batch.node_mask)
     B, N = batch.labels.shape
@@ -52,15 +54,12 @@ def construct(model: MMFLModel, batch: ProblemBatch, sample: bool,
     last = batch.prefix[:, :, 0]
     steps = []
     for t in range(M):
-        done = visited.sum(-1) >= need                                      # [B,P]
+        done = visited.sum(-1) >= need  # [B,P]
         forced = (t < batch.prefix_len).view(B, 1).expand(B, P)
-        if t < batch.prefix.shape[2]:
-            chosen = batch.prefix[:, :, t]
-        else:
-            chosen = last
+        chosen = batch.prefix[:, :, t] if t < batch.prefix.shape[2] else last
         free = ~forced & ~done
         if bool(free.any()):
-            allowed = ~(torch.gather(visited, 2, labels) | pad)           # [B,P,N]
+            allowed = ~(torch.gather(visited, 2, labels) | pad)  # [B,P,N]
             allowed = allowed | (~free).unsqueeze(-1) & (torch.arange(N, device=device) == 0)
             logits = model.decoder.logits(cache, last, allowed)
             logp = torch.log_softmax(logits.float(), dim=-1)  # float32 under autocast too

@@ -21,6 +21,7 @@ setting once, without one): one pass is the method, and each decode setting (gre
 ``samples`` per start x8) is its own point on the time axis, its time everything from the
 instance to the tour.
 """
+
 from __future__ import annotations
 
 import time
@@ -51,15 +52,28 @@ from solvers.mmfl.rollout import construct
 class _PolicySolver(Solver):
     variant: ClassVar[str]
     version = "1"
-    capabilities = Capabilities(asymmetric=False, needs_coordinates=True, needs_depot=False,
-                                deterministic=True, time_limited=False)
-    option_types = {"device": str, "checkpoints": str, "batch_size": int, "mode": str,
-                    "samples": int, "augment": int, "starts": (int, str, type(None)),
-                    "threads": int}
+    capabilities = Capabilities(
+        asymmetric=False, needs_coordinates=True, needs_depot=False, deterministic=True, time_limited=False
+    )
+    option_types = {
+        "device": str,
+        "checkpoints": str,
+        "batch_size": int,
+        "mode": str,
+        "samples": int,
+        "augment": int,
+        "starts": (int, str, type(None)),
+        "threads": int,
+    }
     # samples x starts x 8 rollouts are decoded at once: a few hundred samples is already
     # a minute per instance on a CPU
-    option_ranges = {"batch_size": Range(1, 4096), "samples": Range(1, 1024),
-                     "augment": Range(1, 8), "starts": Range(1, 10_000), "threads": Range(1, 256)}
+    option_ranges = {
+        "batch_size": Range(1, 4096),
+        "samples": Range(1, 1024),
+        "augment": Range(1, 8),
+        "starts": Range(1, 10_000),
+        "threads": Range(1, 256),
+    }
 
     def __init__(self, **options):
         super().__init__(**options)
@@ -104,8 +118,7 @@ class _PolicySolver(Solver):
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         return self._solve_batch([instance], budget, seed)[0]
 
-    def solve_many(self, instances: list[Instance], budget: Budget = Budget(),
-                   seed: int = 0) -> list[Solution]:
+    def solve_many(self, instances: list[Instance], budget: Budget = Budget(), seed: int = 0) -> list[Solution]:
         """Solve a dataset in padded batches of ``batch_size`` (default 32) per model; each
         row's wall/cpu time is its share of its batch's (``batch_wall_s`` in metadata)."""
         results: list[Solution | None] = [None] * len(instances)
@@ -122,7 +135,7 @@ class _PolicySolver(Solver):
         size = int(self.options.get("batch_size", 32))
         for idx in groups.values():
             for s in range(0, len(idx), size):
-                chunk = idx[s:s + size]
+                chunk = idx[s : s + size]
                 wall0, cpu0 = time.perf_counter(), _cpu_seconds()
                 outs = self._solve_batch([instances[i] for i in chunk], budget, seed)
                 wall = (time.perf_counter() - wall0) / len(chunk)
@@ -153,17 +166,20 @@ class _PolicySolver(Solver):
         nodes = out.nodes.cpu().view(augment, B, P, -1).transpose(0, 1).reshape(B, augment * P, -1).numpy()
         valid = np.tile(batch.rollout_mask.numpy(), (1, augment))
         card = self._cards[size]
-        meta_base = {"model": f"{self.variant}-n{size[0]}-m{size[1]}",
-                     "model_instances_seen": card.get("instances_seen"), "mode": mode,
-                     "augment": augment, "samples_per_start": samples,
-                     "device": str(self.device)}
+        meta_base = {
+            "model": f"{self.variant}-n{size[0]}-m{size[1]}",
+            "model_instances_seen": card.get("instances_seen"),
+            "mode": mode,
+            "augment": augment,
+            "samples_per_start": samples,
+            "device": str(self.device),
+        }
         outputs = []
         for b, inst in enumerate(instances):
-            tours = nodes[b, valid[b], :inst.m]
+            tours = nodes[b, valid[b], : inst.m]
             costs = inst.costs[tours, np.roll(tours, -1, axis=1)].sum(axis=1)
             best = int(np.argmin(costs))
-            meta = dict(meta_base, starts=int(batch.rollout_mask[b].sum()) // samples,
-                        rollouts=int(valid[b].sum()))
+            meta = dict(meta_base, starts=int(batch.rollout_mask[b].sum()) // samples, rollouts=int(valid[b].sum()))
             outputs.append(SolverOutput(tours[best].tolist(), Status.OK, metadata=meta))
         return outputs
 

@@ -21,6 +21,7 @@ path; instances are drawn on the CPU from the seeded generator, so data do not d
 device).  ``--precision auto`` is bf16 autocast on CUDA and float32 on CPU (bf16 autocast was
 measured slower on this CPU); ``bf16`` forces autocast on either, ``fp32`` turns it off.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -67,20 +68,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clip", type=float, default=1.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--val-size", type=int, default=256)
-    p.add_argument("--run-dir", type=Path, default=None,
-                   help="default results/scratch/mmfl/VARIANT-nN-mM")
+    p.add_argument("--run-dir", type=Path, default=None, help="default results/scratch/mmfl/VARIANT-nN-mM")
     p.add_argument("--time-budget", type=float, default=None, help="stop after S seconds")
     p.add_argument("--max-batches", type=int, default=None, help="stop after B batches in total")
     p.add_argument("--save-every", type=float, default=300.0, help="seconds between saves")
-    p.add_argument("--init-from", type=Path, default=None,
-                   help="start a new run from these committed weights (a smaller size's model)")
+    p.add_argument(
+        "--init-from",
+        type=Path,
+        default=None,
+        help="start a new run from these committed weights (a smaller size's model)",
+    )
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--device", default="cpu", help="cpu or cuda (cuda:N)")
-    p.add_argument("--precision", choices=("auto", "fp32", "bf16"), default="auto",
-                   help="autocast: auto = bf16 on CUDA, fp32 on CPU")
+    p.add_argument(
+        "--precision",
+        choices=("auto", "fp32", "bf16"),
+        default="auto",
+        help="autocast: auto = bf16 on CUDA, fp32 on CPU",
+    )
     p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--export", action="store_true",
-                   help="write the run's weights and card to --export-dir and exit")
+    p.add_argument("--export", action="store_true", help="write the run's weights and card to --export-dir and exit")
     p.add_argument("--export-dir", type=Path, default=COMMITTED_DIR)
     return p
 
@@ -118,8 +125,7 @@ def autocast(device: torch.device | str, precision: str = "fp32"):
     return contextlib.nullcontext()
 
 
-def train_step(model, optimizer, batch, generator, clip: float,
-               precision: str = "fp32") -> tuple[float, float]:
+def train_step(model, optimizer, batch, generator, clip: float, precision: str = "fp32") -> tuple[float, float]:
     """One policy-gradient step on ``batch``; returns (loss, mean rollout length).  Under bf16
     the network runs in bf16; log-probabilities, lengths and the loss stay float32."""
     with autocast(batch.coords.device, precision):
@@ -164,22 +170,33 @@ def export(args) -> int:
     bpe = state["batches_per_epoch"]
     ref = mean_optimum(n, m) if state["args"]["val_size"] == 256 else None
     card = {
-        "variant": args.variant, "n": n, "m": m, "weights": weights.name,
-        "parameters": parameter_count(model), "instances_seen": state["instances_seen"],
-        "batches": state["step"], "epochs_completed": round(state["step"] / bpe, 4),
-        "epoch_size": state["args"]["epoch_size"], "batch_size": state["args"]["batch_size"],
-        "planned_epochs": state["args"]["epochs"], "lr_now": state["lr"],
+        "variant": args.variant,
+        "n": n,
+        "m": m,
+        "weights": weights.name,
+        "parameters": parameter_count(model),
+        "instances_seen": state["instances_seen"],
+        "batches": state["step"],
+        "epochs_completed": round(state["step"] / bpe, 4),
+        "epoch_size": state["args"]["epoch_size"],
+        "batch_size": state["args"]["batch_size"],
+        "planned_epochs": state["args"]["epochs"],
+        "lr_now": state["lr"],
         "instances_by_size": budget,
         "wall_time_s": round(state["wall_s"], 1),
         "wall_time_total_s": round(state["wall_s"] + (source or {}).get("wall_time_total_s", 0.0), 1),
-        "hardware": state["hardware"], "device": state["args"].get("device", "cpu"),
-        "precision": resolved_precision(state["args"].get("device", "cpu"),
-                                        state["args"].get("precision", "fp32")),
-        "validation": {"instances": state["args"]["val_size"], "seed": VALIDATION_SEED + n,
-                       "rule": "scale family, greedy, best of int(n/4) starts, no augmentation",
-                       "mean_tour_length": round(val, 5),
-                       "gap_pct_to_certified_optima": None if ref is None else round(100 * (val / ref - 1), 4)},
-        "seed": state["args"]["seed"], "weights_dtype": "float16",
+        "hardware": state["hardware"],
+        "device": state["args"].get("device", "cpu"),
+        "precision": resolved_precision(state["args"].get("device", "cpu"), state["args"].get("precision", "fp32")),
+        "validation": {
+            "instances": state["args"]["val_size"],
+            "seed": VALIDATION_SEED + n,
+            "rule": "scale family, greedy, best of int(n/4) starts, no augmentation",
+            "mean_tour_length": round(val, 5),
+            "gap_pct_to_certified_optima": None if ref is None else round(100 * (val / ref - 1), 4),
+        },
+        "seed": state["args"]["seed"],
+        "weights_dtype": "float16",
         "init_from": source,
         "trainer": "solvers.mmfl.train (REINFORCE, shared mean baseline)",
     }
@@ -194,13 +211,20 @@ def _init_card(path: str | None) -> dict | None:
     if not path or path == "None":
         return None
     card = read_card(Path(path).with_suffix(".json"))
-    earlier = (card.get("init_from") or {}).get("wall_time_total_s",
-                                                 (card.get("init_from") or {}).get("wall_time_s", 0.0))
+    earlier = (card.get("init_from") or {}).get(
+        "wall_time_total_s", (card.get("init_from") or {}).get("wall_time_s", 0.0)
+    )
     total_wall = card.get("wall_time_total_s", card["wall_time_s"] + earlier)
-    return {"weights": Path(path).name, "n": card["n"], "m": card["m"],
-            "instances_seen": card["instances_seen"], "wall_time_s": card["wall_time_s"],
-            "instances_by_size": training_budget(card), "wall_time_total_s": round(total_wall, 1),
-            "validation_mean_tour_length": card.get("validation", {}).get("mean_tour_length")}
+    return {
+        "weights": Path(path).name,
+        "n": card["n"],
+        "m": card["m"],
+        "instances_seen": card["instances_seen"],
+        "wall_time_s": card["wall_time_s"],
+        "instances_by_size": training_budget(card),
+        "wall_time_total_s": round(total_wall, 1),
+        "validation_mean_tour_length": card.get("validation", {}).get("mean_tour_length"),
+    }
 
 
 def archive_replaced(directory: Path, stem: str, new_budget: dict[str, int]) -> None:
@@ -286,29 +310,46 @@ def train(args) -> int:
     run.mkdir(parents=True, exist_ok=True)
     if not log_path.exists():
         with log_path.open("w", newline="") as fh:
-            csv.writer(fh).writerow(["epoch", "batch", "instances_seen", "train_loss", "train_len",
-                                     "val_len", "lr", "wall_s"])
+            csv.writer(fh).writerow(
+                ["epoch", "batch", "instances_seen", "train_loss", "train_len", "val_len", "lr", "wall_s"]
+            )
         v0 = validate(model, val_batch, args.device)
         _log(log_path, 0, 0, 0, math.nan, math.nan, v0, sched.get_last_lr()[0], 0.0)
         save_weights(model, run / "snapshots" / f"i{state['instances_seen']}.pt")
 
     def save() -> None:
-        save_resume(resume, {
-            "model": model.state_dict(), "optimizer": opt.state_dict(),
-            "scheduler": sched.state_dict(), "generator": gen.get_state(),
-            **({} if sample_gen is gen else {"sample_generator": sample_gen.get_state()}),
-            "config": model.cfg.to_dict(), "args": {k: (str(v) if isinstance(v, Path) else v)
-                                                    for k, v in vars(args).items()},
-            "batches_per_epoch": batches_per_epoch, "lr": sched.get_last_lr()[0],
-            "hardware": hardware(), "init_card": init_card, **state})
+        save_resume(
+            resume,
+            {
+                "model": model.state_dict(),
+                "optimizer": opt.state_dict(),
+                "scheduler": sched.state_dict(),
+                "generator": gen.get_state(),
+                **({} if sample_gen is gen else {"sample_generator": sample_gen.get_state()}),
+                "config": model.cfg.to_dict(),
+                "args": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()},
+                "batches_per_epoch": batches_per_epoch,
+                "lr": sched.get_last_lr()[0],
+                "hardware": hardware(),
+                "init_card": init_card,
+                **state,
+            },
+        )
 
     t_start = time.perf_counter()
     last_save = t_start
     wall0 = state["wall_s"]
     losses, lens = [], []
     from tqdm import tqdm
-    bar = tqdm(total=total, initial=state["step"], disable=args.no_progress, unit="batch",
-               desc=checkpoint_name(args.variant, n, m), mininterval=5.0)
+
+    bar = tqdm(
+        total=total,
+        initial=state["step"],
+        disable=args.no_progress,
+        unit="batch",
+        desc=checkpoint_name(args.variant, n, m),
+        mininterval=5.0,
+    )
     limit = total if args.max_batches is None else min(total, args.max_batches)
     stop = False
     while state["step"] < limit and not stop:
@@ -323,14 +364,21 @@ def train(args) -> int:
         state["wall_s"] = wall0 + now - t_start
         bar.update(1)
         bar.set_postfix(len=f"{length:.3f}")
-        stop = ((args.time_budget is not None and now - t_start >= args.time_budget)
-                or state["step"] >= limit)
+        stop = (args.time_budget is not None and now - t_start >= args.time_budget) or state["step"] >= limit
         if state["step"] % batches_per_epoch == 0 or stop:
             epoch = state["step"] / batches_per_epoch
             v = validate(model, val_batch, args.device)
-            _log(log_path, round(epoch, 4), state["step"], state["instances_seen"],
-                 sum(losses) / len(losses), sum(lens) / len(lens), v, sched.get_last_lr()[0],
-                 state["wall_s"])
+            _log(
+                log_path,
+                round(epoch, 4),
+                state["step"],
+                state["instances_seen"],
+                sum(losses) / len(losses),
+                sum(lens) / len(lens),
+                v,
+                sched.get_last_lr()[0],
+                state["wall_s"],
+            )
             losses, lens = [], []
             save_weights(model, run / "snapshots" / f"i{state['instances_seen']}.pt")
             save()

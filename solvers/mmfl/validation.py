@@ -7,6 +7,7 @@ other.  The set of a size is 256 scale-family instances from seed ``VALIDATION_S
 drawn apart from the training stream and from the benchmark families; its optima are in
 results/mmfl/validation-optima-nN-mM.csv.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,10 +45,17 @@ def validation_instances(n: int, m: int, count: int = VALIDATION_SIZE) -> list[I
     out = []
     for i in range(count):
         xy = batch.coords[i].double().numpy()
-        out.append(Instance(f"val-n{n}-m{m}-{i:03d}", batch.labels[i].numpy(),
-                            cost_matrix(xy, "EXACT_2D"), coords=xy, depot=0,
-                            edge_weight_type="EXACT_2D",
-                            source={"validation": f"n{n}-m{m}", "index": i}))
+        out.append(
+            Instance(
+                f"val-n{n}-m{m}-{i:03d}",
+                batch.labels[i].numpy(),
+                cost_matrix(xy, "EXACT_2D"),
+                coords=xy,
+                depot=0,
+                edge_weight_type="EXACT_2D",
+                source={"validation": f"n{n}-m{m}", "index": i},
+            )
+        )
     return out
 
 

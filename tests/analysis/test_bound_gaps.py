@@ -1,4 +1,5 @@
 """Certified bounds on the true gap, and the robot / scale-up tables, on a hand-made store."""
+
 import pytest
 from identities import current_hash
 
@@ -9,12 +10,30 @@ from gtspbench.store import RunRecord, Store
 
 
 def record(solver, instance, cost, status="ok", family="warehouse", bound=None):
-    return RunRecord(family=family, instance=instance, n=21, m=5, solver=solver,
-                     solver_name=solver, solver_version="1", options={}, seed=0,
-                     budget="t=1s", time_limit=1.0, work_limit=None, config_hash=current_hash(solver),
-                     tour=[0, 1, 2, 3, 4], cost=cost, lower_bound=bound, status=status,
-                     message="", wall_s=1.0, cpu_s=1.0, metadata={},
-                     machine={"cpu": "TestCPU", "host": "h"})
+    return RunRecord(
+        family=family,
+        instance=instance,
+        n=21,
+        m=5,
+        solver=solver,
+        solver_name=solver,
+        solver_version="1",
+        options={},
+        seed=0,
+        budget="t=1s",
+        time_limit=1.0,
+        work_limit=None,
+        config_hash=current_hash(solver),
+        tour=[0, 1, 2, 3, 4],
+        cost=cost,
+        lower_bound=bound,
+        status=status,
+        message="",
+        wall_s=1.0,
+        cpu_s=1.0,
+        metadata={},
+        machine={"cpu": "TestCPU", "host": "h"},
+    )
 
 
 @pytest.fixture
@@ -35,8 +54,8 @@ def test_true_gap_bound_uses_the_optimum_or_the_lower_bound(store):
     bound = certified_true_gap(runs, refs)
     heur = runs["solver"] == "heur"
     by_instance = dict(zip(runs.loc[heur, "instance"], bound[heur]))
-    assert by_instance["warehouse-000"] == pytest.approx(10.0)   # to the certified optimum 100
-    assert by_instance["warehouse-001"] == pytest.approx(25.0)   # to the lower bound 80
+    assert by_instance["warehouse-000"] == pytest.approx(10.0)  # to the certified optimum 100
+    assert by_instance["warehouse-001"] == pytest.approx(25.0)  # to the lower bound 80
     assert by_instance["dubins-000"] != by_instance["dubins-000"]  # NaN: no bound at all
     table = bound_table(runs, refs, ("warehouse", "dubins"))
     assert table.loc["heur", "warehouse"] == "17.50 (2)" and list(table.columns) == ["warehouse"]
@@ -56,4 +75,3 @@ def test_robot_and_scale_up_tables_are_written(store, tmp_path):
     md = (tmp_path / "t" / "table5_robotics.md").read_text()
     assert "dubins" in md and "Certified upper bound on the mean true gap" in md
     assert with_gaps(store.runs(), references(store.runs()))["gap"].notna().all()
-

@@ -1,4 +1,5 @@
 """Reports of a small hand-made store: rows, columns and values are known."""
+
 import re
 
 import numpy as np
@@ -22,12 +23,30 @@ def write_extra_tables(store, out_dir):
 
 
 def record(solver, instance, cost, cpu, status="ok", family="n20-m4", seed=0, bound=None):
-    return RunRecord(family=family, instance=instance, n=21, m=5, solver=solver,
-                     solver_name=solver, solver_version="1", options={}, seed=seed,
-                     budget="t=1s", time_limit=1.0, work_limit=None, config_hash=current_hash(solver),
-                     tour=None if cost is None else [0, 1, 2, 3, 4], cost=cost,
-                     lower_bound=bound, status=status, message="", wall_s=cpu, cpu_s=cpu,
-                     metadata={}, machine={"cpu": "TestCPU", "host": "h"})
+    return RunRecord(
+        family=family,
+        instance=instance,
+        n=21,
+        m=5,
+        solver=solver,
+        solver_name=solver,
+        solver_version="1",
+        options={},
+        seed=seed,
+        budget="t=1s",
+        time_limit=1.0,
+        work_limit=None,
+        config_hash=current_hash(solver),
+        tour=None if cost is None else [0, 1, 2, 3, 4],
+        cost=cost,
+        lower_bound=bound,
+        status=status,
+        message="",
+        wall_s=cpu,
+        cpu_s=cpu,
+        metadata={},
+        machine={"cpu": "TestCPU", "host": "h"},
+    )
 
 
 @pytest.fixture
@@ -59,8 +78,17 @@ def test_summary_rows_columns_and_values(store):
     runs = with_gaps(store.runs(), references(store.runs()))
     table = family_table(runs, ("n20-m4",))
     assert list(table.index) == ["exact", "fast", "flaky"]
-    assert list(table.columns.get_level_values(1)) == ["Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo",
-                                                       "Gap_hi", "Time", "t/inst", "solved"]
+    assert list(table.columns.get_level_values(1)) == [
+        "Obj",
+        "Obj_lo",
+        "Obj_hi",
+        "Gap",
+        "Gap_lo",
+        "Gap_hi",
+        "Time",
+        "t/inst",
+        "solved",
+    ]
     fast = table.loc["fast"]
     assert fast[("n20-m4", "Obj_lo")] <= fast[("n20-m4", "Obj")] <= fast[("n20-m4", "Obj_hi")]
     assert fast[("n20-m4", "Obj_lo")] < fast[("n20-m4", "Obj_hi")]  # two different costs
@@ -125,9 +153,9 @@ def test_a_solver_without_runs_on_a_family_is_an_incomplete_row(store, tmp_path)
 
 def test_gtsplib_table_sets_the_published_best_known_beside_the_reference(tmp_path):
     with Store(tmp_path / "gtsplib.sqlite") as s:
-        s.add(record("fast", "40kroa200", 13406.0, 1.0, family="gtsplib"))   # = best known
-        s.add(record("fast", "31pr152", 51000.0, 1.0, family="gtsplib"))     # below it
-        s.add(record("fast", "11eil51", 174.0, 1.0, family="gtsplib"))       # none published
+        s.add(record("fast", "40kroa200", 13406.0, 1.0, family="gtsplib"))  # = best known
+        s.add(record("fast", "31pr152", 51000.0, 1.0, family="gtsplib"))  # below it
+        s.add(record("fast", "11eil51", 174.0, 1.0, family="gtsplib"))  # none published
         s.add(record("fast", "200dsj1000", 9187884.0, 1.0, family="gtsplib"))
         write_extra_tables(s, tmp_path / "out")
     text = (tmp_path / "out" / "gtsplib.csv").read_text()

@@ -1,6 +1,7 @@
 """Intervals over instances and paired comparisons: coverage of a known mean, determinism,
 degenerate inputs, the exact signed-rank test against hand-computed values and scipy, Holm's
 adjustment, and the bold rule of the paired tables on hand-made runs."""
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -57,8 +58,15 @@ def test_add_intervals_averages_seeds_first():
     rows = []
     for inst in range(10):
         for seed in (0, 1):  # seeds straddle the instance's value: the mean over seeds is it
-            rows.append({"solver": "a", "family": "f", "instance": f"i{inst}", "seed": seed,
-                         "cost": inst + (0.5 if seed else -0.5)})
+            rows.append(
+                {
+                    "solver": "a",
+                    "family": "f",
+                    "instance": f"i{inst}",
+                    "seed": seed,
+                    "cost": inst + (0.5 if seed else -0.5),
+                }
+            )
     runs = pd.DataFrame(rows)
     table = pd.DataFrame({"solver": ["a", "b"], "family": ["f", "f"], "obj": [4.5, np.nan]})
     out = add_intervals(table, runs)
@@ -122,7 +130,7 @@ def test_normal_approximation_only_above_the_exact_limit(monkeypatch):
     d = np.random.default_rng(5).normal(0.2, 1.0, 40)
     assert signed_rank_p(d)[2] == "exact"
     monkeypatch.setattr(statistics, "EXACT_MAX_PAIRS", 30)
-    two, worse, method = signed_rank_p(d)
+    two, _worse, method = signed_rank_p(d)
     assert method == "normal"
     assert two == pytest.approx(stats.wilcoxon(d, method="approx", correction=True).pvalue)
 
@@ -147,9 +155,21 @@ def _runs(costs: dict[str, np.ndarray], sizes=None) -> pd.DataFrame:
     for solver, values in costs.items():
         for i, c in enumerate(values):
             rid += 1
-            rows.append({"id": rid, "family": "f", "instance": f"f-{i:03d}", "solver": solver,
-                         "budget": "t=1s", "seed": 0, "status": "ok", "cost": c, "ref": refs[i],
-                         "gap": 100 * (c - refs[i]) / refs[i], "n": 20 if sizes is None else sizes[i]})
+            rows.append(
+                {
+                    "id": rid,
+                    "family": "f",
+                    "instance": f"f-{i:03d}",
+                    "solver": solver,
+                    "budget": "t=1s",
+                    "seed": 0,
+                    "status": "ok",
+                    "cost": c,
+                    "ref": refs[i],
+                    "gap": 100 * (c - refs[i]) / refs[i],
+                    "n": 20 if sizes is None else sizes[i],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -188,7 +208,7 @@ def test_instances_of_several_sizes_are_summarised_without_raw_lengths():
     runs = _runs({"a": ref, "b": ref * np.array([1.1, 1.0, 1.0, 1.0])}, sizes=[10, 50, 200, 1000])
     table = paired_table(runs).set_index("solver")
     assert table["obj"].isna().all()
-    assert table.loc["b", "ratio"] == pytest.approx(1.1 ** 0.25)
+    assert table.loc["b", "ratio"] == pytest.approx(1.1**0.25)
     assert table.loc["b", "gap"] == pytest.approx(10 / 4)
     text = to_markdown(table.reset_index(), "f")
     assert "Obj (" not in text and "different sizes" in text

@@ -1,6 +1,7 @@
 """The run identity follows behaviour: edits that cannot change a tour change no identity, a
 one-token change in a shared kernel changes exactly the solvers that run it, an edited
 instance is refused or gets a new identity, and proven equivalences keep old runs current."""
+
 import json
 import shutil
 from pathlib import Path
@@ -26,8 +27,7 @@ from gtspbench.paths import REPO_ROOT
 from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep, plan_sweep
 from gtspbench.store import Store
 
-ENTRY_POINTS = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"][
-    "entry-points"][registry.GROUP]
+ENTRY_POINTS = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]["entry-points"][registry.GROUP]
 BUILT_IN = sorted(n for n in ENTRY_POINTS if n != "command")
 
 
@@ -36,8 +36,7 @@ def tree_copy(tmp_path_factory) -> Path:
     """A copy of the project's source (model weights included) to edit."""
     root = tmp_path_factory.mktemp("tree")
     for package in ("gtspbench", "solvers"):
-        shutil.copytree(REPO_ROOT / package, root / package,
-                        ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(REPO_ROOT / package, root / package, ignore=shutil.ignore_patterns("__pycache__"))
     return root
 
 
@@ -49,8 +48,7 @@ def _hashes(root: Path) -> dict[str, str]:
         module, _, cls = ENTRY_POINTS[name].partition(":")
         where = defining_module(tree, module, cls)
         assert where is not None, name
-        patterns = (rf"checkpoints/{name}-n\d+-m\d+\.(pt|json)",) if name in (
-            "mmfl", "mmfl-nofusion", "pomo") else ()
+        patterns = (rf"checkpoints/{name}-n\d+-m\d+\.(pt|json)",) if name in ("mmfl", "mmfl-nofusion", "pomo") else ()
         out[name] = code_hash(tree, where, patterns)
     return out
 
@@ -65,12 +63,18 @@ def _edit(path: Path, old: str, new: str) -> str:
 def test_comments_docstrings_annotations_and_training_files_change_no_identity(tree_copy):
     before = _hashes(tree_copy)
     edits = [
-        (tree_copy / "gtspbench/solver_api.py", "from __future__ import annotations\n",
-         "from __future__ import annotations  # a comment\n\n\n"),
+        (
+            tree_copy / "gtspbench/solver_api.py",
+            "from __future__ import annotations\n",
+            "from __future__ import annotations  # a comment\n\n\n",
+        ),
         (tree_copy / "gtspbench/instance.py", '"""A GTSP instance.', '"""A GTSP instance, reworded.'),
         (tree_copy / "solvers/kernels/cluster_opt.py", "\n", "\n# comment\n"),
-        (tree_copy / "solvers/insertion.py", "def _solve(self, instance: Instance,",
-         "def _solve(self, instance: 'Instance | None',"),
+        (
+            tree_copy / "solvers/insertion.py",
+            "def _solve(self, instance: Instance,",
+            "def _solve(self, instance: 'Instance | None',",
+        ),
         (tree_copy / "solvers/mmfl/train.py", "import argparse\n", "import argparse\nX = 1\n"),
         (tree_copy / "gtspbench/instances/families.py", "\n", "\nX = 1\n"),  # warm-up only
         (tree_copy / "gtspbench/fingerprint.py", "\n", "\nX = 1\n"),  # computes hashes
@@ -100,8 +104,8 @@ def test_a_token_in_a_shared_kernel_changes_exactly_the_solvers_that_run_it(tree
     path = tree_copy / "solvers/kernels/cluster_opt.py"
     text = path.read_text()
     index = text.index("+ 1") if "+ 1" in text else text.index("< ")
-    token = "+ 2" if text[index:index + 3] == "+ 1" else "<="
-    path.write_text(text[:index] + token + text[index + len(token):])
+    token = "+ 2" if text[index : index + 3] == "+ 1" else "<="
+    path.write_text(text[:index] + token + text[index + len(token) :])
     try:
         after = _hashes(tree_copy)
     finally:
@@ -136,8 +140,11 @@ def test_normalization_keeps_behaviour():
 
     with tempfile.TemporaryDirectory() as folder:
         a, b = Path(folder) / "a.py", Path(folder) / "b.py"
-        pairs = [("x = 'a'\n", "x = 'b'\n"), ("def f():\n    return 1\n", "def f():\n    return 2\n"),
-                 ("class A:\n    n: ClassVar[int] = 1\n", "class A:\n    n: int = 1\n")]
+        pairs = [
+            ("x = 'a'\n", "x = 'b'\n"),
+            ("def f():\n    return 1\n", "def f():\n    return 2\n"),
+            ("class A:\n    n: ClassVar[int] = 1\n", "class A:\n    n: int = 1\n"),
+        ]
         for left, right in pairs:
             a.write_text(left)
             b.write_text(right)
@@ -213,8 +220,12 @@ def test_equivalences_are_transitive_and_keep_runs_current(tmp_path, monkeypatch
     ident = spec.identity()
     older, oldest = "0" * 12, "1" * 12
     assert equivalent_codes("insertion", ident.code) == {ident.code}
-    append_equivalences([Equivalence("insertion", oldest, older, 1, "d", "a", "b", "test"),
-                         Equivalence("insertion", older, ident.code, 1, "d", "b", "c", "test")])
+    append_equivalences(
+        [
+            Equivalence("insertion", oldest, older, 1, "d", "a", "b", "test"),
+            Equivalence("insertion", older, ident.code, 1, "d", "b", "c", "test"),
+        ]
+    )
     assert equivalent_codes("insertion", ident.code) == {ident.code, older, oldest}
     old_hash = config_hash("insertion", ident.version, oldest, {})
     assert old_hash in ident.accepted()
@@ -226,12 +237,12 @@ def test_equivalences_are_transitive_and_keep_runs_current(tmp_path, monkeypatch
             "INSERT INTO runs (family, instance, solver, solver_name, solver_version, options, seed,"
             " budget, config_hash, instance_hash, status, created_at) VALUES (?, ?, 'insertion',"
             " 'insertion', '1', '{}', 0, 'w=1', ?, ?, 'ok', 'now')",
-            (inst.family, inst.name, old_hash, instance_hash(inst)))
+            (inst.family, inst.name, old_hash, instance_hash(inst)),
+        )
         plan = plan_sweep(sweep, store)
         assert (len(plan.stored), len(plan.missing)) == (1, 0)
         edited = _instance(0.5)
-        assert len(plan_sweep(Sweep([edited], [spec], budgets=[BudgetSpec(work_limit=1)]),
-                              store).missing) == 1
+        assert len(plan_sweep(Sweep([edited], [spec], budgets=[BudgetSpec(work_limit=1)]), store).missing) == 1
 
 
 def test_identity_changes_with_version_and_options():
@@ -246,8 +257,19 @@ def test_dry_run_and_status_show_the_plan(tmp_path, capsys):
     from gtspbench.cli import main
 
     store = tmp_path / "s.sqlite"
-    sweep = ["--family", "n20-m4", "--instances", "0-1", "--solvers", "insertion",
-             "--work-limit", "1", "--store", str(store), "--no-progress"]
+    sweep = [
+        "--family",
+        "n20-m4",
+        "--instances",
+        "0-1",
+        "--solvers",
+        "insertion",
+        "--work-limit",
+        "1",
+        "--store",
+        str(store),
+        "--no-progress",
+    ]
     assert main(["run", *sweep, "--dry-run"]) == 0
     plan = capsys.readouterr().out.splitlines()
     row = next(line for line in plan if " insertion " in line).split()

@@ -1,6 +1,7 @@
 """The Dubins shortest paths against brute force: random curves of arcs and straights never
 beat them, they reach their goal, and they equal the sampled curve where that one is a
 shortest path (CSC words with short arcs)."""
+
 import numpy as np
 import pytest
 
@@ -30,9 +31,8 @@ def test_random_multi_segment_curves_are_never_shorter():
 def test_short_arc_csc_curves_are_shortest(word):
     rng = np.random.default_rng(1)
     start = _poses(rng, 2000)
-    segs = np.column_stack([rng.uniform(0, np.pi / 3, 2000), rng.uniform(2, 10, 2000),
-                            rng.uniform(0, np.pi / 3, 2000)])
-    length, which = shortest(start, drive(start, word, segs, RHO), RHO)
+    segs = np.column_stack([rng.uniform(0, np.pi / 3, 2000), rng.uniform(2, 10, 2000), rng.uniform(0, np.pi / 3, 2000)])
+    length, _which = shortest(start, drive(start, word, segs, RHO), RHO)
     np.testing.assert_allclose(length, RHO * segs.sum(axis=1), rtol=1e-9, atol=1e-7)
 
 
@@ -40,8 +40,9 @@ def test_short_arc_csc_curves_are_shortest(word):
 def test_ccc_curves_are_matched_or_beaten_by_another_word(word):
     rng = np.random.default_rng(2)
     start = _poses(rng, 2000)
-    segs = np.column_stack([rng.uniform(0, np.pi / 3, 2000), rng.uniform(np.pi, 1.5 * np.pi, 2000),
-                            rng.uniform(0, np.pi / 3, 2000)])
+    segs = np.column_stack(
+        [rng.uniform(0, np.pi / 3, 2000), rng.uniform(np.pi, 1.5 * np.pi, 2000), rng.uniform(0, np.pi / 3, 2000)]
+    )
     length, which = shortest(start, drive(start, word, segs, RHO), RHO)
     sampled = RHO * segs.sum(axis=1)
     same = which == WORDS.index(word)

@@ -5,12 +5,19 @@ from gtspbench.instances import datasets
 from gtspbench.instances.families import ALL_FAMILIES, FAMILIES, ROBOTICS, SCALE_UP, family_seed, generate
 
 SIZE_RULES = {  # family: (n, allowed cluster counts, min size, max size)
-    "n20-m4": (20, {4}, 1, 20), "n50-m10": (50, {10}, 1, 50), "n100-m20": (100, {20}, 1, 100),
-    "n150-m30": (150, {30}, 1, 150), "n200-m40": (200, {40}, 1, 200),
-    "random": (100, {20}, 1, 100), "proximity": (100, {20}, 1, 100),
-    "density": (100, {20}, 1, 100), "hybrid": (100, {20}, 1, 100),
-    "uniform": (100, {20}, 5, 5), "small": (100, {40}, 2, 3),
-    "large": (100, {10, 11, 12}, 8, 10), "mixed": (100, set(range(15, 21)), 1, 15),
+    "n20-m4": (20, {4}, 1, 20),
+    "n50-m10": (50, {10}, 1, 50),
+    "n100-m20": (100, {20}, 1, 100),
+    "n150-m30": (150, {30}, 1, 150),
+    "n200-m40": (200, {40}, 1, 200),
+    "random": (100, {20}, 1, 100),
+    "proximity": (100, {20}, 1, 100),
+    "density": (100, {20}, 1, 100),
+    "hybrid": (100, {20}, 1, 100),
+    "uniform": (100, {20}, 5, 5),
+    "small": (100, {40}, 2, 3),
+    "large": (100, {10, 11, 12}, 8, 10),
+    "mixed": (100, set(range(15, 21)), 1, 15),
 }
 
 
@@ -42,6 +49,7 @@ def test_proximity_clusters_are_compact_and_size_clusters_are_not():
     def spread(family):
         inst = generate(family, 0)
         return np.mean([inst.coords[c].std(axis=0).sum() for c in inst.clusters[1:] if len(c) > 1])
+
     assert spread("proximity") < 0.5 * spread("uniform")
 
 
@@ -67,9 +75,11 @@ def test_scale_up_families_follow_the_scale_rule(family, n, m):
 
 
 # family: (vertices other than the depot, cluster counts, min size, max size, symmetric)
-ROBOT_RULES = {"warehouse": (range(20, 201), {20}, 1, 10, True),
-               "indoor": (range(40, 161), {20}, 2, 8, True),
-               "dubins": (range(160, 321), set(range(20, 41)), 8, 8, False)}
+ROBOT_RULES = {
+    "warehouse": (range(20, 201), {20}, 1, 10, True),
+    "indoor": (range(40, 161), {20}, 2, 8, True),
+    "dubins": (range(160, 321), set(range(20, 41)), 8, 8, False),
+}
 
 
 @pytest.mark.parametrize("family", ROBOTICS)

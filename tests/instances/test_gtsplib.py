@@ -44,8 +44,7 @@ def test_asymmetric_files_are_asymmetric(gtsplib_path):
 def test_geo_distances_match_tsplib_burma14(gtsplib_path):
     # the first row of burma14's distance matrix as TSPLIB publishes it
     inst = read_gtsplib(gtsplib_path / "3burma14.gtsp")
-    assert list(inst.costs[0].astype(int)) == [0, 153, 510, 706, 966, 581, 455, 70, 160, 372,
-                                                157, 567, 342, 398]
+    assert list(inst.costs[0].astype(int)) == [0, 153, 510, 706, 966, 581, 455, 70, 160, 372, 157, 567, 342, 398]
 
 
 def test_rounding_rules():
@@ -73,15 +72,18 @@ EOF
 FULL = np.array([[0, 1, 2, 3], [1, 0, 4, 5], [2, 4, 0, 6], [3, 5, 6, 0]], dtype=float)
 
 
-@pytest.mark.parametrize("fmt, weights", [
-    ("FULL_MATRIX", "0 1 2 3\n1 0 4 5\n2 4 0 6\n3 5 6 0"),
-    ("UPPER_ROW", "1 2 3\n4 5\n6"),
-    ("LOWER_ROW", "1\n2 4\n3 5 6"),
-    ("UPPER_DIAG_ROW", "0 1 2 3 0 4 5 0 6 0"),
-    ("LOWER_DIAG_ROW", "0 1 0 2 4 0 3 5 6 0"),
-    ("UPPER_COL", "1 2 4 3 5 6"),
-    ("LOWER_DIAG_COL", "0 1 2 3 0 4 5 0 6 0"),
-])
+@pytest.mark.parametrize(
+    "fmt, weights",
+    [
+        ("FULL_MATRIX", "0 1 2 3\n1 0 4 5\n2 4 0 6\n3 5 6 0"),
+        ("UPPER_ROW", "1 2 3\n4 5\n6"),
+        ("LOWER_ROW", "1\n2 4\n3 5 6"),
+        ("UPPER_DIAG_ROW", "0 1 2 3 0 4 5 0 6 0"),
+        ("LOWER_DIAG_ROW", "0 1 0 2 4 0 3 5 6 0"),
+        ("UPPER_COL", "1 2 4 3 5 6"),
+        ("LOWER_DIAG_COL", "0 1 2 3 0 4 5 0 6 0"),
+    ],
+)
 @pytest.mark.parametrize("sep", [" : ", ": ", "  ", ":  "])
 def test_edge_weight_formats_and_header_spacing(fmt, weights, sep):
     inst = parse_gtsplib(TINY.format(fmt=fmt, weights=weights, sep=sep))
@@ -110,9 +112,11 @@ def _full_matrix_text(costs: np.ndarray, rows: bool) -> str:
     n = len(costs)
     lines = [" ".join(str(int(v)) for v in row) for row in costs]
     weights = "\n".join(lines) if rows else " ".join(lines)
-    return (f"NAME : big\nTYPE : AGTSP\nDIMENSION : {n}\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
-            f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{weights}\nGTSP_SET_SECTION\n"
-            f"1 1 -1\n2 {' '.join(str(v) for v in range(2, n + 1))} -1\nEOF\n")
+    return (
+        f"NAME : big\nTYPE : AGTSP\nDIMENSION : {n}\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+        f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{weights}\nGTSP_SET_SECTION\n"
+        f"1 1 -1\n2 {' '.join(str(v) for v in range(2, n + 1))} -1\nEOF\n"
+    )
 
 
 def test_a_matrix_on_one_long_line_reads_as_the_same_matrix_in_rows():

@@ -1,4 +1,5 @@
 """DISPLAY_DATA_SECTION: explicit-cost instances keep their coordinates through write and read."""
+
 import numpy as np
 import pytest
 
@@ -64,7 +65,7 @@ def test_the_set_section_is_last_as_glns_jl_reads_it(family):
     exactly one line per cluster."""
     inst = generate(family, 0)
     lines = format_gtsplib(inst).splitlines()
-    sets = lines[lines.index("GTSP_SET_SECTION") + 1:lines.index("EOF")]
+    sets = lines[lines.index("GTSP_SET_SECTION") + 1 : lines.index("EOF")]
     assert len(sets) == inst.m and all(line.endswith(" -1") for line in sets)
     assert lines.index("DEPOT_SECTION") < lines.index("GTSP_SET_SECTION")
     assert parse_gtsplib("\n".join(lines)).depot == inst.depot

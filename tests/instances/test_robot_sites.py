@@ -1,4 +1,5 @@
 """The warehouse and indoor cost models against independent computations."""
+
 import numpy as np
 import pytest
 
@@ -52,8 +53,13 @@ def test_segments_along_a_wall_face_or_through_a_corner_are_free():
 
 def _inside(points: np.ndarray, boxes) -> np.ndarray:
     b = np.asarray(boxes)
-    return np.any((points[:, None, 0] > b[None, :, 0]) & (points[:, None, 0] < b[None, :, 2])
-                  & (points[:, None, 1] > b[None, :, 1]) & (points[:, None, 1] < b[None, :, 3]), axis=1)
+    return np.any(
+        (points[:, None, 0] > b[None, :, 0])
+        & (points[:, None, 0] < b[None, :, 2])
+        & (points[:, None, 1] > b[None, :, 1])
+        & (points[:, None, 1] < b[None, :, 3]),
+        axis=1,
+    )
 
 
 @pytest.mark.parametrize("family, obstacles", [("warehouse", "racks"), ("indoor", "walls")])

@@ -1,6 +1,7 @@
 """TSPLIB's number grammar and character rules (gtspbench.instances.tsplib_text): what Python's float()
 and int() would accept beyond them is refused, and every number in the grammar reads as
 float() reads it."""
+
 import sys
 import unicodedata
 
@@ -10,9 +11,39 @@ from hypothesis import strategies as st
 
 from gtspbench.instances.tsplib_text import first_forbidden, is_integer, is_real, is_real_line
 
-PYTHON_ONLY = ["nan", "NaN", "inf", "-inf", "Infinity", "1_000", "1e1_0", "0x10", "0b1", "0o7",
-               "\u0664", "\uff11\uff12", "\u0661.5", "1\u00a0", " 1", "1 ", "١٢٣", "²", "1j",
-               "", "+", "-", ".", "e5", "1e", "1e+", "--1", "+-1", "1..2", "1.2.3", "1,5"]
+PYTHON_ONLY = [
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "Infinity",
+    "1_000",
+    "1e1_0",
+    "0x10",
+    "0b1",
+    "0o7",
+    "\u0664",
+    "\uff11\uff12",
+    "\u0661.5",
+    "1\u00a0",
+    " 1",
+    "1 ",
+    "١٢٣",
+    "²",
+    "1j",
+    "",
+    "+",
+    "-",
+    ".",
+    "e5",
+    "1e",
+    "1e+",
+    "--1",
+    "+-1",
+    "1..2",
+    "1.2.3",
+    "1,5",
+]
 
 
 @pytest.mark.parametrize("token", PYTHON_ONLY)
@@ -20,15 +51,26 @@ def test_what_only_python_accepts_is_not_a_real(token):
     assert not is_real(token) and not is_integer(token)
 
 
-@pytest.mark.parametrize("token", ["0", "-0", "+7", "12", "1.5", "-1.5", ".5", "5.", "1e5",
-                                   "1E-05", "-2.5e+10", "007", "1.7e308", "1e999"])
+@pytest.mark.parametrize(
+    "token", ["0", "-0", "+7", "12", "1.5", "-1.5", ".5", "5.", "1e5", "1E-05", "-2.5e+10", "007", "1.7e308", "1e999"]
+)
 def test_reals_in_the_grammar(token):
     assert is_real(token)
 
 
-@pytest.mark.parametrize("token, expected", [("0", True), ("-1", True), ("+12", True),
-                                             ("1" * 19, True), ("1" * 20, False), ("1.0", False),
-                                             ("1e3", False), ("١", False)])
+@pytest.mark.parametrize(
+    "token, expected",
+    [
+        ("0", True),
+        ("-1", True),
+        ("+12", True),
+        ("1" * 19, True),
+        ("1" * 20, False),
+        ("1.0", False),
+        ("1e3", False),
+        ("١", False),
+    ],
+)
 def test_integers(token, expected):
     assert is_integer(token) is expected
 
@@ -50,8 +92,10 @@ def test_the_grammar_takes_only_ascii_digits_signs_points_and_exponents(token):
 
 
 @settings(max_examples=300, derandomize=True, deadline=None)
-@given(st.lists(st.floats(allow_nan=False, allow_infinity=False).map(repr), min_size=1, max_size=20),
-       st.sampled_from([" ", "\t", "  ", " \t "]))
+@given(
+    st.lists(st.floats(allow_nan=False, allow_infinity=False).map(repr), min_size=1, max_size=20),
+    st.sampled_from([" ", "\t", "  ", " \t "]),
+)
 def test_a_line_of_reals(words, sep):
     line = sep.join(words)
     assert is_real_line(line)

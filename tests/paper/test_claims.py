@@ -1,5 +1,6 @@
 """Verdicts against the paper: the rule on hand-made cells of each kind, the paper's internal
 inconsistencies found by rule, and CLAIMS.md written from a small fixture store."""
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -104,14 +105,40 @@ def _judged(table_values: dict[str, list[float]]) -> pd.DataFrame:
     for table, values in table_values.items():
         for value in values:
             i += 1
-            paper.append({"family": f"f{i}", "solver": "lkh", "paper_algorithm": "LKH", "obj": value,
-                          "gap": 0.0, "time": 1.0, "table": table, "obj_half_unit": HALF, "gap_half_unit": HALF})
-            ours.append({"family": f"f{i}", "solver": "lkh", "obj": 2.0, "ci_low": 1.95, "ci_high": 2.05,
-                         "sd": 0.1, "gap": 0.0, "solved": 30, "instances": 30, "cpu_s": 1.0, "model": "",
-                         "device": ""})
+            paper.append(
+                {
+                    "family": f"f{i}",
+                    "solver": "lkh",
+                    "paper_algorithm": "LKH",
+                    "obj": value,
+                    "gap": 0.0,
+                    "time": 1.0,
+                    "table": table,
+                    "obj_half_unit": HALF,
+                    "gap_half_unit": HALF,
+                }
+            )
+            ours.append(
+                {
+                    "family": f"f{i}",
+                    "solver": "lkh",
+                    "obj": 2.0,
+                    "ci_low": 1.95,
+                    "ci_high": 2.05,
+                    "sd": 0.1,
+                    "gap": 0.0,
+                    "solved": 30,
+                    "instances": 30,
+                    "cpu_s": 1.0,
+                    "model": "",
+                    "device": "",
+                }
+            )
     families = [p["family"] for p in paper]
-    optimum = pd.DataFrame({"opt": 1.0, "opt_low": 0.99, "opt_high": 1.01, "opt_sd": 0.01, "certified": 30},
-                           index=pd.Index(families, name="family"))
+    optimum = pd.DataFrame(
+        {"opt": 1.0, "opt_low": 0.99, "opt_high": 1.01, "opt_sd": 0.01, "certified": 30},
+        index=pd.Index(families, name="family"),
+    )
     return judge_cells(pd.DataFrame(paper), pd.DataFrame(ours), optimum, 30)
 
 
@@ -130,27 +157,78 @@ def test_holm_over_each_tables_family():
 
 def test_a_cell_we_did_not_measure():
     cells = _judged({"t": [2.0]})
-    paper = cells[["family", "solver", "paper_algorithm", "obj_paper", "gap_paper", "time", "table",
-                   "obj_half_unit", "gap_half_unit"]].rename(columns={"obj_paper": "obj", "gap_paper": "gap"})
-    empty = pd.DataFrame(columns=["family", "solver", "obj", "ci_low", "ci_high", "sd", "gap", "solved",
-                                  "instances", "cpu_s", "model", "device"])
-    out = judge_cells(paper, empty.astype({"obj": float}), pd.DataFrame(
-        {"opt": [1.0], "opt_low": [1.0], "opt_high": [1.0], "opt_sd": [0.0], "certified": [1]},
-        index=pd.Index(["f1"], name="family")), 30)
+    paper = cells[
+        [
+            "family",
+            "solver",
+            "paper_algorithm",
+            "obj_paper",
+            "gap_paper",
+            "time",
+            "table",
+            "obj_half_unit",
+            "gap_half_unit",
+        ]
+    ].rename(columns={"obj_paper": "obj", "gap_paper": "gap"})
+    empty = pd.DataFrame(
+        columns=[
+            "family",
+            "solver",
+            "obj",
+            "ci_low",
+            "ci_high",
+            "sd",
+            "gap",
+            "solved",
+            "instances",
+            "cpu_s",
+            "model",
+            "device",
+        ]
+    )
+    out = judge_cells(
+        paper,
+        empty.astype({"obj": float}),
+        pd.DataFrame(
+            {"opt": [1.0], "opt_low": [1.0], "opt_high": [1.0], "opt_sd": [0.0], "certified": [1]},
+            index=pd.Index(["f1"], name="family"),
+        ),
+        30,
+    )
     assert out["kind"].iloc[0] == NOT_MEASURED and np.isnan(out["p_differs_holm"].iloc[0])
 
 
 def _cells(rows):
-    return pd.DataFrame([{"table": t, "family": f, "solver": s, "paper_algorithm": s, "obj": o, "gap": g,
-                          "obj_half_unit": 0.005, "gap_half_unit": 0.005} for t, f, s, o, g in rows])
+    return pd.DataFrame(
+        [
+            {
+                "table": t,
+                "family": f,
+                "solver": s,
+                "paper_algorithm": s,
+                "obj": o,
+                "gap": g,
+                "obj_half_unit": 0.005,
+                "gap_half_unit": 0.005,
+            }
+            for t, f, s, o, g in rows
+        ]
+    )
 
 
 def test_a_gap_that_does_not_follow_from_its_obj_cells_is_listed():
-    cells = _cells([("t", "a", "best", 1.45, 0.00), ("t", "a", "bad", 1.80, 22.45),
-                    ("t", "b", "best", 1.45, 0.00), ("t", "b", "good", 1.80, 24.14),
-                    ("t", "b", "rounded", 1.81, 24.14),  # 24.83 exactly, within rounding
-                    ("ablation", "c", "mmfl", 2.00, 0.00), ("ablation", "c", "wo", 2.20, 5.00),
-                    ("ablation", "c", "ok", 2.20, 10.00)])
+    cells = _cells(
+        [
+            ("t", "a", "best", 1.45, 0.00),
+            ("t", "a", "bad", 1.80, 22.45),
+            ("t", "b", "best", 1.45, 0.00),
+            ("t", "b", "good", 1.80, 24.14),
+            ("t", "b", "rounded", 1.81, 24.14),  # 24.83 exactly, within rounding
+            ("ablation", "c", "mmfl", 2.00, 0.00),
+            ("ablation", "c", "wo", 2.20, 5.00),
+            ("ablation", "c", "ok", 2.20, 10.00),
+        ]
+    )
     found = gap_inconsistencies(cells)
     assert list(zip(found["family"], found["paper_algorithm"])) == [("a", "bad"), ("c", "wo")]
     bad = found.iloc[0]
@@ -160,9 +238,11 @@ def test_a_gap_that_does_not_follow_from_its_obj_cells_is_listed():
 @needs_paper
 def test_the_papers_own_inconsistencies():
     from gtspbench.paper.cells import paper_ablation, paper_tables
+
     found = gap_inconsistencies(pd.concat([paper_tables(), paper_ablation()], ignore_index=True))
     assert ("table:instance-types", "density", "OR-Tools") in set(
-        zip(found["table"], found["family"], found["paper_algorithm"]))
+        zip(found["table"], found["family"], found["paper_algorithm"])
+    )
     text = ablation_text_claims().set_index("variant")
     assert not text["matches"].any()
     assert text.loc["w/o Image Encoder", "matching_column"] == "w/o Multimodal Fusion"
@@ -174,9 +254,11 @@ def test_model_cards_count_every_warm_start_level(tmp_path):
     (tmp_path / "mmfl-n200-m40.json").write_text(
         '{"n": 200, "m": 40, "instances_seen": 28672, "instances_by_size": {"n20-m4": 32000, '
         '"n100-m20": 14400, "n150-m30": 28672, "n200-m40": 28672}, "init_from": {"n": 150, "m": 30, '
-        '"instances_seen": 28672}}')
+        '"instances_seen": 28672}}'
+    )
     (tmp_path / "mmfl-n100-m20.json").write_text(
-        '{"n": 100, "m": 20, "instances_seen": 1000, "init_from": {"n": 20, "m": 4, "instances_seen": 300}}')
+        '{"n": 100, "m": 20, "instances_seen": 1000, "init_from": {"n": 20, "m": 4, "instances_seen": 300}}'
+    )
     (tmp_path / "mmfl-n20-m4.json").write_text('{"n": 20, "m": 4, "instances_seen": 300}')
     cards = model_cards(tmp_path)
     assert cards["mmfl-n200-m40"]["total_instances"] == 103_744  # not 57,344: every level counted
@@ -186,11 +268,13 @@ def test_model_cards_count_every_warm_start_level(tmp_path):
     assert cards["mmfl-n20-m4"]["total_instances"] == 300
 
 
-@pytest.mark.parametrize("text", ['{"n": 20, "m": 4, "instances_seen": 1, "instances_by_size": {"n20-m4": -1}}',
-                                  '{"n": 20, "m": 4}', "not json"])
+@pytest.mark.parametrize(
+    "text",
+    ['{"n": 20, "m": 4, "instances_seen": 1, "instances_by_size": {"n20-m4": -1}}', '{"n": 20, "m": 4}', "not json"],
+)
 def test_a_malformed_model_card_is_named(tmp_path, text):
     (tmp_path / "bad.json").write_text(text)
-    with pytest.raises(FormatError, match="bad.json"):
+    with pytest.raises(FormatError, match=r"bad.json"):
         model_cards(tmp_path)
 
 
@@ -207,8 +291,16 @@ def test_the_ablation_mmfl_gap_is_not_printed():
     assert len(mmfl) == 13 and mmfl["gap"].isna().all()
 
 
-SOLVER_FACTORS = {"exact": 1.0, "lkh": 1.0, "ortools": 1.05, "memetic": 1.0, "alns": 1.01,
-                  "pomo": 1.3, "mmfl": 1.2, "mmfl-nofusion": 1.25}
+SOLVER_FACTORS = {
+    "exact": 1.0,
+    "lkh": 1.0,
+    "ortools": 1.05,
+    "memetic": 1.0,
+    "alns": 1.01,
+    "pomo": 1.3,
+    "mmfl": 1.2,
+    "mmfl-nofusion": 1.25,
+}
 
 
 @pytest.fixture
@@ -221,14 +313,32 @@ def fixture_store(tmp_path):
             for i, opt in enumerate(optima):
                 for solver, factor in SOLVER_FACTORS.items():
                     neural = solver in claims.NEURAL
-                    store.add(RunRecord(
-                        family=fam, instance=f"{fam}-{i:03d}", n=21, m=5, solver=solver, solver_name=solver,
-                        solver_version="1", options={}, seed=0, budget="default" if neural else "t=1s",
-                        time_limit=None if neural else 1.0, work_limit=None, config_hash=hashes[solver],
-                        tour=[0, 1, 2], cost=opt * factor, lower_bound=opt if solver == "exact" else None,
-                        status="optimal" if solver == "exact" else "ok", message="", wall_s=0.1, cpu_s=0.1,
-                        metadata={"model": f"{solver}-n20-m4", "device": "cpu"} if neural else {},
-                        machine={"cpu": "TestCPU", "host": "h"}))
+                    store.add(
+                        RunRecord(
+                            family=fam,
+                            instance=f"{fam}-{i:03d}",
+                            n=21,
+                            m=5,
+                            solver=solver,
+                            solver_name=solver,
+                            solver_version="1",
+                            options={},
+                            seed=0,
+                            budget="default" if neural else "t=1s",
+                            time_limit=None if neural else 1.0,
+                            work_limit=None,
+                            config_hash=hashes[solver],
+                            tour=[0, 1, 2],
+                            cost=opt * factor,
+                            lower_bound=opt if solver == "exact" else None,
+                            status="optimal" if solver == "exact" else "ok",
+                            message="",
+                            wall_s=0.1,
+                            cpu_s=0.1,
+                            metadata={"model": f"{solver}-n20-m4", "device": "cpu"} if neural else {},
+                            machine={"cpu": "TestCPU", "host": "h"},
+                        )
+                    )
         yield store
 
 
@@ -237,13 +347,17 @@ def test_claims_from_a_fixture_store_are_complete_and_byte_stable(fixture_store,
     first = write_claims(fixture_store.runs(), tmp_path / "a.md").read_bytes()
     assert write_claims(fixture_store.runs(), tmp_path / "b.md").read_bytes() == first
     text = first.decode()
-    rows = [line.split(" | ") for line in text.splitlines()
-            if line.startswith("| ") and line.split(" | ")[0][2:] in FAMILIES and "(" in line.split(" | ")[1]]
+    rows = [
+        line.split(" | ")
+        for line in text.splitlines()
+        if line.startswith("| ") and line.split(" | ")[0][2:] in FAMILIES and "(" in line.split(" | ")[1]
+    ]
     assert len(rows) == 30 + 24 + 24 + 39
     for row in rows:
         verdict_, why = row[-2], row[-1].rstrip(" |")
         assert verdict_ in (DIFFERS, f"equivalent within ±{100 * EQUIVALENCE_MARGIN:g}%") or verdict_.startswith(
-            "inconclusive: our interval is ±")
+            "inconclusive: our interval is ±"
+        )
         assert (why in REASONS) == (verdict_ == DIFFERS)
     assert "All distinct cells (13 ablation MMFL cells repeat Tables 1-3 and are counted there only): 104 cells" in text
     assert "Holm over the 30 comparisons of Table 1 (scale)" in text

@@ -1,5 +1,6 @@
 """Exports never lose runs: written atomically, never shrunk unasked; rows of a dirty tree are
 provisional: not stored for a sweep, replaced by a clean rerun."""
+
 import gzip
 import json
 
@@ -12,11 +13,32 @@ from gtspbench.store import RunRecord, Store
 
 
 def record(instance: str, commit: str = "abc", cost: float = 1.0) -> RunRecord:
-    return RunRecord(family="n20-m4", instance=instance, n=3, m=3, solver="s", solver_name="s",
-                     solver_version="1", options={}, seed=0, budget="default", time_limit=None,
-                     work_limit=None, config_hash="h", tour=[0, 1, 2], cost=cost, lower_bound=None,
-                     status="ok", message="", wall_s=0.1, cpu_s=0.1, metadata={}, machine={},
-                     environment={"versions": {"gtspbench": commit}}, instance_hash="i")
+    return RunRecord(
+        family="n20-m4",
+        instance=instance,
+        n=3,
+        m=3,
+        solver="s",
+        solver_name="s",
+        solver_version="1",
+        options={},
+        seed=0,
+        budget="default",
+        time_limit=None,
+        work_limit=None,
+        config_hash="h",
+        tour=[0, 1, 2],
+        cost=cost,
+        lower_bound=None,
+        status="ok",
+        message="",
+        wall_s=0.1,
+        cpu_s=0.1,
+        metadata={},
+        machine={},
+        environment={"versions": {"gtspbench": commit}},
+        instance_hash="i",
+    )
 
 
 def test_an_export_is_replaced_only_by_one_holding_its_runs(tmp_path):
@@ -80,20 +102,23 @@ def _honest_row(tmp_path) -> tuple[dict, object]:
     return row, inst
 
 
-@pytest.mark.parametrize("forgery, problem", [
-    ({"cost": 0.001}, "is not the tour's cost"),
-    ({"tour": "[999, -5, 1000000]"}, "invalid tour"),
-    ({"tour": "not json"}, "invalid tour"),
-    ({"cost": float("nan")}, "is not the tour's cost"),
-    ({"cost": -1.0}, "not a finite non-negative number"),
-    ({"wall_s": float("inf")}, "not a finite non-negative number"),
-    ({"status": "optimal", "lower_bound": None}, "optimal without a lower bound"),
-    ({"status": "great"}, "unknown status"),
-    ({"family": "moon"}, "unknown family"),
-    ({"instance": "n20-m4-999"}, "unknown instance"),
-    ({"instance_hash": "0123456789abcdef"}, "instance hash"),
-    ({"status": "failed"}, "a tour with status failed"),
-])
+@pytest.mark.parametrize(
+    "forgery, problem",
+    [
+        ({"cost": 0.001}, "is not the tour's cost"),
+        ({"tour": "[999, -5, 1000000]"}, "invalid tour"),
+        ({"tour": "not json"}, "invalid tour"),
+        ({"cost": float("nan")}, "is not the tour's cost"),
+        ({"cost": -1.0}, "not a finite non-negative number"),
+        ({"wall_s": float("inf")}, "not a finite non-negative number"),
+        ({"status": "optimal", "lower_bound": None}, "optimal without a lower bound"),
+        ({"status": "great"}, "unknown status"),
+        ({"family": "moon"}, "unknown family"),
+        ({"instance": "n20-m4-999"}, "unknown instance"),
+        ({"instance_hash": "0123456789abcdef"}, "instance hash"),
+        ({"status": "failed"}, "a tour with status failed"),
+    ],
+)
 def test_a_forged_row_is_refused_with_its_line(tmp_path, forgery, problem):
     from gtspbench.errors import FormatError
     from gtspbench.publish.export import read_export

@@ -1,6 +1,7 @@
 """The figures of gtspbench/publish/figures.py on a small hand-made store: each draws only what its
 sidecar holds, route maps show each distinct tour once, profiles are per budget, and gap
 against time is on one instance set."""
+
 import json
 
 import matplotlib.axes
@@ -17,15 +18,32 @@ TOUR_A_TURNED = [7, 9, 0, 3, 13]  # the same closed tour, rotated and walked bac
 TOUR_B = [0, 5, 4, 1, 2]
 
 
-def record(solver, tour, budget="tpc=0.05s", instance="n20-m4-000", status="ok", meta=None,
-           limit=None):
+def record(solver, tour, budget="tpc=0.05s", instance="n20-m4-000", status="ok", meta=None, limit=None):
     name = solver.split(":")[0]
-    return RunRecord(family="n20-m4", instance=instance, n=21, m=5, solver=solver,
-                     solver_name=name, solver_version="1", options={}, seed=0, budget=budget,
-                     time_limit=limit, work_limit=None, config_hash=current_hash(name),
-                     tour=tour, cost=None if tour is None else INST.tour_cost(tour),
-                     lower_bound=None, status=status, message="", wall_s=0.01, cpu_s=0.01,
-                     metadata=meta or {}, machine={"cpu": "TestCPU", "host": "h"})
+    return RunRecord(
+        family="n20-m4",
+        instance=instance,
+        n=21,
+        m=5,
+        solver=solver,
+        solver_name=name,
+        solver_version="1",
+        options={},
+        seed=0,
+        budget=budget,
+        time_limit=limit,
+        work_limit=None,
+        config_hash=current_hash(name),
+        tour=tour,
+        cost=None if tour is None else INST.tour_cost(tour),
+        lower_bound=None,
+        status=status,
+        message="",
+        wall_s=0.01,
+        cpu_s=0.01,
+        metadata=meta or {},
+        machine={"cpu": "TestCPU", "host": "h"},
+    )
 
 
 @pytest.fixture
@@ -51,6 +69,7 @@ def drawn(monkeypatch):
             if len(args) >= 2:
                 calls.append((_kind, [float(x) for x in args[0]], [float(y) for y in args[1]]))
             return _original(self, *args, **kwargs)
+
         monkeypatch.setattr(matplotlib.axes.Axes, kind, spy)
     return calls
 
@@ -98,8 +117,7 @@ def test_gap_vs_time_is_on_the_instances_every_solver_ran_at_every_limit(tmp_pat
             for solver, tour in (("alns", TOUR_A), ("memetic", TOUR_B)):
                 for limit in (0.1, 1.0):
                     if (solver, limit, inst) != ("memetic", 1.0, "n20-m4-001"):  # not stored
-                        s.add(record(solver, tour, budget=f"t={limit:g}s", instance=inst,
-                                     limit=limit))
+                        s.add(record(solver, tour, budget=f"t={limit:g}s", instance=inst, limit=limit))
         runs = s.runs()
     (fig,) = figures.gap_vs_time(runs)
     data = json.loads(fig.sidecar())

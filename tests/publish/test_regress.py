@@ -2,8 +2,15 @@ import pandas as pd
 
 from gtspbench.publish.regress import compare
 
-BASE = pd.DataFrame({"solver": ["lkh", "lkh", "alns"], "family": ["n20-m4", "hybrid", "n20-m4"],
-                     "obj": [1.0, 2.0, 1.0], "solved": [2, 2, 2], "runs": [2, 2, 2]})
+BASE = pd.DataFrame(
+    {
+        "solver": ["lkh", "lkh", "alns"],
+        "family": ["n20-m4", "hybrid", "n20-m4"],
+        "obj": [1.0, 2.0, 1.0],
+        "solved": [2, 2, 2],
+        "runs": [2, 2, 2],
+    }
+)
 
 
 def test_identical_tables_pass():

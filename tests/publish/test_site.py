@@ -6,6 +6,7 @@ picks a family, and each tour drawing has one marker per cluster.
 Without /usr/bin/chromium the browser tests skip with the reason, unless
 GTSPBENCH_REQUIRE_BROWSER=1 (CI), where they fail, as without Playwright; without plotly (the
 site extra: the core-only CI job) the module skips like any extra's tests."""
+
 from __future__ import annotations
 
 import os
@@ -24,8 +25,8 @@ from gtspbench.paths import gtsplib_dir, results_dir
 from gtspbench.publish.export import first_bad_row, read_export
 
 pytest.importorskip("plotly", reason="gtspbench[site] (plotly) is not installed")
-from gtspbench.publish.site.answers import cell  # noqa: E402
-from gtspbench.publish.site.build import Site, build_pages, write_site  # noqa: E402
+from gtspbench.publish.site.answers import cell
+from gtspbench.publish.site.build import Site, build_pages, write_site
 
 CHROMIUM = Path("/usr/bin/chromium")
 REQUIRE = os.environ.get("GTSPBENCH_REQUIRE_BROWSER") == "1"
@@ -64,14 +65,33 @@ def test_site_is_deterministic_and_self_contained(built, tmp_path):
         if rel.suffix == ".html":  # nothing is fetched from the network
             text = data.decode()
             assert "http://" not in text.replace("http://www.w3.org", "") and "https://" not in text, rel
-    assert {"index.html", "claims.html", "provenance.html", "studies/bench.html",
-            "instances/index.html", "instances/n20-m4/n20-m4-000.html"} <= {str(k) for k in first}
+    assert {
+        "index.html",
+        "claims.html",
+        "provenance.html",
+        "studies/bench.html",
+        "instances/index.html",
+        "instances/n20-m4/n20-m4-000.html",
+    } <= {str(k) for k in first}
 
 
 def _cell_runs(gaps: dict[str, list[float]]) -> pd.DataFrame:
-    rows = [{"solver": s, "instance": f"i{i:02d}", "gap": g, "cost": 1 + g / 100, "status": "ok",
-             "wall_s": 0.5, "stale": False, "time_limit": 1.0, "work_limit": float("nan"), "budget": "t=1s"}
-            for s, gs in gaps.items() for i, g in enumerate(gs)]
+    rows = [
+        {
+            "solver": s,
+            "instance": f"i{i:02d}",
+            "gap": g,
+            "cost": 1 + g / 100,
+            "status": "ok",
+            "wall_s": 0.5,
+            "stale": False,
+            "time_limit": 1.0,
+            "work_limit": float("nan"),
+            "budget": "t=1s",
+        }
+        for s, gs in gaps.items()
+        for i, g in enumerate(gs)
+    ]
     return pd.DataFrame(rows)
 
 
@@ -107,6 +127,7 @@ def test_cli_bad_export_is_one_line_and_status_2(tmp_path, capsys):
 
 
 # ---- in the browser ------------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def browser():
@@ -145,9 +166,18 @@ def _open(page, out: Path, rel: str):
     return page
 
 
-@pytest.mark.parametrize("rel", ["studies/index.html", "studies/bench.html", "studies/time-to-quality.html",
-                                 "claims.html", "instances/index.html", "instances/n20-m4/n20-m4-000.html",
-                                 "provenance.html"])
+@pytest.mark.parametrize(
+    "rel",
+    [
+        "studies/index.html",
+        "studies/bench.html",
+        "studies/time-to-quality.html",
+        "claims.html",
+        "instances/index.html",
+        "instances/n20-m4/n20-m4-000.html",
+        "provenance.html",
+    ],
+)
 def test_every_page_type_loads_without_console_errors(built, page, rel):
     _, out = built
     _open(page, out, rel)
@@ -167,8 +197,7 @@ def test_home_page_answers_by_budget_and_by_instance_size(built, page):
     answers = {}
     for label in (options[0], next(o for o in options if "per cluster" in o)):
         page.select_option("#budget", label=label)
-        answers[label] = (page.locator("#answer-line").inner_text(),
-                          page.locator("#answer-table tbody").inner_text())
+        answers[label] = (page.locator("#answer-line").inner_text(), page.locator("#answer-table tbody").inner_text())
         assert page.locator("#answer-table tbody tr").count() >= 2
         assert page.locator("#chart .main-svg").count() >= 1  # Plotly drew the chart
     first, bench = answers.values()
@@ -186,8 +215,10 @@ def test_home_page_answers_by_budget_and_by_instance_size(built, page):
 
 def _column(page, table: str, index: int) -> list[float]:
     cells = page.locator(f"{table} tbody tr td:nth-child({index + 1})")
-    return [float(v) if v is not None else float("inf") for v in
-            (cells.nth(i).get_attribute("data-v") for i in range(cells.count()))]
+    return [
+        float(v) if v is not None else float("inf")
+        for v in (cells.nth(i).get_attribute("data-v") for i in range(cells.count()))
+    ]
 
 
 def test_a_table_sorts_by_value_both_ways(built, page):
@@ -231,7 +262,10 @@ def test_each_tour_drawing_has_one_marker_per_cluster(built, page):
         solvers = runs[(runs["instance"] == name) & runs["cost"].notna()]["solver"].nunique()
         assert drawings.count() == solvers > 0
         for i in range(drawings.count()):
-            clusters = drawings.nth(i).locator("circle.visit").evaluate_all(
-                "cs => cs.map(c => parseInt(c.dataset.cluster, 10))")
+            clusters = (
+                drawings.nth(i)
+                .locator("circle.visit")
+                .evaluate_all("cs => cs.map(c => parseInt(c.dataset.cluster, 10))")
+            )
             assert sorted(clusters) == list(range(inst.m)), (name, i)
         assert page.errors == []

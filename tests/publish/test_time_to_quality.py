@@ -1,4 +1,5 @@
 """The time-to-quality report on a small hand-made store: values are known."""
+
 import pytest
 from identities import current_hash
 
@@ -18,19 +19,33 @@ INSTANCES = ["n20-m4-000", "n20-m4-001"]
 REF = 10.0
 
 
-def record(solver, instance, cost, limit, trajectory=None, status="ok", wall=None, options=None,
-           meta=None):
+def record(solver, instance, cost, limit, trajectory=None, status="ok", wall=None, options=None, meta=None):
     meta = {**({} if trajectory is None else {"trajectory": trajectory}), **(meta or {})}
     meta.update(harness_wall_s=(wall or limit or 0.1) + 0.001, run_queue_wait_s=0.0)
-    return RunRecord(family="n20-m4", instance=instance, n=21, m=5, solver=solver,
-                     solver_name=solver.split(":")[0], solver_version="1", options=options or {},
-                     seed=0, budget="default" if limit is None else f"t={limit:g}s",
-                     time_limit=limit, work_limit=None, config_hash=current_hash(solver.split(":")[0], options=options),
-                     tour=None if cost is None else [0, 1, 2, 3, 4], cost=cost, lower_bound=None,
-                     status=status, message="", wall_s=wall if wall is not None else limit,
-                     cpu_s=0.0, metadata=meta,
-                     machine={"cpu": "TestCPU", "host": "h", "calibration_s": "0.006",
-                              "speed_score": "1.000"})
+    return RunRecord(
+        family="n20-m4",
+        instance=instance,
+        n=21,
+        m=5,
+        solver=solver,
+        solver_name=solver.split(":")[0],
+        solver_version="1",
+        options=options or {},
+        seed=0,
+        budget="default" if limit is None else f"t={limit:g}s",
+        time_limit=limit,
+        work_limit=None,
+        config_hash=current_hash(solver.split(":")[0], options=options),
+        tour=None if cost is None else [0, 1, 2, 3, 4],
+        cost=cost,
+        lower_bound=None,
+        status=status,
+        message="",
+        wall_s=wall if wall is not None else limit,
+        cpu_s=0.0,
+        metadata=meta,
+        machine={"cpu": "TestCPU", "host": "h", "calibration_s": "0.006", "speed_score": "1.000"},
+    )
 
 
 @pytest.fixture
@@ -52,9 +67,11 @@ def store(tmp_path):
 def sweep():
     from gtspbench.instances.families import generate
 
-    return Sweep([generate("n20-m4", i) for i in range(2)],
-                 [SolverSpec("alns"), SolverSpec("memetic"), SolverSpec("mmfl")],
-                 budgets=[BudgetSpec(time_limit=0.1), BudgetSpec(time_limit=1.0)])
+    return Sweep(
+        [generate("n20-m4", i) for i in range(2)],
+        [SolverSpec("alns"), SolverSpec("memetic"), SolverSpec("mmfl")],
+        budgets=[BudgetSpec(time_limit=0.1), BudgetSpec(time_limit=1.0)],
+    )
 
 
 def test_primal_integral_is_the_area_under_the_primal_gap():
@@ -94,8 +111,16 @@ def test_curve_best_at_limit_and_time_to_target(store, sweep):
 def test_the_report_writes_its_tables_figures_and_answer(store, sweep, tmp_path):
     files = write_report(store.runs(), sweep, tmp_path / "out")
     names = {f.name for f in files}
-    assert {"curve.csv", "best_at_limit.csv", "time_to_target.csv", "primal_integral.csv",
-            "machines.csv", "ANSWER.md", "gap_vs_time_n20-m4.png", "profile.png"} <= names
+    assert {
+        "curve.csv",
+        "best_at_limit.csv",
+        "time_to_target.csv",
+        "primal_integral.csv",
+        "machines.csv",
+        "ANSWER.md",
+        "gap_vs_time_n20-m4.png",
+        "profile.png",
+    } <= names
     text = (tmp_path / "out" / "ANSWER.md").read_text()
     assert "n20-m4" in text and "| n20-m4 |" in text
 
@@ -105,12 +130,14 @@ def test_progress_says_how_much_is_stored_and_which_limits_are_complete(store, s
 
     runs = study_runs(store.runs(), sweep)
     # 2 instances x (alns, memetic at 0.1 s and 1 s + mmfl once) = 10 planned, all stored
-    assert progress(runs, sweep).startswith("Study progress: 10 of 10 runs stored; every "
-                                            "timed run up to 1 s is stored.")
+    assert progress(runs, sweep).startswith(
+        "Study progress: 10 of 10 runs stored; every timed run up to 1 s is stored."
+    )
     partial = runs[~((runs["solver"] == "memetic") & (runs["time_limit"] == 1.0))]
     assert progress(partial, sweep) == (
         "Study progress: 8 of 10 runs stored; every timed run up to 100 ms is stored; "
-        "rerunning the study's `gtspbench run` resumes it, limit by limit.")
+        "rerunning the study's `gtspbench run` resumes it, limit by limit."
+    )
 
 
 def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
@@ -119,15 +146,18 @@ def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
     from gtspbench.publish.time_to_quality import answer, reference_means
 
     runs = study_runs(store.runs(), sweep)
-    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0],
-                          "paper_s": [0.004]})
+    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0], "paper_s": [0.004]})
     (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
     assert "our MMFL" not in line  # the store has mmfl's default label, not the x8 setting
-    assert "the paper's MMFL mean Obj, 11 on its own 30 draws (different draws from ours), is " \
-           "10.0% above our mean reference 10 on the 2 instances the gaps here are over " \
-           "(n20-m4-000 to n20-m4-001, 2 certified optimal)" in line
-    assert "is the total per test dataset of 30 instances (RTX 4080 Laptop GPU), so Time / 30 " \
-           "is a throughput over the dataset, not the latency of solving one instance" in line
+    assert (
+        "the paper's MMFL mean Obj, 11 on its own 30 draws (different draws from ours), is "
+        "10.0% above our mean reference 10 on the 2 instances the gaps here are over "
+        "(n20-m4-000 to n20-m4-001, 2 certified optimal)" in line
+    )
+    assert (
+        "is the total per test dataset of 30 instances (RTX 4080 Laptop GPU), so Time / 30 "
+        "is a throughput over the dataset, not the latency of solving one instance" in line
+    )
     paper["paper_obj"] = [9.0]
     (line,) = answer(curve(runs), points(runs), paper, reference_means(runs))
     assert "is 10.0% below our mean reference 10" in line
@@ -145,8 +175,7 @@ def test_the_papers_reference_is_on_the_instances_of_the_gaps(store, sweep):
     refs = reference_means(runs)
     assert refs.loc["n20-m4", "mean_ref"] == pytest.approx(REF)
     assert refs.loc["n20-m4", "instances"] == 2
-    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [12.0], "paper_gap": [0.0],
-                          "paper_s": [0.004]})
+    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [12.0], "paper_gap": [0.0], "paper_s": [0.004]})
     (point,) = paper_points(paper, refs).itertuples()
     assert point.obj_vs_ref_pct == pytest.approx(20.0)  # not 12 / 25 - 1 over all 3 instances
 
@@ -166,8 +195,10 @@ def test_the_answer_states_normalised_times_and_intervals(store, sweep):
     assert pts["net_ref_s_median"].tolist() == [pytest.approx(0.025)]  # 50 ms x speed score 0.5
     no_paper = pd.DataFrame(columns=["family", "paper_obj", "paper_gap", "paper_s"])
     (line,) = answer(curve(runs), pts, no_paper)
-    assert "is a latency: one instance at a time, 50 ms per instance (median, net of waiting " \
-           "for a core, 25 ms normalised" in line
+    assert (
+        "is a latency: one instance at a time, 50 ms per instance (median, net of waiting "
+        "for a core, 25 ms normalised" in line
+    )
     # alns at 0.1 s is past mmfl's time: nothing classical fits 50 ms in this store
     assert "no classical solver has a tour on every instance" in line
     assert "10.00% [10.00, 10.00]" in line  # both gaps are 10%: a zero-width interval
@@ -181,10 +212,8 @@ def test_best_at_limit_cells_carry_an_interval_and_mark_construction_tours(store
     stored = store.runs()
 
     def mark(solver, extra):
-        at = (stored["solver"] == solver) & (stored["time_limit"] == 1.0) \
-            & (stored["instance"] == INSTANCES[0])
-        stored.loc[at, "metadata"] = stored.loc[at, "metadata"].map(
-            lambda t: json.dumps({**json.loads(t), **extra}))
+        at = (stored["solver"] == solver) & (stored["time_limit"] == 1.0) & (stored["instance"] == INSTANCES[0])
+        stored.loc[at, "metadata"] = stored.loc[at, "metadata"].map(lambda t: json.dumps({**json.loads(t), **extra}))
 
     # memetic's one tour before its first generation ended; alns said it only inserted
     mark("memetic", {"generations": 0})
@@ -233,6 +262,7 @@ def test_every_point_the_gap_figure_draws_is_in_its_sidecar(store, sweep, tmp_pa
         def spy(self, *args, _original=original, **kwargs):
             calls.extend(zip(map(float, args[0]), map(float, args[1])))
             return _original(self, *args, **kwargs)
+
         monkeypatch.setattr(matplotlib.axes.Axes, kind, spy)
     time_to_quality_plots.gap_vs_time(data, tmp_path / "gap.png")
     cur, pts, paper = (pd.read_csv(io.StringIO(data[k])) for k in ("curve", "points", "paper"))

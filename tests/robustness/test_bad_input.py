@@ -1,5 +1,6 @@
 """Bad input: every malformed GTSPLIB file or YAML config is one line naming file, line and
 problem, exit status 2, no traceback; the reader, fuzzed, raises nothing but FormatError."""
+
 import csv
 import subprocess
 import sys
@@ -47,15 +48,25 @@ def test_a_malformed_file_gives_one_line_with_file_line_and_problem(row, capsys,
     assert not (tmp_path / "never.sqlite").exists()  # nothing ran
 
 
-@pytest.mark.parametrize("name", ["vertex-in-two-sets.gtsp", "not-utf8.gtsp", "passwd-like.gtsp",
-                                  "carriage-return.gtsp", "explicit-format-function.gtsp",
-                                  "weight-near-float-max.gtsp", "unknown-family.yaml",
-                                  "nan-budget.yaml"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "vertex-in-two-sets.gtsp",
+        "not-utf8.gtsp",
+        "passwd-like.gtsp",
+        "carriage-return.gtsp",
+        "explicit-format-function.gtsp",
+        "weight-near-float-max.gtsp",
+        "unknown-family.yaml",
+        "nan-budget.yaml",
+    ],
+)
 def test_the_real_command_exits_2_without_a_traceback(name, tmp_path):
     path = CORPUS / name
     row = next(r for r in INDEX if r["file"] == name)
-    res = subprocess.run([sys.executable, "-m", "gtspbench.cli", *_cli_args(path, tmp_path / "s.sqlite")],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "gtspbench.cli", *_cli_args(path, tmp_path / "s.sqlite")], capture_output=True, text=True
+    )
     assert res.returncode == 2
     assert res.stderr.strip().splitlines() == [res.stderr.strip()]
     assert f"{path}:{row['line']}: " in res.stderr and row["fragment"] in res.stderr
@@ -65,13 +76,46 @@ def test_the_real_command_exits_2_without_a_traceback(name, tmp_path):
 # --- fuzzing ------------------------------------------------------------------------------
 
 TOKENS = st.one_of(
-    st.sampled_from(["-1", "0", "1", "-3", "nan", "inf", "-inf", "1e400", "1e200", "x", ":", "EOF",
-                     "99999999999999", "2.5", "EDGE_WEIGHT_SECTION", "NODE_COORD_SECTION",
-                     "GTSP_SET_SECTION", "DEPOT_SECTION", "DIMENSION", "GTSP_SETS : 0",
-                     "EDGE_WEIGHT_FORMAT : UPPER_ROW", "EDGE_WEIGHT_TYPE : EXPLICIT",
-                     "EDGE_WEIGHT_TYPE : GEO", "TYPE : AGTSP", "\x00", "\u00e9", "",
-                     "1_000", "0x1f", "\u0664", "\r", "\u2028", "1.7e308", "1e-320",
-                     "EDGE_WEIGHT_FORMAT : FUNCTION", "COMMENT : DIMENSION : 9"]),
+    st.sampled_from(
+        [
+            "-1",
+            "0",
+            "1",
+            "-3",
+            "nan",
+            "inf",
+            "-inf",
+            "1e400",
+            "1e200",
+            "x",
+            ":",
+            "EOF",
+            "99999999999999",
+            "2.5",
+            "EDGE_WEIGHT_SECTION",
+            "NODE_COORD_SECTION",
+            "GTSP_SET_SECTION",
+            "DEPOT_SECTION",
+            "DIMENSION",
+            "GTSP_SETS : 0",
+            "EDGE_WEIGHT_FORMAT : UPPER_ROW",
+            "EDGE_WEIGHT_TYPE : EXPLICIT",
+            "EDGE_WEIGHT_TYPE : GEO",
+            "TYPE : AGTSP",
+            "\x00",
+            "\u00e9",
+            "",
+            "1_000",
+            "0x1f",
+            "\u0664",
+            "\r",
+            "\u2028",
+            "1.7e308",
+            "1e-320",
+            "EDGE_WEIGHT_FORMAT : FUNCTION",
+            "COMMENT : DIMENSION : 9",
+        ]
+    ),
     st.text(max_size=6),
     st.integers(-5, 10**6).map(str),
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
@@ -117,8 +161,12 @@ def fuzz_bases(gtsplib_path):
     return texts + [(datasets_dir() / "n20-m4" / "n20-m4-000.gtsp").read_text()]
 
 
-@settings(max_examples=3000, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(
+    max_examples=3000,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 @given(base=st.integers(0, len(FUZZ_BASES)), mutations=st.lists(MUTATIONS, min_size=1, max_size=4))
 def test_the_reader_raises_only_format_errors_on_mutated_files(fuzz_bases, base, mutations):
     text = _mutate(fuzz_bases[base], mutations)
@@ -139,12 +187,15 @@ def test_the_reader_raises_only_format_errors_on_noise(text):
         assert "\n" not in str(exc)
 
 
-CONFIG = ("families: [n20-m4]\ninstances: 0-1\nsolvers: [insertion]\nseeds: [0, 1]\n"
-          "budget: {work_limit: 1}\nsolver_budgets:\n  insertion: {time_limit: 2}\nworkers: 1\n")
+CONFIG = (
+    "families: [n20-m4]\ninstances: 0-1\nsolvers: [insertion]\nseeds: [0, 1]\n"
+    "budget: {work_limit: 1}\nsolver_budgets:\n  insertion: {time_limit: 2}\nworkers: 1\n"
+)
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(mutations=st.lists(MUTATIONS, min_size=1, max_size=3))
 def test_configs_raise_only_gtspbench_errors(tmp_path, mutations):
     path = tmp_path / "fuzz.yaml"

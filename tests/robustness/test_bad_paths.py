@@ -3,6 +3,7 @@ and exit status 2 -- ``import`` of an export without ``created_at``, with a seed
 truncated; ``rebuild --runs`` of a missing, truncated, empty, non-gzip or id-less file;
 ``export``, ``report`` and ``claims --out`` into a missing, read-only or file path -- and a
 store with an instance named ``NA`` survives its export and re-import."""
+
 import gzip
 import os
 
@@ -50,12 +51,31 @@ def library(tmp_path, gtsplib_path, monkeypatch):
 def _record(lib, name: str, seed: int = 0) -> RunRecord:
     inst = read_gtsplib(lib / f"{name}.gtsp")
     tour = [int(c[0]) for c in inst.clusters]
-    return RunRecord(family="gtsplib", instance=name, n=inst.n, m=inst.m, solver="s",
-                     solver_name="s", solver_version="1", options={}, seed=seed, budget="default",
-                     time_limit=None, work_limit=None, config_hash="h", tour=tour,
-                     cost=inst.tour_cost(tour), lower_bound=None, status="ok", message="",
-                     wall_s=0.1, cpu_s=0.1, metadata={}, machine={},
-                     instance_hash=instance_hash(inst))
+    return RunRecord(
+        family="gtsplib",
+        instance=name,
+        n=inst.n,
+        m=inst.m,
+        solver="s",
+        solver_name="s",
+        solver_version="1",
+        options={},
+        seed=seed,
+        budget="default",
+        time_limit=None,
+        work_limit=None,
+        config_hash="h",
+        tour=tour,
+        cost=inst.tour_cost(tour),
+        lower_bound=None,
+        status="ok",
+        message="",
+        wall_s=0.1,
+        cpu_s=0.1,
+        metadata={},
+        machine={},
+        instance_hash=instance_hash(inst),
+    )
 
 
 @pytest.fixture
@@ -64,8 +84,9 @@ def export(tmp_path, library, capsys):
     with Store(tmp_path / "s.sqlite") as store:
         store.add(_record(library, "3burma14"))
         store.add(_record(library, "NA"))
-    assert _main(["export", "--store", str(tmp_path / "s.sqlite"), "--out",
-                  str(tmp_path / "runs.csv.gz")], capsys)[0] == 0
+    assert (
+        _main(["export", "--store", str(tmp_path / "s.sqlite"), "--out", str(tmp_path / "runs.csv.gz")], capsys)[0] == 0
+    )
     return tmp_path / "runs.csv.gz"
 
 
@@ -100,9 +121,13 @@ def test_import_of_a_bad_export_is_one_line(export, tmp_path, capsys):
 
 
 def test_rebuild_of_a_bad_runs_file_is_one_line(export, tmp_path, capsys):
-    cases = {"missing.csv.gz": None, "truncated.csv.gz": export.read_bytes()[:200],
-             "empty.csv.gz": b"", "plain.csv.gz": b"not, an export\n1, 2\n",
-             "gzip-of-nothing.csv.gz": gzip.compress(b"")}
+    cases = {
+        "missing.csv.gz": None,
+        "truncated.csv.gz": export.read_bytes()[:200],
+        "empty.csv.gz": b"",
+        "plain.csv.gz": b"not, an export\n1, 2\n",
+        "gzip-of-nothing.csv.gz": gzip.compress(b""),
+    }
     for name, data in cases.items():
         if data is not None:
             (tmp_path / name).write_bytes(data)
@@ -136,15 +161,13 @@ def read_only(tmp_path):
 
 
 @pytest.mark.parametrize("command", ["export", "report", "claims"])
-def test_an_output_path_that_cannot_be_written_is_one_line(command, export, read_only, tmp_path,
-                                                            capsys):
+def test_an_output_path_that_cannot_be_written_is_one_line(command, export, read_only, tmp_path, capsys):
     store = ["--store", str(tmp_path / "s.sqlite")]
     a_file = tmp_path / "a-file"
     a_file.write_text("x")
     folder_out = command == "report"
     _one_line_exit_2([command, *store, "--out", f"{read_only}/out"], capsys, "cannot write into")
-    _one_line_exit_2([command, *store, "--out", str(a_file / "out")], capsys,
-                     "a-file is a file, not a folder")
+    _one_line_exit_2([command, *store, "--out", str(a_file / "out")], capsys, "a-file is a file, not a folder")
     if folder_out:
         _one_line_exit_2([command, *store, "--out", str(a_file)], capsys, "not a folder")
     else:

@@ -1,5 +1,6 @@
 """Durability and provenance of the store: WAL, one commit per run, a sweep killed with
 SIGKILL at random moments and resumed stores each run exactly once, rows say what ran them."""
+
 import json
 import os
 import random
@@ -20,20 +21,20 @@ from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
 from gtspbench.store import KEY_COLUMNS, Store
 
 TESTS = TESTS_DIR
-SWEEP = (f"import sys; sys.path.insert(0, {str(TESTS)!r}); "
-         "from fault_solvers import durability_sweep; durability_sweep(sys.argv[1])")
+SWEEP = (
+    f"import sys; sys.path.insert(0, {str(TESTS)!r}); "
+    "from fault_solvers import durability_sweep; durability_sweep(sys.argv[1])"
+)
 KILLS = 20
 
 
 def _start(store: Path, env: dict) -> subprocess.Popen:
-    proc = subprocess.Popen([sys.executable, "-c", SWEEP, str(store)], stdout=subprocess.PIPE,
-                            cwd=TESTS.parent, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SWEEP, str(store)], stdout=subprocess.PIPE, cwd=TESTS.parent, env=env
+    )
     ready, _, _ = select.select([proc.stdout], [], [], 120)
     assert ready and proc.stdout.readline() == b"ready\n"
     return proc
-
-
-
 
 
 def _checked_rows(store: Path) -> int:
@@ -90,8 +91,14 @@ def test_a_sweep_killed_at_20_random_moments_ends_with_each_run_exactly_once(tmp
         rows.append(_checked_rows(store))
     assert rows == sorted(rows) and len(set(rows)) > KILLS // 2, rows  # it progressed ...
     assert rows[-1] < DURABILITY_RUNS, rows  # ... and every kill interrupted it
-    subprocess.run([sys.executable, "-c", SWEEP, str(store)], cwd=TESTS.parent, env=env,
-                   check=True, stdout=subprocess.DEVNULL, timeout=300)
+    subprocess.run(
+        [sys.executable, "-c", SWEEP, str(store)],
+        cwd=TESTS.parent,
+        env=env,
+        check=True,
+        stdout=subprocess.DEVNULL,
+        timeout=300,
+    )
     with Store(store) as s:
         runs = s.runs()
     hashes = runs.groupby("solver")["config_hash"].nunique()
@@ -149,15 +156,23 @@ def test_an_older_store_gains_the_new_columns_and_keeps_its_rows(tmp_path):
 
 
 def test_rows_record_versions_cpu_and_threads_and_every_table_prints_them(tmp_path):
-    sweep = Sweep(load_collection("n20-m4", "0-1") + load_collection("uniform", "0"),
-                  [SolverSpec("insertion")])
+    sweep = Sweep(load_collection("n20-m4", "0-1") + load_collection("uniform", "0"), [SolverSpec("insertion")])
     with Store(tmp_path / "s.sqlite") as store:
         run_sweep(sweep, store, progress=False)
         runs = store.runs()
         files = write_report(runs, tmp_path / "tables")
     env = json.loads(runs["environment"][0])
-    assert set(env["versions"]) == {"python", "numpy", "torch", "ortools", "elkai", "numba",
-                                    "highspy", "pyvrp", "gtspbench"}
+    assert set(env["versions"]) == {
+        "python",
+        "numpy",
+        "torch",
+        "ortools",
+        "elkai",
+        "numba",
+        "highspy",
+        "pyvrp",
+        "gtspbench",
+    }
     assert env["versions"]["numpy"] and env["versions"]["gtspbench"]
     assert {"OMP_NUM_THREADS", "NUMBA_NUM_THREADS", "numba_threads", "torch_threads"} <= set(env["threads"])
     assert env["threads"]["numba_threads"] >= 1  # insertion's kernels loaded numba

@@ -1,4 +1,5 @@
 """Isolation: every fault of a solver is a stored row with its reason, and the sweep goes on."""
+
 import json
 import threading
 
@@ -28,10 +29,12 @@ FAULTS = {
     "fault-hang": ("killed", "exceeded the hard wall-clock limit of 1.3 s (time limit 0.2 s x 1.5 + 1 s)"),
 }
 # where the worker's last output says it was
-FRAMES = {"fault-abort": "Fatal Python error: Aborted in _solve at fault_solvers.py",
-          "fault-segfault": "Fatal Python error: Segmentation fault in string_at",
-          "fault-exit": "s of solving; last output: about to exit",
-          "fault-hang": "it was in _solve at fault_solvers.py"}
+FRAMES = {
+    "fault-abort": "Fatal Python error: Aborted in _solve at fault_solvers.py",
+    "fault-segfault": "Fatal Python error: Segmentation fault in string_at",
+    "fault-exit": "s of solving; last output: about to exit",
+    "fault-hang": "it was in _solve at fault_solvers.py",
+}
 FAST = Isolation(factor=1.5, margin_s=1.0, default_limit_s=1.0, memory_limit_mb=1024)
 
 
@@ -40,8 +43,11 @@ def fault_runs(tmp_path_factory):
     """One sweep: a good solver, every fault, the good solver again, in one worker process."""
     instances = load_collection("n20-m4", "0")
     good = SolverSpec("fault-first-vertex")
-    sweep = Sweep(instances, [good] + [SolverSpec(name) for name in FAULTS]
-                  + [SolverSpec("insertion")], budgets=[BudgetSpec(time_limit=0.2)])
+    sweep = Sweep(
+        instances,
+        [good] + [SolverSpec(name) for name in FAULTS] + [SolverSpec("insertion")],
+        budgets=[BudgetSpec(time_limit=0.2)],
+    )
     with Store(tmp_path_factory.mktemp("faults") / "runs.sqlite") as store:
         summary = run_sweep(sweep, store, workers=1, progress=False, isolation=FAST)
         return summary, store.runs().set_index("solver")
@@ -56,7 +62,7 @@ def test_each_fault_leaves_a_row_with_its_status_and_reason(fault_runs, solver):
     assert fragment in row["message"]
     assert FRAMES.get(solver, "") in row["message"]
     assert "\n" not in row["message"]
-    assert row["tour"] is None and row["cost"] is None or row["cost"] != row["cost"]
+    assert (row["tour"] is None and row["cost"] is None) or row["cost"] != row["cost"]
 
 
 def test_the_sweep_goes_on_after_every_fault(fault_runs):
@@ -85,8 +91,7 @@ def test_a_worker_is_kept_alive_and_warms_up_once():
     worker = WorkerProcess(Isolation())
     instances = load_collection("uniform", "0-5")
     try:
-        outs = [worker.run(Task(i, FirstVertex, (), inst, 0, Budget()))
-                for i, inst in enumerate(instances)]
+        outs = [worker.run(Task(i, FirstVertex, (), inst, 0, Budget())) for i, inst in enumerate(instances)]
     finally:
         worker.close()
     assert {o.solution.status.value for o in outs} == {"ok"}
@@ -127,8 +132,9 @@ def test_a_worker_gets_one_thread_per_pool_unless_the_user_set_it(monkeypatch):
 
 def test_a_worker_replaced_after_a_crash_warms_up_again(tmp_path):
     inst = load_collection("n20-m4", "0-1")
-    sweep = Sweep(inst, [SolverSpec("fault-first-vertex"), SolverSpec("fault-abort"),
-                         SolverSpec("fault-slow", (("delay", 0.0),))])
+    sweep = Sweep(
+        inst, [SolverSpec("fault-first-vertex"), SolverSpec("fault-abort"), SolverSpec("fault-slow", (("delay", 0.0),))]
+    )
     with Store(tmp_path / "s.sqlite") as store:
         run_sweep(sweep, store, progress=False)
         runs = store.runs()
@@ -149,8 +155,8 @@ def test_parallel_slots_survive_faults(tmp_path):
 
 def test_a_solver_the_worker_cannot_import_is_a_failed_run(tmp_path, monkeypatch):
     (tmp_path / "vanishing_solver.py").write_text(
-        "from fault_solvers import FirstVertex\n\n"
-        "class Vanishing(FirstVertex):\n    name = 'vanishing'\n")
+        "from fault_solvers import FirstVertex\n\nclass Vanishing(FirstVertex):\n    name = 'vanishing'\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     from vanishing_solver import Vanishing
 
@@ -227,8 +233,7 @@ def test_gtsplib_seeds_in_parallel_slots_are_all_solved(tmp_path, gtsplib_path, 
     """The issue's probe: one GTSPLIB file, four seeds, several slots pickling the same
     instance while the sweep reads it; no run may be a harness fault or a failure."""
     (tmp_path / "lib").mkdir()
-    (tmp_path / "lib" / "20kroA100.gtsp").write_bytes(
-        (gtsplib_path / "20kroA100.gtsp").read_bytes())
+    (tmp_path / "lib" / "20kroA100.gtsp").write_bytes((gtsplib_path / "20kroA100.gtsp").read_bytes())
     monkeypatch.setenv("GTSPBENCH_GTSPLIB", str(tmp_path / "lib"))
     sweep = Sweep(load_collection("gtsplib"), [SolverSpec("insertion")], seeds=[0, 1, 2, 3])
     with Store(tmp_path / "s.sqlite") as store:

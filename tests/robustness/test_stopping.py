@@ -5,6 +5,7 @@ inside a lock of its thread pool; see gtspbench.run.stopping.)
 
 Each phase is known from what the sweep leaves, not from a clock: the signal handler being
 installed (/proc), the phase files of ``stop_solvers.Phased``, the rows in the store."""
+
 import os
 import signal
 import sqlite3
@@ -21,9 +22,6 @@ TESTS = TESTS_DIR
 REPO = TESTS.parent
 PATIENCE_S = 120  # to reach a phase, on a loaded 2-core machine
 PROMPT_S = 20  # from the signal to the exit: "a few seconds", with a loaded machine's margin
-
-
-
 
 
 def _catches_sigterm(pid: int) -> bool:
@@ -49,12 +47,20 @@ def _rows(store: Path) -> int:
 
 SWEEPS = {  # phase -> the sweep's arguments
     "loading": ["--config", "bench", "--solvers", "stop_solvers:Phased:slow_warm_up=1"],
-    "warm-up": ["--family", "n20-m4", "--instances", "0-3",
-                "--solvers", "stop_solvers:Phased:slow_warm_up=1"],
-    "solving": ["--family", "n20-m4", "--instances", "0-3",
-                "--solvers", "stop_solvers:Phased:slow_from=2"],
-    "storing": ["--family", "n20-m4", "--instances", "0-29", "--seeds", "0,1,2,3,4,5,6,7",
-                "--solvers", "stop_solvers:Phased", "--workers", "2"],
+    "warm-up": ["--family", "n20-m4", "--instances", "0-3", "--solvers", "stop_solvers:Phased:slow_warm_up=1"],
+    "solving": ["--family", "n20-m4", "--instances", "0-3", "--solvers", "stop_solvers:Phased:slow_from=2"],
+    "storing": [
+        "--family",
+        "n20-m4",
+        "--instances",
+        "0-29",
+        "--seeds",
+        "0,1,2,3,4,5,6,7",
+        "--solvers",
+        "stop_solvers:Phased",
+        "--workers",
+        "2",
+    ],
 }
 
 
@@ -63,11 +69,20 @@ SWEEPS = {  # phase -> the sweep's arguments
 def test_a_signal_in_any_phase_stops_the_sweep_promptly_keeping_its_runs(phase, sig, tmp_path):
     marker, phases, store = uuid.uuid4().hex, tmp_path / "phases", tmp_path / "s.sqlite"
     phases.mkdir()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]),
-           "GTSPBENCH_STOP_DIR": str(phases), "GTSPBENCH_STOP_MARKER": marker}
-    proc = subprocess.Popen([sys.executable, "-m", "gtspbench.cli", "run", *SWEEPS[phase],
-                             "--store", str(store), "--no-progress"], cwd=REPO, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), str(TESTS)]),
+        "GTSPBENCH_STOP_DIR": str(phases),
+        "GTSPBENCH_STOP_MARKER": marker,
+    }
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gtspbench.cli", "run", *SWEEPS[phase], "--store", str(store), "--no-progress"],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         reached = {
             "loading": lambda: _catches_sigterm(proc.pid),
@@ -83,7 +98,7 @@ def test_a_signal_in_any_phase_stops_the_sweep_promptly_keeping_its_runs(phase, 
         proc.send_signal(sig)
         sent = time.monotonic()
         try:
-            out, err = proc.communicate(timeout=PROMPT_S)
+            _out, err = proc.communicate(timeout=PROMPT_S)
         except subprocess.TimeoutExpired:
             pytest.fail(f"{phase}: the sweep did not stop within {PROMPT_S} s of {sig.name}")
         took = time.monotonic() - sent

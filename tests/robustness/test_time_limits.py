@@ -6,6 +6,8 @@ inside t.  On a loaded machine the scheduler alone overruns a tight limit (a pro
 waiting for a core (the kernel's /proc/thread-self/schedstat) is taken off each solve's wall
 time, and the median of repeated solves must meet the bound.
 """
+
+import itertools
 import statistics
 
 import pytest
@@ -46,8 +48,7 @@ def test_tight_limits_end_within_the_bound(solvers, name, limit):
 
 def test_lkh_has_a_tour_at_10_ms_on_n100(solvers):
     """Any of three solves (a solve preempted for 10 ms before its first tour has none)."""
-    sols = [solvers["lkh"].solve(generate("n100-m20", 1), Budget(time_limit=0.01), 0)
-            for _ in range(3)]
+    sols = [solvers["lkh"].solve(generate("n100-m20", 1), Budget(time_limit=0.01), 0) for _ in range(3)]
     assert any(s.status is Status.OK and s.tour is not None for s in sols)
 
 
@@ -58,7 +59,7 @@ def test_the_trajectory_records_every_new_best_up_to_the_answer(solvers, name):
     assert points, name
     times, costs = [p[0] for p in points], [p[1] for p in points]
     assert times == sorted(times) and all(0 <= t <= 0.2 for t in times)
-    assert all(b < a for a, b in zip(costs, costs[1:]))
+    assert all(b < a for a, b in itertools.pairwise(costs))
     assert costs[-1] == pytest.approx(sol.cost, rel=1e-6)
 
 

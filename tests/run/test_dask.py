@@ -1,9 +1,9 @@
 """The Dask backend: a LocalCluster sweep equals the serial one, results stream into the same
 store, rows say which worker and CPU ran them, and a solver crash does not take a Dask worker."""
+
 import json
 import logging
 
-import fault_solvers  # noqa: F401 - registers the test solvers used by name below
 import pandas as pd
 import pytest
 
@@ -20,8 +20,7 @@ DETERMINISTIC = [SolverSpec("insertion"), SolverSpec("fault-first-vertex")]
 
 
 def _sweep() -> Sweep:
-    return Sweep(load_collection("n20-m4", "0-2") + load_collection("uniform", "0-1"),
-                 DETERMINISTIC, seeds=[0, 1])
+    return Sweep(load_collection("n20-m4", "0-2") + load_collection("uniform", "0-1"), DETERMINISTIC, seeds=[0, 1])
 
 
 def _by_identity(runs: pd.DataFrame) -> pd.DataFrame:
@@ -50,18 +49,38 @@ def test_a_two_worker_local_cluster_sweep_equals_the_serial_one(tmp_path):
 @pytest.fixture(scope="module")
 def scheduler():
     # a task whose Dask worker dies is lost at once (Dask's default retries it 3 times)
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
-            distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                     host="127.0.0.1", dashboard_address=None,
-                                     silence_logs=logging.ERROR) as cluster:
+    with (
+        dask.config.set({"distributed.scheduler.allowed-failures": 0}),
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        ) as cluster,
+    ):
         yield cluster.scheduler_address
 
 
 def test_the_cli_runs_on_a_scheduler_and_a_crash_leaves_the_worker_alive(scheduler, tmp_path, capsys):
     store = tmp_path / "s.sqlite"
-    args = ["run", "--backend", "dask", "--scheduler", scheduler, "--family", "n20-m4",
-            "--instances", "0-1", "--solvers", "fault-first-vertex,fault-abort,insertion",
-            "--store", str(store), "--no-progress"]
+    args = [
+        "run",
+        "--backend",
+        "dask",
+        "--scheduler",
+        scheduler,
+        "--family",
+        "n20-m4",
+        "--instances",
+        "0-1",
+        "--solvers",
+        "fault-first-vertex,fault-abort,insertion",
+        "--store",
+        str(store),
+        "--no-progress",
+    ]
     assert main(args) == 0
     assert "6 runs (killed 2, ok 4); 0 already stored" in capsys.readouterr().out
     with Store(store) as s:
@@ -74,8 +93,7 @@ def test_the_cli_runs_on_a_scheduler_and_a_crash_leaves_the_worker_alive(schedul
 
 
 def test_a_lost_dask_worker_loses_its_run_not_the_sweep(scheduler, tmp_path):
-    sweep = Sweep(load_collection("n20-m4", "0-3"),
-                  [SolverSpec.parse("fault-kills-dask-worker:on=n20-m4-001")])
+    sweep = Sweep(load_collection("n20-m4", "0-3"), [SolverSpec.parse("fault-kills-dask-worker:on=n20-m4-001")])
     with Store(tmp_path / "s.sqlite") as store:
         summary = run_sweep(sweep, store, progress=False, backend="dask", scheduler=scheduler)
         runs = store.runs()
@@ -86,15 +104,33 @@ def test_a_lost_dask_worker_loses_its_run_not_the_sweep(scheduler, tmp_path):
 
 
 def test_scheduler_needs_the_dask_backend(capsys, tmp_path):
-    assert main(["run", "--family", "n20-m4", "--instances", "0", "--scheduler", "tcp://x:1",
-                 "--store", str(tmp_path / "s.sqlite"), "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "run",
+                "--family",
+                "n20-m4",
+                "--instances",
+                "0",
+                "--scheduler",
+                "tcp://x:1",
+                "--store",
+                str(tmp_path / "s.sqlite"),
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     assert "--scheduler needs --backend dask" in capsys.readouterr().err
 
 
 def test_a_table_that_mixes_machines_says_so():
-    runs = pd.DataFrame({"machine": [json.dumps({"host": "a", "cpu": "Xeon"}),
-                                     json.dumps({"host": "b", "cpu": "EPYC"})],
-                         "environment": [None, None]})
+    runs = pd.DataFrame(
+        {
+            "machine": [json.dumps({"host": "a", "cpu": "Xeon"}), json.dumps({"host": "b", "cpu": "EPYC"})],
+            "environment": [None, None],
+        }
+    )
     assert "This table mixes machines" in machine_notes(runs)[0]
     same = runs.assign(machine=json.dumps({"host": "a", "cpu": "Xeon"}))
     assert "mixes" not in machine_notes(same)[0]

@@ -1,5 +1,6 @@
 """`gtspbench evaluate`: tours made elsewhere, validated, costed and stored as runs whose times
 are marked declared; malformed files refused with one line."""
+
 import json
 import subprocess
 import sys
@@ -20,8 +21,22 @@ FAMILY = "n20-m4"
 def write_tours(folder: Path, *extra: str) -> tuple[Path, Path]:
     """Nearest-neighbour tours of instances 0-4 and their times, by the example script."""
     tours, times = folder / "tours.jsonl", folder / "times.jsonl"
-    subprocess.run([sys.executable, "-m", "examples.write_tours", FAMILY, str(tours),
-                    "--times", str(times), "--instances", "0-4", *extra], cwd=REPO_ROOT, check=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "examples.write_tours",
+            FAMILY,
+            str(tours),
+            "--times",
+            str(times),
+            "--instances",
+            "0-4",
+            *extra,
+        ],
+        cwd=REPO_ROOT,
+        check=True,
+    )
     return tours, times
 
 
@@ -31,8 +46,9 @@ def stored(store: Path):
 
 
 def evaluate(tours: Path, store: Path, *args: str) -> int:
-    return main(["evaluate", "--family", FAMILY, "--tours", str(tours), "--label", "nn-elsewhere",
-                 "--store", str(store), *args])
+    return main(
+        ["evaluate", "--family", FAMILY, "--tours", str(tours), "--label", "nn-elsewhere", "--store", str(store), *args]
+    )
 
 
 def test_tours_are_validated_costed_and_stored_with_declared_times(tmp_path, capsys):
@@ -74,8 +90,23 @@ def test_report_shows_the_tours_beside_measured_solvers_marked_declared(tmp_path
     tours, times = write_tours(tmp_path)
     store = tmp_path / "s.sqlite"
     assert evaluate(tours, store, "--times", str(times)) == 0
-    assert main(["run", "--family", FAMILY, "--instances", "0-4", "--solvers", "insertion",
-                 "--store", str(store), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--family",
+                FAMILY,
+                "--instances",
+                "0-4",
+                "--solvers",
+                "insertion",
+                "--store",
+                str(store),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     assert main(["report", "--store", str(store), "--out", str(tmp_path / "t")]) == 0
     table = (tmp_path / "t" / "table1_scale.md").read_text()
     rows = {line.split(" | ")[0].lstrip("| ") for line in table.splitlines() if line.startswith("| ")}
@@ -100,8 +131,7 @@ def test_a_batch_total_is_spread_evenly_and_a_changed_file_gives_new_rows(tmp_pa
     runs = stored(store)
     assert len(runs) == 8 and runs["config_hash"].nunique() == 2
     new = runs.iloc[5:]
-    assert new["wall_s"].isna().all() and (new["environment"].map(
-        lambda e: json.loads(e)["timing"]) == NOT_GIVEN).all()
+    assert new["wall_s"].isna().all() and (new["environment"].map(lambda e: json.loads(e)["timing"]) == NOT_GIVEN).all()
     assert main(["report", "--store", str(store), "--out", str(tmp_path / "t")]) == 0
     table = (tmp_path / "t" / "table1_scale.md").read_text()
     row = next(line for line in table.splitlines() if line.startswith("| nn-elsewhere"))
@@ -113,31 +143,59 @@ def test_a_batch_total_is_spread_evenly_and_a_changed_file_gives_new_rows(tmp_pa
 TOUR = '{"instance": "n20-m4-000", "tour": [1, 7, 13, 18, 8]}'
 
 
-@pytest.mark.parametrize("tours_text, times_text, args, fragment", [
-    ("not json\n", None, (), "tours.jsonl:1: not JSON"),
-    (TOUR + "\n[1, 2]\n", None, (), "tours.jsonl:2: expected a JSON object"),
-    ('{"instance": "n20-m4-000", "tours": [1]}\n', None, (), "tours.jsonl:1: unknown key 'tours'"),
-    ('{"instance": "n20-m4-099", "tour": [1]}\n', None, (), "tours.jsonl:1: unknown instance 'n20-m4-099'"),
-    ('{"instance": 3, "tour": [1, "2"]}\n', None, (), "tours.jsonl:1: tour must be a list of integer"),
-    (TOUR + "\n\n" + TOUR.replace('"n20-m4-000"', "0") + "\n", None, (),
-     "tours.jsonl:3: n20-m4-000 seed 0 is given twice"),
-    ("\n", None, (), "tours.jsonl: no tours"),
-    (TOUR + "\n", '{"instance": "n20-m4-000", "seconds": -1}\n', (), "times.jsonl:1: seconds -1"),
-    (TOUR + "\n", '{"instance": "n20-m4-001", "seconds": 1}\n', (), "times.jsonl:1: 'n20-m4-001' seed 0 has no tour"),
-    (TOUR + "\n" + TOUR.replace("000", "001") + "\n", '{"instance": "n20-m4-000", "seconds": 1}\n', (),
-     "times.jsonl: no time for n20-m4-001 seed 0 (tours file line 2)"),
-    (TOUR + "\n", '{"batch_total_s": 2, "batch_size": 0}\n', (), "times.jsonl:1: batch_size 0"),
-    (TOUR + "\n", '{"batch_total_s": 2, "batch_size": 1}\n{"batch_total_s": 2}\n', (),
-     "times.jsonl:2: a batch total is the file's only line"),
-    (TOUR + "\n", None, ("--label", "lkh:preset=fast"), "names a gtspbench solver"),
-    (TOUR + "\n", None, ("--family", "nope"), "unknown family 'nope'"),
-])
-def test_a_malformed_file_is_refused_with_one_line_and_nothing_stored(tmp_path, tours_text, times_text, args,
-                                                                      fragment):
+@pytest.mark.parametrize(
+    "tours_text, times_text, args, fragment",
+    [
+        ("not json\n", None, (), "tours.jsonl:1: not JSON"),
+        (TOUR + "\n[1, 2]\n", None, (), "tours.jsonl:2: expected a JSON object"),
+        ('{"instance": "n20-m4-000", "tours": [1]}\n', None, (), "tours.jsonl:1: unknown key 'tours'"),
+        ('{"instance": "n20-m4-099", "tour": [1]}\n', None, (), "tours.jsonl:1: unknown instance 'n20-m4-099'"),
+        ('{"instance": 3, "tour": [1, "2"]}\n', None, (), "tours.jsonl:1: tour must be a list of integer"),
+        (
+            TOUR + "\n\n" + TOUR.replace('"n20-m4-000"', "0") + "\n",
+            None,
+            (),
+            "tours.jsonl:3: n20-m4-000 seed 0 is given twice",
+        ),
+        ("\n", None, (), "tours.jsonl: no tours"),
+        (TOUR + "\n", '{"instance": "n20-m4-000", "seconds": -1}\n', (), "times.jsonl:1: seconds -1"),
+        (
+            TOUR + "\n",
+            '{"instance": "n20-m4-001", "seconds": 1}\n',
+            (),
+            "times.jsonl:1: 'n20-m4-001' seed 0 has no tour",
+        ),
+        (
+            TOUR + "\n" + TOUR.replace("000", "001") + "\n",
+            '{"instance": "n20-m4-000", "seconds": 1}\n',
+            (),
+            "times.jsonl: no time for n20-m4-001 seed 0 (tours file line 2)",
+        ),
+        (TOUR + "\n", '{"batch_total_s": 2, "batch_size": 0}\n', (), "times.jsonl:1: batch_size 0"),
+        (
+            TOUR + "\n",
+            '{"batch_total_s": 2, "batch_size": 1}\n{"batch_total_s": 2}\n',
+            (),
+            "times.jsonl:2: a batch total is the file's only line",
+        ),
+        (TOUR + "\n", None, ("--label", "lkh:preset=fast"), "names a gtspbench solver"),
+        (TOUR + "\n", None, ("--family", "nope"), "unknown family 'nope'"),
+    ],
+)
+def test_a_malformed_file_is_refused_with_one_line_and_nothing_stored(tmp_path, tours_text, times_text, args, fragment):
     tours = tmp_path / "tours.jsonl"
     tours.write_text(tours_text)
-    argv = ["evaluate", "--family", FAMILY, "--tours", str(tours), "--label", "mine",
-            "--store", str(tmp_path / "s.sqlite")]
+    argv = [
+        "evaluate",
+        "--family",
+        FAMILY,
+        "--tours",
+        str(tours),
+        "--label",
+        "mine",
+        "--store",
+        str(tmp_path / "s.sqlite"),
+    ]
     if times_text is not None:
         (tmp_path / "times.jsonl").write_text(times_text)
         argv += ["--times", str(tmp_path / "times.jsonl")]
@@ -167,8 +225,12 @@ def test_gtsplib_tours_are_named_by_file(tmp_path, gtsplib_path, monkeypatch, ca
     tours = tmp_path / "tours.jsonl"
     tours.write_text(json.dumps({"instance": "11berlin52", "tour": ids}) + "\n")
     store = tmp_path / "s.sqlite"
-    assert main(["evaluate", "--family", "gtsplib", "--tours", str(tours), "--label", "last-vertex",
-                 "--store", str(store)]) == 0
+    assert (
+        main(
+            ["evaluate", "--family", "gtsplib", "--tours", str(tours), "--label", "last-vertex", "--store", str(store)]
+        )
+        == 0
+    )
     (run,) = stored(store).itertuples()
     assert (run.family, run.instance, run.status) == ("gtsplib", "11berlin52", "ok")
     assert run.cost == inst.tour_cost([v - 1 for v in ids])

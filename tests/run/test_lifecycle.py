@@ -2,6 +2,7 @@
 no temp folder behind (SIGTERM, SIGINT and SIGKILL of the sweep; SIGKILL of the worker).
 
 ``GTSPBENCH_KILL_REPEATS=10`` repeats each kind ten times (the issue's measurement)."""
+
 import os
 import signal
 import subprocess
@@ -32,9 +33,6 @@ def _marked(marker: str) -> dict[int, str]:
     return found
 
 
-
-
-
 def _folders(root: Path) -> list[str]:
     return sorted(p.name for p in root.iterdir() if p.name.startswith("gtspbench-"))
 
@@ -49,14 +47,29 @@ def sweep_env(tmp_path, gtsplib_path):
 
 
 def _start_and_wait_for_lkh(lib: Path, scratch: Path, store: Path, marker: str):
-    env = {**os.environ, "GTSPBENCH_GTSPLIB": str(lib), "TMPDIR": str(scratch),
-           "GTSPBENCH_KILL_MARKER": marker}
-    proc = subprocess.Popen([sys.executable, "-m", "gtspbench.cli", "run", "--family", "gtsplib",
-                             "--solvers", LKH, "--time-limit", "30", "--store", str(store),
-                             "--no-progress"], env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
-    started = wait_for(lambda: any("elkai_child.py" in c for c in _marked(marker).values())
-                        and _folders(scratch), 120)
+    env = {**os.environ, "GTSPBENCH_GTSPLIB": str(lib), "TMPDIR": str(scratch), "GTSPBENCH_KILL_MARKER": marker}
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "gtspbench.cli",
+            "run",
+            "--family",
+            "gtsplib",
+            "--solvers",
+            LKH,
+            "--time-limit",
+            "30",
+            "--store",
+            str(store),
+            "--no-progress",
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    started = wait_for(lambda: any("elkai_child.py" in c for c in _marked(marker).values()) and _folders(scratch), 120)
     if not started:
         proc.kill()
         pytest.fail(f"LKH's child never started: {proc.communicate()[1][-2000:]}")
@@ -64,8 +77,7 @@ def _start_and_wait_for_lkh(lib: Path, scratch: Path, store: Path, marker: str):
     return proc
 
 
-@pytest.mark.parametrize("kind", ["sweep-SIGTERM", "sweep-SIGINT", "sweep-SIGKILL",
-                                  "worker-SIGKILL"])
+@pytest.mark.parametrize("kind", ["sweep-SIGTERM", "sweep-SIGINT", "sweep-SIGKILL", "worker-SIGKILL"])
 def test_a_killed_sweep_leaves_no_process_and_no_temp_folder(kind, sweep_env, tmp_path):
     lib, scratch = sweep_env
     target, sig = kind.split("-")

@@ -61,8 +61,7 @@ def test_a_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
 
 
 def test_rerun_skips_what_is_stored(tmp_path):
-    sweep = Sweep(load_collection("n20-m4", "0-4"), [SolverSpec("insertion")],
-                  budgets=[BudgetSpec(work_limit=1)])
+    sweep = Sweep(load_collection("n20-m4", "0-4"), [SolverSpec("insertion")], budgets=[BudgetSpec(work_limit=1)])
     with Store(tmp_path / "s.sqlite") as store:
         first = run_sweep(sweep, store, progress=False)
         second = run_sweep(sweep, store, progress=False)
@@ -81,27 +80,54 @@ def test_time_per_cluster_resolves_per_instance():
 def test_limit_order_runs_every_solver_at_each_limit_before_the_next(tmp_path):
     from gtspbench.run.config import build_config
 
-    cfg = build_config({"families": ["n20-m4"], "instances": "0-1", "order": "limit",
-                        "solvers": ["insertion", "alns",
-                                    {"name": "insertion", "label": "insertion-60s",
-                                     "budget": {"time_limit": 60}}],
-                        "budget": [{"time_limit": 1}, {"time_limit": 0.01}]})
+    cfg = build_config(
+        {
+            "families": ["n20-m4"],
+            "instances": "0-1",
+            "order": "limit",
+            "solvers": [
+                "insertion",
+                "alns",
+                {"name": "insertion", "label": "insertion-60s", "budget": {"time_limit": 60}},
+            ],
+            "budget": [{"time_limit": 1}, {"time_limit": 0.01}],
+        }
+    )
     order = [(spec.label, budget.label) for spec, _, _, budget in cfg.sweep.tasks()]
-    assert order == [("insertion", "t=0.01s")] * 2 + [("alns", "t=0.01s")] * 2 + \
-        [("insertion", "t=1s")] * 2 + [("alns", "t=1s")] * 2 + [("insertion-60s", "t=60s")] * 2
-    solver_major = [spec.label for spec, *_ in
-                    build_config({"families": ["n20-m4"], "instances": "0",
-                                  "solvers": ["insertion", "alns"],
-                                  "budget": [{"time_limit": 1}, {"time_limit": 0.01}]}
-                                 ).sweep.tasks()]
+    assert (
+        order
+        == [("insertion", "t=0.01s")] * 2
+        + [("alns", "t=0.01s")] * 2
+        + [("insertion", "t=1s")] * 2
+        + [("alns", "t=1s")] * 2
+        + [("insertion-60s", "t=60s")] * 2
+    )
+    solver_major = [
+        spec.label
+        for spec, *_ in build_config(
+            {
+                "families": ["n20-m4"],
+                "instances": "0",
+                "solvers": ["insertion", "alns"],
+                "budget": [{"time_limit": 1}, {"time_limit": 0.01}],
+            }
+        ).sweep.tasks()
+    ]
     assert solver_major == ["insertion", "insertion", "alns", "alns"]
-    side_by_side = [(inst.name, seed, spec.label) for spec, inst, seed, _ in
-                    build_config({"families": ["n20-m4"], "instances": "0-1", "seeds": [1, 2],
-                                  "order": "instance", "solvers": ["insertion", "alns"]}
-                                 ).sweep.tasks()]
+    side_by_side = [
+        (inst.name, seed, spec.label)
+        for spec, inst, seed, _ in build_config(
+            {
+                "families": ["n20-m4"],
+                "instances": "0-1",
+                "seeds": [1, 2],
+                "order": "instance",
+                "solvers": ["insertion", "alns"],
+            }
+        ).sweep.tasks()
+    ]
     names = sorted({name for name, *_ in side_by_side})
-    assert side_by_side == [(name, seed, label) for name in names for seed in (1, 2)
-                            for label in ("insertion", "alns")]
+    assert side_by_side == [(name, seed, label) for name in names for seed in (1, 2) for label in ("insertion", "alns")]
     with pytest.raises(ConfigError, match="order must be one of solver, limit, instance"):
         build_config({"families": ["n20-m4"], "order": "budget"})
 

@@ -1,5 +1,6 @@
 """The alns solver (GLNS): operators keep tours valid, re-opt and the whole search meet brute
 force on small instances, and a seed plus a work limit fix the run."""
+
 import itertools
 
 import numpy as np
@@ -69,17 +70,22 @@ def is_cyclic_subsequence(part: np.ndarray, whole: np.ndarray) -> bool:
 
 def brute_force_optimum(inst: Instance) -> float:
     ptr, verts = inst.cluster_csr
-    return min(cluster_optimise(np.array((0,) + rest), inst.costs, ptr, verts)[1]
-               for rest in itertools.permutations(range(1, inst.m)))
+    return min(
+        cluster_optimise(np.array((0,) + rest), inst.costs, ptr, verts)[1]
+        for rest in itertools.permutations(range(1, inst.m))
+    )
 
 
-sizes = dict(seed=st.integers(0, 10_000), n=st.integers(4, 14), m=st.integers(2, 7),
-             symmetric=st.booleans())
+sizes = dict(seed=st.integers(0, 10_000), n=st.integers(4, 14), m=st.integers(2, 7), symmetric=st.booleans())
 
 
 @settings(max_examples=60, deadline=None)
-@given(kind=st.sampled_from([WORST, DISTANCE, SEGMENT]),
-       power=st.sampled_from(REMOVAL_POWERS + (-1.0, -10.0)), data=st.data(), **sizes)
+@given(
+    kind=st.sampled_from([WORST, DISTANCE, SEGMENT]),
+    power=st.sampled_from(REMOVAL_POWERS + (-1.0, -10.0)),
+    data=st.data(),
+    **sizes,
+)
 def test_removal_keeps_a_valid_partial_tour(kind, power, data, seed, n, m, symmetric):
     inst = random_instance(seed, n, min(m, n), symmetric)
     p = problem(inst)
@@ -88,8 +94,20 @@ def test_removal_keeps_a_valid_partial_tour(kind, power, data, seed, n, m, symme
     original = tour.copy()
     num = data.draw(st.integers(1, inst.m - 1))
     removed = np.zeros(inst.m, dtype=np.int64)
-    k = apply_removal(make_rng(seed), kind, power, tour, inst.m, num, p.costs, p.cluster_of, removed,
-                      np.zeros(inst.m), np.zeros(inst.m, dtype=np.int64), np.zeros(inst.m))
+    k = apply_removal(
+        make_rng(seed),
+        kind,
+        power,
+        tour,
+        inst.m,
+        num,
+        p.costs,
+        p.cluster_of,
+        removed,
+        np.zeros(inst.m),
+        np.zeros(inst.m, dtype=np.int64),
+        np.zeros(inst.m),
+    )
     assert k == inst.m - num
     kept = inst.cluster_of[tour[:k]]
     assert len(set(kept)) == k
@@ -100,8 +118,13 @@ def test_removal_keeps_a_valid_partial_tour(kind, power, data, seed, n, m, symme
 
 
 @settings(max_examples=60, deadline=None)
-@given(power=st.sampled_from(INSERTION_POWERS), noise=st.sampled_from(NOISES),
-       cheapest=st.booleans(), data=st.data(), **sizes)
+@given(
+    power=st.sampled_from(INSERTION_POWERS),
+    noise=st.sampled_from(NOISES),
+    cheapest=st.booleans(),
+    data=st.data(),
+    **sizes,
+)
 def test_insertion_completes_a_valid_tour(power, noise, cheapest, data, seed, n, m, symmetric):
     inst = random_instance(seed, n, min(m, n), symmetric)
     p = problem(inst)
@@ -113,13 +136,41 @@ def test_insertion_completes_a_valid_tour(power, noise, cheapest, data, seed, n,
     missing = np.array(sorted(set(range(inst.m)) - set(inst.cluster_of[kept])), dtype=np.int64)
     r = len(missing)
     if cheapest:
-        k = cheapest_insertion(make_rng(seed), tour, k, missing, r, p.costs, p.ptr, p.verts, p.from_set,
-                               p.to_set, np.zeros(r), np.zeros(r, dtype=np.int64),
-                               np.zeros(r, dtype=np.int64), np.zeros(inst.m))
+        k = cheapest_insertion(
+            make_rng(seed),
+            tour,
+            k,
+            missing,
+            r,
+            p.costs,
+            p.ptr,
+            p.verts,
+            p.from_set,
+            p.to_set,
+            np.zeros(r),
+            np.zeros(r, dtype=np.int64),
+            np.zeros(r, dtype=np.int64),
+            np.zeros(inst.m),
+        )
     else:
-        k = randpdf_insertion(make_rng(seed), tour, k, missing, r, power, noise, p.costs, p.ptr, p.verts,
-                              p.from_set, p.to_set, p.near_set, np.zeros(r), np.zeros(inst.m),
-                              np.zeros(r))
+        k = randpdf_insertion(
+            make_rng(seed),
+            tour,
+            k,
+            missing,
+            r,
+            power,
+            noise,
+            p.costs,
+            p.ptr,
+            p.verts,
+            p.from_set,
+            p.to_set,
+            p.near_set,
+            np.zeros(r),
+            np.zeros(inst.m),
+            np.zeros(r),
+        )
     assert k == inst.m
     inst.validate(tour)
     assert is_cyclic_subsequence(kept, tour)
@@ -137,16 +188,30 @@ def test_cheapest_insertion_equals_the_naive_global_cheapest(seed, n, m, symmetr
     fast = np.zeros(inst.m, dtype=np.int64)
     fast[0] = start[0]
     r = len(missing)
-    cheapest_insertion(make_rng(seed), fast, 1, missing.copy(), r, p.costs, p.ptr, p.verts,
-                       p.from_set, p.to_set, np.zeros(r), np.zeros(r, dtype=np.int64),
-                       np.zeros(r, dtype=np.int64), np.zeros(inst.m))
+    cheapest_insertion(
+        make_rng(seed),
+        fast,
+        1,
+        missing.copy(),
+        r,
+        p.costs,
+        p.ptr,
+        p.verts,
+        p.from_set,
+        p.to_set,
+        np.zeros(r),
+        np.zeros(r, dtype=np.int64),
+        np.zeros(r, dtype=np.int64),
+        np.zeros(inst.m),
+    )
     naive = np.zeros(inst.m, dtype=np.int64)
     naive[0] = start[0]
     ptr, verts = inst.cluster_csr
     left = list(missing)
     for k in range(1, inst.m):
-        (v, pos, _), c = min(((best_cluster_insertion(naive, k, c, ptr, verts, inst.costs), c)
-                              for c in left), key=lambda x: x[0][2])
+        (v, pos, _), c = min(
+            ((best_cluster_insertion(naive, k, c, ptr, verts, inst.costs), c) for c in left), key=lambda x: x[0][2]
+        )
         insert_at(naive, k, pos, v)
         left.remove(c)
     assert np.isclose(inst.tour_cost(fast), inst.tour_cost(naive))
@@ -156,20 +221,45 @@ def test_cheapest_insertion_equals_the_naive_global_cheapest(seed, n, m, symmetr
 
 @settings(max_examples=40, deadline=None)
 @given(partial=st.booleans(), fast=st.booleans(), **sizes)
-def test_local_optimisation_keeps_tours_valid_and_never_worsens(partial, fast, seed, n, m,
-                                                               symmetric):
+def test_local_optimisation_keeps_tours_valid_and_never_worsens(partial, fast, seed, n, m, symmetric):
     inst = random_instance(seed, n, min(m, n), symmetric)
     p = problem(inst)
     tour = random_tour(inst, np.random.default_rng(seed))
     before = inst.tour_cost(tour)
-    cost = opt_cycle(make_rng(seed), tour, inst.m, partial, fast, 3, p.costs, p.cluster_of, p.ptr, p.verts,
-                     p.from_set, p.to_set, p.opt_iwork, p.opt_fwork)
+    cost = opt_cycle(
+        make_rng(seed),
+        tour,
+        inst.m,
+        partial,
+        fast,
+        3,
+        p.costs,
+        p.cluster_of,
+        p.ptr,
+        p.verts,
+        p.from_set,
+        p.to_set,
+        p.opt_iwork,
+        p.opt_fwork,
+    )
     inst.validate(tour)
     assert np.isclose(cost, inst.tour_cost(tour))
     assert cost <= before + 1e-9
     moved = tour.copy()
-    moveopt_random(make_rng(seed), moved, inst.m, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set,
-                   p.to_set, p.opt_iwork, p.opt_fwork)
+    moveopt_random(
+        make_rng(seed),
+        moved,
+        inst.m,
+        inst.m,
+        p.costs,
+        p.cluster_of,
+        p.ptr,
+        p.verts,
+        p.from_set,
+        p.to_set,
+        p.opt_iwork,
+        p.opt_fwork,
+    )
     inst.validate(moved)
     assert inst.tour_cost(moved) <= cost + 1e-9
 
@@ -187,18 +277,31 @@ def test_reinsertion_scan_equals_removing_and_scanning(data, seed, n, m, symmetr
     fill_edges(tour, k, p.costs, edges)
     for i in range(k):
         saving = removal_delta(tour, k, i, p.costs)
-        got = best_reinsertion(tour, edges, k, i, saving, p.costs, p.cluster_of, p.ptr, p.verts,
-                               p.from_set, p.to_set)
+        got = best_reinsertion(tour, edges, k, i, saving, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set)
         short, short_edges = tour.copy(), edges.copy()
         k1 = remove_vertex(short, short_edges, k, i, p.costs)
-        want = best_insertion(make_rng(0), short, short_edges, k1, inst.cluster_of[tour[i]],
-                              0.0, tour[i], i, saving, p.costs, p.ptr, p.verts, p.from_set,
-                              p.to_set)
+        want = best_insertion(
+            make_rng(0),
+            short,
+            short_edges,
+            k1,
+            inst.cluster_of[tour[i]],
+            0.0,
+            tour[i],
+            i,
+            saving,
+            p.costs,
+            p.ptr,
+            p.verts,
+            p.from_set,
+            p.to_set,
+        )
         assert got == want[:2]
 
 
-def glns_moveopt(tour: list[int], costs: np.ndarray, members: list[list[int]],
-                 cluster_of: np.ndarray) -> tuple[list[int], int]:
+def glns_moveopt(
+    tour: list[int], costs: np.ndarray, members: list[list[int]], cluster_of: np.ndarray
+) -> tuple[list[int], int]:
     """GLNS's moveopt as GLNS.jl writes it (remove, scan every position, insert), on lists and
     without bounds; returns the tour and its number of moves."""
     moves, start, improved = 0, 0, True
@@ -208,7 +311,7 @@ def glns_moveopt(tour: list[int], costs: np.ndarray, members: list[list[int]],
             v0 = tour[i]
             a, b = tour[i - 1], tour[(i + 1) % len(tour)]
             delete = costs[a, v0] + costs[v0, b] - costs[a, b]
-            short = tour[:i] + tour[i + 1:]
+            short = tour[:i] + tour[i + 1 :]
             best_v, best_pos, best = v0, i, delete
             for pos in range(len(short)):
                 x, y = short[pos - 1], short[pos]
@@ -231,12 +334,11 @@ def test_moveopt_is_glns_moveopt(seed, n, m, symmetric):
     ``MAX_MOVES`` of them: the same tour as the plain transcription above."""
     inst = random_instance(seed, n, min(m, n), symmetric)
     p = problem(inst)
-    members = [list(p.verts[p.ptr[c]:p.ptr[c + 1]]) for c in range(inst.m)]
+    members = [list(p.verts[p.ptr[c] : p.ptr[c + 1]]) for c in range(inst.m)]
     for trial in range(3):
         tour = random_tour(inst, np.random.default_rng([seed, trial]))
         want, _ = glns_moveopt(list(tour), inst.costs, members, inst.cluster_of)
-        moveopt(tour, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set,
-                p.opt_fwork)
+        moveopt(tour, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set, p.opt_fwork)
         assert list(tour) == want
 
 
@@ -245,12 +347,11 @@ def test_moveopt_stops_after_its_tenth_move():
     move_opt (memetic's) goes on to a local optimum."""
     inst = random_instance(3, 60, 30, symmetric=True)
     p = problem(inst)
-    members = [list(p.verts[p.ptr[c]:p.ptr[c + 1]]) for c in range(inst.m)]
+    members = [list(p.verts[p.ptr[c] : p.ptr[c + 1]]) for c in range(inst.m)]
     tour = random_tour(inst, np.random.default_rng(3))
     want, moves = glns_moveopt(list(tour), inst.costs, members, inst.cluster_of)
     assert moves == MAX_MOVES
-    moveopt(tour, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set,
-            p.opt_fwork)
+    moveopt(tour, inst.m, p.costs, p.cluster_of, p.ptr, p.verts, p.from_set, p.to_set, p.opt_fwork)
     assert list(tour) == want
     _, more = glns_moveopt(want, inst.costs, members, inst.cluster_of)
     assert more > 0  # not a local optimum yet
@@ -264,8 +365,7 @@ def test_reopt_finds_the_brute_force_best_vertex_choice(seed, n, m, symmetric):
     order = inst.cluster_of[tour]
     ptr, verts = inst.cluster_csr
     reopt(tour, inst.m, inst.costs, inst.cluster_of, ptr, verts, *work_arrays(inst.n))
-    brute = min(inst.tour_cost(choice)
-                for choice in itertools.product(*[inst.clusters[c] for c in order]))
+    brute = min(inst.tour_cost(choice) for choice in itertools.product(*[inst.clusters[c] for c in order]))
     assert np.isclose(inst.tour_cost(tour), brute)
     start = int(np.flatnonzero(order == inst.cluster_of[tour[0]])[0])
     assert list(inst.cluster_of[tour]) == list(np.roll(order, -start))
@@ -377,12 +477,26 @@ def test_one_and_two_clusters(m):
 
 def test_modes_are_glns_settings():
     d = parameters("default", 100)
-    assert (d.num_iterations, d.cold_trials, d.warm_trials, d.prob_reopt, d.max_removals,
-            d.latest_improvement, d.first_improvement, d.use_cheapest) == (
-        6000, 5, 3, 1.0, 30, 3000, 1500, True)
+    assert (
+        d.num_iterations,
+        d.cold_trials,
+        d.warm_trials,
+        d.prob_reopt,
+        d.max_removals,
+        d.latest_improvement,
+        d.first_improvement,
+        d.use_cheapest,
+    ) == (6000, 5, 3, 1.0, 30, 3000, 1500, True)
     f = parameters("fast", 100)
-    assert (f.num_iterations, f.cold_trials, f.warm_trials, f.prob_reopt, f.max_removals,
-            f.use_cheapest, f.random_initial_tour) == (6000, 3, 2, 0.2, 10, False, False)
+    assert (
+        f.num_iterations,
+        f.cold_trials,
+        f.warm_trials,
+        f.prob_reopt,
+        f.max_removals,
+        f.use_cheapest,
+        f.random_initial_tour,
+    ) == (6000, 3, 2, 0.2, 10, False, False)
     s = parameters("slow", 100)
     assert (s.num_iterations, s.cold_trials, s.warm_trials, s.max_removals) == (15000, 10, 5, 40)
     assert parameters("default", 1000).max_removals == 100
@@ -421,8 +535,9 @@ def test_the_iteration_loop_allocates_nothing():
 
     path = TESTS_DIR / "data" / "gtsplib" / "20kroA100.gtsp"
     env = dict(os.environ, NUMBA_NRT_STATS="1")
-    out = subprocess.run([sys.executable, "-c", ALLOCATIONS, str(path)], env=env, check=True,
-                         capture_output=True, text=True).stdout.split()
+    out = subprocess.run(
+        [sys.executable, "-c", ALLOCATIONS, str(path)], env=env, check=True, capture_output=True, text=True
+    ).stdout.split()
     few, many, cold = map(int, out)
     assert cold == 1  # still the first cold trial: no new initial tour was built
     assert few == many
@@ -440,12 +555,11 @@ def test_every_kernel_of_the_iteration_loop_is_allocation_free():
     from numba.core.registry import CPUDispatcher
 
     kernels = {}
-    for module in ("acceptance", "insertion", "localopt", "removal", "search", "selection",
-                   "weights"):
+    for module in ("acceptance", "insertion", "localopt", "removal", "search", "selection", "weights"):
         for name, obj in vars(importlib.import_module(f"solvers.alns.{module}")).items():
             if isinstance(obj, CPUDispatcher) and obj.py_func.__module__.startswith("solvers."):
                 kernels[name] = obj
-    assert NEEDS_THE_RUNTIME < set(kernels) and len(kernels) > 25
+    assert set(kernels) > NEEDS_THE_RUNTIME and len(kernels) > 25
     free = {name for name, k in kernels.items() if k.targetoptions.get("_nrt") is False}
     assert free == set(kernels) - NEEDS_THE_RUNTIME
 
@@ -463,8 +577,7 @@ def test_integral_costs_are_searched_as_int32_on_the_float64_path(symmetric, mon
         state = SearchState(inst, params, 2)
         state.advance(1500)
         runs.append((state.costs.dtype, state.near_set.dtype, state.result("work_limit")))
-        monkeypatch.setattr(search, "compact_costs",
-                            lambda c: np.ascontiguousarray(c, dtype=np.float64))
+        monkeypatch.setattr(search, "compact_costs", lambda c: np.ascontiguousarray(c, dtype=np.float64))
     (dtype, near_dtype, a), (ref_dtype, _, b) = runs
     assert dtype == near_dtype == np.int32 and ref_dtype == np.float64
     assert list(a.tour) == list(b.tour) and a.cost == b.cost

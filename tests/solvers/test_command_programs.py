@@ -2,6 +2,7 @@
 output file; a study skips running a row whose program is absent, with a notice, and still
 reports that row's stored runs.  A hostile program (tests/hostile_program.py) cannot outlive
 its run, hold it open, flood the store or make the harness read a link, FIFO or huge file."""
+
 import sys
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def test_an_absent_program_is_unavailable(value, monkeypatch):
         monkeypatch.delenv("FAKE_GLNS", raising=False)
     else:
         monkeypatch.setenv("FAKE_GLNS", value)
-    with pytest.raises(UnavailableError, match="FAKE_GLNS|not found"):
+    with pytest.raises(UnavailableError, match=r"FAKE_GLNS|not found"):
         CommandSolver(run=RUN)
 
 
@@ -61,8 +62,7 @@ def test_the_study_skips_absent_programs_with_a_notice(monkeypatch, capsys):
     assert [s.label for s in config.unavailable_specs] == ["glns-cpp", "glns-jl", "glkh"]
     assert "notice" not in capsys.readouterr().err  # the sweep, not the parser, says it
     notices = config.skip_notices()
-    assert len(notices) == 3 and all("notice: skipping" in line and "is not set" in line
-                                     for line in notices)
+    assert len(notices) == 3 and all("notice: skipping" in line and "is not set" in line for line in notices)
 
 
 def test_a_study_reports_the_stored_rows_of_a_program_absent_here(monkeypatch, capsys):
@@ -156,8 +156,7 @@ def test_a_grandchild_that_left_the_group_is_killed_and_its_cpu_counted(worker, 
     info = tmp_path / "grandchild"
     solver = _hostile(mode, info)
     limit = 3.0
-    out = worker.run(Task(0, CommandSolver, tuple(solver.options.items()), _three(), 0,
-                          Budget(time_limit=limit)))
+    out = worker.run(Task(0, CommandSolver, tuple(solver.options.items()), _three(), 0, Budget(time_limit=limit)))
     sol = out.solution
     pid, folder = info.read_text().split()
     assert sol.status is (Status.OK if mode == "escape" else Status.TIMEOUT), sol.message
@@ -172,10 +171,15 @@ def test_a_grandchild_that_left_the_group_is_killed_and_its_cpu_counted(worker, 
     assert sol.cpu_s >= 0.29, sol.cpu_s
 
 
-@pytest.mark.parametrize("mode, why", [("symlink", "solution.tour is a symbolic link"),
-                                       ("fifo", "solution.tour is a FIFO"),
-                                       ("directory", "solution.tour is a directory"),
-                                       ("big", "solution.tour is larger than 1048768 bytes")])
+@pytest.mark.parametrize(
+    "mode, why",
+    [
+        ("symlink", "solution.tour is a symbolic link"),
+        ("fifo", "solution.tour is a FIFO"),
+        ("directory", "solution.tour is a directory"),
+        ("big", "solution.tour is larger than 1048768 bytes"),
+    ],
+)
 def test_a_tour_path_that_is_not_a_small_regular_file_fails_in_one_line(mode, why):
     from gtspbench.solver_api import Status
 
@@ -190,8 +194,9 @@ def test_a_flood_of_stderr_becomes_a_capped_message(worker):
     from gtspbench.solver_api import Status
 
     solver = _hostile("stderr")
-    sol = worker.run(Task(0, CommandSolver, tuple(solver.options.items()), _three(), 0,
-                          Budget(time_limit=30.0))).solution
+    sol = worker.run(
+        Task(0, CommandSolver, tuple(solver.options.items()), _three(), 0, Budget(time_limit=30.0))
+    ).solution
     assert sol.status is Status.FAILED and "exited with status 1" in sol.message
     head, note = sol.message.rsplit(" ... ", 1)
     assert len(head.encode()) <= MESSAGE_BYTES and note.startswith("[truncated, ")
@@ -221,8 +226,11 @@ def test_adopted_orphans_die_with_their_descendants_and_older_children_are_left_
             before = children()
             assert older.pid in before
             # leaves a session of its own behind: a shell (its pid in a) with a sleep (in b)
-            subprocess.run(["sh", "-c", "setsid sh -c 'sleep 60 & echo $! > b.part; mv b.part b;"
-                            " sleep 60' & echo $! > a"], cwd=tmp_path, check=True)
+            subprocess.run(
+                ["sh", "-c", "setsid sh -c 'sleep 60 & echo $! > b.part; mv b.part b; sleep 60' & echo $! > a"],
+                cwd=tmp_path,
+                check=True,
+            )
             for _ in range(1000):
                 if (tmp_path / "b").exists():
                     break

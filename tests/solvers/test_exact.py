@@ -1,4 +1,5 @@
 """The exact solver: brute-force optima, honest status and bounds, the max-flow kernel."""
+
 from __future__ import annotations
 
 import itertools
@@ -53,7 +54,7 @@ def solve(inst: Instance, work_limit: int | None = None, **options):
 def _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides):
     """Against every vertex set: each reported pair's cut is the least for that pair and below
     ``threshold``; a pair not reported has a violated cut only if another reported side cuts it."""
-    masks = [np.array([(s >> i) & 1 for i in range(k)], dtype=bool) for s in range(2 ** k)]
+    masks = [np.array([(s >> i) & 1 for i in range(k)], dtype=bool) for s in range(2**k)]
     reported = {(a, b): (v, side) for a, b, v, side in zip(pa, pb, val, sides)}
     for a, b in itertools.combinations(range(m), 2):
         least = min(lhs(mask, a, b) for mask in masks)
@@ -66,8 +67,12 @@ def _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides):
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10**6), n=st.integers(5, 11), m=st.integers(4, 6),
-       kind=st.sampled_from(["euclidean", "integral", "matrix"]))
+@given(
+    seed=st.integers(0, 10**6),
+    n=st.integers(5, 11),
+    m=st.integers(4, 6),
+    kind=st.sampled_from(["euclidean", "integral", "matrix"]),
+)
 def test_finds_brute_force_optimum(seed, n, m, kind):
     inst = random_instance(seed, n, min(m, n), kind)
     sol = solve(inst)
@@ -79,8 +84,7 @@ def test_finds_brute_force_optimum(seed, n, m, kind):
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 10**6), n=st.integers(6, 11), m=st.integers(4, 6),
-       work=st.sampled_from([0, 1, 2]))
+@given(seed=st.integers(0, 10**6), n=st.integers(6, 11), m=st.integers(4, 6), work=st.sampled_from([0, 1, 2]))
 def test_bound_never_exceeds_optimum_and_status_is_honest(seed, n, m, work):
     inst = random_instance(seed, n, min(m, n), "matrix")
     sol = solve(inst, work_limit=work)
@@ -150,7 +154,7 @@ def test_pricing_formula_matches_highs_reduced_costs(family, index):
     bc = BranchAndCut(inst, heuristic_tour(inst, starts=1)[0], Settings(max_nodes=0))
     bc.run()
     point = bc.model.solve_lp(60.0)
-    cols = np.flatnonzero(bc.model.active & ~bc.fixed[:bc.n_edges])
+    cols = np.flatnonzero(bc.model.active & ~bc.fixed[: bc.n_edges])
     assert len(bc.model.cuts) > 50 and cols.size > 100
     priced = bc.model.reduced_costs(point.row_duals)[cols]
     assert np.allclose(priced, point.reduced_costs[cols], atol=1e-9)
@@ -193,8 +197,7 @@ def asymmetric_instance(seed: int, n: int, m: int, integral: bool = False) -> In
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10**6), n=st.integers(6, 9), m=st.integers(3, 5),
-       integral=st.booleans())
+@given(seed=st.integers(0, 10**6), n=st.integers(6, 9), m=st.integers(3, 5), integral=st.booleans())
 def test_asymmetric_finds_brute_force_optimum(seed, n, m, integral):
     inst = asymmetric_instance(seed, n, m, integral)
     assert not inst.is_symmetric
@@ -217,8 +220,7 @@ def test_asymmetric_enumeration_of_two_or_three_clusters(m):
 
 
 @settings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 10**6), n=st.integers(7, 9), m=st.integers(4, 5),
-       work=st.sampled_from([0, 1]))
+@given(seed=st.integers(0, 10**6), n=st.integers(7, 9), m=st.integers(4, 5), work=st.sampled_from([0, 1]))
 def test_asymmetric_bound_never_exceeds_optimum_and_status_is_honest(seed, n, m, work):
     inst = asymmetric_instance(seed, n, m)
     sol = solve(inst, work_limit=work)
@@ -237,7 +239,7 @@ def one_way_instance() -> Instance:
     cluster_of = np.repeat(np.arange(5), 2)
     up = (cluster_of[None, :] - cluster_of[:, None]) % 5 == 1
     costs = np.where(up, 1.0, 50.0)
-    costs[cluster_of == 3, :] += 7.0   # vertex choice matters too: leave cluster 3 from 7
+    costs[cluster_of == 3, :] += 7.0  # vertex choice matters too: leave cluster 3 from 7
     costs[7, cluster_of == 4] = 1.0
     return Instance(name="one-way", cluster_of=cluster_of, costs=costs)
 
@@ -282,24 +284,21 @@ def test_asymmetric_solves_are_deterministic_and_keep_the_work_limit():
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10**6), k=st.integers(2, 8), m=st.integers(2, 4),
-       threshold=st.integers(1, 150))
+@given(seed=st.integers(0, 10**6), k=st.integers(2, 8), m=st.integers(2, 4), threshold=st.integers(1, 150))
 def test_directed_min_cut_matches_enumeration(seed, k, m, threshold):
     """With arcs, each reported cut is the least x(delta+(S)) + y(C_a \\ S) + y(C_b & S) over
     all S, and its S attains it; a skipped pair is violated by a reported cut or has none."""
     rng = np.random.default_rng(seed)
     m = min(m, k)
     clusters = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, k - m)]))
-    tail, head = np.nonzero((clusters[:, None] != clusters[None, :])
-                            & (rng.random((k, k)) < 0.6))
+    tail, head = np.nonzero((clusters[:, None] != clusters[None, :]) & (rng.random((k, k)) < 0.6))
     tail, head = tail.astype(np.int64), head.astype(np.int64)
     xcap = rng.integers(0, 50, tail.size).astype(np.int64)
     ycap = rng.integers(0, 50, k).astype(np.int64)
     cverts = np.argsort(clusters, kind="stable").astype(np.int64)
     cptr = np.zeros(m + 1, dtype=np.int64)
     cptr[1:] = np.cumsum(np.bincount(clusters, minlength=m))
-    pa, pb, val, sides = separate_cluster_pairs(k, tail, head, xcap, ycap, cptr, cverts,
-                                                threshold, directed=True)
+    pa, pb, val, sides = separate_cluster_pairs(k, tail, head, xcap, ycap, cptr, cverts, threshold, directed=True)
 
     def lhs(mask, a, b):
         leaving = xcap[mask[tail] & ~mask[head]].sum()
@@ -337,6 +336,7 @@ def test_no_warm_start_from_the_default_store_unless_asked(tmp_path, monkeypatch
     inst = generate("n50-m10", 2)
     opt = solve(inst)
     from gtspbench.paths import default_store
+
     with Store(default_store()) as store:
         store.add(_record(inst, "exact", opt))
     plain = ExactSolver(heuristic_starts=1).solve(inst, Budget())
@@ -346,12 +346,30 @@ def test_no_warm_start_from_the_default_store_unless_asked(tmp_path, monkeypatch
 
 
 def _record(inst: Instance, solver: str, sol) -> RunRecord:
-    return RunRecord(family=inst.family, instance=inst.name, n=inst.n, m=inst.m, solver=solver,
-                     solver_name=solver, solver_version="1", options={}, seed=0,
-                     budget="default", time_limit=None, work_limit=None, config_hash=current_hash(solver, solver),
-                     tour=sol.tour, cost=sol.cost, lower_bound=sol.lower_bound,
-                     status=sol.status.value, message="", wall_s=sol.wall_s, cpu_s=sol.cpu_s,
-                     metadata={}, machine={})
+    return RunRecord(
+        family=inst.family,
+        instance=inst.name,
+        n=inst.n,
+        m=inst.m,
+        solver=solver,
+        solver_name=solver,
+        solver_version="1",
+        options={},
+        seed=0,
+        budget="default",
+        time_limit=None,
+        work_limit=None,
+        config_hash=current_hash(solver, solver),
+        tour=sol.tour,
+        cost=sol.cost,
+        lower_bound=sol.lower_bound,
+        status=sol.status.value,
+        message="",
+        wall_s=sol.wall_s,
+        cpu_s=sol.cpu_s,
+        metadata={},
+        machine={},
+    )
 
 
 def test_no_stored_cost_below_a_certified_optimum(tmp_path):
@@ -370,8 +388,7 @@ def test_no_stored_cost_below_a_certified_optimum(tmp_path):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10**6), k=st.integers(2, 8), m=st.integers(2, 4),
-       threshold=st.integers(1, 150))
+@given(seed=st.integers(0, 10**6), k=st.integers(2, 8), m=st.integers(2, 4), threshold=st.integers(1, 150))
 def test_pairwise_min_cut_matches_enumeration(seed, k, m, threshold):
     """Each cut the kernel reports for a cluster pair is the least GSEC left-hand side
     x(delta(S)) + 2 y(C_a \\ S) + 2 y(C_b & S) over all vertex sets S, and its S attains it;
@@ -410,12 +427,11 @@ def test_highs_runs_on_one_thread():
 
     from solvers.exact.branch_and_cut import BranchAndCut, Settings
 
-    highspy.Highs.resetGlobalScheduler(True)   # earlier tests' solves made a 1-thread one
+    highspy.Highs.resetGlobalScheduler(True)  # earlier tests' solves made a 1-thread one
     other = highspy.Highs()
     other.setOptionValue("output_flag", False)
     other.setOptionValue("threads", 2)
-    other.addCols(1, np.ones(1), np.zeros(1), np.ones(1), 0, np.zeros(0, np.int32),
-                  np.zeros(0, np.int32), np.zeros(0))
+    other.addCols(1, np.ones(1), np.zeros(1), np.ones(1), 0, np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(0))
     other.run()
     assert highspy.Highs.getThreadSchedulerNumThreads() == 2
     inst = generate("n20-m4", 1)
@@ -438,8 +454,7 @@ def test_a_timed_solve_holds_blas_at_one_thread(monkeypatch):
     real = model.GtspModel.reduced_costs
 
     def reduced_costs(self, *args, **kwargs):
-        seen.append({lib["num_threads"] for lib in threadpool_info()
-                     if lib["user_api"] == "blas"})
+        seen.append({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
         return real(self, *args, **kwargs)
 
     monkeypatch.setattr(model.GtspModel, "reduced_costs", reduced_costs)

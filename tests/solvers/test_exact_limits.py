@@ -10,6 +10,7 @@ the deadline.  On a loaded machine the scheduler alone overruns a tight limit, s
 thread spent runnable but waiting for a core is taken off each solve's wall time, and the
 median of three solves must meet the bound.
 """
+
 import statistics
 
 import pytest
@@ -32,8 +33,7 @@ def solver():
 
 @pytest.fixture(scope="module")
 def large(shared_gtsplib):
-    return {name: read_gtsplib(shared_gtsplib / f"{name}.gtsp")
-            for name in ("200dsj1000", "217vm1084")}
+    return {name: read_gtsplib(shared_gtsplib / f"{name}.gtsp") for name in ("200dsj1000", "217vm1084")}
 
 
 @pytest.mark.parametrize("name", ["200dsj1000", "217vm1084"])

@@ -32,8 +32,10 @@ def test_its_vertices_are_optimal_for_its_cluster_order():
 def test_never_below_the_brute_force_optimum():
     inst = generate("n20-m4", 0)
     ptr, verts = inst.cluster_csr
-    optimum = min(cluster_optimise(np.array((0,) + p), inst.costs, ptr, verts)[1]
-                  for p in itertools.permutations(range(1, inst.m)))
+    optimum = min(
+        cluster_optimise(np.array((0,) + p), inst.costs, ptr, verts)[1]
+        for p in itertools.permutations(range(1, inst.m))
+    )
     assert get("insertion").solve(inst, Budget(), 0).cost >= optimum - 1e-12
 
 

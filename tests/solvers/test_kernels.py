@@ -1,4 +1,5 @@
 """The shared kernels against brute force on small random instances."""
+
 import itertools
 
 import numpy as np
@@ -25,13 +26,11 @@ def random_instance(seed: int, n: int, m: int, symmetric: bool) -> Instance:
 
 
 def brute_best_vertices(inst: Instance, order: np.ndarray) -> float:
-    return min(inst.tour_cost(choice)
-               for choice in itertools.product(*[inst.clusters[c] for c in order]))
+    return min(inst.tour_cost(choice) for choice in itertools.product(*[inst.clusters[c] for c in order]))
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10_000), n=st.integers(4, 9), m=st.integers(1, 4),
-       symmetric=st.booleans())
+@given(seed=st.integers(0, 10_000), n=st.integers(4, 9), m=st.integers(1, 4), symmetric=st.booleans())
 def test_cluster_optimise_is_the_best_vertex_choice(seed, n, m, symmetric):
     inst = random_instance(seed, n, min(m, n), symmetric)
     ptr, verts = inst.cluster_csr
@@ -46,8 +45,7 @@ def test_cluster_optimise_is_the_best_vertex_choice(seed, n, m, symmetric):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10_000), n=st.integers(4, 12), m=st.integers(2, 6),
-       symmetric=st.booleans())
+@given(seed=st.integers(0, 10_000), n=st.integers(4, 12), m=st.integers(2, 6), symmetric=st.booleans())
 def test_move_opt_never_worsens_and_keeps_tours_valid(seed, n, m, symmetric):
     inst = random_instance(seed, n, min(m, n), symmetric)
     ptr, verts = inst.cluster_csr
@@ -63,8 +61,7 @@ def test_move_opt_never_worsens_and_keeps_tours_valid(seed, n, m, symmetric):
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10_000), n=st.integers(4, 9), m=st.integers(1, 4),
-       symmetric=st.booleans())
+@given(seed=st.integers(0, 10_000), n=st.integers(4, 9), m=st.integers(1, 4), symmetric=st.booleans())
 def test_cluster_optimise_into_fills_given_arrays_with_the_same_tour(seed, n, m, symmetric):
     """The allocation-free form (work arrays longer than needed, stale contents) gives the
     allocating form's tour and cost exactly."""
@@ -74,11 +71,19 @@ def test_cluster_optimise_into_fills_given_arrays_with_the_same_tour(seed, n, m,
     tour, cost = cluster_optimise(order, inst.costs, ptr, verts)
     padded = np.concatenate([order, [-7, -7]])
     out = np.full(inst.m + 2, -1, dtype=np.int64)
-    got = cluster_optimise_into(padded, inst.m, inst.costs, ptr, verts,
-                                np.full(inst.m + 2, 99, dtype=np.int64), np.full(n + 1, -5.0),
-                                np.full(n + 1, 3, dtype=np.int64), out)
+    got = cluster_optimise_into(
+        padded,
+        inst.m,
+        inst.costs,
+        ptr,
+        verts,
+        np.full(inst.m + 2, 99, dtype=np.int64),
+        np.full(n + 1, -5.0),
+        np.full(n + 1, 3, dtype=np.int64),
+        out,
+    )
     assert got == cost
-    assert list(out[:inst.m]) == list(tour)
+    assert list(out[: inst.m]) == list(tour)
 
 
 @settings(max_examples=40, deadline=None)

@@ -1,5 +1,6 @@
 """The ``lkh`` solver: the Noon-Bean transformation and its inverse, integer scaling, brute-force
 optima, an asymmetric GTSPLIB instance, determinism, parameters, and both backends."""
+
 import itertools
 import os
 import stat
@@ -38,8 +39,10 @@ def random_instance(seed: int, n: int, m: int, symmetric: bool, integral: bool =
 def brute_force_optimum(inst: Instance) -> float:
     """Every cyclic cluster order (cluster 0 first, both directions), best vertices each."""
     ptr, verts = inst.cluster_csr
-    return min(cluster_optimise(np.array((0,) + rest, dtype=np.int64), inst.costs, ptr, verts)[1]
-               for rest in itertools.permutations(range(1, inst.m)))
+    return min(
+        cluster_optimise(np.array((0,) + rest, dtype=np.int64), inst.costs, ptr, verts)[1]
+        for rest in itertools.permutations(range(1, inst.m))
+    )
 
 
 def atsp_tour_of(nb: NoonBean, gtsp_tour) -> np.ndarray:
@@ -62,9 +65,15 @@ def rotations_equal(a, b) -> bool:
 
 # --- transformation --------------------------------------------------------------------------
 
+
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 10_000), n=st.integers(3, 12), m=st.integers(2, 6),
-       symmetric=st.booleans(), integral=st.booleans())
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(3, 12),
+    m=st.integers(2, 6),
+    symmetric=st.booleans(),
+    integral=st.booleans(),
+)
 def test_structured_atsp_tour_maps_back_to_its_gtsp_tour_and_cost(seed, n, m, symmetric, integral):
     inst = random_instance(seed, n, min(m, n), symmetric, integral)
     nb = NoonBean.build(inst, precision=10)
@@ -77,8 +86,7 @@ def test_structured_atsp_tour_maps_back_to_its_gtsp_tour_and_cost(seed, n, m, sy
     w = nb.scaling.weights(inst.costs)
     gtsp_int = int(w[tour, np.roll(tour, -1)].sum())
     assert nb.atsp_cost(atsp) == nb.offset + gtsp_int
-    assert gtsp_int / nb.scaling.scale == pytest.approx(inst.tour_cost(tour),
-                                                        abs=inst.m * nb.scaling.arc_error + 1e-9)
+    assert gtsp_int / nb.scaling.scale == pytest.approx(inst.tour_cost(tour), abs=inst.m * nb.scaling.arc_error + 1e-9)
     if integral:
         assert nb.scaling.exact and gtsp_int == inst.tour_cost(tour)
 
@@ -154,6 +162,7 @@ def test_problem_text_reads_back_as_the_matrix(seed, n, top):
 
 
 # --- the solver ------------------------------------------------------------------------------
+
 
 def test_registry_finds_it():
     assert isinstance(get("lkh"), LKHSolver)
@@ -232,6 +241,7 @@ def test_a_timed_run_uses_lkhs_own_ascent_unless_the_user_sets_one():
 def test_the_best_complete_tour_file_is_the_answer(tmp_path):
     from solvers.lkh.deadline import best_written_tour
     from solvers.lkh.lkh_text import tour_text
+
     assert best_written_tour(tmp_path, 4) is None
     (tmp_path / "best.90.tour").write_text(tour_text([0, 1, 2, 3]))
     (tmp_path / "best.80.tour").write_text(tour_text([3, 2, 1, 0]))
@@ -242,6 +252,7 @@ def test_the_best_complete_tour_file_is_the_answer(tmp_path):
 def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them(tmp_path):
     from solvers.lkh.backends import ElkaiProcess
     from solvers.lkh.lkh_text import tour_text
+
     w = np.random.default_rng(1).integers(1, 100, (12, 12))
     w = w + w.T
     np.fill_diagonal(w, 0)
@@ -259,8 +270,7 @@ def test_elkai_in_process_refuses_initial_tour_files_and_its_child_isolates_them
         assert child.run({"RUNS": 10, "MAX_TRIALS": 10**6}, big_text, 300, 0.3) is None
         assert child.conn is None and child.pid is None
         assert _eventually(lambda: not _process_exists(killed))  # reaped: not even a zombie
-        tour = child.run({"RUNS": 1, "MAX_TRIALS": 5, "INITIAL_TOUR_FILE": tmp_path / "t.tour"},
-                         text, 12, None)
+        tour = child.run({"RUNS": 1, "MAX_TRIALS": 5, "INITIAL_TOUR_FILE": tmp_path / "t.tour"}, text, 12, None)
         assert sorted(tour) == list(range(12))
         with pytest.raises(RuntimeError, match="DIMENSION"):  # the child keeps the tour file
             child.run({"RUNS": 1, "MAX_TRIALS": 5}, big_text, 300, None)
@@ -327,8 +337,13 @@ def test_lkh_from_the_structured_insertion_tour_keeps_the_clusters_together():
     assert rotations_equal(nb.decode(atsp_tour_of(nb, insertion)), insertion)
     cheapest = LADDER[-1]
     params = {"RUNS": 1, "MAX_TRIALS": 1, "SEED": 1, "PRECISION": 10, **cheapest.params}
-    run = DeadlineRun(ElkaiBackend(), params, problem_text(nb.matrix, symmetric=False), inst.n,
-                      initial_tour=nb.structured(insertion).tolist())
+    run = DeadlineRun(
+        ElkaiBackend(),
+        params,
+        problem_text(nb.matrix, symmetric=False),
+        inst.n,
+        initial_tour=nb.structured(insertion).tolist(),
+    )
     tour = nb.decode(np.asarray(run.solve(600)))
     assert inst.tour_cost(tour) <= inst.tour_cost(insertion)
 
@@ -350,8 +365,7 @@ def test_with_no_set_up_in_time_the_insertion_tour_is_post_optimised(monkeypatch
     sol = LKHSolver().solve(inst, Budget(time_limit=60), 0)
     assert sol.status is Status.OK and sol.metadata["kopt_calls"] >= 1
     improved = sol.metadata["kopt_improvements"] + sol.metadata["copt_improvements"] > 0
-    assert sol.metadata["method"].startswith("post-optimisation only" if improved
-                                             else "insertion only")
+    assert sol.metadata["method"].startswith("post-optimisation only" if improved else "insertion only")
     assert sol.cost <= inst.tour_cost(insertion) and "lkh_setup" not in sol.metadata
     assert "lkh_child_cpu_s" in sol.metadata  # its LKH ran in a child (under a clock tick here)
 
@@ -361,8 +375,7 @@ def test_post_optimisation_starts_no_step_that_would_end_late():
 
     # from the smallest cluster's one vertex, 1*100 + 100*100 + 100*1 steps
     sizes = np.array([1, 100, 100])
-    assert cluster_optimisation_seconds(np.array([0, 1, 2]), sizes) == pytest.approx(
-        10_200 * COPT_SECONDS_PER_STEP)
+    assert cluster_optimisation_seconds(np.array([0, 1, 2]), sizes) == pytest.approx(10_200 * COPT_SECONDS_PER_STEP)
     inst = random_instance(7, n=30, m=8, symmetric=False)
     tour = np.array([inst.clusters[c][-1] for c in range(inst.m)])
     post = PostOptimiser(inst, ElkaiBackend(), 10, 10, 1, lambda: 0.0)
@@ -372,6 +385,7 @@ def test_post_optimisation_starts_no_step_that_would_end_late():
 
 
 # --- parameters ------------------------------------------------------------------------------
+
 
 def test_work_limit_is_runs_times_max_trials():
     assert apply_work_limit({"RUNS": 5, "MAX_TRIALS": 2000}, 100) == {"RUNS": 5, "MAX_TRIALS": 20}
@@ -396,21 +410,25 @@ def test_presets_and_raw_parameters():
     assert sol.metadata["lkh_params"]["MAX_TRIALS"] == 8
 
 
-@pytest.mark.parametrize("options, match", [
-    ({"preset": "slow"}, "preset"),
-    ({"params": {"SEED": 3}}, "harness"),
-    ({"params": {"TIME_LIMIT": 3}}, "harness"),
-    ({"params": {"NOT_A_KEY": 1}}, "unknown LKH parameter"),
-    ({"colour": "red"}, "unknown option"),
-    ({"backend": "gpu"}, "unknown backend"),
-    ({"executable": "/bin/true"}, "backend='executable'"),
-])
+@pytest.mark.parametrize(
+    "options, match",
+    [
+        ({"preset": "slow"}, "preset"),
+        ({"params": {"SEED": 3}}, "harness"),
+        ({"params": {"TIME_LIMIT": 3}}, "harness"),
+        ({"params": {"NOT_A_KEY": 1}}, "unknown LKH parameter"),
+        ({"colour": "red"}, "unknown option"),
+        ({"backend": "gpu"}, "unknown backend"),
+        ({"executable": "/bin/true"}, "backend='executable'"),
+    ],
+)
 def test_bad_options_are_refused(options, match):
     with pytest.raises(ConfigError, match=match):
         LKHSolver(**options)
 
 
 # --- backends --------------------------------------------------------------------------------
+
 
 def test_elkai_backend_reports_no_tour_instead_of_the_previous_one():
     backend = ElkaiBackend()
@@ -454,8 +472,7 @@ def fake_lkh(tmp_path):
 
 def test_executable_backend_speaks_lkh_files_and_matches_elkai(fake_lkh):
     inst = random_instance(8, n=25, m=7, symmetric=False)
-    via_files = LKHSolver(backend="executable", executable=fake_lkh).solve(
-        inst, Budget(work_limit=20), 3)
+    via_files = LKHSolver(backend="executable", executable=fake_lkh).solve(inst, Budget(work_limit=20), 3)
     in_process = LKHSolver().solve(inst, Budget(work_limit=20), 3)
     assert via_files.status is Status.OK, via_files.message
     assert via_files.metadata["backend"] == "executable"
@@ -464,8 +481,7 @@ def test_executable_backend_speaks_lkh_files_and_matches_elkai(fake_lkh):
 
 def test_a_timed_run_through_the_executable_writes_its_improvements(fake_lkh):
     inst = random_instance(9, n=25, m=7, symmetric=True)
-    sol = LKHSolver(backend="executable", executable=fake_lkh, preset="fast").solve(
-        inst, Budget(time_limit=600), 1)
+    sol = LKHSolver(backend="executable", executable=fake_lkh, preset="fast").solve(inst, Budget(time_limit=600), 1)
     assert sol.status is Status.OK, sol.message
     assert not sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] >= 1
 
@@ -491,8 +507,7 @@ def test_a_run_killed_at_its_deadline_keeps_the_best_tour_it_wrote(tmp_path):
     path.write_text(HANGING_LKH.format(python=sys.executable))
     path.chmod(path.stat().st_mode | stat.S_IEXEC)
     inst = random_instance(4, n=12, m=4, symmetric=True)
-    sol = LKHSolver(backend="executable", executable=str(path)).solve(
-        inst, Budget(time_limit=3), 0)
+    sol = LKHSolver(backend="executable", executable=str(path)).solve(inst, Budget(time_limit=3), 0)
     assert sol.status is Status.OK, sol.message
     assert sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] == 2
     inst.validate(sol.tour)
@@ -521,7 +536,6 @@ def test_a_real_lkh_executable_solves_to_the_brute_force_optimum():
     sol = LKHSolver(backend="executable").solve(inst, Budget(work_limit=50), 0)
     assert sol.status is Status.OK, sol.message
     assert sol.cost == pytest.approx(brute_force_optimum(inst), rel=1e-9)
-
 
 
 def _process_exists(pid: int) -> bool:

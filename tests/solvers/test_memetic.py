@@ -1,5 +1,6 @@
 """The memetic solver: its moves and operators (property tests), determinism, and optimality
 on instances small enough for an exact dynamic programme."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -83,9 +84,13 @@ def start_tour(inst: Instance, seed: int) -> np.ndarray:
     return random_tour(inst.cluster_of, ptr, verts)
 
 
-instances = st.builds(lambda seed, m, extra, sym: random_instance(seed, m + extra, m, sym),
-                      seed=st.integers(0, 10_000), m=st.integers(3, 8), extra=st.integers(0, 8),
-                      sym=st.booleans())
+instances = st.builds(
+    lambda seed, m, extra, sym: random_instance(seed, m + extra, m, sym),
+    seed=st.integers(0, 10_000),
+    m=st.integers(3, 8),
+    extra=st.integers(0, 8),
+    sym=st.booleans(),
+)
 
 
 def positions(inst: Instance, tour: np.ndarray) -> np.ndarray:
@@ -101,17 +106,16 @@ def test_moves_never_worsen_and_keep_tours_valid(inst, seed, k):
     near = near_clusters(inst.costs, inst.cluster_of, inst.m, k)
     buf = np.empty(inst.m, dtype=np.int64)
     moves = {
-        "or_opt": lambda c, t, pos, dirty: or_opt_move(c, t, pos, inst.costs, inst.cluster_of,
-                                                       near, inst.is_symmetric, dirty, buf),
-        "swap": lambda c, t, pos, dirty: swap_move(c, t, pos, inst.costs, inst.cluster_of, ptr,
-                                                   verts, near, dirty),
-        "insertion": lambda c, t, pos, dirty: insertion_move(c, t, pos, inst.costs,
-                                                             inst.cluster_of, ptr, verts, near,
-                                                             dirty),
+        "or_opt": lambda c, t, pos, dirty: or_opt_move(
+            c, t, pos, inst.costs, inst.cluster_of, near, inst.is_symmetric, dirty, buf
+        ),
+        "swap": lambda c, t, pos, dirty: swap_move(c, t, pos, inst.costs, inst.cluster_of, ptr, verts, near, dirty),
+        "insertion": lambda c, t, pos, dirty: insertion_move(
+            c, t, pos, inst.costs, inst.cluster_of, ptr, verts, near, dirty
+        ),
     }
     if inst.is_symmetric:
-        moves["two_opt"] = lambda c, t, pos, dirty: two_opt_move(c, t, pos, inst.costs,
-                                                                 inst.cluster_of, near, dirty)
+        moves["two_opt"] = lambda c, t, pos, dirty: two_opt_move(c, t, pos, inst.costs, inst.cluster_of, near, dirty)
     for name, move in moves.items():
         tour = start_tour(inst, seed)
         pos = positions(inst, tour)
@@ -124,7 +128,7 @@ def test_moves_never_worsen_and_keep_tours_valid(inst, seed, k):
             assert gain >= 0, name
             assert np.isclose(before - after, gain), name
             assert np.array_equal(pos, positions(inst, tour)), name
-            assert dirty.any() == (gain > 0), name      # a change marks the clusters at it
+            assert dirty.any() == (gain > 0), name  # a change marks the clusters at it
 
 
 @settings(max_examples=60, deadline=None)
@@ -138,8 +142,12 @@ def test_improve_reaches_a_local_optimum_of_every_move(inst, seed):
     inst.validate(tour)
     assert np.isclose(cost, inst.tour_cost(tour)) and cost <= before + 1e-9
     dirty = np.ones(inst.m, dtype=np.bool_)
-    assert neighbour_search(tour, positions(inst, tour), inst.costs, inst.cluster_of, ptr,
-                            verts, near, inst.is_symmetric, dirty) == 0.0
+    assert (
+        neighbour_search(
+            tour, positions(inst, tour), inst.costs, inst.cluster_of, ptr, verts, near, inst.is_symmetric, dirty
+        )
+        == 0.0
+    )
     assert move_opt(tour, inst.m, inst.costs, inst.cluster_of, ptr, verts) == 0.0
     assert cluster_optimise(inst.cluster_of[tour], inst.costs, ptr, verts)[1] >= cost - 1e-9
 
@@ -148,8 +156,9 @@ def full_pass_gain(inst: Instance, tour: np.ndarray, near: np.ndarray) -> float:
     """What the neighbour-list moves still gain with every cluster examined afresh."""
     ptr, verts = inst.cluster_csr
     dirty = np.ones(inst.m, dtype=np.bool_)
-    return neighbour_search(tour, positions(inst, tour), inst.costs, inst.cluster_of, ptr,
-                            verts, near, inst.is_symmetric, dirty)
+    return neighbour_search(
+        tour, positions(inst, tour), inst.costs, inst.cluster_of, ptr, verts, near, inst.is_symmetric, dirty
+    )
 
 
 def test_improve_re_examines_clusters_whose_near_cluster_changed():
@@ -238,8 +247,9 @@ def test_deterministic_with_a_seed_and_a_work_limit(gtsplib_path):
     b = MemeticSolver().solve(inst, Budget(work_limit=3), 7)
     assert a.tour == b.tour and a.cost == b.cost
     timed = ("best_time_s", "trajectory")  # clock readings differ run to run
-    assert {k: v for k, v in a.metadata.items() if k not in timed} == \
-        {k: v for k, v in b.metadata.items() if k not in timed}
+    assert {k: v for k, v in a.metadata.items() if k not in timed} == {
+        k: v for k, v in b.metadata.items() if k not in timed
+    }
     assert [c for _, c in a.metadata["trajectory"]] == [c for _, c in b.metadata["trajectory"]]
     assert a.metadata["generations"] <= 3
 
@@ -294,6 +304,7 @@ def test_integral_costs_are_searched_as_int32_on_the_float64_path(monkeypatch):
 
 # --- the deadline (issue 31, part 8) ---------------------------------------------------------
 
+
 def test_the_local_search_stops_at_its_deadline_and_only_there():
     import math
     import time
@@ -303,11 +314,13 @@ def test_the_local_search_stops_at_its_deadline_and_only_there():
     near = near_clusters(inst.costs, inst.cluster_of, inst.m, NEAR_CLUSTERS)
     start = start_tour(inst, 5)
     tours = {}
-    for name, deadline, slowest in (("none", math.inf, None), ("far", time.perf_counter() + 1e6,
-                                    np.zeros(1)), ("past", -math.inf, np.zeros(1))):
+    for name, deadline, slowest in (
+        ("none", math.inf, None),
+        ("far", time.perf_counter() + 1e6, np.zeros(1)),
+        ("past", -math.inf, np.zeros(1)),
+    ):
         tour = start.copy()
-        cost = improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, True, deadline,
-                       slowest)
+        cost = improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, True, deadline, slowest)
         inst.validate(tour)
         assert np.isclose(cost, inst.tour_cost(tour))
         tours[name] = tour
@@ -323,8 +336,7 @@ def test_a_move_opt_that_would_end_past_the_deadline_is_not_started():
     ptr, verts = inst.cluster_csr
     near = near_clusters(inst.costs, inst.cluster_of, inst.m, NEAR_CLUSTERS)
     tour = start_tour(inst, 6)  # move_opt said to take 1e6 s: the neighbour-list moves only
-    improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, True, time.perf_counter() + 1e5,
-            np.full(1, 1e6))
+    improve(tour, inst.costs, inst.cluster_of, ptr, verts, near, True, time.perf_counter() + 1e5, np.full(1, 1e6))
     inst.validate(tour)
     assert full_pass_gain(inst, tour, near) == 0.0  # a local optimum of those moves
     assert move_opt(tour.copy(), inst.m, inst.costs, inst.cluster_of, ptr, verts) > 0.0

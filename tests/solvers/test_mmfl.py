@@ -1,4 +1,5 @@
 """MMFL: image builder, decoder validity, training signal, checkpoints, solvers (CPU, seeded)."""
+
 from __future__ import annotations
 
 import json
@@ -33,14 +34,18 @@ def _model(variant: str, seed: int = 0) -> MMFLModel:
 
 def _no_depot(inst: Instance, scale: float = 37.0) -> Instance:
     """The instance without its depot, coordinates moved out of the unit square (GTSPLIB-like)."""
-    return Instance(f"{inst.name}-nodepot", inst.cluster_of[1:] - 1, inst.costs[1:, 1:] * scale,
-                    coords=inst.coords[1:] * scale + 5.0)
+    return Instance(
+        f"{inst.name}-nodepot",
+        inst.cluster_of[1:] - 1,
+        inst.costs[1:, 1:] * scale,
+        coords=inst.coords[1:] * scale + 5.0,
+    )
 
 
 # --- image builder -------------------------------------------------------------------------
 
-@pytest.mark.parametrize("points, side", [(20, 48), (21, 48), (100, 112), (101, 112),
-                                          (200, 144), (201, 144), (1, 16)])
+
+@pytest.mark.parametrize("points, side", [(20, 48), (21, 48), (100, 112), (101, 112), (200, 144), (201, 144), (1, 16)])
 def test_ars_side(points, side):
     assert ars_side(points) == side == math.ceil(10 * math.sqrt(points) / 16) * 16
 
@@ -49,8 +54,9 @@ def test_image_puts_each_label_at_its_pixel():
     rng = np.random.default_rng(3)
     xy = rng.random((21, 2))
     labels = np.concatenate([[0], rng.integers(1, 5, 20)])
-    img, sides = build_images(torch.tensor(xy[None], dtype=torch.float32),
-                              torch.tensor(labels[None]), torch.ones(1, 21, dtype=torch.bool))
+    img, sides = build_images(
+        torch.tensor(xy[None], dtype=torch.float32), torch.tensor(labels[None]), torch.ones(1, 21, dtype=torch.bool)
+    )
     W = 48
     assert img.shape == (1, 1, W, W) and int(sides[0]) == W
     expect = np.zeros((W, W))
@@ -74,8 +80,10 @@ def test_image_padding_and_mixed_sizes():
 
 # --- decoder -------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("variant, families", [
-    ("mmfl", FAMILIES), ("mmfl-nofusion", ("n20-m4", "mixed")), ("pomo", ("n50-m10", "small"))])
+
+@pytest.mark.parametrize(
+    "variant, families", [("mmfl", FAMILIES), ("mmfl-nofusion", ("n20-m4", "mixed")), ("pomo", ("n50-m10", "small"))]
+)
 def test_decoder_tours_are_valid_on_every_family(variant, families):
     """The decoder's masking does not depend on the encoder: every family with MMFL, a
     mixed-size batch with each ablation; random weights, greedy and sampling."""
@@ -83,14 +91,16 @@ def test_decoder_tours_are_valid_on_every_family(variant, families):
     batch = instances_batch(insts)
     model = _model(variant)
     with torch.no_grad():
-        outs = [construct(model, batch, sample=False),
-                construct(model, batch, sample=True, generator=torch.Generator().manual_seed(0))]
+        outs = [
+            construct(model, batch, sample=False),
+            construct(model, batch, sample=True, generator=torch.Generator().manual_seed(0)),
+        ]
     for out in outs:
         for b, inst in enumerate(insts):
             for p in np.flatnonzero(batch.rollout_mask[b].numpy()):
-                tour = out.nodes[b, p, :inst.m].numpy()
+                tour = out.nodes[b, p, : inst.m].numpy()
                 inst.validate(tour)
-                assert np.all(out.nodes[b, p, inst.m:].numpy() == tour[-1])  # padding repeats
+                assert np.all(out.nodes[b, p, inst.m :].numpy() == tour[-1])  # padding repeats
                 if inst.depot is not None:  # family coordinates are the model's coordinates
                     assert out.lengths[b, p].item() == pytest.approx(inst.tour_cost(tour), rel=1e-4)
 
@@ -110,7 +120,7 @@ def test_decoder_tours_are_valid_on_random_structures(n, m, depot, seed):
     with torch.no_grad():
         out = construct(_model("pomo"), batch, sample=True, generator=torch.Generator().manual_seed(seed))
     for p in np.flatnonzero(batch.rollout_mask[0].numpy()):
-        inst.validate(out.nodes[0, p, :inst.m].numpy())
+        inst.validate(out.nodes[0, p, : inst.m].numpy())
 
 
 def test_multistart_prefix_is_depot_then_its_nearest_neighbours():
@@ -150,6 +160,7 @@ def test_dihedral_preserves_distances():
 
 # --- training --------------------------------------------------------------------------
 
+
 def test_reinforce_loss_pushes_towards_shorter_tours():
     lengths = torch.tensor([[1.0, 3.0]])
     logp = torch.zeros(1, 2, requires_grad=True)
@@ -180,8 +191,23 @@ def test_training_steps_shorten_greedy_tours_on_a_fixed_batch():
 
 
 def _train(tmp_path, *extra) -> None:
-    args = ["--variant", "pomo", "--size", "n12-m3", "--epochs", "2", "--epoch-size", "16",
-            "--batch-size", "8", "--val-size", "8", "--no-progress", "--run-dir", str(tmp_path)]
+    args = [
+        "--variant",
+        "pomo",
+        "--size",
+        "n12-m3",
+        "--epochs",
+        "2",
+        "--epoch-size",
+        "16",
+        "--batch-size",
+        "8",
+        "--val-size",
+        "8",
+        "--no-progress",
+        "--run-dir",
+        str(tmp_path),
+    ]
     assert train_main(args + list(extra)) == 0
 
 
@@ -200,6 +226,7 @@ def test_training_is_deterministic_and_resumes_exactly(tmp_path):
 
 # --- checkpoints -----------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_weights_saved_and_loaded_give_identical_outputs(tmp_path, variant):
     model = _model(variant, seed=1)
@@ -216,8 +243,22 @@ def test_weights_saved_and_loaded_give_identical_outputs(tmp_path, variant):
 
 def test_export_writes_card_and_solver_uses_it(tmp_path):
     _train(tmp_path / "run", "--max-batches", "2")
-    assert train_main(["--variant", "pomo", "--size", "n12-m3", "--run-dir", str(tmp_path / "run"),
-                       "--export", "--export-dir", str(tmp_path / "ck")]) == 0
+    assert (
+        train_main(
+            [
+                "--variant",
+                "pomo",
+                "--size",
+                "n12-m3",
+                "--run-dir",
+                str(tmp_path / "run"),
+                "--export",
+                "--export-dir",
+                str(tmp_path / "ck"),
+            ]
+        )
+        == 0
+    )
     card = (tmp_path / "ck" / "pomo-n12-m3.json").read_text()
     for key in ("instances_seen", "epochs_completed", "wall_time_s", "hardware", "mean_tour_length"):
         assert key in card
@@ -227,15 +268,34 @@ def test_export_writes_card_and_solver_uses_it(tmp_path):
     assert sol.status is Status.OK and sol.metadata["model"] == "pomo-n12-m3"
     # a warm start begins from exactly those weights and says so in its card
     warm = ["--variant", "pomo", "--size", "n16-m4", "--run-dir", str(tmp_path / "warm")]
-    assert train_main(warm + ["--epochs", "1", "--epoch-size", "8", "--batch-size", "8",
-                              "--val-size", "8", "--no-progress", "--max-batches", "1",
-                              "--init-from", str(tmp_path / "ck" / "pomo-n12-m3.pt")]) == 0
+    assert (
+        train_main(
+            warm
+            + [
+                "--epochs",
+                "1",
+                "--epoch-size",
+                "8",
+                "--batch-size",
+                "8",
+                "--val-size",
+                "8",
+                "--no-progress",
+                "--max-batches",
+                "1",
+                "--init-from",
+                str(tmp_path / "ck" / "pomo-n12-m3.pt"),
+            ]
+        )
+        == 0
+    )
     assert train_main(warm + ["--export", "--export-dir", str(tmp_path / "ck")]) == 0
     info = json.loads((tmp_path / "ck" / "pomo-n16-m4.json").read_text())
     assert info["init_from"]["weights"] == "pomo-n12-m3.pt" and info["init_from"]["n"] == 12
 
 
 # --- solvers ---------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def random_checkpoints(tmp_path_factory):
@@ -246,16 +306,18 @@ def random_checkpoints(tmp_path_factory):
     for variant in VARIANTS:
         for n, m in ((20, 4), (100, 20)):
             save_weights(_model(variant, seed=n), directory / f"{variant}-n{n}-m{m}.pt")
-            write_card(directory / f"{variant}-n{n}-m{m}.json",
-                       {"variant": variant, "n": n, "m": m, "instances_seen": 0})
+            write_card(
+                directory / f"{variant}-n{n}-m{m}.json", {"variant": variant, "n": n, "m": m, "instances_seen": 0}
+            )
     return str(directory)
 
 
 @pytest.mark.parametrize("cls", [MMFLSolver, MMFLNoFusionSolver, POMOSolver])
 def test_solver_loads_committed_checkpoint_and_solves(cls):
     found = committed_models(cls.variant)
-    assert {(20, 4), (50, 10), (100, 20), (150, 30), (200, 40)} <= set(found), \
+    assert {(20, 4), (50, 10), (100, 20), (150, 30), (200, 40)} <= set(found), (
         f"committed checkpoints in {COMMITTED_DIR}"
+    )
     solver = cls(augment=1)
     solver.warm_up()
     inst = generate("random", 0)  # 100 points and a depot: nearest to the n100-m20 model
@@ -280,8 +342,12 @@ def test_augmentation_never_worse_and_sampling_is_seeded(random_checkpoints):
 
 def test_solve_many_matches_one_by_one_and_marks_unsupported(random_checkpoints):
     solver = MMFLSolver(augment=1, checkpoints=random_checkpoints)
-    insts = [generate("n20-m4", 0), generate("n100-m20", 1), generate("n50-m10", 2),
-             Instance("matrix", generate("n20-m4", 0).cluster_of, generate("n20-m4", 0).costs)]
+    insts = [
+        generate("n20-m4", 0),
+        generate("n100-m20", 1),
+        generate("n50-m10", 2),
+        Instance("matrix", generate("n20-m4", 0).cluster_of, generate("n20-m4", 0).costs),
+    ]
     many = solver.solve_many(insts)
     assert many[3].status is Status.UNSUPPORTED
     for inst, sol in zip(insts[:3], many[:3]):
@@ -298,8 +364,7 @@ def test_the_studys_decode_settings_are_distinct_points(random_checkpoints):
     specs = [s for s in build_config(data).sweep.solvers if s.name == "mmfl"]
     assert len(specs) == 5 and len({s.label for s in specs}) == 5
     inst = generate("n20-m4", 0)
-    sols = [MMFLSolver(**dict(s.options), checkpoints=random_checkpoints).solve(inst, Budget(), 0)
-            for s in specs]
+    sols = [MMFLSolver(**dict(s.options), checkpoints=random_checkpoints).solve(inst, Budget(), 0) for s in specs]
     rollouts = [s.metadata["rollouts"] for s in sols]
     assert rollouts == sorted(rollouts) and len(set(rollouts)) == 5
     assert sols[1].cost <= sols[0].cost + 1e-9  # x8 includes the identity image
@@ -307,6 +372,7 @@ def test_the_studys_decode_settings_are_distinct_points(random_checkpoints):
 
 
 # --- faster code, same computation (issue 18) ----------------------------------------------
+
 
 def test_batched_ars_sides_equal_the_formula():
     from solvers.mmfl.image import ars_sides
@@ -328,7 +394,7 @@ def test_unpadded_fast_path_gives_the_padded_path_result(variant):
         b = model.encode(mixed.coords, mixed.labels, mixed.node_mask)
         ra, rb = construct(model, same, sample=False), construct(model, mixed, sample=False)
     for key in ("ql", "ks", "qg"):
-        torch.testing.assert_close(a[key], b[key][:3, :a[key].shape[1]], rtol=1e-4, atol=1e-5)
+        torch.testing.assert_close(a[key], b[key][:3, : a[key].shape[1]], rtol=1e-4, atol=1e-5)
     P, T = ra.nodes.shape[1:]
     assert torch.equal(ra.nodes, rb.nodes[:3, :P, :T])
 
@@ -363,12 +429,14 @@ def test_cuda_without_cuda_is_one_clear_line(tmp_path, capsys):
 
 # --- safe checkpoints (issue 21) -------------------------------------------------------------
 
+
 class _RunsCode:
     def __init__(self, marker):
         self.marker = marker
 
     def __reduce__(self):
         import os
+
         return (os.system, (f"touch {self.marker}",))
 
 
@@ -377,13 +445,13 @@ def test_crafted_pickle_in_resume_does_not_run_and_fails_in_one_line(tmp_path, c
     run.mkdir()
     marker = tmp_path / "ran"
     torch.save({"model": _RunsCode(marker)}, run / "resume.pt")
-    assert train_main(["--variant", "pomo", "--size", "n12-m3", "--run-dir", str(run),
-                       "--no-progress"]) == 2
+    assert train_main(["--variant", "pomo", "--size", "n12-m3", "--run-dir", str(run), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert not marker.exists()
     assert len(err) == 1 and "resume.pt" in err[0] and "refused" in err[0]
     # and the committed-weights loader refuses the same file
     from solvers.mmfl.checkpoints import CheckpointError
+
     with pytest.raises(CheckpointError, match="refused"):
         load_weights(run / "resume.pt")
     assert not marker.exists()
@@ -397,15 +465,18 @@ def test_real_resume_checkpoint_loads_as_plain_data(tmp_path):
 
 # --- cards, fairness notes, learning curve ---------------------------------------------------
 
+
 def test_training_budget_of_old_and_new_cards():
     from solvers.mmfl.checkpoints import training_budget
 
-    old = {"n": 50, "m": 10, "instances_seen": 9600,
-           "init_from": {"n": 20, "m": 4, "instances_seen": 32000}}
+    old = {"n": 50, "m": 10, "instances_seen": 9600, "init_from": {"n": 20, "m": 4, "instances_seen": 32000}}
     assert training_budget(old) == {"n50-m10": 9600, "n20-m4": 32000}
-    new = {"n": 50, "m": 10, "instances_seen": 14400,
-           "init_from": {"n": 50, "m": 10, "instances_seen": 9600,
-                         "instances_by_size": training_budget(old)}}
+    new = {
+        "n": 50,
+        "m": 10,
+        "instances_seen": 14400,
+        "init_from": {"n": 50, "m": 10, "instances_seen": 9600, "instances_by_size": training_budget(old)},
+    }
     assert training_budget(new) == {"n50-m10": 24000, "n20-m4": 32000}
 
 
@@ -413,7 +484,7 @@ def test_training_note_of_every_committed_model():
     from solvers.mmfl.checkpoints import training_note
 
     for variant in VARIANTS:
-        for (n, m) in committed_models(variant):
+        for n, m in committed_models(variant):
             note = training_note(f"{variant}-n{n}-m{m}")
             assert note["trained_size"] == f"n{n}-m{m}" and note["instances_total"] > 0
             assert note["note"].startswith(f"trained at n{n}-m{m} on ")
@@ -435,8 +506,7 @@ def test_warm_started_export_counts_instances_per_size_and_archives(tmp_path):
     assert (ck / "history" / "pomo-n12-m3-i16.json").exists()
     assert (ck / "history" / "pomo-n12-m3-i16.log.csv").exists()
     assert train_main(args + ["--run-dir", str(tmp_path / "b")]) == 0  # the same run again
-    assert sorted(p.name for p in (ck / "history").iterdir()) == ["pomo-n12-m3-i16.json",
-                                                                  "pomo-n12-m3-i16.log.csv"]
+    assert sorted(p.name for p in (ck / "history").iterdir()) == ["pomo-n12-m3-i16.json", "pomo-n12-m3-i16.log.csv"]
 
 
 def test_learning_curve_gaps_and_trend(tmp_path):
@@ -453,13 +523,14 @@ def test_learning_curve_gaps_and_trend(tmp_path):
     # gap = 10% * (x / 1000)^-0.5 exactly
     seen = [0, 1000, 2000, 3000, 4000]
     gaps = [50.0] + [10.0 * (x / 1000) ** -0.5 for x in seen[1:]]
-    (ck / "pomo-n20-m4.log.csv").write_text("instances_seen,val_len\n" + "".join(
-        f"{x},{2.0 * (1 + g / 100)}\n" for x, g in zip(seen, gaps)))
+    (ck / "pomo-n20-m4.log.csv").write_text(
+        "instances_seen,val_len\n" + "".join(f"{x},{2.0 * (1 + g / 100)}\n" for x, g in zip(seen, gaps))
+    )
     rows = curve_rows(ck, opt)
     assert [r["instances_at_size"] for r in rows] == seen
     assert [r["gap_pct"] for r in rows] == pytest.approx(gaps, rel=1e-4)
     assert [r["in_fit"] for r in rows] == [0, 0, 1, 1, 1]
-    a, b = fit_trend(rows)
+    _a, b = fit_trend(rows)
     assert b == pytest.approx(-0.5, abs=1e-3)
     # without all 256 optima proven there is no reference: no rows
     optima_path(20, 4, opt).write_text("index,cost,status,cpu_s\n0,2.0,feasible,0\n")

@@ -1,5 +1,6 @@
 """Numba's on-disk cache folder follows the solvers' source, so a changed callee in another
 module is never served stale from the cache (solvers/numba_cache.py)."""
+
 import os
 import subprocess
 import sys
@@ -88,13 +89,13 @@ def test_a_changed_callee_is_recompiled_into_its_cached_caller(tmp_path):
     pkg.mkdir()
     (pkg / "__init__.py").write_text(INIT)
     (pkg / "caller.py").write_text(CALLER)
-    env = dict(os.environ, PYTHONPATH=f"{tmp_path}{os.pathsep}{REPO}",
-               GTSPBENCH_NUMBA_CACHE=str(tmp_path / "cache"))
+    env = dict(os.environ, PYTHONPATH=f"{tmp_path}{os.pathsep}{REPO}", GTSPBENCH_NUMBA_CACHE=str(tmp_path / "cache"))
 
     def run() -> str:
         code = "from pkg.caller import caller; print(caller())"
-        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                              text=True, check=True).stdout.strip()
+        return subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        ).stdout.strip()
 
     (pkg / "callee.py").write_text(CALLEE.format(1))
     assert run() == "1"

@@ -1,4 +1,5 @@
 """The ``ortools`` routing solver against brute force on small instances (work limits only)."""
+
 import itertools
 
 import numpy as np
@@ -17,8 +18,7 @@ from solvers.ortools_routing import MAX_SCALED_ARC, ORToolsSolver
 WORK = Budget(work_limit=300)
 
 
-def random_instance(seed: int, n: int, m: int, *, symmetric: bool, depot: bool,
-                    euclidean: bool = False) -> Instance:
+def random_instance(seed: int, n: int, m: int, *, symmetric: bool, depot: bool, euclidean: bool = False) -> Instance:
     """Integer or Euclidean costs; with ``depot`` vertex 0 is cluster 0 alone.  Without one the
     clusters have at least two vertices, so the route starts are a real choice."""
     rng = np.random.default_rng(seed)
@@ -32,16 +32,17 @@ def random_instance(seed: int, n: int, m: int, *, symmetric: bool, depot: bool,
         rest = np.concatenate([np.arange(1, m), rng.integers(1, m, n - m)])
         labels = np.concatenate([[0], rng.permutation(rest)])
     else:
-        labels = rng.permutation(np.concatenate([np.arange(m), np.arange(m),
-                                                 rng.integers(0, m, n - 2 * m)]))
+        labels = rng.permutation(np.concatenate([np.arange(m), np.arange(m), rng.integers(0, m, n - 2 * m)]))
     return Instance(f"rand-{seed}", labels, costs, depot=0 if depot else None)
 
 
 def brute_force_optimum(inst: Instance) -> float:
     """Every cyclic cluster order (cluster 0 first), the best vertices of each by cluster_optimise."""
     ptr, verts = inst.cluster_csr
-    return min(cluster_optimise(np.array((0,) + rest), inst.costs, ptr, verts)[1]
-               for rest in itertools.permutations(range(1, inst.m)))
+    return min(
+        cluster_optimise(np.array((0,) + rest), inst.costs, ptr, verts)[1]
+        for rest in itertools.permutations(range(1, inst.m))
+    )
 
 
 def best_path_closed(inst: Instance) -> tuple[float, float]:
@@ -49,7 +50,7 @@ def best_path_closed(inst: Instance) -> tuple[float, float]:
     best_path, best_closed = np.inf, np.inf
     for order in itertools.permutations(range(inst.m)):
         for choice in itertools.product(*[inst.clusters[c] for c in order]):
-            path = float(sum(inst.costs[a, b] for a, b in zip(choice, choice[1:])))
+            path = float(sum(inst.costs[a, b] for a, b in itertools.pairwise(choice)))
             closed = path + inst.costs[choice[-1], choice[0]]
             if path < best_path - 1e-9:
                 best_path, best_closed = path, closed
@@ -127,8 +128,9 @@ def test_same_work_limit_gives_the_same_tour():
 
 def test_options_are_recorded_and_checked():
     inst = random_instance(1, 10, 4, symmetric=True, depot=True)
-    sol = ORToolsSolver(use_extended_swap_active="false", metaheuristic="tabu_search",
-                        first_solution_strategy="savings").solve(inst, Budget(work_limit=50))
+    sol = ORToolsSolver(
+        use_extended_swap_active="false", metaheuristic="tabu_search", first_solution_strategy="savings"
+    ).solve(inst, Budget(work_limit=50))
     assert sol.status is Status.OK, sol.message
     assert sol.metadata["use_extended_swap_active"] is False
     assert sol.metadata["metaheuristic"] == "TABU_SEARCH"

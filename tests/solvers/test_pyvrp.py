@@ -1,4 +1,5 @@
 """The ``pyvrp`` solver against brute force, and its determinism under a work limit."""
+
 import itertools
 
 import numpy as np
@@ -25,8 +26,7 @@ def brute_force_optimum(inst: Instance) -> float:
     return best
 
 
-def random_instance(seed: int, n: int, m: int, symmetric: bool, depot: bool,
-                    integral: bool = False) -> Instance:
+def random_instance(seed: int, n: int, m: int, symmetric: bool, depot: bool, integral: bool = False) -> Instance:
     """n vertices in m clusters (with a depot: vertex 0 alone in cluster 0)."""
     rng = np.random.default_rng(seed)
     costs = rng.integers(1, 100, (n, n)).astype(float) if integral else rng.random((n, n))
@@ -77,7 +77,7 @@ def test_no_depot_reaches_the_brute_force_optimum(seed, symmetric):
     runs = sol.metadata["runs"]
     smallest = inst.clusters[int(np.argmin(inst.cluster_sizes))]
     assert [r["depot"] for r in runs] == list(smallest)  # one run per vertex of that cluster
-    assert sum(r["iterations"] for r in runs) == 300      # the work limit is split, not multiplied
+    assert sum(r["iterations"] for r in runs) == 300  # the work limit is split, not multiplied
 
 
 def test_asymmetric_costs_are_used_in_their_direction():
@@ -98,21 +98,25 @@ def test_asymmetric_costs_are_used_in_their_direction():
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 10_000), n=st.integers(3, 11), m=st.integers(2, 6),
-       symmetric=st.booleans(), depot=st.booleans(), integral=st.booleans())
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(3, 11),
+    m=st.integers(2, 6),
+    symmetric=st.booleans(),
+    depot=st.booleans(),
+    integral=st.booleans(),
+)
 def test_small_random_instances_reach_the_brute_force_optimum(seed, n, m, symmetric, depot, integral):
     inst = random_instance(seed, n, min(m, n), symmetric, depot, integral)
     sol = solve_ok(inst, work=200, seed=seed)
     assert sol.cost == pytest.approx(brute_force_optimum(inst), rel=1e-9)
 
 
-@pytest.mark.parametrize("inst", [generate("n50-m10", 1), no_depot_instance(3, False)],
-                         ids=["depot", "no-depot"])
+@pytest.mark.parametrize("inst", [generate("n50-m10", 1), no_depot_instance(3, False)], ids=["depot", "no-depot"])
 def test_same_seed_and_work_limit_give_the_same_tour(inst):
     first, second = solve_ok(inst, work=150, seed=5), solve_ok(inst, work=150, seed=5)
     assert first.tour == second.tour
-    assert [r["iterations"] for r in first.metadata["runs"]] == \
-        [r["iterations"] for r in second.metadata["runs"]]
+    assert [r["iterations"] for r in first.metadata["runs"]] == [r["iterations"] for r in second.metadata["runs"]]
     # a time limit that is never reached leaves the iteration-limited tour unchanged
     both = PyVRPSolver().solve(inst, Budget(time_limit=1e6, work_limit=150), 5)
     assert both.tour == first.tour

@@ -2,6 +2,7 @@
 around walls, or with a heading (Dubins).  Each module builds a :class:`Site` from a seeded
 ``numpy.random.Generator``; :mod:`gtspbench.instances.families` turns it into an Instance.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

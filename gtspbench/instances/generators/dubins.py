@@ -5,6 +5,7 @@ headings) alone in cluster 0; target k's cluster holds its 8 poses (headings j *
 Cost: the shortest Dubins path (:mod:`gtspbench.instances.generators.dubins_paths`) for a turning radius
 drawn per instance, uniform in [2, 10] m: asymmetric.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -29,5 +30,6 @@ def build(rng: np.random.Generator) -> Site:
     headings = np.concatenate([[angles[depot_heading]], np.tile(angles, k)])
     cluster_of = np.concatenate([[0], np.repeat(np.arange(1, k + 1), HEADINGS)])
     costs = pairwise(np.column_stack([xy, headings]), rho)
-    return Site(coords=xy, cluster_of=cluster_of, costs=costs, headings=headings,
-                meta={"turning_radius_m": rho, "targets": k})
+    return Site(
+        coords=xy, cluster_of=cluster_of, costs=costs, headings=headings, meta={"turning_radius_m": rho, "targets": k}
+    )

@@ -6,6 +6,7 @@ A pose is (x, y, heading in radians); L turns left (counter-clockwise) on a circ
 (:func:`drive`) to the goal, so a formula slip shows up as a missing word, never as a
 wrong length.
 """
+
 from __future__ import annotations
 
 import numpy as np

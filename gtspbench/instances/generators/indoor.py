@@ -9,6 +9,7 @@ that room (0.3 m clear of the walls); a cluster per region.  The depot (the robo
 uniform point of a uniform room.  Cost: the shortest obstacle-avoiding path (visibility graph
 plus Dijkstra, exact: :mod:`gtspbench.instances.generators.visibility`).  Symmetric, not Euclidean.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -66,7 +67,7 @@ def _walls(rng: np.random.Generator, xs: np.ndarray, ys: np.ndarray) -> list[tup
     gaps: dict[tuple[str, int], list[float]] = {}
     for a, b in _doors(rng):
         ra, ca = divmod(a, COLS)
-        rb, cb = divmod(b, COLS)
+        rb, _cb = divmod(b, COLS)
         if ra == rb:  # a door in vertical line ca + 1, between ys[ra] and ys[ra + 1]
             lo, hi = ys[ra] + 1.0, ys[ra + 1] - 1.0 - DOOR_M
             gaps.setdefault(("v", ca + 1), []).append(float(rng.uniform(lo, hi)))
@@ -119,5 +120,10 @@ def build(rng: np.random.Generator) -> Site:
     costs = shortest_paths(coords, np.array(walls))
     if not np.all(np.isfinite(costs)):
         raise ArithmeticError("indoor: a point is unreachable (the rooms are not connected)")
-    return Site(coords=coords, cluster_of=np.array(labels), costs=costs, walls=walls,
-                meta={"wall_x_m": xs.tolist(), "wall_y_m": ys.tolist()})
+    return Site(
+        coords=coords,
+        cluster_of=np.array(labels),
+        costs=costs,
+        walls=walls,
+        meta={"wall_x_m": xs.tolist(), "wall_y_m": ys.tolist()},
+    )

@@ -4,6 +4,7 @@ segment misses every obstacle's open interior) and Dijkstra.  Exact for polygona
 a shortest path bends only at obstacle corners.  Obstacles that touch must overlap, not abut
 (a segment along a seam between two abutting rectangles would pass between them).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,8 +39,12 @@ def free_corners(boxes: np.ndarray) -> np.ndarray:
     corners = np.concatenate([boxes[:, [0, 1]], boxes[:, [2, 1]], boxes[:, [2, 3]], boxes[:, [0, 3]]])
     inside = np.zeros(len(corners), dtype=bool)
     for x0, y0, x1, y1 in boxes:
-        strictly = ((corners[:, 0] > x0 + EPS) & (corners[:, 0] < x1 - EPS)
-                    & (corners[:, 1] > y0 + EPS) & (corners[:, 1] < y1 - EPS))
+        strictly = (
+            (corners[:, 0] > x0 + EPS)
+            & (corners[:, 0] < x1 - EPS)
+            & (corners[:, 1] > y0 + EPS)
+            & (corners[:, 1] < y1 - EPS)
+        )
         inside |= strictly
     return np.unique(corners[~inside], axis=0)
 
@@ -52,7 +57,7 @@ def shortest_paths(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     ok = np.zeros(len(i), dtype=bool)
     step = 20000
     for s in range(0, len(i), step):
-        ok[s:s + step] = ~blocked(nodes[i[s:s + step]], nodes[j[s:s + step]], boxes)
+        ok[s : s + step] = ~blocked(nodes[i[s : s + step]], nodes[j[s : s + step]], boxes)
     w = np.linalg.norm(nodes[i[ok]] - nodes[j[ok]], axis=1)
     graph = np.full((len(nodes), len(nodes)), np.inf)
     graph[i[ok], j[ok]] = w
@@ -60,5 +65,5 @@ def shortest_paths(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     keep = np.isfinite(graph)
     sparse = csr_matrix((graph[keep], np.nonzero(keep)), shape=graph.shape)
     dist = dijkstra(sparse, directed=False, indices=np.arange(len(points)))
-    d = dist[:, :len(points)]
+    d = dist[:, : len(points)]
     return (d + d.T) / 2

@@ -8,6 +8,7 @@ drop point) lies on the front cross aisle at a uniform position.  The picker wal
 centre lines: the cost is the exact shortest walking distance on that aisle graph (Dijkstra),
 picking from either face at the same aisle position costs the same.  Symmetric, not Euclidean.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -62,7 +63,7 @@ def walking_distances(points: np.ndarray, on_cross: np.ndarray) -> np.ndarray:
     xs, ys = aisle_x(), cross_aisle_y()
     inter = np.array([(x, y) for x in xs for y in ys])
     nodes, node_of = np.unique(np.concatenate([inter, points]), axis=0, return_inverse=True)
-    node_of = node_of.reshape(-1)[len(inter):]
+    node_of = node_of.reshape(-1)[len(inter) :]
     rows, cols, w = [], [], []
 
     def chain(members: np.ndarray, along: int) -> None:
@@ -101,5 +102,10 @@ def build(rng: np.random.Generator) -> Site:
     shown = points.copy()  # drawn at the rack face the item is picked from
     shown[1:, 0] += np.where(side == 0, -1, 1) * (AISLE_WIDTH_M / 2 - 0.3)
     cluster_of = np.concatenate([[0], np.repeat(np.arange(1, SKUS + 1), sizes)])
-    return Site(coords=shown, cluster_of=cluster_of, costs=costs, racks=racks(),
-                meta={"aisles": AISLES, "blocks": BLOCKS, "width_m": WIDTH_M, "depth_m": DEPTH_M})
+    return Site(
+        coords=shown,
+        cluster_of=cluster_of,
+        costs=costs,
+        racks=racks(),
+        meta={"aisles": AISLES, "blocks": BLOCKS, "width_m": WIDTH_M, "depth_m": DEPTH_M},
+    )

@@ -8,6 +8,7 @@ allows the most (solver, instance) comparisons: among the solvers' own sets, the
 most solvers ran in full, weighted by its size (:func:`comparable_instances`).  A solver that
 did not run all of it is shown on the part it ran, marked, and never called the best.
 """
+
 from __future__ import annotations
 
 import math
@@ -65,6 +66,7 @@ def comparable_instances(runs: pd.DataFrame) -> list[str]:
     def score(c: frozenset) -> tuple[int, int, int]:
         count = sum(c <= other for other in sets)
         return len(c) * count, count, len(c)
+
     return sorted(max(candidates, key=score))
 
 
@@ -74,10 +76,16 @@ def solver_row(runs: pd.DataFrame, instances: int) -> dict:
     per_instance = with_tour(runs).groupby("instance")[["gap", "cost"]].mean()
     ci = mean_interval(per_instance["gap"])
     gap = [None if math.isnan(x) else round(x, GAP_DECIMALS) + 0.0 for x in (ci.mean, ci.low, ci.high)]
-    return {"gap": gap[0], "low": gap[1], "high": gap[2],
-            "obj": rounded(per_instance["cost"].mean()) if len(per_instance) else None,
-            "solved": int(len(per_instance)), "instances": instances,
-            "wall_s": rounded(runs["wall_s"].mean()), "stale": bool(runs["stale"].any())}
+    return {
+        "gap": gap[0],
+        "low": gap[1],
+        "high": gap[2],
+        "obj": rounded(per_instance["cost"].mean()) if len(per_instance) else None,
+        "solved": len(per_instance),
+        "instances": instances,
+        "wall_s": rounded(runs["wall_s"].mean()),
+        "stale": bool(runs["stale"].any()),
+    }
 
 
 def cell(runs: pd.DataFrame) -> dict:
@@ -89,8 +97,13 @@ def cell(runs: pd.DataFrame) -> dict:
     for solver, grp in runs.groupby("solver"):
         mine = grp[grp["instance"].isin(common)]
         shown = mine if len(mine) else grp  # no instance in common: its own, marked partial
-        rows.append({"solver": solver, "partial": mine["instance"].nunique() < len(common),
-                     **solver_row(shown, int(shown["instance"].nunique()))})
+        rows.append(
+            {
+                "solver": solver,
+                "partial": mine["instance"].nunique() < len(common),
+                **solver_row(shown, int(shown["instance"].nunique())),
+            }
+        )
     rows.sort(key=lambda r: (r["partial"], r["gap"] is None, r["gap"] or 0.0, r["solver"]))
     complete = [r for r in rows if not r["partial"] and r["solved"] == len(common) and r["gap"] is not None]
     best = min((r["gap"] for r in complete), default=None)
@@ -98,10 +111,14 @@ def cell(runs: pd.DataFrame) -> dict:
     works = runs["work_limit"].dropna()
     seconds = rounded(limits.mean()) if len(limits) else None
     label = str(runs["budget"].iloc[0])
-    return {"budget": label, "seconds": seconds,
-            "text": budget_text(label, seconds, float(works.iloc[0]) if len(works) else None),
-            "instances": len(common), "rows": rows,
-            "best": [r["solver"] for r in complete if r["gap"] == best]}
+    return {
+        "budget": label,
+        "seconds": seconds,
+        "text": budget_text(label, seconds, float(works.iloc[0]) if len(works) else None),
+        "instances": len(common),
+        "rows": rows,
+        "best": [r["solver"] for r in complete if r["gap"] == best],
+    }
 
 
 def paper_points(paper: pd.DataFrame | None, test_instances: int | None) -> dict[str, dict]:
@@ -110,9 +127,14 @@ def paper_points(paper: pd.DataFrame | None, test_instances: int | None) -> dict
     if paper is None or paper.empty or not test_instances:
         return {}
     mine = paper[(paper["solver"] == NEURAL_POINT) & (paper["table"] != "ablation")]
-    return {str(r["family"]): {"obj": rounded(r["obj"]), "gap": rounded(r["gap"]),
-                               "seconds": rounded(r["time"] / test_instances)}
-            for _, r in mine.sort_values("family").iterrows()}
+    return {
+        str(r["family"]): {
+            "obj": rounded(r["obj"]),
+            "gap": rounded(r["gap"]),
+            "seconds": rounded(r["time"] / test_instances),
+        }
+        for _, r in mine.sort_values("family").iterrows()
+    }
 
 
 def family_entry(runs: pd.DataFrame, family: str, paper: dict[str, dict]) -> dict:
@@ -124,16 +146,26 @@ def family_entry(runs: pd.DataFrame, family: str, paper: dict[str, dict]) -> dic
     for c in cells:
         row = next((r for r in c["rows"] if r["solver"] == NEURAL_POINT), None)
         if row is not None and c["budget"] == UNTIMED:
-            ours = {"gap": row["gap"], "low": row["low"], "high": row["high"], "seconds": row["wall_s"],
-                    "instances": row["instances"]}
+            ours = {
+                "gap": row["gap"],
+                "low": row["low"],
+                "high": row["high"],
+                "seconds": row["wall_s"],
+                "instances": row["instances"],
+            }
     sizes = fam.groupby("instance")[["n", "m"]].first()
-    return {"name": family, "n": int(np.median(sizes["n"])), "m": int(np.median(sizes["m"])),
-            "instances": int(fam["instance"].nunique()), "budgets": cells,
-            "mmfl": ours, "paper_mmfl": paper.get(family)}
+    return {
+        "name": family,
+        "n": int(np.median(sizes["n"])),
+        "m": int(np.median(sizes["m"])),
+        "instances": int(fam["instance"].nunique()),
+        "budgets": cells,
+        "mmfl": ours,
+        "paper_mmfl": paper.get(family),
+    }
 
 
-def answers(current: pd.DataFrame, paper: pd.DataFrame | None = None,
-            test_instances: int | None = None) -> dict:
+def answers(current: pd.DataFrame, paper: pd.DataFrame | None = None, test_instances: int | None = None) -> dict:
     """The home page's data from the current runs with gaps (:func:`gtspbench.analysis.selection.current_runs`
     of :func:`gtspbench.analysis.references.with_gaps`), and the paper's table cells (or None)."""
     points = paper_points(paper, test_instances)

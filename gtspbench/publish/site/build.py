@@ -5,6 +5,7 @@ Pages: the answer (home), one per study, the claims, one per instance of a bound
 the provenance.  Nothing here reads the clock, and every collection is sorted before it is
 written, so the same runs and figures give the same bytes.
 """
+
 from __future__ import annotations
 
 import re
@@ -32,12 +33,19 @@ from gtspbench.publish.studies import COMMITTED, load_study
 MARKER = ".gtspbench-site"  # a folder holding it is a site: a rebuild may empty it
 PLOTLY = "plotly.min.js"
 # study -> committed figures (globs under the repository root) shown on its page
-FIGURES = {ROUTES_STUDY: ("results/figures/performance-profile.png", "results/figures/routes-*.png",
-                          "results/figures/family-*.png"),
-           ANYTIME_STUDY: ("results/figures/gap-vs-time.png",),
-           "mmfl": (f"{manifest.MMFL_DIR}/learning_curve.png",),
-           TIME_TO_QUALITY_STUDY: (f"{manifest.TIME_TO_QUALITY_DIR}/gap_vs_time_*.png",
-                                   f"{manifest.TIME_TO_QUALITY_DIR}/profile.png")}
+FIGURES = {
+    ROUTES_STUDY: (
+        "results/figures/performance-profile.png",
+        "results/figures/routes-*.png",
+        "results/figures/family-*.png",
+    ),
+    ANYTIME_STUDY: ("results/figures/gap-vs-time.png",),
+    "mmfl": (f"{manifest.MMFL_DIR}/learning_curve.png",),
+    TIME_TO_QUALITY_STUDY: (
+        f"{manifest.TIME_TO_QUALITY_DIR}/gap_vs_time_*.png",
+        f"{manifest.TIME_TO_QUALITY_DIR}/profile.png",
+    ),
+}
 _SAFE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
 
@@ -55,6 +63,7 @@ def _safe(name: str) -> str:
 
 
 # ---- the answer --------------------------------------------------------------------------------
+
 
 def home_page(data: dict) -> str:
     body = f"""
@@ -77,40 +86,55 @@ where the paper has a cell.</p>
 </tr></thead><tbody></tbody></table></div>
 <ul id="mmfl-points"></ul>
 <div id="chart"></div>
-{markup.notes([
-    "Gap: 100 (Obj - Ref) / Ref per instance, Ref = the best cost any stored run found for it "
-    "(certified optimal where `exact` proved it); a mean over instances of the per-instance mean over seeds.",
-    f"Interval: the seeded {CONFIDENCE:.0%} BCa bootstrap interval of that mean over instances "
-    "(gtspbench.analysis.statistics), precomputed when the site was built.",
-    "Instances: a budget's solvers are compared on the same instances, the set that allows the most "
-    "comparisons; a solver that ran only part of it is marked (other instances) and never called the best.",
-    "Best: the lowest mean gap among the solvers with a tour on every instance (several when tied).",
-    "The chart joins a solver's budgets; each point is over its own budget's instance set, which may "
-    "differ between budgets (the bench study's 30 instances, the time-to-quality study's 10).",
-    f"{STALE_MARK.strip()}: runs of older code than the current identity (the tables' stale mark).",
-    "The paper's MMFL point: its own instances (different draws from the same generators) and its "
-    "own gap definition (to the best mean of its table), its Time divided by its test-set size."])}
+{
+        markup.notes(
+            [
+                "Gap: 100 (Obj - Ref) / Ref per instance, Ref = the best cost any stored run found for it "
+                "(certified optimal where `exact` proved it); a mean over instances of the per-instance "
+                "mean over seeds.",
+                f"Interval: the seeded {CONFIDENCE:.0%} BCa bootstrap interval of that mean over instances "
+                "(gtspbench.analysis.statistics), precomputed when the site was built.",
+                "Instances: a budget's solvers are compared on the same instances, the set that allows the most "
+                "comparisons; a solver that ran only part of it is marked (other instances) and never called the best.",
+                "Best: the lowest mean gap among the solvers with a tour on every instance (several when tied).",
+                "The chart joins a solver's budgets; each point is over its own budget's instance set, which may "
+                "differ between budgets (the bench study's 30 instances, the time-to-quality study's 10).",
+                f"{STALE_MARK.strip()}: runs of older code than the current identity (the tables' stale mark).",
+                "The paper's MMFL point: its own instances (different draws from the same generators) and its "
+                "own gap definition (to the best mean of its table), its Time divided by its test-set size.",
+            ]
+        )
+    }
 {markup.embedded_json("answers", data)}"""
     return markup.page("Which GTSP solver, for which instances and budget", body, 0, (PLOTLY,))
 
 
 # ---- studies -----------------------------------------------------------------------------------
 
+
 def _figures_html(rels: list[str], depth: int) -> str:
     if not rels:
         return ""
     up = "../" * depth
-    items = "".join(f'<figure><a href="{up}{r}"><img src="{up}{r}" alt="{escape(Path(r).stem)}" loading="lazy"></a>'
-                    f"<figcaption>{escape(Path(r).name)}</figcaption></figure>" for r in rels)
+    items = "".join(
+        f'<figure><a href="{up}{r}"><img src="{up}{r}" alt="{escape(Path(r).stem)}" loading="lazy"></a>'
+        f"<figcaption>{escape(Path(r).name)}</figcaption></figure>"
+        for r in rels
+    )
     return f'<h2 id="figures">Figures</h2><div class="figures">{items}</div>'
 
 
 def study_page(name: str, study_tables: list[tables.StudyTable], figure_rels: list[str]) -> str:
-    command = (f"gtspbench time-to-quality --config {name}" if name == TIME_TO_QUALITY_STUDY
-               else f"gtspbench report --config {name}")
-    parts = [f'<p class="lead">The tables of the <code>{escape(name)}</code> study '
-             f'(<code>{escape(command)}</code>), computed from the same runs by the same code; the figures '
-             "are the committed ones. Click a header to sort, type in a box to filter.</p>"]
+    command = (
+        f"gtspbench time-to-quality --config {name}"
+        if name == TIME_TO_QUALITY_STUDY
+        else f"gtspbench report --config {name}"
+    )
+    parts = [
+        f'<p class="lead">The tables of the <code>{escape(name)}</code> study '
+        f"(<code>{escape(command)}</code>), computed from the same runs by the same code; the figures "
+        "are the committed ones. Click a header to sort, type in a box to filter.</p>"
+    ]
     if not study_tables:
         parts.append("<p>No stored runs of this study.</p>")
     contents = [f'<a href="#{_safe(t.name)}">{escape(t.name)}</a>' for t in study_tables]
@@ -131,57 +155,94 @@ def studies_index(names: list[str], counts: dict[str, int]) -> str:
 
 # ---- claims ------------------------------------------------------------------------------------
 
+
 def claims_page(cells: pd.DataFrame | None) -> str:
     if cells is None:
-        return markup.page("The paper's claims", f"<p>The paper's source ({escape(str(PAPER_SOURCE))}) is "
-                           "not here, so its cells cannot be judged.</p>", 0)
+        return markup.page(
+            "The paper's claims",
+            f"<p>The paper's source ({escape(str(PAPER_SOURCE))}) is not here, so its cells cannot be judged.</p>",
+            0,
+        )
     counts = cells.groupby(["table", "verdict"]).size().unstack(fill_value=0).reset_index()
     reasons = cells[cells["reason"] != "-"].groupby("reason").size().rename("cells").reset_index()
-    points = [{"table": r["table"], "family": r["family"], "algorithm": r["algorithm"],
-               "verdict": r["verdict"], "paper": answers.rounded(r["paper Obj"]),
-               "ours": answers.rounded(r["our Obj"]), "low": answers.rounded(r["our CI low"]),
-               "high": answers.rounded(r["our CI high"])} for _, r in cells.iterrows()]
-    body = ('<p class="lead">Every cell of the paper\'s Tables 1-3 and its ablation table beside our '
-            f"measurement on the same family (study <code>{CLAIMS_STUDY}</code>), with the verdict decided by "
-            "rule and, where they differ, its one reason: the same cells as results/CLAIMS.md, which "
-            "states the rule (gtspbench.paper.claims).</p>"
-            "<h2>Verdicts per table</h2>" + markup.table(counts, "claims-counts")
-            + "<h2>Why the differing cells differ</h2>" + markup.table(reasons, "claims-reasons")
-            + '<h2>Paper against ours</h2><div id="claims-chart" style="height:460px"></div>'
-            + "<h2>Every cell</h2>" + markup.table(cells, "claims-cells")
-            + markup.embedded_json("claims-data", points))
+    points = [
+        {
+            "table": r["table"],
+            "family": r["family"],
+            "algorithm": r["algorithm"],
+            "verdict": r["verdict"],
+            "paper": answers.rounded(r["paper Obj"]),
+            "ours": answers.rounded(r["our Obj"]),
+            "low": answers.rounded(r["our CI low"]),
+            "high": answers.rounded(r["our CI high"]),
+        }
+        for _, r in cells.iterrows()
+    ]
+    body = (
+        '<p class="lead">Every cell of the paper\'s Tables 1-3 and its ablation table beside our '
+        f"measurement on the same family (study <code>{CLAIMS_STUDY}</code>), with the verdict decided by "
+        "rule and, where they differ, its one reason: the same cells as results/CLAIMS.md, which "
+        "states the rule (gtspbench.paper.claims).</p>"
+        "<h2>Verdicts per table</h2>"
+        + markup.table(counts, "claims-counts")
+        + "<h2>Why the differing cells differ</h2>"
+        + markup.table(reasons, "claims-reasons")
+        + '<h2>Paper against ours</h2><div id="claims-chart" style="height:460px"></div>'
+        + "<h2>Every cell</h2>"
+        + markup.table(cells, "claims-cells")
+        + markup.embedded_json("claims-data", points)
+    )
     return markup.page("The paper's claims against our measurements", body, 0, (PLOTLY,))
 
 
 # ---- instances ---------------------------------------------------------------------------------
+
 
 def instance_page(key: tuple[str, str], inst: Instance, runs: pd.DataFrame, ref: pd.Series) -> str:
     family, name = key
     drawn = tours.best_tours(runs, inst)
     figures = []
     for t in drawn:
-        cert = ("proved optimal by this run" if t.status == "optimal" else "no bound of its own"
-                if t.lower_bound is None else f"lower bound {markup.number_text(t.lower_bound)}")
-        figures.append(f'<figure class="drawn" data-solver="{escape(t.solver)}">'
-                       f"{tours.tour_svg(inst, t.tour, f'{t.solver} tour')}"
-                       f"<figcaption><b>{escape(t.solver)}</b> [{escape(t.budget)}, seed {t.seed}]: cost "
-                       f"{markup.number_text(t.cost)}, gap {t.gap:.3f}%, {escape(t.status)}; {escape(cert)}"
-                       "</figcaption></figure>")
+        cert = (
+            "proved optimal by this run"
+            if t.status == "optimal"
+            else "no bound of its own"
+            if t.lower_bound is None
+            else f"lower bound {markup.number_text(t.lower_bound)}"
+        )
+        figures.append(
+            f'<figure class="drawn" data-solver="{escape(t.solver)}">'
+            f"{tours.tour_svg(inst, t.tour, f'{t.solver} tour')}"
+            f"<figcaption><b>{escape(t.solver)}</b> [{escape(t.budget)}, seed {t.seed}]: cost "
+            f"{markup.number_text(t.cost)}, gap {t.gap:.3f}%, {escape(t.status)}; {escape(cert)}"
+            "</figcaption></figure>"
+        )
     bound = ref["lower_bound"]
-    facts = [("family", family), ("vertices", str(inst.n)), ("clusters", str(inst.m)),
-             ("reference (best stored cost)", f"{markup.number_text(ref['ref'])} by {ref['ref_solver']}"),
-             ("certificate", "optimal, proved by exact" if bool(ref["certified"]) else "none: not proved optimal"),
-             ("best lower bound", "-" if pd.isna(bound) else
-              f"{markup.number_text(bound)} ({100 * (ref['ref'] - bound) / ref['ref']:.3f}% below the reference)")]
+    facts = [
+        ("family", family),
+        ("vertices", str(inst.n)),
+        ("clusters", str(inst.m)),
+        ("reference (best stored cost)", f"{markup.number_text(ref['ref'])} by {ref['ref_solver']}"),
+        ("certificate", "optimal, proved by exact" if bool(ref["certified"]) else "none: not proved optimal"),
+        (
+            "best lower bound",
+            "-"
+            if pd.isna(bound)
+            else f"{markup.number_text(bound)} ({100 * (ref['ref'] - bound) / ref['ref']:.3f}% below the reference)",
+        ),
+    ]
     table = runs.sort_values(["solver", "budget", "seed", "id"])[
-        ["solver", "budget", "seed", "status", "cost", "gap", "lower_bound", "wall_s"]]
-    body = (_facts(facts) + "<h2>Each solver's shortest stored tour</h2>"
-            '<p class="lead">Every vertex faint; one marker per cluster, on the vertex the tour visits there '
-            "(the depot ringed), edges straight between the instance's (display) coordinates; the cost "
-            "is the instance's own (walking distance, Dubins length, ...). Each tour was validated against "
-            "the instance and its cost recomputed when the site was built.</p>"
-            f'<div class="tours">{"".join(figures) or "<p>No stored tour.</p>"}</div>'
-            "<h2>Every current run on this instance</h2>" + markup.table(table, "instance-runs"))
+        ["solver", "budget", "seed", "status", "cost", "gap", "lower_bound", "wall_s"]
+    ]
+    body = (
+        _facts(facts) + "<h2>Each solver's shortest stored tour</h2>"
+        '<p class="lead">Every vertex faint; one marker per cluster, on the vertex the tour visits there '
+        "(the depot ringed), edges straight between the instance's (display) coordinates; the cost "
+        "is the instance's own (walking distance, Dubins length, ...). Each tour was validated against "
+        "the instance and its cost recomputed when the site was built.</p>"
+        f'<div class="tours">{"".join(figures) or "<p>No stored tour.</p>"}</div>'
+        "<h2>Every current run on this instance</h2>" + markup.table(table, "instance-runs")
+    )
     return markup.page(f"Instance {name}", body, 2)
 
 
@@ -191,37 +252,48 @@ def _facts(rows: list[tuple[str, str]]) -> str:
 
 def instances_index(rows: list[dict]) -> str:
     frame = pd.DataFrame(rows, columns=["family", "instance", "n", "m", "reference", "certified", "tours"])
-    links = markup.table(frame, "instance-list",
-                         links={"instance": [f"{r['family']}/{r['instance']}.html" for r in rows]})
-    body = ('<p class="lead">One page per instance of a bounded set (the first '
-            f"{tours.FAMILY_INDICES} instances of every family, the GTSPLIB files of at most "
-            f"{tours.GTSPLIB_MAX_VERTICES} vertices with coordinates): each solver's tour drawn, its cost, gap "
-            "and certificate.</p>" + links)
+    links = markup.table(
+        frame, "instance-list", links={"instance": [f"{r['family']}/{r['instance']}.html" for r in rows]}
+    )
+    body = (
+        '<p class="lead">One page per instance of a bounded set (the first '
+        f"{tours.FAMILY_INDICES} instances of every family, the GTSPLIB files of at most "
+        f"{tours.GTSPLIB_MAX_VERTICES} vertices with coordinates): each solver's tour drawn, its cost, gap "
+        "and certificate.</p>" + links
+    )
     return markup.page("Instances", body, 1)
 
 
 # ---- provenance --------------------------------------------------------------------------------
 
+
 def provenance_page(runs: pd.DataFrame, runs_path: Path | None, root: Path) -> str:
-    body = ('<p class="lead">What this site was built from. It is derived: <code>gtspbench site --out DIR</code> '
-            "rebuilds it from results/runs.csv.gz and the committed figures.</p>"
-            "<h2>Inputs and software of this build</h2>"
-            + _facts(provenance.build_facts(runs_path, root / manifest.MANIFEST, root))
-            + "<h2>The runs</h2>" + _facts(provenance.run_summary(runs))
-            + "<h2>Machines the runs were measured on</h2>" + markup.table(provenance.machines(runs), "machines")
-            + "<h2>Software the runs recorded</h2>" + markup.table(provenance.environments(runs), "software"))
+    body = (
+        '<p class="lead">What this site was built from. It is derived: <code>gtspbench site --out DIR</code> '
+        "rebuilds it from results/runs.csv.gz and the committed figures.</p>"
+        "<h2>Inputs and software of this build</h2>"
+        + _facts(provenance.build_facts(runs_path, root / manifest.MANIFEST, root))
+        + "<h2>The runs</h2>"
+        + _facts(provenance.run_summary(runs))
+        + "<h2>Machines the runs were measured on</h2>"
+        + markup.table(provenance.machines(runs), "machines")
+        + "<h2>Software the runs recorded</h2>"
+        + markup.table(provenance.environments(runs), "software")
+    )
     return markup.page("Provenance", body, 0)
 
 
 # ---- the whole site ----------------------------------------------------------------------------
+
 
 def _study_figures(name: str, root: Path) -> dict[str, Path]:
     found = sorted({p for pattern in FIGURES.get(name, ()) for p in root.glob(pattern) if p.is_file()})
     return {f"figures/{name}/{p.name}": p for p in found}
 
 
-def _study_pages(runs: pd.DataFrame, gapped: pd.DataFrame, refs: pd.DataFrame, root: Path,
-                 studies: tuple[str, ...]) -> Site:
+def _study_pages(
+    runs: pd.DataFrame, gapped: pd.DataFrame, refs: pd.DataFrame, root: Path, studies: tuple[str, ...]
+) -> Site:
     """A page per study (the committed ones, then time-to-quality), the studies' index, and
     the claims (judged on the claims study's runs)."""
     site = Site({}, {})
@@ -245,15 +317,24 @@ def _instance_pages(current: pd.DataFrame, refs: pd.DataFrame) -> dict[str, str]
         mine = current[(current["family"] == family) & (current["instance"] == name)]
         ref = refs.loc[key]
         pages[f"instances/{_safe(family)}/{_safe(name)}.html"] = instance_page(key, loaded[key], mine, ref)
-        rows.append({"family": family, "instance": name, "n": loaded[key].n, "m": loaded[key].m,
-                     "reference": float(ref["ref"]), "certified": bool(ref["certified"]),
-                     "tours": int(mine["solver"][mine["cost"].notna()].nunique())})
+        rows.append(
+            {
+                "family": family,
+                "instance": name,
+                "n": loaded[key].n,
+                "m": loaded[key].m,
+                "reference": float(ref["ref"]),
+                "certified": bool(ref["certified"]),
+                "tours": int(mine["solver"][mine["cost"].notna()].nunique()),
+            }
+        )
     pages["instances/index.html"] = instances_index(rows)
     return pages
 
 
-def build_pages(runs: pd.DataFrame, runs_path: Path | None = None, root: Path = REPO_ROOT,
-                studies: tuple[str, ...] = COMMITTED) -> Site:
+def build_pages(
+    runs: pd.DataFrame, runs_path: Path | None = None, root: Path = REPO_ROOT, studies: tuple[str, ...] = COMMITTED
+) -> Site:
     """Every page of the site from ``runs`` (checked runs: :func:`gtspbench.publish.rebuild.read_runs`)."""
     if runs.empty:
         raise ConfigError("no runs: a site needs stored runs")
@@ -261,8 +342,9 @@ def build_pages(runs: pd.DataFrame, runs_path: Path | None = None, root: Path = 
     gapped = with_gaps(runs, refs)
     current = current_runs(gapped)
     have_paper = PAPER_SOURCE.exists()
-    data = answers.answers(current, paper_tables() if have_paper else None,
-                           paper_test_instances() if have_paper else None)
+    data = answers.answers(
+        current, paper_tables() if have_paper else None, paper_test_instances() if have_paper else None
+    )
     site = _study_pages(runs, gapped, refs, root, studies)
     site.pages["index.html"] = home_page(data)
     site.pages.update(_instance_pages(current, refs))
@@ -307,8 +389,12 @@ def _write(site: Site, out: Path, plotly: Path) -> int:
     out.mkdir(parents=True)
     files = {MARKER: b"written by `gtspbench site`; the whole folder is replaced by the next build\n"}
     files.update({rel: text.encode("utf-8") for rel, text in site.pages.items()})
-    files.update({f"assets/{name}": resources.files("gtspbench.publish.site").joinpath("static", name).read_bytes()
-                  for name in ("site.js", "site.css")})
+    files.update(
+        {
+            f"assets/{name}": resources.files("gtspbench.publish.site").joinpath("static", name).read_bytes()
+            for name in ("site.js", "site.css")
+        }
+    )
     for rel, data in sorted(files.items()):
         path = out / rel
         path.parent.mkdir(parents=True, exist_ok=True)

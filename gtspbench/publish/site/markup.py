@@ -1,6 +1,7 @@
 """HTML of the site: the page frame (navigation, assets), tables that the bundled script sorts
 and filters, embedded JSON.  Everything read from the runs is escaped here; nothing else
 builds markup from data."""
+
 from __future__ import annotations
 
 import json
@@ -9,8 +10,13 @@ from html import escape
 
 import pandas as pd
 
-NAV = (("index.html", "Answer"), ("studies/index.html", "Studies"), ("claims.html", "Claims"),
-       ("instances/index.html", "Instances"), ("provenance.html", "Provenance"))
+NAV = (
+    ("index.html", "Answer"),
+    ("studies/index.html", "Studies"),
+    ("claims.html", "Claims"),
+    ("instances/index.html", "Instances"),
+    ("provenance.html", "Provenance"),
+)
 NOISE = 1e-12  # below this a value is rounding noise (a gap of 4e-15 % at the optimum), shown as 0
 
 
@@ -39,22 +45,25 @@ def cell(value: object) -> str:
     return f"<td>{escape(str(value))}</td>"
 
 
-def table(frame: pd.DataFrame, table_id: str, caption: str = "",
-          links: dict[str, list[str]] | None = None) -> str:
+def table(frame: pd.DataFrame, table_id: str, caption: str = "", links: dict[str, list[str]] | None = None) -> str:
     """A sortable, filterable table of ``frame``'s columns (header click sorts; the box filters
     rows by text); ``links``: column -> one relative address per row, its cells link there."""
     head = "".join(f'<th scope="col">{escape(str(c))}</th>' for c in frame.columns)
     links = links or {}
     rows = []
     for i, values in enumerate(frame.itertuples(index=False, name=None)):
-        cells = [f'<td><a href="{escape(links[c][i])}">{escape(str(v))}</a></td>' if c in links else cell(_plain(v))
-                 for c, v in zip(frame.columns, values)]
+        cells = [
+            f'<td><a href="{escape(links[c][i])}">{escape(str(v))}</a></td>' if c in links else cell(_plain(v))
+            for c, v in zip(frame.columns, values)
+        ]
         rows.append("<tr>" + "".join(cells) + "</tr>")
     cap = f"<caption>{escape(caption)}</caption>" if caption else ""
-    return (f'<div class="table-tools"><input class="filter" type="search" data-table="{table_id}" '
-            f'placeholder="filter rows" aria-label="filter {escape(caption or table_id)}"></div>'
-            f'<div class="scroll"><table class="sortable" id="{table_id}">{cap}<thead><tr>{head}</tr></thead>'
-            f'<tbody>{"".join(rows)}</tbody></table></div>')
+    return (
+        f'<div class="table-tools"><input class="filter" type="search" data-table="{table_id}" '
+        f'placeholder="filter rows" aria-label="filter {escape(caption or table_id)}"></div>'
+        f'<div class="scroll"><table class="sortable" id="{table_id}">{cap}<thead><tr>{head}</tr></thead>'
+        f"<tbody>{''.join(rows)}</tbody></table></div>"
+    )
 
 
 def _plain(value: object) -> object:
@@ -78,12 +87,14 @@ def page(title: str, body: str, depth: int, scripts: tuple[str, ...] = ()) -> st
     up = "../" * depth
     nav = "".join(f'<a href="{up}{href}">{escape(text)}</a>' for href, text in NAV)
     tags = "".join(f'<script src="{up}assets/{s}"></script>' for s in ("site.js", *scripts))
-    return ("<!DOCTYPE html>\n"
-            f'<html lang="en"><head><meta charset="utf-8"><title>{escape(title)} - gtspbench</title>'
-            '<meta name="viewport" content="width=device-width, initial-scale=1">'
-            f'<link rel="icon" href="data:,"><link rel="stylesheet" href="{up}assets/site.css">{tags}</head>'
-            f'<body><header><span class="brand">gtspbench</span><nav>{nav}</nav></header>'
-            f"<main><h1>{escape(title)}</h1>{body}</main></body></html>\n")
+    return (
+        "<!DOCTYPE html>\n"
+        f'<html lang="en"><head><meta charset="utf-8"><title>{escape(title)} - gtspbench</title>'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f'<link rel="icon" href="data:,"><link rel="stylesheet" href="{up}assets/site.css">{tags}</head>'
+        f'<body><header><span class="brand">gtspbench</span><nav>{nav}</nav></header>'
+        f"<main><h1>{escape(title)}</h1>{body}</main></body></html>\n"
+    )
 
 
 def notes(items: list[str]) -> str:

@@ -1,6 +1,7 @@
 """The studies' tables and the claims as data frames for the site, computed by the same code
 that writes the committed tables (:func:`gtspbench.paper.layout.table_files`) and CLAIMS.md
 (:mod:`gtspbench.paper.claims`), so the site never shows a number those files do not."""
+
 from __future__ import annotations
 
 import io
@@ -15,12 +16,22 @@ from gtspbench.paper.layout import table_files
 from gtspbench.publish.studies import Study
 
 # judge_cells' columns the claims page shows (those it has), with their titles
-CLAIM_COLUMNS = (("obj_paper", "paper Obj"), ("obj_ours", "our Obj"), ("ci_low", "our CI low"),
-                 ("ci_high", "our CI high"), ("consistent_low", "consistent from"),
-                 ("consistent_high", "consistent to"), ("difference_pct", "difference %"),
-                 ("difference_half_pct", "difference ± %"), ("p_differs_holm", "p differs (Holm)"),
-                 ("p_equivalent_holm", "p equivalent (Holm)"), ("gap_paper", "paper Gap %"),
-                 ("gap_ours", "our Gap %"), ("verdict", "verdict"), ("reason", "reason"))
+CLAIM_COLUMNS = (
+    ("obj_paper", "paper Obj"),
+    ("obj_ours", "our Obj"),
+    ("ci_low", "our CI low"),
+    ("ci_high", "our CI high"),
+    ("consistent_low", "consistent from"),
+    ("consistent_high", "consistent to"),
+    ("difference_pct", "difference %"),
+    ("difference_half_pct", "difference ± %"),
+    ("p_differs_holm", "p differs (Holm)"),
+    ("p_equivalent_holm", "p equivalent (Holm)"),
+    ("gap_paper", "paper Gap %"),
+    ("gap_ours", "our Gap %"),
+    ("verdict", "verdict"),
+    ("reason", "reason"),
+)
 
 
 @dataclass(frozen=True)
@@ -67,9 +78,16 @@ def time_to_quality_tables(runs: pd.DataFrame) -> list[StudyTable]:
     if not gtsplib_dir().is_dir():
         return []
     texts, _ = report(runs, build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep)
-    return [StudyTable(name, f"{name}.csv", pd.read_csv(io.StringIO(texts[f"{name}.csv"]), keep_default_na=False,
-                                                         na_values=[""]), [])
-            for name in TIME_TO_QUALITY_TABLES if f"{name}.csv" in texts]
+    return [
+        StudyTable(
+            name,
+            f"{name}.csv",
+            pd.read_csv(io.StringIO(texts[f"{name}.csv"]), keep_default_na=False, na_values=[""]),
+            [],
+        )
+        for name in TIME_TO_QUALITY_TABLES
+        if f"{name}.csv" in texts
+    ]
 
 
 def claim_cells(runs: pd.DataFrame, chosen: pd.DataFrame) -> pd.DataFrame | None:
@@ -83,11 +101,20 @@ def claim_cells(runs: pd.DataFrame, chosen: pd.DataFrame) -> pd.DataFrame | None
     refs = references(runs)
     chosen = chosen[chosen["family"].isin(families)].drop(columns=["ref", "certified", "gap"], errors="ignore")
     ours = claims.measured(with_gaps(chosen, refs))
-    cells = claims.judge_cells(pd.concat([tables, paper_ablation()], ignore_index=True), ours,
-                               claims.optimal_means(refs), paper_test_instances())
+    cells = claims.judge_cells(
+        pd.concat([tables, paper_ablation()], ignore_index=True),
+        ours,
+        claims.optimal_means(refs),
+        paper_test_instances(),
+    )
     titles = dict(claims.TABLES)
-    out = pd.DataFrame({"table": cells["table"].map(titles), "family": cells["family"],
-                        "algorithm": cells["paper_algorithm"] + " (" + cells["solver"] + ")"})
+    out = pd.DataFrame(
+        {
+            "table": cells["table"].map(titles),
+            "family": cells["family"],
+            "algorithm": cells["paper_algorithm"] + " (" + cells["solver"] + ")",
+        }
+    )
     for column, title in CLAIM_COLUMNS:
         if column in cells:
             out[title] = cells[column]

@@ -6,6 +6,7 @@ generated family and the GTSPLIB files of at most :data:`GTSPLIB_MAX_VERTICES` v
 coordinates.  A drawing shows one marker per cluster (the vertex the tour visits there, coloured
 by cluster) over every vertex drawn faint, so a reader sees which vertex each cluster gave.
 """
+
 from __future__ import annotations
 
 import json
@@ -49,7 +50,7 @@ def page_instances(runs: pd.DataFrame) -> list[tuple[str, str]]:
         if family == GTSPLIB:
             if n <= GTSPLIB_MAX_VERTICES:
                 chosen.append((family, name))
-        elif name[len(family) + 1:].isdigit() and int(name[len(family) + 1:]) < FAMILY_INDICES:
+        elif name[len(family) + 1 :].isdigit() and int(name[len(family) + 1 :]) < FAMILY_INDICES:
             chosen.append((family, name))
     return sorted(chosen)
 
@@ -75,12 +76,22 @@ def best_tours(runs: pd.DataFrame, instance: Instance) -> list[DrawnTour]:
         tour = instance.validate(json.loads(r["tour"]))
         cost = instance.tour_cost(tour)
         if not math.isclose(cost, float(r["cost"]), rel_tol=COST_RTOL, abs_tol=1e-12):
-            raise GtspbenchError(f"{instance.name}: {solver}'s stored cost {r['cost']!r} is not its "
-                                 f"tour's cost {cost:.12g}")
+            raise GtspbenchError(
+                f"{instance.name}: {solver}'s stored cost {r['cost']!r} is not its tour's cost {cost:.12g}"
+            )
         bound = r["lower_bound"]
-        out.append(DrawnTour(str(solver), str(r["budget"]), int(r["seed"]), str(r["status"]), cost,
-                             float(r["gap"]), None if pd.isna(bound) else float(bound),
-                             [int(v) for v in instance.canonical(tour)]))
+        out.append(
+            DrawnTour(
+                str(solver),
+                str(r["budget"]),
+                int(r["seed"]),
+                str(r["status"]),
+                cost,
+                float(r["gap"]),
+                None if pd.isna(bound) else float(bound),
+                [int(v) for v in instance.canonical(tour)],
+            )
+        )
     return sorted(out, key=lambda t: (t.cost, t.solver))
 
 
@@ -109,9 +120,13 @@ def tour_svg(instance: Instance, tour: list[int], label: str) -> str:
     marks = []
     for v in tour:
         depot = instance.depot is not None and v == instance.depot
-        marks.append(f'<circle class="visit{" depot" if depot else ""}" data-cluster="{int(instance.cluster_of[v])}" '
-                     f'cx="{xy[v, 0]:.1f}" cy="{xy[v, 1]:.1f}" r="{5 if depot else 3.2}" '
-                     f'fill="hsl({_hue(int(instance.cluster_of[v]))},70%,42%)"/>')
-    return (f'<svg class="tour" viewBox="0 0 {width:.1f} {height:.1f}" role="img" aria-label="{escape(label)}">'
-            f'<path class="vertices" d="{faint}"/>'
-            f'<polygon class="edges" points="{path}"/>' + "".join(marks) + "</svg>")
+        marks.append(
+            f'<circle class="visit{" depot" if depot else ""}" data-cluster="{int(instance.cluster_of[v])}" '
+            f'cx="{xy[v, 0]:.1f}" cy="{xy[v, 1]:.1f}" r="{5 if depot else 3.2}" '
+            f'fill="hsl({_hue(int(instance.cluster_of[v]))},70%,42%)"/>'
+        )
+    return (
+        f'<svg class="tour" viewBox="0 0 {width:.1f} {height:.1f}" role="img" aria-label="{escape(label)}">'
+        f'<path class="vertices" d="{faint}"/>'
+        f'<polygon class="edges" points="{path}"/>' + "".join(marks) + "</svg>"
+    )
