@@ -53,8 +53,9 @@ def _clock(deadline: float) -> float:
     """``time.perf_counter()``; 0 without a deadline (the clock is then never read)."""
     if deadline == math.inf:
         return 0.0
-    with objmode(now="float64"):
-        return time.perf_counter()
+    with objmode(now="float64"):  # numba: objmode hands back only variables it assigns
+        now = time.perf_counter()
+    return now  # noqa: RET504
 
 
 @njit(cache=True)
