@@ -75,34 +75,13 @@ def cycles(typingctx):
 
 
 @njit
-def profiled_iterations(
-    rng,
-    n,
-    clock,
-    calls,
-    ist,
-    fst,
-    ip,
-    fp,
-    tours,
-    kinds,
-    values,
-    offsets,
-    weights,
-    costs,
-    cluster_of,
-    ptr,
-    verts,
-    from_set,
-    to_set,
-    near_set,
-    iwork,
-    fwork,
-    opt_iwork,
-    opt_fwork,
-):
+def profiled_iterations(rng, n, clock, calls, progress, ops, problem, work):
     """``n`` in-trial iterations of :func:`solvers.alns.search.advance` (steps of
     ``remove_insert`` inlined), each step's cycles added to ``clock[step]``."""
+    ist, fst, ip, fp, tours = progress
+    kinds, values, offsets, weights = ops.kinds, ops.values, ops.offsets, ops.weights
+    costs, cluster_of, ptr, verts, from_set, to_set, near_set = problem
+    iwork, fwork, opt_iwork, opt_fwork = work
     m = tours.shape[1]
     cur, best, trial = tours[S.CURRENT], tours[S.BEST_T], tours[S.TRIAL]
     fast = ip[S.Q_FAST] == 1
@@ -237,14 +216,20 @@ def profiled_iterations(
     return 0
 
 
+def _arrays(state: S.SearchState) -> dict[str, np.ndarray]:
+    groups = (state.progress, state.operators, state.problem, state.work)
+    return {name: array for group in groups for name, array in group._asdict().items()}
+
+
 def snapshot(state: S.SearchState) -> dict[str, np.ndarray]:
     """The state's mutable arrays (the instance's own arrays are read-only and never change)."""
-    return {k: v.copy() for k, v in vars(state).items() if isinstance(v, np.ndarray) and v.flags.writeable}
+    return {k: v.copy() for k, v in _arrays(state).items() if v.flags.writeable}
 
 
 def restore(state: S.SearchState, saved: dict[str, np.ndarray], seed: int) -> None:
+    arrays = _arrays(state)
     for k, v in saved.items():
-        getattr(state, k)[...] = v
+        arrays[k][...] = v
     state.rng = S.make_rng(seed)
 
 
@@ -259,7 +244,6 @@ def in_trial_state(path: Path, warm: int) -> S.SearchState:
 def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
     state = in_trial_state(path, warm)
     saved = snapshot(state)
-    s = state
     clock = np.zeros(len(STEPS), dtype=np.int64)
     calls = np.zeros(len(STEPS), dtype=np.int64)
     fastest = np.full(len(STEPS), np.iinfo(np.int64).max)
@@ -272,32 +256,7 @@ def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
         clock[:] = 0
         calls[:] = 0
         c0 = time.process_time()
-        profiled_iterations(
-            s.rng,
-            iters,
-            clock,
-            calls,
-            s.ist,
-            s.fst,
-            s.ip,
-            s.fp,
-            s.tours,
-            s.kinds,
-            s.values,
-            s.offsets,
-            s.weights,
-            s.costs,
-            s.cluster_of,
-            s.ptr,
-            s.verts,
-            s.from_set,
-            s.to_set,
-            s.near_set,
-            s.iwork,
-            s.fwork,
-            s.opt_iwork,
-            s.opt_fwork,
-        )
+        profiled_iterations(state.rng, iters, clock, calls, state.progress, state.operators, state.problem, state.work)
         instrumented = min(instrumented, time.process_time() - c0)
         fastest = np.minimum(fastest, clock)
         restore(state, saved, 12345)
@@ -309,8 +268,8 @@ def profile(path: Path, warm: int, iters: int) -> dict[str, object]:
     shares = fastest / fastest.sum()
     return {
         "instance": path.stem,
-        "m": state.tours.shape[1],
-        "n": state.costs.shape[0],
+        "m": state.progress.tours.shape[1],
+        "n": state.problem.costs.shape[0],
         "us_per_iter": 1e6 * real,
         "instrumented_us": 1e6 * instrumented / iters,
         "shares": shares,

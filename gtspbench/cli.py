@@ -11,19 +11,29 @@ import signal
 import sqlite3
 import sys
 import textwrap
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, redirect_stdout
 from pathlib import Path
+from typing import TYPE_CHECKING, NoReturn
 
 from gtspbench import registry
 from gtspbench.errors import GtspbenchError
 from gtspbench.run import stopping
 from gtspbench.run.file_paths import input_file, output_file, output_folder
+from gtspbench.run.limits import MAX_COUNT, MAX_SECONDS, MAX_WORKERS
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from gtspbench.publish.artifacts import Built, Inputs
+    from gtspbench.publish.studies import Study
+    from gtspbench.run.execution import Outcome
 
 EXIT_USAGE = 2
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, no usage dump
+    def error(self, message: str) -> NoReturn:  # one line, no usage dump
         print(f"{self.prog}: error: {message}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
@@ -69,7 +79,7 @@ EXAMPLES = {
 }
 
 
-def _document(sub: argparse._SubParsersAction) -> None:
+def _document(sub: argparse._SubParsersAction[_Parser]) -> None:
     """Give every (sub)command's --help a description (its one-line help), its example and
     the defaults of its options; nested commands (``identity rekey``) too."""
     for choice in sub._choices_actions:
@@ -96,9 +106,6 @@ def _version() -> str:
         return "(not installed: `pip install -e .` gives it a version)"
 
 
-MAX_SECONDS = 1e6  # = gtspbench.run.runner.MAX_SECONDS (not imported: the parser loads fast)
-MAX_COUNT = 2**63 - 1  # SQLite's INTEGER range
-MAX_WORKERS = 1024
 EVALUATE_FORMATS = """file formats (JSON Lines, one object per line; gtspbench/run/external_tours.py):
   tours:  {"instance": "n20-m4-000", "tour": [1, 7, 12, 15, 20]}   optional "seed": 0
           instance: its name (a family's also its index 0-29); tour: 1-based vertex ids
@@ -120,7 +127,7 @@ def _seconds(text: str) -> float:
     return value
 
 
-def _integer(low: int, high: int):
+def _integer(low: int, high: int) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -264,7 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     claims.add_argument("--config", default="bench", help="the study whose runs count (default bench)")
 
-    figs = sub.add_parser("figures", help="route maps, performance profile, gap vs time, family figures")
+    figs = sub.add_parser(
+        "figures", help="route maps, performance profile, gap vs n, gap distributions, gap vs time, family figures"
+    )
     figs.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
     figs.add_argument(
         "--out",
@@ -342,18 +351,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _cmd_run(args) -> int:
+def _cmd_run(args: argparse.Namespace) -> int:
     from gtspbench.run.config import apply_overrides, build_config, embedded_config, load_yaml
     from gtspbench.run.runner import run_sweep
-    from gtspbench.store import Store
+    from gtspbench.store import RETRIED_STATUS, Store
 
     if args.config:
         path = Path(args.config)
         data = load_yaml(path if path.exists() or path.suffix else embedded_config(args.config))
-        if "tables" in data:  # pandas: only for a config that names tables
+        if {"tables", "reports", "sections"} & data.keys():  # pandas: only for a config that names them
+            from gtspbench.publish.reports import check_reports
             from gtspbench.publish.studies import check_tables
 
             check_tables(data)
+            check_reports(data)
     else:
         data = {}
     budget = {
@@ -398,10 +409,10 @@ def _cmd_run(args) -> int:
     status = ", ".join(f"{k} {v}" for k, v in sorted(summary.by_status.items())) or "nothing new"
     elsewhere = f"; {summary.stored_elsewhere} stored meanwhile by another sweep" if summary.stored_elsewhere else ""
     print(f"{summary.done} runs ({status}); {summary.skipped} already stored{elsewhere}; store {cfg.store}")
-    if summary.by_status.get("harness"):
+    if summary.by_status.get(RETRIED_STATUS):
         print(
-            f"gtspbench: {summary.by_status['harness']} runs could not be run by the harness "
-            "(stored as 'harness', not as the solver's failure; rerun to retry them)",
+            f"gtspbench: {summary.by_status[RETRIED_STATUS]} runs could not be run by the harness "
+            f"(stored as {RETRIED_STATUS!r}, not as the solver's failure; rerun to retry them)",
             file=sys.stderr,
         )
         return 1
@@ -424,17 +435,29 @@ def _existing_store(arg: str | None) -> Path:
     return path
 
 
-def _stored_runs(path: Path):
+def _stored_runs(path: Path) -> pd.DataFrame:
     from gtspbench.store import Store
 
     with Store(path, readonly=True) as store:
         return store.runs()
 
 
-def _cmd_report(args) -> int:
+def _built(study: Study, reports: list[str], inputs: Inputs) -> Built:
+    """The artifacts of one study's reports, built as `gtspbench rebuild` builds them; a report
+    that cannot be built here is an error that says why."""
+    from gtspbench.publish.reports import build_study
+
+    built = build_study(inputs, study, reports)
+    if built.skipped:
+        raise GtspbenchError(f"cannot build {built.skipped[0]}")
+    return built
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
-    from gtspbench.publish.committed_outputs import checked_default, is_embedded, scratch_dir
-    from gtspbench.publish.studies import COMMITTED, load_study, write_report
+    from gtspbench.publish.artifacts import Inputs, write_into
+    from gtspbench.publish.committed_outputs import checked_default, scratch_dir
+    from gtspbench.publish.studies import Study, load_study
 
     study = load_study(args.config) if args.config else None
     store = _existing_store(args.store)
@@ -443,7 +466,7 @@ def _cmd_report(args) -> int:
         out = output_folder(Path(args.out))
     elif study is None:
         out = scratch_dir() / "tables"
-    elif is_embedded(study.path, COMMITTED):
+    elif study.committed and "tables" in study.reports:
         out = checked_default(results_dir() / "tables" / study.name, store, runs)
     else:
         out = scratch_dir() / "tables" / study.name
@@ -453,59 +476,58 @@ def _cmd_report(args) -> int:
             "--config NAME writes one study's (`gtspbench configs` lists them)",
             file=sys.stderr,
         )
-    for f in write_report(runs, out, study, args.gap):
+    for f in write_into(_built(study or Study.every_row(), ["tables"], Inputs(runs, gap=args.gap)), out):
         print(f)
     return 0
 
 
-def _cmd_claims(args) -> int:
-    from gtspbench.paper.claims import claims_text
+def _cmd_claims(args: argparse.Namespace) -> int:
+    from gtspbench.paper.claims import nothing_to_judge
     from gtspbench.paths import results_dir
-    from gtspbench.publish.committed_outputs import checked_default, is_embedded, scratch_dir
-    from gtspbench.publish.rebuild import CLAIMS_STUDY
-    from gtspbench.publish.studies import load_study, study_runs
+    from gtspbench.publish.artifacts import Inputs
+    from gtspbench.publish.committed_outputs import checked_default, scratch_dir
+    from gtspbench.publish.studies import load_study
 
     study = load_study(args.config)
     store = _existing_store(args.store)
     runs = _stored_runs(store)
     if args.out:
         path = output_file(Path(args.out))
-    elif is_embedded(study.path, [CLAIMS_STUDY]):
+    elif study.committed and "claims" in study.reports:
         path = checked_default(results_dir() / "CLAIMS.md", store, runs)
     else:
         path = scratch_dir() / f"CLAIMS-{study.name}.md"
-    chosen, _ = study_runs(runs, study)
+    (claims,) = _built(study, ["claims"], Inputs(runs)).artifacts
+    assert claims.runs is not None  # the claims report keeps the runs behind it
+    if (reason := nothing_to_judge(runs, claims.runs)) is not None:
+        raise GtspbenchError(reason)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(claims_text(runs, chosen))
+    path.write_text(claims.text)
     print(path)
     return 0
 
 
-def _cmd_figures(args) -> int:
+def _cmd_figures(args: argparse.Namespace) -> int:
+    """Every figure of the committed studies' reports (those `gtspbench figures` writes)."""
     from gtspbench.paths import results_dir
-    from gtspbench.publish import figures
+    from gtspbench.publish.artifacts import Built, Inputs, write_into
     from gtspbench.publish.committed_outputs import checked_default
-    from gtspbench.publish.studies import load_study, study_runs
+    from gtspbench.publish.reports import reports_of
+    from gtspbench.publish.studies import committed_studies
 
     store = _existing_store(args.store)
     runs = _stored_runs(store)
     out = Path(args.out) if args.out else checked_default(results_dir() / "figures", store, runs)
-    bench, _ = study_runs(runs, load_study("bench"))
-    anytime, _ = study_runs(runs, load_study("anytime"))
-    figs = (
-        figures.family_figures()
-        + figures.route_maps(bench)
-        + figures.performance_profile(bench)
-        + figures.gap_vs_time(anytime)
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    for fig in figs:
-        (out / f"{fig.name}.json").write_text(fig.sidecar())
-        print(fig.draw(out / f"{fig.name}.png"))
+    built, inputs = Built(), Inputs(runs)
+    for study in committed_studies():
+        if names := reports_of(study, "figures"):
+            built.add(_built(study, names, inputs))
+    for f in write_into(built, out):
+        print(f)
     return 0
 
 
-def _cmd_rebuild(args) -> int:
+def _cmd_rebuild(args: argparse.Namespace) -> int:
     from gtspbench.paper.cells import PAPER_SOURCE
     from gtspbench.paths import REPO_ROOT, results_dir
     from gtspbench.publish import manifest
@@ -541,7 +563,7 @@ def _cmd_rebuild(args) -> int:
     return 1 if problems else 0
 
 
-def _cmd_site(args) -> int:
+def _cmd_site(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
     from gtspbench.publish.rebuild import read_runs
     from gtspbench.publish.site.build import build_pages, check_target, write_site
@@ -553,30 +575,27 @@ def _cmd_site(args) -> int:
     return 0
 
 
-def _cmd_time_to_quality(args) -> int:
+def _cmd_time_to_quality(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
-    from gtspbench.publish.committed_outputs import checked_default, is_embedded, scratch_dir
-    from gtspbench.publish.rebuild import TIME_TO_QUALITY_STUDY
-    from gtspbench.publish.studies import config_path
-    from gtspbench.publish.time_to_quality import write_report
-    from gtspbench.run.config import build_config, load_yaml
+    from gtspbench.publish.artifacts import Inputs, write_into
+    from gtspbench.publish.committed_outputs import checked_default, scratch_dir
+    from gtspbench.publish.studies import load_study
 
-    path = config_path(args.config)
+    study = load_study(args.config)
     store = _existing_store(args.store)
     runs = _stored_runs(store)
     if args.out:
         out = Path(args.out)
-    elif is_embedded(path, [TIME_TO_QUALITY_STUDY]):
+    elif study.committed and "time-to-quality" in study.reports:
         out = checked_default(results_dir() / "time-to-quality", store, runs)
     else:
-        out = scratch_dir() / "time-to-quality" / path.stem
-    sweep = build_config(load_yaml(path)).sweep
-    for f in write_report(runs, sweep, out):
+        out = scratch_dir() / "time-to-quality" / study.name
+    for f in write_into(_built(study, ["time-to-quality"], Inputs(runs)), out):
         print(f)
     return 0
 
 
-def _cmd_regress(args) -> int:
+def _cmd_regress(args: argparse.Namespace) -> int:
     import pandas as pd
 
     from gtspbench.publish import regress
@@ -603,7 +622,7 @@ def _cmd_regress(args) -> int:
     return 1 if diffs else 0
 
 
-def _cmd_datasets(args) -> int:
+def _cmd_datasets(args: argparse.Namespace) -> int:
     from gtspbench.instances import datasets
 
     if args.action == "build":
@@ -635,7 +654,7 @@ def _cmd_datasets(args) -> int:
     return 0
 
 
-def _cmd_solve(args) -> int:
+def _cmd_solve(args: argparse.Namespace) -> int:
     """One solve, in the same isolated worker and under the same hard limit as a sweep's."""
     from gtspbench.instances.gtsplib import read_gtsplib
     from gtspbench.run.execution import Isolation, WorkerProcess
@@ -657,7 +676,7 @@ def _cmd_solve(args) -> int:
     return 0 if outcome.solution.status.has_tour else 1
 
 
-def _solution_line(as_json: bool, instance: str, solver: str, budget: str, outcome) -> str:
+def _solution_line(as_json: bool, instance: str, solver: str, budget: str, outcome: Outcome) -> str:
     sol = outcome.solution
     if as_json:
         doc = {"instance": instance, "solver": solver, "budget": budget, **sol.to_dict(), "worker": outcome.worker}
@@ -668,7 +687,7 @@ def _solution_line(as_json: bool, instance: str, solver: str, budget: str, outco
     ).rstrip()
 
 
-def _json_safe(value):
+def _json_safe(value: object) -> object:
     """NaN and infinities as null: JSON has no such numbers."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
@@ -680,7 +699,7 @@ def _json_safe(value):
 
 
 @contextmanager
-def _stdout_on_stderr(active: bool):
+def _stdout_on_stderr(active: bool) -> Iterator[Callable[[str], None]]:
     """With ``--json``, whatever is printed inside (by Python, or by a library's C code at the
     file-descriptor level) goes to stderr, so stdout holds only the one JSON document.  It
     yields the function that writes a line to the real stdout."""
@@ -708,7 +727,7 @@ def _stdout_on_stderr(active: bool):
         os.close(saved)
 
 
-def _cmd_evaluate(args) -> int:
+def _cmd_evaluate(args: argparse.Namespace) -> int:
     """Tours made elsewhere, scored and stored (:mod:`gtspbench.run.external_tours`)."""
     from gtspbench.paths import default_store
     from gtspbench.run.external_tours import read_submission, record_submission
@@ -724,7 +743,7 @@ def _cmd_evaluate(args) -> int:
     return 0
 
 
-def _cmd_solvers(args) -> int:
+def _cmd_solvers(args: argparse.Namespace) -> int:
     from gtspbench import registry
 
     for name, why in registry.available().items():
@@ -741,21 +760,20 @@ def _cmd_solvers(args) -> int:
     return 0
 
 
-def _cmd_configs(args) -> int:
-    from gtspbench.publish.rebuild import TIME_TO_QUALITY_STUDY
-    from gtspbench.publish.studies import COMMITTED
+def _cmd_configs(args: argparse.Namespace) -> int:
+    from gtspbench.publish.studies import load_study
     from gtspbench.run.config_catalog import catalog
 
     rows = catalog()
     width = max(len(name) for name, _ in rows)
     print(f"{'name':{width}s}  {'results':9s}  description   (run: gtspbench run --config NAME)")
     for name, line in rows:
-        committed = name in COMMITTED or name == TIME_TO_QUALITY_STUDY
+        committed = load_study(name).committed
         print(f"{name:{width}s}  {'committed' if committed else '-':9s}  {line}")
     return 0
 
 
-def _cmd_export(args) -> int:
+def _cmd_export(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
     from gtspbench.publish.export import write_export
     from gtspbench.store import Store
@@ -768,7 +786,7 @@ def _cmd_export(args) -> int:
     return 0
 
 
-def _cmd_import(args) -> int:
+def _cmd_import(args: argparse.Namespace) -> int:
     from gtspbench.paths import default_store, results_dir
     from gtspbench.publish.export import read_export
     from gtspbench.store import Store
@@ -781,7 +799,7 @@ def _cmd_import(args) -> int:
     return 0
 
 
-def _cmd_status(args) -> int:
+def _cmd_status(args: argparse.Namespace) -> int:
     from gtspbench.run.config import build_config, embedded_config, load_yaml
     from gtspbench.run.status import committed_status, plan_lines, study_status
     from gtspbench.store import Store
@@ -803,7 +821,7 @@ def _cmd_status(args) -> int:
     return 0
 
 
-def _cmd_identity(args) -> int:
+def _cmd_identity(args: argparse.Namespace) -> int:
     if args.identity_command == "show":
         from gtspbench.fingerprint import SourceTree, solve_path
 

@@ -131,7 +131,7 @@ class Instance:
         return str(self.source.get("family", "gtsplib" if "file" in self.source else "adhoc"))
 
     # --- tours -----------------------------------------------------------------------------
-    def validate(self, tour: Sequence[int]) -> np.ndarray:
+    def validate(self, tour: Sequence[int] | np.ndarray) -> np.ndarray:
         """Check that ``tour`` is a closed tour with exactly one vertex of every cluster.
 
         Returns it as an int64 array; raises :class:`InvalidTourError` naming the first
@@ -157,12 +157,12 @@ class Instance:
             )
         return arr
 
-    def tour_cost(self, tour: Sequence[int]) -> float:
+    def tour_cost(self, tour: Sequence[int] | np.ndarray) -> float:
         """Length of the closed tour, the arc from the last vertex back to the first included."""
         arr = np.asarray(tour, dtype=np.int64)
         return float(self.costs[arr, np.roll(arr, -1)].sum())
 
-    def canonical(self, tour: Sequence[int]) -> np.ndarray:
+    def canonical(self, tour: Sequence[int] | np.ndarray) -> np.ndarray:
         """The same cyclic tour rotated to start at the depot (or at its vertex of cluster 0)."""
         arr = np.asarray(tour, dtype=np.int64)
         start = int(np.flatnonzero(self.cluster_of[arr] == 0)[0])

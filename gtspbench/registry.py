@@ -23,7 +23,7 @@ from collections.abc import Callable
 from typing import Any
 
 from gtspbench.errors import ConfigError, MissingDependencyError, did_you_mean
-from gtspbench.solver_api import Solver
+from gtspbench.solver_api import Solver, SolverKind
 
 GROUP = "gtspbench.solvers"
 COMMAND_GROUP = "gtspbench.commands"  # subcommands a solver package brings (the MMFL trainer)
@@ -106,6 +106,18 @@ def solver_class(name: str) -> type[Solver]:
     raise ConfigError(
         f"unknown solver {name!r}; known: {', '.join(names())} (or module.path:ClassName){did_you_mean(name, names())}"
     )
+
+
+def kind_of(name: str) -> SolverKind | None:
+    """The kind of the runs stored under solver name ``name``: its class's; ``external`` for
+    tours scored from files (``gtspbench evaluate`` stores them under that very name, which no
+    solver has); None when the class cannot be loaded here (not installed)."""
+    if name == SolverKind.EXTERNAL.value and name not in names():
+        return SolverKind.EXTERNAL
+    try:
+        return SolverKind(solver_class(name).kind)
+    except (ConfigError, ValueError):
+        return None
 
 
 def command_names() -> list[str]:

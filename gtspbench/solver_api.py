@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, ClassVar
 
+import numpy as np
+
 from gtspbench import fingerprint as _fingerprint
 from gtspbench.errors import ConfigError, InvalidTourError
 from gtspbench.instance import Instance
@@ -42,6 +44,15 @@ class Status(str, Enum):
     @property
     def has_tour(self) -> bool:
         return self in (Status.OK, Status.OPTIMAL, Status.FEASIBLE, Status.TIMEOUT)
+
+
+class SolverKind(str, Enum):
+    """What kind of solver made a run: how the tables read its time (stored with each run)."""
+
+    ANYTIME = "anytime"  # searches until its limit and returns its best tour so far
+    NEURAL = "neural"  # a learned model's fixed decoding: no time limit, one pass
+    EXACT = "exact"  # proves optimality (or a lower bound) within its limit
+    EXTERNAL = "external"  # tours made by a program outside the harness (a command, a file)
 
 
 @dataclass(frozen=True)
@@ -65,22 +76,6 @@ class Budget:
             parts.append(f"w={self.work_limit}")
         return ",".join(parts) or "default"
 
-    @classmethod
-    def parse(cls, label: str) -> Budget:
-        """Inverse of :attr:`label`: ``"t=2s,w=100"``, ``"t=2s"``, ``"w=100"``, ``"default"``."""
-        time_limit = work_limit = None
-        for part in filter(None, label.split(",")):
-            if part == "default":
-                continue
-            key, _, value = part.partition("=")
-            if key == "t":
-                time_limit = float(value.rstrip("s"))
-            elif key == "w":
-                work_limit = int(value)
-            else:
-                raise ValueError(f"budget {label!r}: expected t=SECONDS and/or w=COUNT")
-        return cls(time_limit, work_limit)
-
 
 @dataclass(frozen=True)
 class Capabilities:
@@ -98,7 +93,7 @@ class Capabilities:
 class SolverOutput:
     """What :meth:`Solver._solve` returns: a tour (vertex indices, cyclic) and what it knows."""
 
-    tour: Sequence[int] | None
+    tour: Sequence[int] | np.ndarray | None
     status: Status = Status.OK
     lower_bound: float | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
@@ -169,7 +164,8 @@ def check_option_type(solver: str, key: str, value: Any, types: Mapping[str, typ
     if key not in types:
         known = ", ".join(sorted(types)) or "none"
         raise ConfigError(f"{solver}: unknown option {key!r}; options: {known}")
-    allowed = types[key] if isinstance(types[key], tuple) else (types[key],)
+    declared = types[key]
+    allowed = declared if isinstance(declared, tuple) else (declared,)
     if float in allowed:
         allowed = allowed + (int,)
     if isinstance(value, bool) and bool not in allowed:
@@ -217,9 +213,37 @@ def check_option_ranges(solver: str, options: Mapping[str, Any], ranges: Mapping
             ranges[key].check(solver, key, value)
 
 
+WARM_UP_WORK_LIMIT = 10  # in each solver's own unit: enough to run every kernel once
+
+# the warm-up instance: a depot (vertex 0) and 4 clusters of 2 points in the unit square
+_WARM_UP_COORDS = [
+    [0.5, 0.5],
+    [0.1, 0.1], [0.2, 0.3],
+    [0.9, 0.1], [0.8, 0.3],
+    [0.9, 0.9], [0.7, 0.8],
+    [0.1, 0.9], [0.3, 0.7],
+]  # fmt: skip
+_WARM_UP_CLUSTERS = [0, 1, 1, 2, 2, 3, 3, 4, 4]
+
+
+def warm_up_instance(integral: bool = False, asymmetric: bool = False) -> Instance:
+    """The fixed tiny instance a warm-up solves, built here so that no warm-up depends on a
+    generator.  ``asymmetric`` scales the upper triangle (a solver's directed kernels);
+    ``integral`` rounds 100 x the costs (the int32 kernels of integral costs)."""
+    coords = np.array(_WARM_UP_COORDS)
+    costs = np.linalg.norm(coords[:, None, :] - coords[None, :, :], axis=2)
+    if asymmetric:
+        costs[np.triu_indices_from(costs, 1)] *= 1.5
+    if integral:
+        costs = np.rint(100 * costs)
+    kind = "-".join(["warm-up"] + ["asym"] * asymmetric + ["int"] * integral)
+    return Instance(kind, np.array(_WARM_UP_CLUSTERS), costs, coords=coords, depot=0)
+
+
 class Solver(ABC):
-    """Base class of every solver.  Subclasses set ``name``, ``version``, ``capabilities`` and
-    implement :meth:`_solve`; options are keyword arguments of the constructor.
+    """Base class of every solver.  Subclasses set ``name``, ``version``, ``capabilities``
+    (and ``kind`` when not an anytime search) and implement :meth:`_solve`; options are keyword
+    arguments of the constructor.
 
     ``option_types`` maps each option a solver takes to the type(s) its value may have (``float``
     admits integers); None: the subclass checks its options itself in its constructor.
@@ -232,6 +256,7 @@ class Solver(ABC):
     name: ClassVar[str]
     version: ClassVar[str] = "1"
     capabilities: ClassVar[Capabilities] = Capabilities()
+    kind: ClassVar[SolverKind] = SolverKind.ANYTIME
     option_types: ClassVar[Mapping[str, type | tuple[type, ...]] | None] = {}
     # the range of each numeric option (checked by the constructor, beside the types)
     option_ranges: ClassVar[Mapping[str, Range]] = {}
@@ -267,8 +292,11 @@ class Solver(ABC):
             return "needs a depot"
         return None
 
-    def warm_up(self) -> None:  # noqa: B027 - a hook: most solvers override it, none must
-        """Compile kernels / load models before any timed solve.  Default: nothing."""
+    def warm_up(self) -> None:
+        """Compile kernels / load models before any timed solve (never timed nor stored).
+        Default: one solve of :func:`warm_up_instance` under a small work limit, which compiles
+        (or loads from numba's cache) the kernels a solve calls; its tour is thrown away."""
+        self._solve(warm_up_instance(), Budget(work_limit=WARM_UP_WORK_LIMIT), 0)
 
     @classmethod
     def code_fingerprint(cls) -> str:

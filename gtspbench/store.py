@@ -1,6 +1,7 @@
 """The SQLite result store: one row per run, committed as soon as the run ends (WAL mode).
 
-Schema (stable; documented in the README).  Table ``runs``:
+Schema (stable; documented in the README), derived from the fields of :class:`RunRecord`.
+Table ``runs``:
 
 =============== ======= ==============================================================
 column          type    meaning
@@ -35,6 +36,8 @@ backend         TEXT    ``local`` or ``dask``: how the run was executed
 worker          TEXT    which worker process ran it (backend, host, pid)
 instance_hash   TEXT    hash of the instance's content (costs, clusters, depot, coordinates)
 files_hash      TEXT    provenance: the full bytes of the solver's files (comments included)
+solver_kind     TEXT    anytime, neural, exact or external (:class:`~gtspbench.solver_api.SolverKind`);
+                        NULL where the solver was not installed when the row was filled
 =============== ======= ==============================================================
 
 A run is identified by (family, instance, solver, seed, budget, config_hash, instance_hash),
@@ -45,7 +48,8 @@ row replaces the old.  Each run is its own committed
 transaction in WAL mode, so a process killed at any moment leaves whole rows only.  Columns
 after ``created_at`` were added later: opening an older store adds them (NULL in old rows);
 a store of schema 1 (no instance hash in its key) is rebuilt in schema 2 when opened for
-writing, its rows keeping an empty instance hash until ``gtspbench identity rekey`` fills it.
+writing, its rows keeping an empty instance hash until ``gtspbench identity rekey`` fills it;
+a store of schema 2 (no solver kind) gets each row's kind from its solver's class.
 
 A store is input: opening one (for reading or writing) first proves it is gtspbench's --
 intact, a ``user_version`` no newer than :data:`SCHEMA_VERSION`, and exactly our schema
@@ -56,16 +60,19 @@ create) -- and refuses any other with one line, before a sweep solves anything.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sqlite3
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 from urllib.parse import quote
 
+from gtspbench import registry
 from gtspbench.errors import GtspbenchError
+from gtspbench.solver_api import SolverKind, Status
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -77,45 +84,72 @@ class StoreError(GtspbenchError):
     """A store path that cannot be used: names the path and why, in one line."""
 
 
-SCHEMA = """
-CREATE TABLE IF NOT EXISTS runs (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    family TEXT NOT NULL,
-    instance TEXT NOT NULL,
-    n INTEGER,
-    m INTEGER,
-    solver TEXT NOT NULL,
-    solver_name TEXT NOT NULL,
-    solver_version TEXT NOT NULL,
-    options TEXT NOT NULL,
-    seed INTEGER NOT NULL,
-    budget TEXT NOT NULL,
-    time_limit REAL,
-    work_limit INTEGER,
-    config_hash TEXT NOT NULL,
-    tour TEXT,
-    cost REAL,
-    lower_bound REAL,
-    status TEXT NOT NULL,
-    message TEXT,
-    wall_s REAL,
-    cpu_s REAL,
-    metadata TEXT,
-    machine TEXT,
-    created_at TEXT NOT NULL,
-    environment TEXT,
-    backend TEXT,
-    worker TEXT,
-    instance_hash TEXT NOT NULL DEFAULT '',
-    files_hash TEXT,
-    UNIQUE (family, instance, solver, seed, budget, config_hash, instance_hash)
-);
-CREATE INDEX IF NOT EXISTS runs_instance ON runs (family, instance);
-"""
-
-SCHEMA_VERSION = 2  # PRAGMA user_version; 2: the instance hash is part of a run's key
 KEY_COLUMNS = ("family", "instance", "solver", "seed", "budget", "config_hash", "instance_hash")
-RETRIED_STATUS = "harness"  # rows a rerun retries (and replaces)
+RETRIED_STATUS = Status.HARNESS.value  # rows a rerun retries (and replaces)
+SCHEMA_VERSION = 3  # PRAGMA user_version; 2: the instance hash is part of a run's key; 3: solver_kind
+
+
+def _sql(declaration: str, *, encoded: bool = False, added: bool = False) -> dict[str, Any]:
+    """The metadata of a :class:`RunRecord` field: its column's SQL declaration, whether it
+    holds JSON (``encoded``), and whether it came after the first schema (``added``: older
+    stores get it when opened)."""
+    return {"sql": declaration, "json": encoded, "added": added}
+
+
+@dataclass
+class RunRecord:
+    """One row of ``runs``, and the one definition of its columns: the table's schema, the
+    export's header and the encoding of a row all derive from these fields, in this order."""
+
+    family: str = field(metadata=_sql("TEXT NOT NULL"))
+    instance: str = field(metadata=_sql("TEXT NOT NULL"))
+    n: int = field(metadata=_sql("INTEGER"))
+    m: int = field(metadata=_sql("INTEGER"))
+    solver: str = field(metadata=_sql("TEXT NOT NULL"))
+    solver_name: str = field(metadata=_sql("TEXT NOT NULL"))
+    solver_version: str = field(metadata=_sql("TEXT NOT NULL"))
+    options: dict[str, Any] = field(metadata=_sql("TEXT NOT NULL", encoded=True))
+    seed: int = field(metadata=_sql("INTEGER NOT NULL"))
+    budget: str = field(metadata=_sql("TEXT NOT NULL"))
+    time_limit: float | None = field(metadata=_sql("REAL"))
+    work_limit: int | None = field(metadata=_sql("INTEGER"))
+    config_hash: str = field(metadata=_sql("TEXT NOT NULL"))
+    tour: list[int] | None = field(metadata=_sql("TEXT", encoded=True))
+    cost: float | None = field(metadata=_sql("REAL"))
+    lower_bound: float | None = field(metadata=_sql("REAL"))
+    status: str = field(metadata=_sql("TEXT NOT NULL"))
+    message: str = field(metadata=_sql("TEXT"))
+    wall_s: float = field(metadata=_sql("REAL"))
+    cpu_s: float = field(metadata=_sql("REAL"))
+    metadata: dict[str, Any] = field(metadata=_sql("TEXT", encoded=True))
+    machine: dict[str, Any] = field(metadata=_sql("TEXT", encoded=True))
+    created_at: str = field(default="", metadata=_sql("TEXT NOT NULL"))  # "": stamped when stored
+    environment: dict[str, Any] = field(default_factory=dict, metadata=_sql("TEXT", encoded=True, added=True))
+    backend: str = field(default="local", metadata=_sql("TEXT", added=True))
+    worker: str = field(default="", metadata=_sql("TEXT", added=True))
+    instance_hash: str = field(default="", metadata=_sql("TEXT NOT NULL DEFAULT ''", added=True))
+    files_hash: str = field(default="", metadata=_sql("TEXT", added=True))
+    # a SolverKind value; None: the registry's (Store.add fills it), NULL where not installed
+    solver_kind: str | None = field(default=None, metadata=_sql("TEXT", added=True))
+
+    @property
+    def key(self) -> RunKey:
+        return tuple(getattr(self, c) for c in KEY_COLUMNS)
+
+
+RunKey = tuple[Any, ...]  # KEY_COLUMNS
+ROW_COLUMNS = tuple(f.name for f in fields(RunRecord))
+# columns added after the first schema: (name, declaration); older stores get them on opening
+ADDED_COLUMNS = tuple((f.name, f.metadata["sql"]) for f in fields(RunRecord) if f.metadata["added"])
+FIRST_COLUMNS = tuple(f.name for f in fields(RunRecord) if not f.metadata["added"])  # every store has them
+SOLVER_KINDS = tuple(k.value for k in SolverKind)
+
+SCHEMA = (
+    "CREATE TABLE IF NOT EXISTS runs (\n    id INTEGER PRIMARY KEY AUTOINCREMENT,\n"
+    + "".join(f"    {f.name} {f.metadata['sql']},\n" for f in fields(RunRecord))
+    + f"    UNIQUE ({', '.join(KEY_COLUMNS)})\n);\n"
+    + "CREATE INDEX IF NOT EXISTS runs_instance ON runs (family, instance);\n"
+)
 
 
 # rows made from a tree with uncommitted changes: provisional, never a committed study's; a
@@ -124,93 +158,76 @@ def _dirty_row(table: str = "") -> str:
     return f"COALESCE({table}environment, '') LIKE '%+dirty\"%'"
 
 
-# columns added after the first schema: (name, type); older stores get them on opening
-ADDED_COLUMNS = (
-    ("environment", "TEXT"),
-    ("backend", "TEXT"),
-    ("worker", "TEXT"),
-    ("instance_hash", "TEXT NOT NULL DEFAULT ''"),
-    ("files_hash", "TEXT"),
-)
-RunKey = tuple  # KEY_COLUMNS
+def encoded_row(rec: RunRecord) -> tuple[Any, ...]:
+    """``rec`` as the values of :data:`ROW_COLUMNS`: JSON columns encoded (sorted keys), the
+    time it is stored stamped, the solver's kind filled from the registry when not given."""
+    values = []
+    for f in fields(RunRecord):
+        value = getattr(rec, f.name)
+        if f.metadata["json"] and value is not None:
+            value = json.dumps(value, sort_keys=True, default=str)
+        values.append(value)
+    row = dict(zip(ROW_COLUMNS, values))
+    row["created_at"] = rec.created_at or datetime.now(timezone.utc).isoformat()
+    if row["solver_kind"] is None:
+        kind = registry.kind_of(rec.solver_name)
+        row["solver_kind"] = None if kind is None else kind.value
+    return tuple(row.values())
 
 
-@dataclass
-class RunRecord:
-    """One row of ``runs``; built by the runner from a validated Solution."""
-
-    family: str
-    instance: str
-    n: int
-    m: int
-    solver: str
-    solver_name: str
-    solver_version: str
-    options: dict
-    seed: int
-    budget: str
-    time_limit: float | None
-    work_limit: int | None
-    config_hash: str
-    tour: list[int] | None
-    cost: float | None
-    lower_bound: float | None
-    status: str
-    message: str
-    wall_s: float
-    cpu_s: float
-    metadata: dict
-    machine: dict
-    environment: dict = field(default_factory=dict)
-    backend: str = "local"
-    worker: str = ""
-    instance_hash: str = ""
-    files_hash: str = ""
-
-    @property
-    def key(self) -> RunKey:
-        return tuple(getattr(self, c) for c in KEY_COLUMNS)
+def decoded(text: Any) -> Any:
+    """The value of a JSON column's cell; None for NULL (or a missing value of a frame).
+    Raises ``ValueError`` when the text is not JSON."""
+    if text is None or (isinstance(text, float) and math.isnan(text)):
+        return None
+    if not isinstance(text, str):
+        raise ValueError(f"not JSON text: {type(text).__name__}")
+    return json.loads(text)
 
 
-ROW_COLUMNS = (
-    "family",
-    "instance",
-    "n",
-    "m",
-    "solver",
-    "solver_name",
-    "solver_version",
-    "options",
-    "seed",
-    "budget",
-    "time_limit",
-    "work_limit",
-    "config_hash",
-    "tour",
-    "cost",
-    "lower_bound",
-    "status",
-    "message",
-    "wall_s",
-    "cpu_s",
-    "metadata",
-    "machine",
-    "created_at",
-    "environment",
-    "backend",
-    "worker",
-    "instance_hash",
-    "files_hash",
-)
+def decoded_mapping(text: Any) -> dict[str, Any]:
+    """A JSON column's mapping (metadata, machine, environment, options): {} when empty,
+    malformed or not a mapping -- a stored row is outside data, and a reader only looks keys up."""
+    if isinstance(text, dict):
+        return text
+    try:
+        value = json.loads(text) if isinstance(text, str) and text else None
+    except ValueError:
+        return {}
+    return value if isinstance(value, dict) else {}
 
 
-def _insert_sql(columns) -> str:
+def with_kinds(runs: pd.DataFrame) -> pd.DataFrame:
+    """``runs`` with every ``solver_kind`` known here filled in: rows of a store or export made
+    before the column existed, or by a gtspbench without the solver installed, get their solver
+    class's kind (None where it still is not installed)."""
+    import pandas as pd  # imported here, as in Store.runs
+
+    present = runs.get("solver_kind")
+    if present is not None and present.notna().all():
+        return runs
+    if present is None:
+        present = pd.Series(None, index=runs.index, dtype=object)
+    kinds: dict[str, str | None] = {}
+    filled: list[str | None] = []
+    for kind, name in zip(present, runs["solver_name"]):
+        if isinstance(kind, str):
+            filled.append(kind)
+            continue
+        if name not in kinds:
+            known = registry.kind_of(str(name))
+            kinds[name] = None if known is None else known.value
+        filled.append(kinds[name])
+    return runs.assign(solver_kind=pd.Series(filled, index=runs.index, dtype=object))
+
+
+def _insert_sql(columns: Iterable[str]) -> str:
     """Insert a row unless its identity is stored; a stored ``harness`` row is replaced, and so
     is a row of a dirty tree by one of a clean tree."""
-    columns = list(columns)
-    updates = ", ".join(f"{c} = excluded.{c}" for c in columns if c not in KEY_COLUMNS)
+    names = list(columns)
+    updates = ", ".join(f"{c} = excluded.{c}" for c in names if c not in KEY_COLUMNS)
     return (
-        f"INSERT INTO runs ({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))}) "
+        f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' * len(names))}) "
         f"ON CONFLICT ({', '.join(KEY_COLUMNS)}) DO UPDATE SET {updates} "
         f"WHERE runs.status = '{RETRIED_STATUS}' "
         f"OR ({_dirty_row('runs.')} AND NOT {_dirty_row('excluded.')})"
@@ -221,7 +238,7 @@ _OUR_TABLES = {"runs", "sqlite_sequence"}  # sqlite_sequence: AUTOINCREMENT's co
 _KEY_OF_SCHEMA_1 = KEY_COLUMNS[:-1]  # migrated to schema 2 when opened for writing
 
 
-def _expected_columns() -> dict[str, tuple]:
+def _expected_columns() -> dict[str, tuple[Any, ...]]:
     """name -> (type, not null, default, primary key, hidden) of each column SCHEMA makes."""
     conn = sqlite3.connect(":memory:")
     try:
@@ -303,6 +320,7 @@ class Store:
                 self._migrate()
                 self._conn.executescript(SCHEMA)
                 self._add_missing_columns()
+                self._fill_kinds()
                 self._conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except sqlite3.Error as exc:
             self._conn.close()
@@ -375,7 +393,7 @@ class Store:
                 )
             return
         present = {row[1] for row in self._conn.execute("PRAGMA table_info(runs)")}
-        missing = [c for c in ROW_COLUMNS[:23] if c not in present]  # those before created_at
+        missing = [c for c in FIRST_COLUMNS if c not in present]
         if missing:
             raise StoreError(f"{self.path}: not a gtspbench store (its runs table lacks {', '.join(missing[:5])})")
         problem = foreign_schema(self._conn)
@@ -414,51 +432,35 @@ class Store:
                     if "duplicate column" not in str(exc):
                         raise
 
+    def _fill_kinds(self) -> None:
+        """Schema 2 -> 3: give the rows stored without a solver kind their solver class's
+        (:func:`gtspbench.registry.kind_of`); rows of a solver not installed here keep NULL."""
+        names = [r[0] for r in self._conn.execute("SELECT DISTINCT solver_name FROM runs WHERE solver_kind IS NULL")]
+        kinds = [(kind.value, name) for name in names if (kind := registry.kind_of(name)) is not None]
+        if kinds:
+            self._conn.execute("BEGIN IMMEDIATE")
+            try:
+                self._conn.executemany(
+                    "UPDATE runs SET solver_kind = ? WHERE solver_name = ? AND solver_kind IS NULL", kinds
+                )
+                self._conn.execute("COMMIT")
+            except BaseException:
+                self._conn.execute("ROLLBACK")
+                raise
+
     def close(self) -> None:
         self._conn.close()
 
     def __enter__(self) -> Store:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def add(self, rec: RunRecord) -> bool:
         """Insert one run in its own transaction; False if its identity was already stored
         (a stored ``harness`` row is replaced instead)."""
-        cur = self._conn.execute(
-            _insert_sql(ROW_COLUMNS),
-            (
-                rec.family,
-                rec.instance,
-                rec.n,
-                rec.m,
-                rec.solver,
-                rec.solver_name,
-                rec.solver_version,
-                json.dumps(rec.options, sort_keys=True),
-                rec.seed,
-                rec.budget,
-                rec.time_limit,
-                rec.work_limit,
-                rec.config_hash,
-                None if rec.tour is None else json.dumps(rec.tour),
-                rec.cost,
-                rec.lower_bound,
-                rec.status,
-                rec.message,
-                rec.wall_s,
-                rec.cpu_s,
-                json.dumps(rec.metadata, sort_keys=True, default=str),
-                json.dumps(rec.machine, sort_keys=True),
-                datetime.now(timezone.utc).isoformat(),
-                json.dumps(rec.environment, sort_keys=True, default=str),
-                rec.backend,
-                rec.worker,
-                rec.instance_hash,
-                rec.files_hash,
-            ),
-        )
+        cur = self._conn.execute(_insert_sql(ROW_COLUMNS), encoded_row(rec))
         return cur.rowcount == 1
 
     def import_runs(self, runs: pd.DataFrame) -> int:
@@ -471,6 +473,7 @@ class Store:
                 f"{self.path}: the export has columns that are not the store's: "
                 f"{', '.join(repr(c)[:60] for c in unknown[:3])}"
             )
+        runs = with_kinds(runs)
         runs = runs.assign(instance_hash=runs["instance_hash"].fillna("") if "instance_hash" in runs else "")
         columns = [c for c in ROW_COLUMNS if c in runs.columns]
         ordered = runs.sort_values(["created_at", "id"] if "id" in runs else ["created_at"])
@@ -529,14 +532,14 @@ class Store:
             sql += " WHERE " + " AND ".join(where)
         import pandas as pd  # imported here: a sweep that only writes starts faster
 
-        return pd.read_sql_query(sql + " ORDER BY id", self._conn, params=args)
+        return with_kinds(pd.read_sql_query(sql + " ORDER BY id", self._conn, params=args))
 
     def best_tour(self, instance: str, family: str | None = None) -> tuple[list[int], float] | None:
         """The cheapest stored tour of ``instance`` by any solver, or None."""
         sql = "SELECT tour, cost FROM runs WHERE instance = ? AND tour IS NOT NULL"
-        args: list = [instance]
+        args: list[str] = [instance]
         if family is not None:
             sql += " AND family = ?"
             args.append(family)
         row = self._conn.execute(sql + " ORDER BY cost LIMIT 1", args).fetchone()
-        return None if row is None else (json.loads(row[0]), float(row[1]))
+        return None if row is None else (decoded(row[0]), float(row[1]))

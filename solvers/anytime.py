@@ -17,6 +17,8 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from gtspbench.solver_api import Budget, SolverOutput, Status
 
 MAX_TRAJECTORY = 256  # points kept; beyond it every other inner point is dropped
@@ -49,7 +51,7 @@ class Incumbent:
         """True if a step of ``seconds`` started now would end past the deadline."""
         return self.deadline is not None and time.perf_counter() + seconds >= self.deadline
 
-    def offer(self, tour: Sequence[int], cost: float, at: float | None = None) -> bool:
+    def offer(self, tour: Sequence[int] | np.ndarray, cost: float, at: float | None = None) -> bool:
         """Keep ``tour`` if it is the best so far and was found by the deadline.
 
         ``at``: when it was found (``time.perf_counter()``; default now)."""

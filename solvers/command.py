@@ -42,7 +42,7 @@ from gtspbench.instance import Instance
 from gtspbench.instances.gtsplib import write_gtsplib
 from gtspbench.run.child_process import run_child
 from gtspbench.run.scratch import scratch_dir
-from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverKind, SolverOutput, Status
 
 PLACEHOLDERS = ("instance", "tour", "time_limit", "seed")
 _PLACEHOLDER = re.compile(r"\{(\w*)\}")
@@ -145,6 +145,7 @@ class CommandSolver(Solver):
     name = "command"
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=False)
+    kind = SolverKind.EXTERNAL
     option_types = {"run": str, "default_time_limit": float, "tolerance": float, "startup": float}
     option_ranges = {
         "default_time_limit": Range(0.001, 1e6),
@@ -174,6 +175,10 @@ class CommandSolver(Solver):
                     )
         if not any("{tour}" in token for token in self.argv):
             raise ConfigError("command: run must name {tour}, where the program writes its tour")
+
+    def warm_up(self) -> None:
+        """Nothing to warm: every solve starts the program afresh (and may take its whole
+        default time limit on any instance)."""
 
     def named_files(self) -> list[Path]:
         """The files the command line names: the program (a path, or a name on PATH) and any

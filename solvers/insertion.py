@@ -27,11 +27,6 @@ class InsertionSolver(Solver):
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
 
-    def warm_up(self) -> None:
-        from gtspbench.instances.families import generate
-
-        self._solve(generate("n20-m4", 0), Budget(), 0)
-
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         ptr, verts = instance.cluster_csr
         if instance.depot is not None:

@@ -189,12 +189,13 @@ class ORToolsSolver(Solver):
         initial = None
         if first is not None:  # OR-Tools starts from the insertion tour
             best.offer(first, first_cost, at=first_at)
-            routes = [[] for _ in starts]
+            routes: list[list[int]] = [[] for _ in starts]
             routes[0] = [manager.NodeToIndex(int(v)) for v in first[1:]]
             routing.CloseModelWithParameters(self._search_parameters(settings, None, None))
             initial = routing.ReadAssignmentFromRoutes(routes, True)
         if time_limit is not None:  # the model build counts against the budget
             left = best.left()
+            assert left is not None  # a time limit
             time_limit = left - max(FINISH_FLOOR_S, FINISH_MARGIN * left)
         meta.update(time_limit_s=time_limit, solution_limit=solution_limit)
         _BUILD_RATE.observe(time.perf_counter() - build_start, instance.n**2)

@@ -121,7 +121,7 @@ def group_model(instance: Instance, depot: int, int_costs: np.ndarray) -> tuple[
     locations = [model.add_location(float(x), float(y)) for x, y in coords]
     start = model.add_depot(locations[depot], name=str(depot))
     model.add_vehicle_type(num_available=1, start_depot=start, end_depot=start)
-    client_vertex = []
+    client_vertex: list[int] = []
     for c, members in enumerate(instance.clusters):
         if c == instance.cluster_of[depot]:
             continue
@@ -133,7 +133,8 @@ def group_model(instance: Instance, depot: int, int_costs: np.ndarray) -> tuple[
             for v in members:
                 model.add_client(locations[int(v)], required=False, group=group, name=str(v))
         client_vertex.extend(int(v) for v in members)
-    data = model.data().replace(distance_matrices=[int_costs], duration_matrices=[np.zeros_like(int_costs)])
+    # pyvrp's stubs type a matrix as ndarray[int] (int as its shape)
+    data = model.data().replace(distance_matrices=[int_costs], duration_matrices=[np.zeros_like(int_costs)])  # type: ignore[list-item]
     return data, np.asarray(client_vertex, dtype=np.int64)
 
 
@@ -218,7 +219,7 @@ class PyVRPSolver(Solver):
     def warm_up(self) -> None:
         from gtspbench.instances.families import generate
 
-        self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
+        super().warm_up()  # compiles the kernels
         self._solve(generate("n100-m20", 0), Budget(time_limit=0.05), 0)  # sets _SETUP_RATE
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
@@ -275,6 +276,7 @@ class PyVRPSolver(Solver):
                 run_clock = Incumbent(Budget(left / runs_left))
                 # PyVRP's return, reading its tour and validation come after its last
                 # iteration: kept free before the deadline
+                assert run_clock.deadline is not None and best.deadline is not None  # both timed
                 run_clock.deadline = min(run_clock.deadline, best.deadline - finish)
                 criteria.append(_Deadline(run_clock, first_iteration))
             stop = criteria[0] if len(criteria) == 1 else MultipleCriteria(criteria)
@@ -289,7 +291,7 @@ class PyVRPSolver(Solver):
             )
             returned = time.perf_counter()
             clock = criteria[-1]
-            if isinstance(clock, _Deadline) and clock.first is not None:
+            if isinstance(clock, _Deadline) and clock.first is not None and clock.last is not None:
                 _SETUP_RATE.observe(clock.first - setup, instance.n**2)  # set-up ended there
                 _RETURN_RATE.observe(returned - clock.last, instance.n * neighbours)
                 if clock.first_step is not None:

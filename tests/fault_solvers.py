@@ -25,6 +25,9 @@ _WARM_UPS = 0
 
 
 class _TestSolver(Solver):
+    def warm_up(self) -> None:
+        """Nothing: each fault happens in the solve, where the tests expect it."""
+
     @classmethod
     def code_fingerprint(cls) -> str:
         """This file's hash: the default would hash every file under tests/, so editing any

@@ -1,6 +1,7 @@
 """Helpers shared by the test modules (tests/ is on sys.path: pytest's ``pythonpath`` in
 pyproject.toml): where tests/ and the repository are, the CLI's exit status and one-line
-errors, polling, and the processes a sweep started (found by a marker in their environment)."""
+errors, polling, the processes a sweep started (found by a marker in their environment), and
+the seeded random instances of the solver tests."""
 
 from __future__ import annotations
 
@@ -8,7 +9,10 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from gtspbench.cli import main
+from gtspbench.instance import Instance
 
 TESTS_DIR = Path(__file__).resolve().parent  # tests/: the shared modules and data
 REPO_ROOT = TESTS_DIR.parent
@@ -52,3 +56,30 @@ def marked_processes(marker: str) -> list[int]:
         except OSError:
             pass
     return pids
+
+
+def random_costs(rng: np.random.Generator, n: int, *, symmetric: bool, integral: bool) -> np.ndarray:
+    """An n x n cost matrix: integers 1..99 or uniform floats in [0, 1); ``symmetric`` mirrors
+    the upper triangle (the diagonal is 0 either way once it is an :class:`Instance`)."""
+    costs = rng.integers(1, 100, (n, n)).astype(float) if integral else rng.random((n, n))
+    if symmetric:
+        costs = np.triu(costs, 1) + np.triu(costs, 1).T
+    return costs
+
+
+def random_labels(rng: np.random.Generator, n: int, m: int, *, depot: bool = False, at_least: int = 1) -> np.ndarray:
+    """Uniform random cluster labels of n vertices, each of the m clusters with at least
+    ``at_least`` vertices; with ``depot`` vertex 0 is cluster 0 alone."""
+    if depot:
+        return np.concatenate([[0], 1 + random_labels(rng, n - 1, m - 1, at_least=at_least)])
+    return rng.permutation(np.concatenate([np.tile(np.arange(m), at_least), rng.integers(0, m, n - at_least * m)]))
+
+
+def random_instance(
+    seed: int, n: int, m: int, symmetric: bool, *, integral: bool = True, depot: bool = False
+) -> Instance:
+    """The solver tests' seeded random instance: :func:`random_costs`, then :func:`random_labels`."""
+    rng = np.random.default_rng(seed)
+    costs = random_costs(rng, n, symmetric=symmetric, integral=integral)
+    labels = random_labels(rng, n, m, depot=depot)
+    return Instance(f"rand-{seed}", labels, costs, depot=0 if depot else None)

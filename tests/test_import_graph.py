@@ -1,5 +1,6 @@
 """The project's modules import one another without a cycle (function-local imports included,
-since they only hide a cycle), and only downwards: benchmarks -> solvers -> gtspbench."""
+since they only hide a cycle), and only downwards: benchmarks -> solvers -> gtspbench, and
+within gtspbench by its layers (docs/layout.md)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("gtspbench", "solvers", "benchmarks")
+# gtspbench's layers, lowest first: a module imports only its own layer and earlier ones
+LAYERS = ("core", "instances", "identity", "run", "analysis", "paper", "publish", "api/cli")
+CORE = {"errors", "instance", "paths", "fingerprint", "solver_api", "registry", "store"}
+TOP = {"api", "cli"}  # with the package itself
 
 
 def _module_name(path: Path) -> str:
@@ -106,3 +111,43 @@ def test_imports_point_one_way(lower, upper):
 def test_the_cycle_finder_finds_a_cycle():
     assert _find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _find_cycle({"a": {"b"}, "b": set()}) is None
+
+
+def _layer(module: str) -> str:
+    """A gtspbench module's layer: core (a top-level module of CORE), api/cli (the package
+    itself, api, cli), else its subpackage's name (which must be one of LAYERS)."""
+    parts = module.split(".")
+    if len(parts) == 1 or parts[1] in TOP:
+        return "api/cli"
+    return "core" if parts[1] in CORE else parts[1]
+
+
+def _layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    rank = {layer: i for i, layer in enumerate(LAYERS)}
+    return sorted(
+        f"{name} ({_layer(name)}) imports {target} ({_layer(target)})"
+        for name, targets in graph.items()
+        if name.split(".")[0] == "gtspbench"
+        for target in targets
+        if target.split(".")[0] == "gtspbench" and rank[_layer(target)] > rank[_layer(name)]
+    )
+
+
+def test_every_gtspbench_module_is_in_a_layer():
+    unplaced = sorted(m for m in _graph() if m.split(".")[0] == "gtspbench" and _layer(m) not in LAYERS)
+    assert not unplaced, f"add each to LAYERS or CORE (and docs/layout.md): {unplaced}"
+
+
+def test_gtspbench_imports_only_its_own_layer_or_earlier_ones():
+    wrong = _layer_violations(_graph())
+    assert not wrong, wrong
+
+
+def test_the_layer_check_finds_an_upward_import():
+    graph = {
+        "gtspbench.store": {"gtspbench.errors"},
+        "gtspbench.instances.gtsplib": {"gtspbench.run.runner", "gtspbench.instance"},
+        "gtspbench.run.runner": {"gtspbench.identity.run_key"},
+        "gtspbench.cli": {"gtspbench.publish.rebuild"},
+    }
+    assert _layer_violations(graph) == ["gtspbench.instances.gtsplib (instances) imports gtspbench.run.runner (run)"]

@@ -12,7 +12,7 @@ from gtspbench.instances.collections import load_collection
 from gtspbench.instances.families import generate
 from gtspbench.paths import REPO_ROOT
 from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
-from gtspbench.solver_api import Budget, Status
+from gtspbench.solver_api import Budget, SolverKind, Status
 from gtspbench.store import Store
 from solvers.command import CommandSolver
 
@@ -140,3 +140,15 @@ def test_available_skips_a_solver_whose_extra_is_missing_with_a_notice(capsys, m
     assert "needs-a-library" not in names and "insertion" in names and "command" not in names
     notice = capsys.readouterr().err
     assert "solver 'needs-a-library' is missing torch: pip install 'gtspbench[mmfl]'; left out" in notice
+
+
+def test_each_row_stores_its_solvers_kind_from_the_class_not_its_name(tmp_path):
+    assert registry.kind_of("exact") is SolverKind.EXACT
+    assert registry.kind_of("command") is SolverKind.EXTERNAL
+    assert registry.kind_of("external") is SolverKind.EXTERNAL  # tours scored from files
+    assert registry.kind_of("insertion") is SolverKind.ANYTIME
+    assert registry.kind_of("no-such-solver") is None
+    sweep = Sweep(load_collection("n20-m4", "0"), [SolverSpec.parse(f"command:run={FIRST_VERTEX}")])
+    with Store(tmp_path / "s.sqlite") as store:
+        run_sweep(sweep, store, progress=False)
+        assert store.runs()["solver_kind"].tolist() == ["external"]

@@ -17,8 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from gtspbench.analysis.references import TOUR_STATUSES
-from gtspbench.analysis.reports import row_labels
+from gtspbench.analysis.references import has_tour
 from gtspbench.analysis.statistics import (
     ALPHA,
     CONFIDENCE,
@@ -28,6 +27,7 @@ from gtspbench.analysis.statistics import (
     holm,
     mean_interval,
 )
+from gtspbench.analysis.tables import row_labels
 
 COLUMNS = [
     "solver",
@@ -57,7 +57,7 @@ INCOMPLETE_MARK = " (incomplete)"
 def costs_by_row(runs: pd.DataFrame) -> pd.DataFrame:
     """Instances x row labels: per-instance cost (mean over seeds) of the valid tours."""
     runs = runs.assign(row=row_labels(runs))
-    ok = runs[runs["status"].isin(TOUR_STATUSES) & runs["cost"].notna()]
+    ok = runs[has_tour(runs)]
     table = ok.pivot_table(index="instance", columns="row", values="cost", aggfunc="mean")
     order = [r for r in dict.fromkeys(runs.sort_values("id")["row"]) if r in table.columns]
     return table.reindex(index=sorted(set(runs["instance"])), columns=order)

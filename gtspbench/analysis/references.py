@@ -12,10 +12,17 @@ from __future__ import annotations
 import pandas as pd
 
 from gtspbench.errors import GtspbenchError
+from gtspbench.solver_api import Status
 
 # relative tolerance for "this cost equals the certified optimum"
 CERTIFIED_RTOL = 1e-6
-TOUR_STATUSES = ("ok", "optimal", "feasible", "timeout")
+_TOUR_STATUSES = tuple(s.value for s in Status if s.has_tour)
+
+
+def has_tour(runs: pd.DataFrame) -> pd.Series:
+    """Per run: whether it holds a valid tour (a status that carries one, :attr:`Status.has_tour`,
+    and a cost)."""
+    return runs["status"].isin(_TOUR_STATUSES) & runs["cost"].notna()
 
 
 class ReferenceConflictError(GtspbenchError):
@@ -26,13 +33,13 @@ def references(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per (family, instance): ``ref`` (best cost), ``ref_solver``, ``certified``,
     ``lower_bound`` (the best proven bound) and ``optimum`` (the certified value, or NaN)."""
     cols = ["family", "instance", "ref", "ref_solver", "certified", "lower_bound", "optimum"]
-    with_tour = runs[runs["status"].isin(TOUR_STATUSES) & runs["cost"].notna()]
+    with_tour = runs[has_tour(runs)]
     if with_tour.empty:
         return pd.DataFrame(columns=cols).set_index(["family", "instance"])
     best = with_tour.sort_values("cost").groupby(["family", "instance"], sort=False).first()
     out = pd.DataFrame({"ref": best["cost"], "ref_solver": best["solver"]})
     bounds = runs[runs["lower_bound"].notna()].groupby(["family", "instance"])["lower_bound"].max()
-    optima = with_tour[with_tour["status"] == "optimal"].groupby(["family", "instance"])["cost"].min()
+    optima = with_tour[with_tour["status"] == Status.OPTIMAL.value].groupby(["family", "instance"])["cost"].min()
     out["lower_bound"] = bounds.reindex(out.index)
     out["optimum"] = optima.reindex(out.index)
     below = out["optimum"].notna() & (out["ref"] < out["optimum"] * (1 - CERTIFIED_RTOL))

@@ -1,20 +1,21 @@
 """Tables written out: CSV (full precision, for machines), Markdown and LaTeX (booktabs, for
-people).  Nothing here computes a number; it formats what :mod:`gtspbench.analysis.reports` computed."""
+people).  Nothing here computes a number; it formats what :mod:`gtspbench.analysis.tables` computed."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 import pandas as pd
 
-from gtspbench.analysis.reports import complete, is_best
+from gtspbench.analysis.tables import complete, is_best
 from gtspbench.errors import one_line
 
 Titles = Callable[[str], str]
 
 
-def fmt(value, digits: int) -> str:
+def fmt(value: object, digits: int) -> str:
     if value is None or (isinstance(value, float) and np.isnan(value)):
         return "-"
     return f"{value:.{digits}f}"
@@ -52,7 +53,7 @@ def with_interval(table: pd.DataFrame, row: str, fam: str, metric: str, digits: 
     low, high = table.loc[row, (fam, f"{metric}_lo")], table.loc[row, (fam, f"{metric}_hi")]
     if text == "-" or pd.isna(low) or pd.isna(high):
         return text
-    return f"{text}{plus_minus}{(float(high) - float(low)) / 2:.{digits}f}"
+    return f"{text}{plus_minus}{(float(cast(float, high)) - float(cast(float, low))) / 2:.{digits}f}"
 
 
 def _best_cells(table: pd.DataFrame, fams: list[str]) -> dict[tuple[str, str], pd.Series]:
@@ -157,7 +158,7 @@ def _instance_rows(table: pd.DataFrame) -> tuple[list[str], list[str], list[list
     for inst, row in table.iterrows():
         ref_digits = 0 if float(row["ref"]).is_integer() else 3
         vals = [
-            inst,
+            str(inst),
             str(int(row["n"])),
             str(int(row["m"])),
             fmt(row["ref"], ref_digits),
@@ -196,6 +197,7 @@ SUMMARY_COLUMNS = (
     ("family", None),
     ("budget", None),
     ("runs", None),
+    ("stale", None),
     ("instances", None),
     ("no_tour", None),
     ("mean_gap", 3),

@@ -7,28 +7,17 @@ The solvers say so in different words: lkh's ``method`` "insertion only: ...", o
 offers its cheapest-insertion tour first, so a ``trajectory`` (:mod:`solvers.anytime`) of that
 one tour with ``generations`` 0 means its local search never bettered it in time.  An alns run
 is never marked: its first offered tour is already the result of its first search iteration.
+The functions take the decoded metadata (:func:`gtspbench.store.decoded_mapping`).
 """
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 OWN_STOP_SKIP = ("time_limit",)  # ``stopped_by`` values that are the limit, not an own rule
 
 
-def parse(text: Any) -> dict:
-    """The metadata column's JSON as a dict ({} when empty or malformed: it is outside data)."""
-    if isinstance(text, dict):
-        return text
-    try:
-        value = json.loads(text) if isinstance(text, str) and text else {}
-    except json.JSONDecodeError:
-        return {}
-    return value if isinstance(value, dict) else {}
-
-
-def construction_only(meta: dict) -> bool:
+def construction_only(meta: dict[str, Any]) -> bool:
     """True when the run's tour is its solver's construction tour, not the result of a search."""
     if str(meta.get("method", "")).startswith("insertion only"):
         return True
@@ -41,7 +30,7 @@ def construction_only(meta: dict) -> bool:
     return first_only and meta.get("generations") == 0
 
 
-def own_stop(meta: dict) -> bool:
+def own_stop(meta: dict[str, Any]) -> bool:
     """True when the solver ended before its limit by its own rule (converged, idle, trials)."""
     stopped_by = meta.get("stopped_by")
     if stopped_by is not None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 from scipy import stats
 
@@ -39,7 +40,9 @@ class Interval:
         return (self.high - self.low) / 2
 
 
-def mean_interval(values, confidence: float = CONFIDENCE, seed: int = SEED, resamples: int = RESAMPLES) -> Interval:
+def mean_interval(
+    values: npt.ArrayLike, confidence: float = CONFIDENCE, seed: int = SEED, resamples: int = RESAMPLES
+) -> Interval:
     """The mean of ``values`` (NaN dropped) with a seeded BCa bootstrap interval.  One value
     gives NaN bounds; equal values give a zero-width interval (the bootstrap is degenerate)."""
     x = np.asarray(values, dtype=float)
@@ -131,7 +134,7 @@ def signed_rank_null(doubled_ranks: np.ndarray) -> np.ndarray:
     return dist
 
 
-def signed_rank_p(d) -> tuple[float, float, str]:
+def signed_rank_p(d: npt.ArrayLike) -> tuple[float, float, str]:
     """(two-sided p, one-sided p for d > 0, method) of the Wilcoxon signed-rank test on the
     non-zero differences ``d`` (zeros dropped beforehand: Wilcoxon's rule).
 
@@ -155,7 +158,7 @@ def signed_rank_p(d) -> tuple[float, float, str]:
     return min(1.0, 2 * min(upper, lower)), min(1.0, upper), "exact"
 
 
-def compare_paired(a, b) -> Paired:
+def compare_paired(a: npt.ArrayLike, b: npt.ArrayLike) -> Paired:
     """Paired comparison of two equally indexed per-instance cost series (NaN pairs dropped).
 
     The test ranks differences of log costs, so an instance counts by its relative
@@ -174,7 +177,7 @@ def compare_paired(a, b) -> Paired:
     return Paired(n, float((d < 0).sum() / n), float(tie.mean()), float((d > 0).sum() / n), len(d), two, worse, method)
 
 
-def holm(pvalues) -> np.ndarray:
+def holm(pvalues: npt.ArrayLike) -> np.ndarray:
     """Holm's step-down adjustment of a family of p-values (NaN: not a test, left out of the
     family and returned as NaN); reject where the adjusted p < alpha.
 

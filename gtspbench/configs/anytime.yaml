@@ -11,3 +11,4 @@ budget:
   - {time_limit: 3}
   - {time_limit: 10}
 tables: [summary]
+reports: [tables, gap-vs-time]  # committed (`gtspbench rebuild`)

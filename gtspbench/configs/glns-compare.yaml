@@ -30,3 +30,4 @@ solvers:
 seeds: [1, 2, 3]
 order: instance
 budget: {time_limit: 360}
+reports: [tables]  # committed (`gtspbench rebuild`)

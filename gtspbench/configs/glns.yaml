@@ -14,3 +14,4 @@ gtsplib:
 solvers: [alns, memetic, lkh]
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
 tables: [gtsplib, summary]
+reports: [tables]  # committed (`gtspbench rebuild`)

@@ -11,3 +11,5 @@ budget: {time_per_cluster: 0.05}
 solver_budgets:
   exact: {time_limit: 60}
 tables: [gtsplib, summary, paired]
+reports: [tables]  # committed (`gtspbench rebuild`)
+sections: {gtsplib: summary.md}

@@ -5,3 +5,4 @@ gtsplib: {max_vertices: 200, symmetric: true}
 solvers: [lkh]
 seeds: [0, 1, 2]
 tables: [gtsplib, summary]
+reports: [tables]  # committed (`gtspbench rebuild`)

@@ -5,3 +5,4 @@ instances: 0-29
 solvers: [mmfl, mmfl-nofusion, pomo]
 seeds: [0]
 tables: [table4_ablation, summary]
+reports: [tables, mmfl]  # committed (`gtspbench rebuild`); mmfl: the learning curve (solvers/mmfl)

@@ -8,3 +8,4 @@ budget:
   - {time_limit: 10}
   - {time_limit: 30}
 tables: [summary]
+reports: [tables]  # committed (`gtspbench rebuild`)

@@ -51,3 +51,5 @@ solvers:
   - {name: mmfl, label: "mmfl:sample16-x8", options: {mode: sample, samples: 16, augment: 8, threads: 1}}
   - {name: mmfl, label: "mmfl:sample64-x8", options: {mode: sample, samples: 64, augment: 8, threads: 1}}
   - {name: mmfl, label: "mmfl:sample256-x8", options: {mode: sample, samples: 256, augment: 8, threads: 1}}
+reports: [time-to-quality]  # committed (`gtspbench rebuild`): results/time-to-quality/
+sections: {time-to-quality: readme.md}

@@ -8,7 +8,8 @@ such commit the source is read from git (``git archive``: nothing of it is impor
 and the current algorithm is applied to it (:mod:`gtspbench.fingerprint`): the solver's
 declared version, its code hash, and the instance hash of the instance file at that commit.
 A row whose commit is unknown, dirty or absent keeps its old key, and so is stale; so is a row
-of a ``command`` solver, whose external program's bytes at the time are not known.
+of an external solver (``command``, kind ``external``), whose program's bytes at the time are
+not known.
 
 When several old rows get the same new identity (code that differed only in comments), the
 one stored last takes it and the others keep their old keys: they stay in the store, so their
@@ -17,29 +18,34 @@ tours still bound the references, but no table shows them.
 
 from __future__ import annotations
 
-import json
 import shutil
 import subprocess
+import sys
 import tarfile
 import tempfile
 from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
-import tomllib
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10: the same parser, as a package
+    import tomli as tomllib
 
 from gtspbench import registry
 from gtspbench.fingerprint import SourceTree, code_hash, declared_version, defining_module, files_hash
 from gtspbench.identity.run_key import config_hash, instance_hash
 from gtspbench.instances.gtsplib import parse_gtsplib, read_gtsplib
 from gtspbench.paths import REPO_ROOT, gtsplib_dir
-from gtspbench.store import KEY_COLUMNS, Store
+from gtspbench.solver_api import SolverKind
+from gtspbench.store import KEY_COLUMNS, Store, decoded_mapping, with_kinds
 
 IDENTITY_COLUMNS = ("config_hash", "instance_hash", "files_hash")
 
-NOT_REKEYED = ("command",)  # its behaviour lives in an external program's bytes
 _TREE_PATHS = ("gtspbench", "solvers", "pyproject.toml")
 
 
@@ -62,9 +68,8 @@ def _git(*args: str, repo: Path = REPO_ROOT, binary: bool = False) -> bytes | st
 def commit_of(environment: object) -> str | None:
     """The clean commit a row names, or None (none, unknown to git, or ``+dirty``)."""
     try:
-        env = json.loads(environment) if isinstance(environment, str) else None
-        commit = (env or {}).get("versions", {}).get("gtspbench")
-    except (ValueError, AttributeError):
+        commit = decoded_mapping(environment).get("versions", {}).get("gtspbench")
+    except AttributeError:
         return None
     if not isinstance(commit, str) or "+" in commit or not commit.isalnum():
         return None
@@ -162,7 +167,7 @@ def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None) 
     """``runs`` with every old-identity row that can be re-keyed given its current identity
     (config hash, instance hash, files hash); see the module docstring."""
     report = RekeyReport()
-    out = runs.copy()
+    out = with_kinds(runs.copy())
     if "files_hash" not in out:
         out["files_hash"] = None
     if "instance_hash" not in out:
@@ -170,7 +175,7 @@ def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None) 
     old = out["files_hash"].isna() | (out["files_hash"] == "")
     commits = out.loc[old, "environment"].map(commit_of)
     instances = InstanceHashes()
-    found: dict[tuple, tuple[int, list[str] | None]] = {  # new identity -> (row id, values)
+    found: dict[tuple[Any, ...], tuple[int, list[str] | None]] = {  # new identity -> (row id, values)
         tuple(r): (int(i), None) for i, *r in out.loc[~old, ["id", *KEY_COLUMNS]].itertuples(index=False)
     }
     with tempfile.TemporaryDirectory(prefix="gtspbench-rekey-") as folder:
@@ -183,7 +188,7 @@ def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None) 
             idents: dict[str, tuple[str, str, str] | None] = {}
             for _, row in rows.iterrows():
                 name = row["solver_name"]
-                if name in NOT_REKEYED:
+                if row["solver_kind"] == SolverKind.EXTERNAL.value:  # its behaviour: a program's bytes
                     report.keep(f"{name}: an external program")
                     continue
                 if name not in idents:
@@ -194,7 +199,7 @@ def rekey(runs: pd.DataFrame, progress: Callable[[str], None] = lambda _: None) 
                     report.keep("solver or instance not found at its commit")
                     continue
                 version, code, files = ident
-                options = json.loads(row["options"]) if isinstance(row["options"], str) else {}
+                options = decoded_mapping(row["options"])
                 new = config_hash(name, version, code, options)
                 key = (row["family"], row["instance"], row["solver"], int(row["seed"]), row["budget"], new, inst)
                 if key in found and found[key][0] > int(row["id"]):

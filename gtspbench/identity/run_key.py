@@ -37,6 +37,7 @@ from gtspbench import registry
 from gtspbench.errors import FormatError, GtspbenchError
 from gtspbench.instance import Instance
 from gtspbench.paths import results_dir
+from gtspbench.store import decoded
 
 EQUIVALENCE_FIELDS = [
     "solver",
@@ -97,7 +98,8 @@ def read_equivalences(path: Path | None = None) -> list[Equivalence]:
         out = []
         for line, row in enumerate(reader, start=2):
             try:
-                out.append(Equivalence(**{**row, "probe_runs": int(row["probe_runs"])}))
+                # the columns are checked above; probe_runs is the one that is not text
+                out.append(Equivalence(**{**row, "probe_runs": int(row["probe_runs"])}))  # type: ignore[arg-type]
             except (TypeError, ValueError):
                 raise FormatError(str(path), line, "not an equivalence row") from None
         return out
@@ -194,7 +196,7 @@ def accepted_now(name: str, options_json: str) -> frozenset[str] | None:
     """The config hashes current for a stored (solver name, options JSON), or None when the
     solver cannot be built here (not installed): its rows cannot be judged."""
     try:
-        options = json.loads(options_json) if options_json else {}
+        options = decoded(options_json) if options_json else {}
         return identity_of(name, options).accepted()
     except (GtspbenchError, ValueError, TypeError, OSError):
         return None

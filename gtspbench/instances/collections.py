@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 from gtspbench.errors import ConfigError, FormatError
 from gtspbench.instance import Instance
@@ -67,7 +68,7 @@ def gtsplib_files(
     return [p for _, _, p in sorted(entries)]
 
 
-def load_collection(name: str, selection: str | None = None, **gtsplib_filters) -> list[Instance]:
+def load_collection(name: str, selection: str | None = None, **gtsplib_filters: Any) -> list[Instance]:
     """The instances of one family (from the committed datasets) or of GTSPLIB.
 
     For GTSPLIB, ``selection`` is a range over the filtered, size-ordered files or a comma

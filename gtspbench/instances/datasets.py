@@ -11,8 +11,10 @@ from __future__ import annotations
 import csv
 import functools
 import hashlib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from gtspbench.errors import ConfigError, FormatError
 from gtspbench.instance import Instance
@@ -40,7 +42,7 @@ def instance_path(family: str, index: int, root: Path | None = None) -> Path:
     return (root or datasets_dir()) / family / f"{family}-{index:03d}.gtsp"
 
 
-def build(root: Path | None = None, families=ALL_FAMILIES, count: int = INSTANCES_PER_FAMILY) -> Path:
+def build(root: Path | None = None, families: Iterable[str] = ALL_FAMILIES, count: int = INSTANCES_PER_FAMILY) -> Path:
     """Write every family's instances and the manifest; returns the manifest's path."""
     root = root or datasets_dir()
     rows = []
@@ -74,7 +76,7 @@ def build(root: Path | None = None, families=ALL_FAMILIES, count: int = INSTANCE
     return manifest
 
 
-def manifest(root: Path | None = None) -> list[dict]:
+def manifest(root: Path | None = None) -> list[dict[str, Any]]:
     path = (root or datasets_dir()) / "manifest.csv"
     if not path.exists():
         raise ConfigError(f"{path}: no dataset manifest; run `gtspbench datasets build`")

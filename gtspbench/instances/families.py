@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Callable
+from types import ModuleType
 
 import numpy as np
 
@@ -30,7 +31,6 @@ FAMILIES = SCALE + GROUPING + GROUP_SIZE  # the paper's 13
 ROBOTICS = ("warehouse", "indoor", "dubins")
 SCALE_UP = ("n500-m100", "n1000-m200")
 ALL_FAMILIES = FAMILIES + ROBOTICS + SCALE_UP
-GROUPS = {"scale": SCALE, "grouping": GROUPING, "group_size": GROUP_SIZE, "robotics": ROBOTICS, "scale_up": SCALE_UP}
 
 
 def family_seed(family: str, index: int) -> int:
@@ -132,26 +132,26 @@ def _scale(n: int, m: int) -> Callable[[np.random.Generator], tuple[np.ndarray, 
     return rule
 
 
-def _random(rng):
+def _random(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """random: 100 uniform points, uniform random membership in 20 non-empty clusters."""
     pts = rng.random((100, 2))
     return pts, _random_labels(rng, 100, 20)
 
 
-def _proximity(rng):
+def _proximity(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """proximity: 100 uniform points, each in the cluster of the nearest of 20 random centres."""
     pts = rng.random((100, 2))
     return pts, _proximity_labels(rng, pts, 20)
 
 
-def _density(rng):
+def _density(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """density: 100 points in dense blobs plus a sparse background, clustered by density
     connectivity (DBSCAN) and merged or split to 20 clusters."""
     pts = _blob_points(rng, 100)
     return pts, _density_labels(pts, 20)
 
 
-def _hybrid(rng):
+def _hybrid(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """hybrid: three strategies inside one instance.  40 uniform points in 8 proximity clusters,
     30 uniform points in 6 random-membership clusters, 30 blob points in 6 density clusters."""
     a = rng.random((40, 2))
@@ -180,23 +180,23 @@ def _bounded_sizes(
     return sizes
 
 
-def _uniform(rng):
+def _uniform(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """uniform: 100 uniform points, 20 clusters of exactly 5, spatially random."""
     return rng.random((100, 2)), _sizes_to_labels(rng, np.full(20, 5))
 
 
-def _small(rng):
+def _small(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """small: 100 uniform points, 40 clusters (20 of 3 and 20 of 2), spatially random."""
     return rng.random((100, 2)), _sizes_to_labels(rng, np.array([3] * 20 + [2] * 20))
 
 
-def _large(rng):
+def _large(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """large: 100 uniform points, 10-12 clusters (uniform) of 8-10 each, spatially random."""
     m = int(rng.integers(10, 13))
     return rng.random((100, 2)), _sizes_to_labels(rng, _bounded_sizes(rng, 100, m, 8, 10))
 
 
-def _mixed(rng):
+def _mixed(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """mixed: 100 uniform points, 15-20 clusters (uniform) of 1-15 each, spatially random;
     sizes drawn with Dirichlet(0.7) weights so that they really are mixed."""
     m = int(rng.integers(15, 21))
@@ -204,7 +204,7 @@ def _mixed(rng):
     return rng.random((100, 2)), _sizes_to_labels(rng, sizes)
 
 
-_RULES: dict[str, Callable] = {
+_RULES: dict[str, Callable[[np.random.Generator], tuple[np.ndarray, np.ndarray]]] = {
     **{f: _scale(int(f[1:].split("-")[0]), int(f.split("-m")[1])) for f in SCALE + SCALE_UP},
     "random": _random,
     "proximity": _proximity,
@@ -217,7 +217,7 @@ _RULES: dict[str, Callable] = {
 }
 
 
-def _robot_module(family: str):
+def _robot_module(family: str) -> ModuleType:
     from gtspbench.instances.generators import dubins, indoor, warehouse
 
     return {"warehouse": warehouse, "indoor": indoor, "dubins": dubins}[family]

@@ -17,9 +17,10 @@ from __future__ import annotations
 import itertools
 import re
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -261,7 +262,7 @@ def _count(p: _Parse, key: str, value: str) -> str:
     return str(number)
 
 
-def _one_of(choices: tuple[str, ...]):
+def _one_of(choices: tuple[str, ...]) -> Callable[[_Parse, str, str], str]:
     """A keyword whose first word is one of ``choices`` (any case); the error lists them and
     does not quote the file."""
 
@@ -486,9 +487,9 @@ def _read_parts(p: _Parse) -> None:
             return
         match = _HEADER.match(s)
         key = match.group(1).upper() if match else ""
-        if key in SECTIONS:
+        if match and key in SECTIONS:
             _section(p, key, bool(match.group(2)))
-        elif key in _KEYS:
+        elif match and key in _KEYS:
             _keyword(p, key, match.group(2))
         elif is_real(_first_word(s)):
             raise p.lines.error("unexpected data outside a section: more values than DIMENSION / GTSP_SETS announce?")
@@ -520,12 +521,14 @@ def _costs(p: _Parse) -> np.ndarray:
         costs = cost_matrix(p.coords, ewt)
     bad = np.argwhere(~(costs <= MAX_TOUR_COST / p.clusters()))
     if bad.size:
-        i, j = sorted((int(v) for v in bad[0]), key=lambda v: -np.abs(p.coords[v]).max())
+        coords, coord_lines = p.coords, p.coord_lines
+        assert coord_lines is not None  # NODE_COORD_SECTION sets both
+        i, j = sorted((int(v) for v in bad[0]), key=lambda v: -np.abs(coords[v]).max())
         raise p.lines.error(
             f"{ewt} distance between nodes {i + 1} and {j + 1} is too large: a tour "
             "could cost more than 2^53 (coordinates of node "
             f"{i + 1} too large?)",
-            int(p.coord_lines[i]),
+            int(coord_lines[i]),
         )
     return costs
 
@@ -548,8 +551,8 @@ def _depot(p: _Parse, cluster_of: np.ndarray) -> int | None:
     return p.depots[0] - 1
 
 
-def _source(p: _Parse, path: str, provenance: bool) -> dict:
-    source: dict = {"file": str(path)}
+def _source(p: _Parse, path: str, provenance: bool) -> dict[str, Any]:
+    source: dict[str, Any] = {"file": str(path)}
     for c in p.comments if provenance else ():
         prov = _PROVENANCE.search(c)
         if prov:
@@ -649,6 +652,7 @@ def format_gtsplib(instance: Instance, comment: str | None = None) -> str:
         out += ["EDGE_WEIGHT_SECTION"] + [" ".join(_fmt(x) for x in row) for row in instance.costs]
         out += _display_section(instance)
     else:
+        assert instance.coords is not None  # not explicit
         out.append("NODE_COORD_SECTION")
         out += [f"{i + 1} {_fmt(x)} {_fmt(y)}" for i, (x, y) in enumerate(instance.coords)]
     # the depot before the sets: GLNS.jl reads every line with a digit after GTSP_SET_SECTION,

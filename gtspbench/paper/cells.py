@@ -2,7 +2,7 @@
 
 Tables 1-3 give, per algorithm and family, Obj / Gap / Time; the ablation table gives MMFL's
 Obj / Time and, for "w/o Multimodal Fusion" and "w/o Image Encoder", Obj / Gap / Time.  Beside
-the cells: the paper's set-up sentences (hardware, test-set size, training budget), and its
+the cells: the paper's title and set-up sentences (hardware, test-set size, training budget), and its
 internal inconsistencies, found by rule (a Gap that does not follow from its own Obj cells, a
 sentence whose numbers are not in the column it names).
 """
@@ -126,11 +126,17 @@ def paper_ablation(path: Path = PAPER_SOURCE) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def _sentence(source: str, pattern: str, path: Path) -> re.Match:
+def _sentence(source: str, pattern: str, path: Path) -> re.Match[str]:
     found = re.search(pattern, source)
     if found is None:
         raise FormatError(str(path), None, f"no sentence matching {pattern!r}")
     return found
+
+
+def paper_title(path: Path = PAPER_SOURCE) -> str:
+    """The paper's title, from its ``\\title{...}`` (line breaks and runs of spaces as one space)."""
+    source = Path(path).read_text()
+    return " ".join(_sentence(source, r"\\title\{([^}]+)\}", path).group(1).split())
 
 
 def paper_hardware(path: Path = PAPER_SOURCE) -> str:
@@ -145,11 +151,17 @@ def paper_test_instances(path: Path = PAPER_SOURCE) -> int:
     return int(_sentence(source, r"we generate (\d+) GTSP instances", path).group(1))
 
 
-def paper_training_instances(path: Path = PAPER_SOURCE) -> int:
-    """Training instances of the paper's models: epochs x instances per epoch (200 x 100,000)."""
+def paper_training_budget(path: Path = PAPER_SOURCE) -> tuple[int, int]:
+    """The paper's training budget as it states it: (epochs, instances per epoch)."""
     source = Path(path).read_text()
     epochs = int(_sentence(source, r"trained for (\d+) epochs", path).group(1))
     per_epoch = int(_sentence(source, r"Each epoch processes ([\d,]+) instances", path).group(1).replace(",", ""))
+    return epochs, per_epoch
+
+
+def paper_training_instances(path: Path = PAPER_SOURCE) -> int:
+    """Training instances of the paper's models: epochs x instances per epoch (200 x 100,000)."""
+    epochs, per_epoch = paper_training_budget(path)
     return epochs * per_epoch
 
 
@@ -214,7 +226,7 @@ def ablation_text_claims(path: Path = PAPER_SOURCE) -> pd.DataFrame:
         if variant not in gaps:
             raise FormatError(str(path), None, f"the ablation sentence names {variant!r}, not a column")
         col = gaps[variant]
-        others = [v for v, g in gaps.items() if v != variant and fits(g, low, high)]
+        others = [str(v) for v, g in gaps.items() if v != variant and fits(g, low, high)]
         rows.append(
             {
                 "variant": variant,

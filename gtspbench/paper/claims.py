@@ -10,7 +10,9 @@ the paper's rounding given to the side it helps: a two-sided test of a differenc
 equivalence test at :data:`EQUIVALENCE_MARGIN`, each Holm-adjusted over its table's family of
 cells.  A cell *differs*, is *equivalent within the margin*, or is *inconclusive* (neither
 test rejects: our interval is too wide to tell), with exactly one reason for a difference
-(:func:`reason`).
+(:func:`reason`).  The file opens with what a reviewer reads first: the paper by its title, the
+verdicts counted per table, and the three caveats (training budget, draws, hardware and
+latency), each a sentence generated from the same cells, model cards and paper source.
 """
 
 from __future__ import annotations
@@ -19,15 +21,16 @@ import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 from scipy import stats as scipy_stats
 
-from gtspbench.analysis.references import TOUR_STATUSES, references, with_gaps
-from gtspbench.analysis.reports import stale_notes
-from gtspbench.analysis.selection import current_runs
+from gtspbench.analysis.references import has_tour, references, with_gaps
+from gtspbench.analysis.selection import with_external
 from gtspbench.analysis.statistics import ALPHA, CONFIDENCE, Interval, format_interval, holm, mean_interval
+from gtspbench.analysis.tables import DECLARED_MARK, declared_notes, stale_notes
 from gtspbench.errors import FormatError
 from gtspbench.paper.cells import (
     PAPER_SOURCE,
@@ -37,12 +40,16 @@ from gtspbench.paper.cells import (
     paper_hardware,
     paper_tables,
     paper_test_instances,
+    paper_title,
+    paper_training_budget,
     paper_training_instances,
     pomo_against_ablation,
 )
 from gtspbench.paths import REPO_ROOT
+from gtspbench.run.declared_times import declared
+from gtspbench.solver_api import SolverKind
+from gtspbench.store import decoded_mapping
 
-NEURAL = ("mmfl", "mmfl-nofusion", "pomo")
 # the cards of the committed models (data files, read as JSON: the core imports no solver)
 MODEL_CARDS = REPO_ROOT / "solvers" / "mmfl" / "checkpoints"
 Z = float(scipy_stats.norm.ppf(0.5 + CONFIDENCE / 2))
@@ -51,7 +58,7 @@ Z = float(scipy_stats.norm.ppf(0.5 + CONFIDENCE / 2))
 # means a reader could not tell the two apart in the paper's ranking.
 EQUIVALENCE_MARGIN = 0.02
 
-EQUIVALENT, DIFFERS, INCONCLUSIVE, NOT_MEASURED = "equivalent", "differs", "inconclusive", "not measured"
+EQUIVALENT, DIFFERS, INCONCLUSIVE, NOT_MEASURED = "equivalent", "differs", "inconclusive", "no runs"
 KINDS = (EQUIVALENT, DIFFERS, INCONCLUSIVE)
 NOT_PRINTED = "not printed by the paper"
 BELOW_OPTIMUM = "below the certified optimum"
@@ -156,7 +163,7 @@ def reason(
     return MODEL_BELOW if neural else BASELINE_STRONGER
 
 
-def _measured(values) -> Measured:
+def _measured(values: pd.Series) -> Measured:
     x = np.asarray(values, dtype=float)
     x = x[~np.isnan(x)]
     return Measured(mean_interval(x), float(x.std(ddof=1)) if len(x) > 1 else 0.0)
@@ -167,13 +174,13 @@ def measured(runs: pd.DataFrame) -> pd.DataFrame:
     its interval and spread, Gap, instances solved, Time (CPU s per dataset, as the paper's), and
     the neural model that solved it (from the run metadata)."""
     total = runs.groupby("family")["instance"].nunique()
-    ok = runs[runs["status"].isin(TOUR_STATUSES) & runs["cost"].notna()]
+    ok = runs[has_tour(runs)]
     rows = []
     for (fam, solver), grp in ok.groupby(["family", "solver"]):
         per_inst = grp.groupby("instance")[["cost", "gap"]].mean()
         m = _measured(per_inst["cost"])
         all_runs = runs[(runs["family"] == fam) & (runs["solver"] == solver)]
-        meta = [json.loads(x) for x in grp["metadata"].dropna()]
+        meta = [decoded_mapping(x) for x in grp["metadata"].dropna()]
         models = sorted({x["model"] for x in meta if "model" in x})
         devices = sorted({x["device"] for x in meta if "device" in x})
         rows.append(
@@ -190,6 +197,7 @@ def measured(runs: pd.DataFrame) -> pd.DataFrame:
                 "cpu_s": all_runs["cpu_s"].sum() / max(all_runs["seed"].nunique(), 1),
                 "model": ", ".join(models),
                 "device": ", ".join(devices),
+                "solver_kind": grp["solver_kind"].dropna().iloc[0] if grp["solver_kind"].notna().any() else None,
             }
         )
     return pd.DataFrame(
@@ -207,6 +215,7 @@ def measured(runs: pd.DataFrame) -> pd.DataFrame:
             "cpu_s",
             "model",
             "device",
+            "solver_kind",
         ],
     )
 
@@ -214,7 +223,8 @@ def measured(runs: pd.DataFrame) -> pd.DataFrame:
 def optimal_means(refs: pd.DataFrame) -> pd.DataFrame:
     """Per family: the mean over instances of the certified optimum (the exact solver's lower
     bound where it proved none, so the mean never exceeds the optimal mean), its interval and
-    spread, and how many instances are certified; NaN where an instance has neither."""
+    spread, and how many instances are certified; NaN where an instance has neither (no row
+    for a family without references)."""
     rows = []
     for fam, grp in refs.groupby(level="family"):
         values = grp["optimum"].fillna(grp["lower_bound"])
@@ -230,7 +240,8 @@ def optimal_means(refs: pd.DataFrame) -> pd.DataFrame:
                 "instances": len(grp),
             }
         )
-    return pd.DataFrame(rows).set_index("family")
+    columns = ["family", "opt", "opt_low", "opt_high", "opt_sd", "certified", "instances"]
+    return pd.DataFrame(rows, columns=columns).set_index("family")
 
 
 def _size_key(size: str) -> tuple[int, str]:
@@ -238,7 +249,7 @@ def _size_key(size: str) -> tuple[int, str]:
     return (int(found.group(1)) if found else 0, size)
 
 
-def training_by_size(card: dict, path: Path) -> dict[str, int]:
+def training_by_size(card: dict[str, Any], path: Path) -> dict[str, int]:
     """Training instances per size, every warm-start level counted: the card's
     ``instances_by_size``; a card without it (trained in one warm start) counts its own
     ``instances_seen`` and those of the model in ``init_from``."""
@@ -256,7 +267,7 @@ def training_by_size(card: dict, path: Path) -> dict[str, int]:
     return {k: by_size[k] for k in sorted(by_size, key=_size_key)}
 
 
-def model_cards(directory: Path = MODEL_CARDS) -> dict[str, dict]:
+def model_cards(directory: Path = MODEL_CARDS) -> dict[str, dict[str, Any]]:
     """Model name -> its card, with ``by_size`` (:func:`training_by_size`), ``total_instances``
     (their sum) and ``trained_at`` (``n100-m20``)."""
     cards = {}
@@ -272,7 +283,7 @@ def model_cards(directory: Path = MODEL_CARDS) -> dict[str, dict]:
     return cards
 
 
-def _model_note(model: str, cards: dict[str, dict], paper_instances: int) -> str:
+def _model_note(model: str, cards: dict[str, dict[str, Any]], paper_instances: int) -> str:
     if not isinstance(model, str) or not model:  # NaN: a cell gtspbench did not measure
         return "-"
     notes = []
@@ -307,6 +318,9 @@ def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, 
     family (the ablation's MMFL cells that repeat Tables 1-3 take those cells' values), the
     difference's interval (% of the paper's value), verdict and reason."""
     merged = paper.merge(ours, on=["family", "solver"], how="left", suffixes=("_paper", "_ours"))
+    # a neural row: its solver's stored kind, from any family where we measured it
+    kinds = merged["solver_kind"] if "solver_kind" in merged else pd.Series(None, index=merged.index, dtype=object)
+    merged["neural"] = (kinds == SolverKind.NEURAL.value).groupby(merged["solver"]).transform("any")
     merged = merged.join(optimum[["opt", "opt_low", "opt_high", "opt_sd", "certified"]], on="family")
     tests = []
     for _, r in merged.iterrows():
@@ -339,7 +353,9 @@ def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, 
     kinds, texts, reasons = [], [], []
     for _, r in merged.iterrows():
         if np.isnan(r["obj_ours"]):
-            kinds.append(NOT_MEASURED), texts.append(NOT_MEASURED), reasons.append("")
+            kinds.append(NOT_MEASURED)
+            texts.append(NOT_MEASURED)
+            reasons.append("")
             continue
         kind, text = verdict(r["p_differs_holm"], r["p_equivalent_holm"], r["difference_half_pct"])
         kinds.append(kind)
@@ -348,7 +364,7 @@ def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, 
         opt_m = Measured(Interval(r["opt"], r["opt_low"], r["opt_high"]), r["opt_sd"])
         baseline = r["table"] != "ablation" and r["solver"] != "mmfl"
         reasons.append(
-            reason(r["obj_paper"], r["obj_half_unit"], ours_m, opt_m, n_paper, r["solver"] in NEURAL, baseline)
+            reason(r["obj_paper"], r["obj_half_unit"], ours_m, opt_m, n_paper, r["neural"], baseline)
             if kind == DIFFERS
             else ""
         )
@@ -356,26 +372,34 @@ def judge_cells(paper: pd.DataFrame, ours: pd.DataFrame, optimum: pd.DataFrame, 
     return merged
 
 
-def _fmt(x, digits=3) -> str:
+def _fmt(x: float | None, digits: int = 3) -> str:
     return "-" if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.{digits}f}"
 
 
-def _paper_cell(x, digits=2) -> str:
+def _paper_cell(x: float | None, digits: int = 2) -> str:
     """A paper cell; NaN is a cell the paper left empty, never a zero."""
     return NOT_PRINTED if x is None or (isinstance(x, float) and np.isnan(x)) else f"{x:.{digits}f}"
+
+
+def _tally(cells: pd.DataFrame) -> dict[str, int]:
+    """``cells``' count, and per verdict kind, reason of a difference and cells without runs
+    (every one, zeros included): the one count behind every count this file prints."""
+    differs = cells[cells["kind"] == DIFFERS]
+    counts = {"cells": len(cells)}
+    counts |= {kind: int((cells["kind"] == kind).sum()) for kind in (*KINDS, NOT_MEASURED)}
+    return counts | {why: int((differs["reason"] == why).sum()) for why in REASONS}
 
 
 def _counts(cells: pd.DataFrame) -> str:
     """``30 cells: equivalent 0, differs 9 (below the certified optimum 0, ...), inconclusive
     21``: every kind and reason shown."""
-    differs = cells[cells["kind"] == DIFFERS]
-    parts = ", ".join(f"{why} {int((differs['reason'] == why).sum())}" for why in REASONS)
+    t = _tally(cells)
+    parts = ", ".join(f"{why} {t[why]}" for why in REASONS)
     text = (
-        f"{len(cells)} cells: {EQUIVALENT} {int((cells['kind'] == EQUIVALENT).sum())}, {DIFFERS} "
-        f"{len(differs)} ({parts}), {INCONCLUSIVE} {int((cells['kind'] == INCONCLUSIVE).sum())}"
+        f"{t['cells']} cells: {EQUIVALENT} {t[EQUIVALENT]}, {DIFFERS} {t[DIFFERS]} ({parts}), "
+        f"{INCONCLUSIVE} {t[INCONCLUSIVE]}"
     )
-    missing = int((cells["kind"] == NOT_MEASURED).sum())
-    return text + (f", not measured {missing}" if missing else "")
+    return text + (f", {NOT_MEASURED} {t[NOT_MEASURED]}" if t[NOT_MEASURED] else "")
 
 
 def _family_note(cells: pd.DataFrame, title: str) -> str:
@@ -392,8 +416,14 @@ def _family_note(cells: pd.DataFrame, title: str) -> str:
     return text
 
 
+def _gpu_devices(cells: pd.DataFrame) -> list[str]:
+    """The devices other than the CPU that our runs of the cells ran on (run metadata)."""
+    return sorted({d for d in cells["device"].dropna() for d in d.split(", ") if d and d != "cpu"})
+
+
 def _hardware(runs: pd.DataFrame) -> str:
-    cpus = sorted({json.loads(m).get("cpu", "?") for m in runs["machine"].dropna()})
+    measured_here = runs[~declared(runs)]  # tours made elsewhere ran on no machine of ours
+    cpus = sorted({decoded_mapping(m).get("cpu", "?") for m in measured_here["machine"].dropna()})
     return ", ".join(cpus) or "?"
 
 
@@ -404,17 +434,29 @@ def render(
     runs: pd.DataFrame,
     n_paper: int,
     paper_instances: int,
-    cards: dict[str, dict],
+    cards: dict[str, dict[str, Any]],
+    external: pd.DataFrame | None = None,
 ) -> str:
-    gpu = sorted({d for d in cells["device"].dropna() for d in d.split(", ") if d and d != "cpu"})
-    lines = [
+    """CLAIMS.md's text, to be read top down: the paper by its title, the verdicts counted per
+    table, the three caveats and the contents; then how a cell is judged, ``cells``
+    (:func:`judge_cells`) per table, ``external`` (the cells of tours made elsewhere,
+    :func:`external_cells`) and the notes."""
+    gpu = _gpu_devices(cells)
+    epochs, per_epoch = paper_training_budget()
+    head = [
         "# The paper's claims against gtspbench's measurements",
+        "",
+        f"The paper: *{paper_title()}*.",
         "",
         "Generated by `gtspbench claims` from the store and the paper's LaTeX source "
         f"(`{PAPER_SOURCE.name}`); no number here is typed by hand.",
         "",
         *[f"**{note}**" for note in stale_notes(runs)],
         *([""] if stale_notes(runs) else []),
+        *_verdict_summary(cells),
+        *_caveats(cells, runs, n_paper, cards),
+    ]
+    lines = [
         "## How a cell is judged",
         "",
         f"- Our Obj: mean tour length over our {n_paper} instances of the family ± half the width "
@@ -454,24 +496,24 @@ def render(
         f"- Model: the committed checkpoint that solved the family (run metadata; its card under "
         f"`solvers/mmfl/checkpoints/`), the size it was trained at and its training instances "
         "in all, every warm-start level counted (the card's instances per size), against the paper's "
-        f"{paper_instances:,} (200 epochs x 100,000).",
+        f"{paper_instances:,} ({epochs} epochs x {per_epoch:,}).",
         f"- *{NOT_PRINTED}*: a cell the paper leaves empty (MMFL's Gap in the ablation table).",
         "- The instance sets differ: the paper's draws per family against gtspbench's seeded ones "
         "(`datasets/`); for `density`, `hybrid` and the group-size families the paper's generator "
         "is not public in full, so gtspbench's rule (README) may differ.",
         "",
     ]
-    head = (
+    columns = (
         "| family | algorithm | paper Obj | our Obj (95% CI) | ours - paper % (95% CI) | p, Holm | "
         "paper Gap % | our Gap % | solved | paper Time s | our CPU s | model | verdict | reason |"
     )
     for label, title in TABLES:
         sub = cells[cells["table"] == label]
-        lines += [f"## {title}", "", head, "|" + "---|" * 14]
+        lines += [f"## {title}", "", columns, "|" + "---|" * 14]
         for _, r in sub.iterrows():
             solved = "-" if np.isnan(r["solved"]) else f"{int(r['solved'])}/{int(r['instances'])}"
             algo = r["paper_algorithm"] + f" ({r['solver']})"
-            model = _model_note(r["model"], cards, paper_instances) if r["solver"] in NEURAL else "-"
+            model = _model_note(r["model"], cards, paper_instances) if r["neural"] else "-"
             diff = format_interval(
                 r["difference_pct"],
                 r["difference_pct"] - r["difference_half_pct"],
@@ -489,10 +531,67 @@ def render(
         lines += ["", f"{_family_note(sub, title)}. Counts: {_counts(sub)}.", ""]
         if label == "ablation":
             lines += _ablation_notes()
+    lines += _external_section(external, runs)
     lines += _inconsistency_notes()
     lines += _interval_notes(optimum, n_paper)
-    lines += _summary(cells)
-    return "\n".join(lines) + "\n"
+    return "\n".join([*head, *_contents(lines), *lines]) + "\n"
+
+
+EXTERNAL_TABLE = "external"  # the Holm family of the tours made elsewhere
+
+
+def external_cells(
+    paper: pd.DataFrame, ours: pd.DataFrame, rows: set[str], optimum: pd.DataFrame, n_paper: int
+) -> pd.DataFrame:
+    """Each of ``rows`` (labels of tours made elsewhere, ``gtspbench evaluate``) per family in
+    ``ours``, beside the paper's MMFL cell of Tables 1-3 on that family (what a paper's released
+    tours or a batched model's are scored against), judged as any cell (:func:`judge_cells`)
+    in a Holm family of their own.  No reason is given: the reasons name a paper row's role
+    (baseline or model), which these rows have not."""
+    mine = ours.loc[ours["solver"].isin(rows), ["family", "solver"]]
+    beside = mine.merge(paper[paper["solver"] == "mmfl"].drop(columns="solver"), on="family")
+    if beside.empty:
+        return beside
+    return judge_cells(beside.assign(table=EXTERNAL_TABLE), ours, optimum, n_paper).assign(reason="")
+
+
+def _external_section(cells: pd.DataFrame | None, runs: pd.DataFrame) -> list[str]:
+    """The tours made elsewhere among the study's runs, their times marked declared."""
+    if cells is None or cells.empty:
+        return []
+    lines = [
+        f"## Tours made elsewhere{DECLARED_MARK} (declared times)",
+        "",
+        "Rows scored with `gtspbench evaluate` on this study's instances: every tour validated and "
+        "costed here, with gaps to the same references. Each is set beside the paper's MMFL cell "
+        f"of Tables 1-3 on its family and judged as the cells above (Holm over the {len(cells)} "
+        "comparisons of this section; counted in no summary). Their times are declared, not "
+        f"measured ({DECLARED_MARK.strip()}): from another machine and clock, so comparable with "
+        "neither ours nor the paper's.",
+        "",
+        "| family | row | paper MMFL Obj | our Obj (95% CI) | ours - paper % (95% CI) | p, Holm | "
+        "paper Gap % | our Gap % | solved | paper Time s | declared s | verdict |",
+        "|" + "---|" * 12,
+    ]
+    for _, r in cells.iterrows():
+        solved = "-" if np.isnan(r["solved"]) else f"{int(r['solved'])}/{int(r['instances'])}"
+        diff = format_interval(
+            r["difference_pct"],
+            r["difference_pct"] - r["difference_half_pct"],
+            r["difference_pct"] + r["difference_half_pct"],
+            1,
+        )
+        p = "-" if np.isnan(r["p_differs_holm"]) else f"{r['p_differs_holm']:.2g}"
+        seconds = "-" if np.isnan(r["cpu_s"]) or r["cpu_s"] == 0 else f"{r['cpu_s']:.3g}{DECLARED_MARK}"
+        lines.append(
+            f"| {r['family']} | {r['solver']}{DECLARED_MARK} | {_paper_cell(r['obj_paper'])} | "
+            f"{format_interval(r['obj_ours'], r['ci_low'], r['ci_high'])} | {diff} | {p} | "
+            f"{_paper_cell(r['gap_paper'])} | {_fmt(r['gap_ours'], 2)} | {solved} | "
+            f"{_paper_cell(r['time'])} | {seconds} | {r['verdict']} |"
+        )
+    counts = ", ".join(f"{kind} {int((cells['kind'] == kind).sum())}" for kind in KINDS)
+    mine = runs[runs["solver"].isin(set(cells["solver"]))]
+    return lines + ["", f"Counts: {len(cells)} cells: {counts}.", "", *declared_notes(mine), ""]
 
 
 def _ablation_notes() -> list[str]:
@@ -576,45 +675,188 @@ def _interval_notes(optimum: pd.DataFrame, n_paper: int) -> list[str]:
     return lines + [""]
 
 
-def _summary(cells: pd.DataFrame) -> list[str]:
-    """Counts per table and overall; the ablation's MMFL cells repeat Tables 1-3's (same family,
-    same value), so the overall count takes them once."""
+def _summary_groups(cells: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    """The summary's rows: each table, then every distinct cell (the ablation's MMFL cells
+    repeat Tables 1-3's, same family and value, so they are counted there only), neural and
+    classical rows apart."""
     repeat = repeats_tables(cells)
     distinct = cells[~repeat]
-    lines = ["## Summary", ""]
-    for label, title in TABLES:
-        lines.append(f"- {title}: {_counts(cells[cells['table'] == label])}.")
-    lines += [
-        f"- All distinct cells ({int(repeat.sum())} ablation MMFL cells repeat Tables 1-3 and are "
-        f"counted there only): {_counts(distinct)}."
+    return [
+        *[(title, cells[cells["table"] == label]) for label, title in TABLES],
+        (f"**all distinct cells** ({int(repeat.sum())} ablation MMFL cells repeat Tables 1-3)", distinct),
+        ("of which neural rows", distinct[distinct["neural"]]),
+        ("of which classical rows", distinct[~distinct["neural"]]),
     ]
-    neural = distinct[distinct["solver"].isin(NEURAL)]
-    lines += [
-        f"- Of which neural rows: {_counts(neural)}; classical rows: "
-        f"{_counts(distinct[~distinct['solver'].isin(NEURAL)])}."
+
+
+def _verdict_summary(cells: pd.DataFrame) -> list[str]:
+    """The verdicts counted per table (:func:`_tally`, the counts under each table below), and
+    one sentence on all distinct cells."""
+    groups = _summary_groups(cells)
+    t = _tally(groups[len(TABLES)][1])
+    missing = any(_tally(grp)[NOT_MEASURED] for _, grp in groups)
+    kinds = [DIFFERS, EQUIVALENT, INCONCLUSIVE, *([NOT_MEASURED] if missing else [])]
+    titles = {EQUIVALENT: f"equivalent within ±{100 * EQUIVALENCE_MARGIN:g}%"}
+    header = ["cells", *(titles.get(k, k) for k in kinds), *(f"{DIFFERS}: {why}" for why in REASONS)]
+    top = max(REASONS, key=lambda why: t[why])
+    lines = [
+        "## Verdicts",
+        "",
+        f"Of the paper's {t['cells']} distinct cells, {t[DIFFERS]} differ from our measurement, "
+        f"{t[EQUIVALENT]} are {titles[EQUIVALENT]} and {t[INCONCLUSIVE]} are inconclusive (no "
+        "evidence either way: our interval is too wide)"
+        + (f"; {t[NOT_MEASURED]} have no runs" if t[NOT_MEASURED] else "")
+        + (f". The most common reason for a difference: *{top}* ({t[top]} cells)." if t[DIFFERS] else "."),
+        "",
+        "| | " + " | ".join(header) + " |",
+        "|" + "---|" * (len(header) + 1),
     ]
-    return lines
+    for title, grp in groups:
+        g = _tally(grp)
+        lines.append(f"| {title} | {g['cells']} | " + " | ".join(str(g[k]) for k in (*kinds, *REASONS)) + " |")
+    return lines + [""]
+
+
+def _share(count: int, total: int) -> str:
+    return f"{100 * count / total:.2g}%"
+
+
+def _training_caveat(cells: pd.DataFrame, cards: dict[str, dict[str, Any]]) -> str:
+    """Our MMFL checkpoints' training instances (their cards, every warm-start level) against
+    the paper's budget."""
+    epochs, per_epoch = paper_training_budget()
+    paper = epochs * per_epoch
+    used = cells.loc[(cells["solver"] == "mmfl") & (cells["kind"] != NOT_MEASURED), "model"].dropna()
+    names = sorted({name for models in used for name in models.split(", ") if name})
+    totals = sorted(cards[name]["total_instances"] for name in names if name in cards)
+    budget = f"the paper's {paper:,} ({epochs} epochs x {per_epoch:,} instances)"
+    if not totals:
+        return f"**Training budget.** No MMFL cell has a run with a model card here, against {budget}."
+    low, high = totals[0], totals[-1]
+    ours = f"{low:,}" if low == high else f"{low:,} to {high:,}"
+    share = _share(low, paper) if low == high else f"{_share(low, paper)} to {_share(high, paper)}"
+    below = int((cells.loc[~repeats_tables(cells), "reason"] == MODEL_BELOW).sum())
+    uncarded = len(names) - len(totals)
+    models = f"{len(totals)} MMFL checkpoints were" if len(totals) > 1 else "MMFL checkpoint was"
+    return (
+        f"**Training budget.** Our {models} trained on {ours} instances{' each' if len(totals) > 1 else ''}, "
+        f"every warm-start level counted (their model cards), against {budget}: {share} of its budget, "
+        f"so a cell where our model is worse than the paper's ({below} distinct cells *{MODEL_BELOW}*) "
+        "measures our undertrained model, not the paper's"
+        + (f" ({uncarded} checkpoint(s) without a card not counted)" if uncarded else "")
+        + "."
+    )
+
+
+def _draws_caveat(cells: pd.DataFrame, n_paper: int) -> str:
+    """Our instances are other draws of the paper's families; where the paper's value is below
+    our certified optimum, its draws (or generator) are not ours."""
+    judged = cells[cells["kind"] != NOT_MEASURED]
+    ours = sorted({int(n) for n in judged["instances"].dropna()})
+    counts = f"{ours[0]}" if len(ours) == 1 else f"{ours[0]} to {ours[-1]}" if ours else "no"
+    distinct = cells[~repeats_tables(cells)]
+    below = distinct[distinct["reason"] == BELOW_OPTIMUM]
+    families = list(dict.fromkeys(below["family"]))
+    where = (
+        f"on {len(families)} of them ({', '.join(families)}) the paper's value lies below our "
+        f"certified optimal mean ({len(below)} distinct cells *{BELOW_OPTIMUM}*): no solver reaches it "
+        "on instances drawn as ours, so there the paper's draws, or its generator, are not ours"
+        if families
+        else "on none of them does the paper's value lie below our certified optimal mean"
+    )
+    return (
+        f"**Draws.** The paper's {n_paper} test instances per family are not published: ours "
+        f"({counts} per family, seeded, `datasets/`) are different draws of the same "
+        f"{cells['family'].nunique()} families, so every cell compares a mean over the paper's draws "
+        f"with a mean over ours (the paper's sampling error is added to each test); {where}."
+    )
+
+
+def _ms_range(seconds: pd.Series) -> str:
+    low, high = f"{1000 * seconds.min():.3g}", f"{1000 * seconds.max():.3g}"
+    return f"{low} ms" if low == high else f"{low} to {high} ms"
+
+
+def _latency_caveat(cells: pd.DataFrame, runs: pd.DataFrame, n_paper: int) -> str:
+    """The paper's Time (a GPU batch over its test set, nearly flat in n) beside our CPU times
+    of one instance at a time."""
+    mmfl = cells[(cells["solver"] == "mmfl") & (cells["table"] != "ablation")].copy()
+    mmfl["n"] = [_size_key(f)[0] for f in mmfl["family"]]
+    sized = mmfl[mmfl["n"] > 0].sort_values("n")
+    small, large = sized.iloc[0], sized.iloc[-1]
+    ours = mmfl[mmfl["kind"] != NOT_MEASURED]
+    gpu = _gpu_devices(cells)
+    our_mmfl = f"; our MMFL: {_ms_range(ours['cpu_s'] / ours['instances'])} per instance" if len(ours) else ""
+    stored = f"GPU runs stored: {', '.join(gpu)}" if gpu else "no GPU run stored"
+    return (
+        f"**Hardware and latency.** The paper's Time is seconds per test set of {n_paper} instances "
+        f"on a machine equipped with {paper_hardware()}; its MMFL's is {small['time']:.2f} s at {small['family']} and "
+        f"{large['time']:.2f} s at {large['family']} while n grows {large['n'] / small['n']:g}-fold "
+        f"({_ms_range(mmfl['time'] / n_paper)} per instance): the throughput of a batched pass over "
+        f"the set, not the latency of one instance. Ours are CPU seconds of one instance at a time "
+        f"on {_hardware(runs)}, summed over the set ({stored}{our_mmfl}), so the "
+        "Time columns set a throughput beside a latency on other machines; they are not "
+        "calibration-normalised here (the time-to-quality report, `results/time-to-quality/`, "
+        "states normalised times)."
+    )
+
+
+def _caveats(cells: pd.DataFrame, runs: pd.DataFrame, n_paper: int, cards: dict[str, dict[str, Any]]) -> list[str]:
+    """The three caveats a reviewer raises first, each one generated sentence."""
+    return [
+        "## Three caveats",
+        "",
+        f"1. {_training_caveat(cells, cards)}",
+        f"2. {_draws_caveat(cells, n_paper)}",
+        f"3. {_latency_caveat(cells, runs, n_paper)}",
+        "",
+    ]
+
+
+def _anchor(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading: lower case, punctuation dropped, spaces as hyphens."""
+    return re.sub(r"[^\w\- ]", "", heading.lower()).replace(" ", "-")
+
+
+def _contents(body: list[str]) -> list[str]:
+    """A link to each section of ``body``."""
+    headings = [line[3:] for line in body if line.startswith("## ")]
+    return ["## Contents", "", *[f"- [{h}](#{_anchor(h)})" for h in headings], ""]
+
+
+def nothing_to_judge(runs: pd.DataFrame, chosen: pd.DataFrame) -> str | None:
+    """Why no cell of the paper can be judged from ``chosen`` (no tour of any of its rows on
+    any of its families, nor a tour made elsewhere on them), or None: a file of empty cells
+    would read as a result."""
+    tables = pd.concat([paper_tables(), paper_ablation()], ignore_index=True)
+    cells = set(zip(tables["family"], tables["solver"]))
+    families = set(tables["family"])
+    runs = runs[runs["family"].isin(families)]
+    candidates = with_external(chosen[chosen["family"].isin(families)], runs)
+    ok = candidates[has_tour(candidates)]
+    if declared(ok).any() or any(cell in cells for cell in zip(ok["family"], ok["solver"])):
+        return None
+    return (
+        f"CLAIMS.md: none of the paper's {len(tables)} cells has runs: the study's runs have no tour "
+        f"of {', '.join(tables['solver'].unique())} on {', '.join(tables['family'].unique())}"
+    )
 
 
 def claims_text(runs: pd.DataFrame, chosen: pd.DataFrame) -> str:
     """CLAIMS.md: the paper's cells beside ``chosen`` (a study's current runs,
-    :mod:`gtspbench.publish.studies`); the references and optima use every run of ``runs``."""
+    :mod:`gtspbench.publish.studies`), and the tours made elsewhere on its instances
+    (:func:`gtspbench.analysis.selection.with_external`) in a section of their own; the
+    references and optima use every run of ``runs``.  A cell without runs says so
+    (``gtspbench claims`` refuses to write a file of such cells alone: :func:`nothing_to_judge`)."""
     tables, ablation = paper_tables(), paper_ablation()
     families = set(tables["family"])
     runs = runs[runs["family"].isin(families)]
     refs = references(runs)
-    chosen = chosen[chosen["family"].isin(families)].drop(columns=["ref", "certified", "gap"], errors="ignore")
-    chosen = with_gaps(chosen, refs)
+    chosen = with_external(chosen[chosen["family"].isin(families)], runs)
+    chosen = with_gaps(chosen.drop(columns=["ref", "certified", "gap"], errors="ignore"), refs)
     ours = measured(chosen)
     optimum = optimal_means(refs)
     n_paper, paper_instances = paper_test_instances(), paper_training_instances()
     cells = judge_cells(pd.concat([tables, ablation], ignore_index=True), ours, optimum, n_paper)
-    return render(cells, refs, optimum, chosen, n_paper, paper_instances, model_cards())
-
-
-def write_claims(runs: pd.DataFrame, path: Path, chosen: pd.DataFrame | None = None) -> Path:
-    """Write CLAIMS.md; ``chosen``: the runs gtspbench's side counts (default: the current runs
-    of every row, :func:`gtspbench.analysis.selection.current_runs`)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(claims_text(runs, current_runs(runs) if chosen is None else chosen))
-    return path
+    external = external_cells(tables, ours, set(chosen.loc[declared(chosen), "solver"]), optimum, n_paper)
+    return render(cells, refs, optimum, chosen, n_paper, paper_instances, model_cards(), external)

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import pandas as pd
 
 from gtspbench.analysis import render
 from gtspbench.analysis.bound_gaps import bound_markdown, bound_note
 from gtspbench.analysis.paired import paired_files
-from gtspbench.analysis.reports import (
+from gtspbench.analysis.tables import (
     GAP_REFERENCE,
     SUMMARY_HIT_NOTE,
     best_known_note,
@@ -201,12 +200,3 @@ def table_files(
         if tex is not None:
             out[f"{spec.key}.tex"] = tex
     return out
-
-
-def write_files(files: dict[str, str], out_dir: Path) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, text in files.items():
-        (out_dir / name).write_text(text)
-        written.append(out_dir / name)
-    return written

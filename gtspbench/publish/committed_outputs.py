@@ -19,7 +19,6 @@ import pandas as pd
 from gtspbench.errors import GtspbenchError
 from gtspbench.paths import results_dir
 from gtspbench.publish.export import RUN_COLUMNS, _runs
-from gtspbench.run.config import CONFIGS_DIR
 
 
 def committed_export() -> Path:
@@ -29,12 +28,6 @@ def committed_export() -> Path:
 def scratch_dir() -> Path:
     """Reports nobody commits (ignored by git)."""
     return results_dir() / "scratch"
-
-
-def is_embedded(config: Path, names: tuple[str, ...] | list[str]) -> bool:
-    """Whether ``config`` is the shipped config of one of ``names`` (a user's ``bench.yaml``
-    elsewhere is not: its tables are not the committed ones)."""
-    return config.resolve().parent == CONFIGS_DIR.resolve() and config.stem in names
 
 
 def checked_default(default: Path, store: Path, runs: pd.DataFrame) -> Path:

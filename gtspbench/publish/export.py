@@ -20,15 +20,17 @@ from __future__ import annotations
 import csv
 import gzip
 import io
-import json
 import math
 import os
 import tempfile
 import zlib
+from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
+from gtspbench import registry
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError, InvalidTourError
 from gtspbench.identity.run_key import instance_hash
 from gtspbench.instance import Instance
@@ -38,44 +40,14 @@ from gtspbench.instances.families import ALL_FAMILIES
 from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.paths import gtsplib_dir
 from gtspbench.run.file_paths import input_file, output_file
+from gtspbench.run.limits import MAX_COUNT
 from gtspbench.solver_api import Status
-from gtspbench.store import ROW_COLUMNS
+from gtspbench.store import ROW_COLUMNS, SOLVER_KINDS, RunRecord, decoded, with_kinds
 
 # columns read as text whatever they hold ("NA" is an instance name, not a missing value)
-TEXT_COLUMNS = (
-    "family",
-    "instance",
-    "solver",
-    "solver_name",
-    "solver_version",
-    "options",
-    "budget",
-    "config_hash",
-    "tour",
-    "status",
-    "message",
-    "metadata",
-    "machine",
-    "created_at",
-    "environment",
-    "backend",
-    "worker",
-    "instance_hash",
-    "files_hash",
-)
-REQUIRED_COLUMNS = (
-    "family",
-    "instance",
-    "solver",
-    "solver_name",
-    "solver_version",
-    "options",
-    "seed",
-    "budget",
-    "config_hash",
-    "status",
-    "created_at",
-)
+TEXT_COLUMNS = tuple(f.name for f in fields(RunRecord) if f.metadata["sql"].startswith("TEXT"))
+# columns every row has (NOT NULL without a default)
+REQUIRED_COLUMNS = tuple(f.name for f in fields(RunRecord) if f.metadata["sql"].endswith("NOT NULL"))
 
 # a run as a record, whatever identity it is keyed by (re-keying changes config hashes)
 RUN_COLUMNS = ("family", "instance", "solver", "seed", "budget", "created_at")
@@ -86,8 +58,8 @@ MAX_FIELD_CHARS = 1 << 20  # a tour of 20,000 vertices is about 120 KB; metadata
 MAX_ROWS = 5_000_000  # a hundred times the committed export
 COST_RTOL = 1e-9  # a stored cost must be the recomputed one, to rounding
 # integer columns: each value must fit SQLite's INTEGER (a seed of 2**70 does not)
-INTEGER_COLUMNS = ("id", "seed", "n", "m", "work_limit")
-SQLITE_INTEGER = (-(2**63), 2**63 - 1)
+INTEGER_COLUMNS = ("id", *(f.name for f in fields(RunRecord) if f.metadata["sql"].startswith("INTEGER")))
+SQLITE_INTEGER = (-MAX_COUNT - 1, MAX_COUNT)
 
 
 def _bounded_text(path: Path) -> io.StringIO:
@@ -142,7 +114,9 @@ def read_export(path: Path, validate: bool = True) -> pd.DataFrame:
             too_long = runs[column].fillna("").str.len() > MAX_FIELD_CHARS
             if too_long.any():
                 raise FormatError(
-                    str(path), int(too_long.idxmax()) + 2, f"{column} longer than {MAX_FIELD_CHARS} characters"
+                    str(path),
+                    int(too_long.to_numpy().argmax()) + 2,
+                    f"{column} longer than {MAX_FIELD_CHARS} characters",
                 )
     if validate:  # before sorting: a row's position is its line in the file
         problem = first_bad_row(runs)
@@ -151,7 +125,7 @@ def read_export(path: Path, validate: bool = True) -> pd.DataFrame:
             raise FormatError(str(path), index + 2, why)  # + header, 1-based
     if "id" in runs:
         runs = runs.sort_values("id", ignore_index=True, kind="stable")
-    return runs
+    return with_kinds(runs)  # an export made before the column: each row gets its solver's kind
 
 
 def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
@@ -160,6 +134,8 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
     statuses = {s.value for s in Status}
     families = {*ALL_FAMILIES, GTSPLIB}
     instances = _Instances()
+    kinds: dict[str, str | None] = {}
+    row: Any  # an itertuples row: a field per column
     for position, row in enumerate(runs.itertuples(index=False)):
         r = row._asdict()
         name, family, status = r["instance"], r["family"], r["status"]
@@ -167,6 +143,9 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
             return position, f"unknown status {str(status)[:20]!r}"
         if family not in families:
             return position, f"unknown family {str(family)[:20]!r}"
+        problem = _kind_problem(r, kinds)
+        if problem:
+            return position, problem
         problem = _integer_problem(r)
         if problem:
             return position, problem
@@ -193,7 +172,7 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
         if not has_tour:
             return position, f"a tour with status {status}"
         try:
-            tour = json.loads(tour_text)
+            tour = decoded(tour_text)
             if not (isinstance(tour, list) and all(isinstance(v, int) and not isinstance(v, bool) for v in tour)):
                 raise ValueError("not a list of vertex indices")
             checked = instance.validate(tour)
@@ -210,7 +189,24 @@ def first_bad_row(runs: pd.DataFrame) -> tuple[int, str] | None:
     return None
 
 
-def _integer_problem(row: dict) -> str:
+def _kind_problem(row: dict[str, Any], kinds: dict[str, str | None]) -> str:
+    """Why a row's ``solver_kind`` is not one gtspbench writes for its solver, or "" (a missing
+    one is filled in after reading; a solver not installed here is judged by the value alone)."""
+    kind = row.get("solver_kind")
+    if kind is None or (isinstance(kind, float) and math.isnan(kind)):
+        return ""
+    if kind not in SOLVER_KINDS:
+        return f"unknown solver kind {str(kind)[:20]!r} (one of {', '.join(SOLVER_KINDS)})"
+    name = str(row["solver_name"])
+    if name not in kinds:
+        known = registry.kind_of(name)
+        kinds[name] = None if known is None else known.value
+    if kinds[name] is not None and kind != kinds[name]:
+        return f"solver kind {kind!r} is not {name[:40]}'s ({kinds[name]})"
+    return ""
+
+
+def _integer_problem(row: dict[str, Any]) -> str:
     """Why a row's integer columns cannot be stored as they are (SQLite's INTEGER), or ""."""
     low, high = SQLITE_INTEGER
     for column in INTEGER_COLUMNS:
@@ -261,7 +257,7 @@ class _Instances:
             return None
 
 
-def _runs(frame: pd.DataFrame) -> set[tuple]:
+def _runs(frame: pd.DataFrame) -> set[tuple[str, ...]]:
     return set(frame[list(RUN_COLUMNS)].astype(str).itertuples(index=False, name=None))
 
 
@@ -288,7 +284,8 @@ def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             # mtime 0: the same runs give the same bytes, so git sees only real changes
-            runs.to_csv(fh, index=False, compression={"method": "gzip", "mtime": 0})
+            columns = [c for c in ("id", *ROW_COLUMNS) if c in runs]  # the store's order, whatever the frame's
+            runs[columns].to_csv(fh, index=False, compression={"method": "gzip", "mtime": 0})
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(temp, out)

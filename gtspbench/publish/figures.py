@@ -2,8 +2,9 @@
 beside the PNG as a JSON sidecar, which `gtspbench rebuild --check` compares instead of pixels)
 and draws itself on demand, so checking never needs a plotting backend.
 
-Route maps per family (one panel per distinct best tour) and the performance profiles (one per
-budget) come from the ``bench`` study's current runs; gap against time from the ``anytime``
+Route maps per family (one panel per distinct best tour), the performance profiles (one per
+budget), gap and time against n on the scale families, and the per-instance gap distributions
+per family come from the ``bench`` study's current runs; gap against time from the ``anytime``
 study's, on the instances every solver ran at every limit; the family figures from the committed
 datasets (the generators' instances, checked by `gtspbench datasets verify`).  Every figure is
 drawn from its sidecar's data (and the instance it names), so a check of the sidecar is a check
@@ -12,6 +13,7 @@ of every drawn point.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from collections.abc import Callable
@@ -22,20 +24,55 @@ from typing import Any
 import pandas as pd
 
 from gtspbench.analysis.references import references, with_gaps
-from gtspbench.analysis.run_metadata import construction_only, own_stop, parse
+from gtspbench.analysis.run_metadata import construction_only, own_stop
 from gtspbench.analysis.selection import with_tour
-from gtspbench.analysis.statistics import mean_interval
+from gtspbench.analysis.statistics import mean_interval, per_instance
+from gtspbench.analysis.tables import declared_notes, row_labels, row_order, stale_flags, stale_notes
+from gtspbench.instance import Instance
 from gtspbench.instances.datasets import load
-from gtspbench.instances.families import FAMILIES, ROBOTICS, SCALE_UP
+from gtspbench.instances.families import ALL_FAMILIES, FAMILIES, ROBOTICS, SCALE, SCALE_UP
+from gtspbench.paper.layout import family_title
+from gtspbench.store import decoded, decoded_mapping
 
 FAMILY_FIGURE_INDICES = (0, 1, 2)
 
 
-def _plots():
-    """The drawing module, imported only to draw (matplotlib is slow to import)."""
-    from gtspbench.publish import plots
+# each figure's drawing: its module is imported only to draw (matplotlib is slow to import)
+def _draw_family(family: str, instances: list[Instance], path: Path) -> Path:
+    from gtspbench.publish.plots import family_figure
 
-    return plots
+    return family_figure(family, instances, path)
+
+
+def _draw_routes(family: str, data: dict[str, Any], path: Path) -> Path:
+    from gtspbench.publish.plots import route_map
+
+    return route_map(load(family, 0), data, path)
+
+
+def _draw_profile(data: dict[str, Any], path: Path) -> Path:
+    from gtspbench.publish.plots import performance_profile
+
+    return performance_profile(_profile_panels(data), path)
+
+
+def _draw_gap_vs_time(data: dict[str, Any], path: Path) -> Path:
+    """The gap-against-time drawing, shared with the time-to-quality study's figures."""
+    from gtspbench.publish.time_to_quality_plots import gap_vs_time
+
+    return gap_vs_time(data, path)
+
+
+def _draw_gap_vs_n(data: dict[str, Any], path: Path) -> Path:
+    from gtspbench.publish.plots import gap_vs_n
+
+    return gap_vs_n(data, path)
+
+
+def _draw_gap_distributions(data: dict[str, Any], path: Path) -> Path:
+    from gtspbench.publish.plots import gap_distributions
+
+    return gap_distributions(data, path)
 
 
 @dataclass(frozen=True)
@@ -85,16 +122,19 @@ def family_figures() -> list[Figure]:
                     "name": inst.name,
                     "n": int(inst.n),
                     "m": int(inst.m),
-                    "coords_sha256": hashlib.sha256(inst.coords.tobytes()).hexdigest(),
+                    "coords_sha256": _coords_sha256(inst),
                     "clusters": [int(c) for c in inst.cluster_of],
                 }
                 for inst in insts
             ],
         }
-        out.append(
-            Figure(f"family-{family}", data, lambda path, f=family, i=insts: _plots().family_figure(f, i, path), 0)
-        )
+        out.append(Figure(f"family-{family}", data, functools.partial(_draw_family, family, insts), 0))
     return out
+
+
+def _coords_sha256(inst: Instance) -> str:
+    assert inst.coords is not None  # the families' generators place every vertex
+    return hashlib.sha256(inst.coords.tobytes()).hexdigest()
 
 
 def _canonical(tour: list[int]) -> tuple[int, ...]:
@@ -124,23 +164,23 @@ def route_maps(runs: pd.DataFrame) -> list[Figure]:
         panels: dict[tuple[int, ...], dict[str, Any]] = {}
         for solver, g in sorted(rows.groupby("solver"), key=lambda kv: kv[0]):
             r = g.sort_values(["cost", "id"]).iloc[0]
-            tour = [int(v) for v in json.loads(r["tour"])]
+            tour = [int(v) for v in decoded(r["tour"])]
             panel = panels.setdefault(
                 _canonical(tour),
                 {"solvers": [], "tour": tour, "cost": float(r["cost"]), "gap": float(r["gap"]), "construction": False},
             )
             panel["solvers"].append(solver)
-            panel["construction"] |= construction_only(parse(r["metadata"]))
+            panel["construction"] |= construction_only(decoded_mapping(r["metadata"]))
         data = {
             "instance": f"{family}-000",  # the drawn points: these coordinates, these tours
-            "coords_sha256": hashlib.sha256(load(family, 0).coords.tobytes()).hexdigest(),
+            "coords_sha256": _coords_sha256(load(family, 0)),
             "panels": sorted(panels.values(), key=lambda d: (d["cost"], d["solvers"])),
         }
         out.append(
             Figure(
                 f"routes-{family}",
                 data,
-                lambda path, f=family, d=data: _plots().route_map(load(f, 0), d, path),
+                functools.partial(_draw_routes, family, data),
                 len(rows),
             )
         )
@@ -171,7 +211,7 @@ def performance_profile(runs: pd.DataFrame) -> list[Figure]:
         Figure(
             "performance-profile",
             data,
-            lambda path, d=data: _plots().performance_profile(_profile_panels(d), path),
+            functools.partial(_draw_profile, data),
             len(ok),
         )
     ]
@@ -199,8 +239,8 @@ def gap_vs_time(runs: pd.DataFrame) -> list[Figure]:
     for (solver, limit), g in timed.groupby(["solver", "time_limit"]):
         ok = g[g["toured"]]
         ci = mean_interval(ok["gap"])
-        built = sum(construction_only(parse(m)) for m in ok["metadata"])
-        stopped = sum(own_stop(parse(m)) for m in g["metadata"])
+        built = sum(construction_only(decoded_mapping(m)) for m in ok["metadata"])
+        stopped = sum(own_stop(decoded_mapping(m)) for m in g["metadata"])
         rows.append(
             {
                 "solver": solver,
@@ -231,11 +271,96 @@ def gap_vs_time(runs: pd.DataFrame) -> list[Figure]:
         "paper": "",
         "notes": notes,
     }
-    return [Figure("gap-vs-time", data, lambda path, d=data: _ttq_plots().gap_vs_time(d, path), len(timed))]
+    return [Figure("gap-vs-time", data, functools.partial(_draw_gap_vs_time, data), len(timed))]
 
 
-def _ttq_plots():
-    """The gap-against-time drawing, shared with the time-to-quality study's figures."""
-    from gtspbench.publish import time_to_quality_plots
+def _number(value: float) -> float | None:
+    """A sidecar's number: None where there is none (an interval of one instance)."""
+    return None if pd.isna(value) else float(value)
 
-    return time_to_quality_plots
+
+def _labelled(runs: pd.DataFrame) -> pd.DataFrame:
+    """``runs`` with ``row``: the tables' row label (budget, stale and declared marks)."""
+    return runs.assign(row=row_labels(runs))
+
+
+def _marks_notes(runs: pd.DataFrame) -> list[str]:
+    """What the labels' marks stand for, and that a point counting stale runs is hollow."""
+    stale = stale_notes(runs)
+    hollow = ["Hollow markers: the point counts stale runs (the † rows)."] if stale else []
+    return hollow + stale + declared_notes(runs)
+
+
+def gap_vs_n(runs: pd.DataFrame) -> list[Figure]:
+    """Per row (``runs``: the bench study's, with gaps), the mean gap over the instances with a
+    tour (with its 95% BCa interval) and the mean CPU seconds per instance over every run,
+    against n on the scale families the study ran; exact's row, which makes the references, is
+    drawn for its time."""
+    scale = [f for f in SCALE + SCALE_UP if f in set(runs["family"])]
+    if len(scale) < 2:
+        return []
+    sub = _labelled(_with_gaps(runs[runs["family"].isin(scale)]))
+    # the stored n counts the depot: vertex 0 of every generated instance, beside the n points
+    sizes = {f: int(g["n"].max()) - 1 for f, g in sub.groupby("family")}
+    instances = sub.groupby("family")["instance"].nunique()
+    rows, notes = [], []
+    for row in row_order(sub):
+        mine = sub[sub["row"] == row]
+        points = []
+        for family in scale:
+            g = mine[mine["family"] == family]
+            if g.empty:
+                continue
+            gaps = per_instance(with_tour(g), (), "gap")["gap"]
+            ci = mean_interval(gaps)
+            n, count = sizes[family], int(instances[family])
+            cpu = _number(per_instance(g, (), "cpu_s")["cpu_s"].mean())
+            points.append(
+                {
+                    "family": family,
+                    "n": n,
+                    "instances": count,
+                    "tours": len(gaps),
+                    "mean_gap": _number(ci.mean),
+                    "gap_low": _number(ci.low),
+                    "gap_high": _number(ci.high),
+                    "mean_cpu_s": cpu,
+                    "stale": int(stale_flags(g).sum()),
+                }
+            )
+            if cpu == 0:
+                notes.append(f"{row} at n={n}: a mean CPU time of 0 s (below the clock's resolution), not drawn")
+            if len(gaps) < count:
+                notes.append(f"{row} at n={n}: a tour on {len(gaps)} of {count} instances (its mean gap is over those)")
+        rows.append({"row": row, "points": points})
+    notes += _marks_notes(sub)
+    if (sub["solver_name"] == "exact").any():
+        notes.append("exact makes the references (the best stored tours): drawn for its time.")
+    notes.append("The paper's MMFL values are not drawn: its instances are other draws of these families.")
+    data = {"families": scale, "rows": rows, "notes": notes}
+    return [Figure("gap-vs-n", data, functools.partial(_draw_gap_vs_n, data), len(sub))]
+
+
+def gap_distributions(runs: pd.DataFrame) -> list[Figure]:
+    """Per family and row (``runs``: the bench study's, with gaps), the gap of every instance
+    (its mean over seeds; None: no tour), so that spread and outliers show, not only the mean."""
+    if runs.empty:
+        return []
+    sub = _labelled(_with_gaps(runs))
+    stored = set(sub["family"])
+    order = [f for f in ALL_FAMILIES if f in stored] + sorted(stored - set(ALL_FAMILIES))
+    rows = row_order(sub)
+    panels = []
+    for family in order:
+        fam = sub[sub["family"] == family]
+        names = sorted(fam["instance"].unique())
+        cells = []
+        for row in rows:
+            g = fam[fam["row"] == row]
+            if g.empty:
+                continue
+            gaps = per_instance(with_tour(g), (), "gap").set_index("instance")["gap"].reindex(names)
+            cells.append({"row": row, "gaps": [_number(v) for v in gaps], "stale": int(stale_flags(g).sum())})
+        panels.append({"family": family, "title": family_title(family), "instances": names, "rows": cells})
+    data = {"rows": rows, "families": panels, "notes": _marks_notes(sub)}
+    return [Figure("gap-distributions", data, functools.partial(_draw_gap_distributions, data), len(sub))]

@@ -58,8 +58,10 @@ def numbers_agree(expected: str, committed: str) -> bool:
     decimals = _decimals(expected)
     if decimals == 0 or decimals != _decimals(committed):
         return False
-    unit = Decimal(1).scaleb(a.as_tuple().exponent)  # one unit of the last printed digit
-    return unit == Decimal(1).scaleb(b.as_tuple().exponent) and abs(a - b) == unit
+    exp_a, exp_b = a.as_tuple().exponent, b.as_tuple().exponent
+    assert isinstance(exp_a, int) and isinstance(exp_b, int)  # NaN and infinities have no decimals
+    unit = Decimal(1).scaleb(exp_a)  # one unit of the last printed digit
+    return unit == Decimal(1).scaleb(exp_b) and abs(a - b) == unit
 
 
 def first_difference(expected: str, committed: str) -> tuple[int, str, str, int] | None:

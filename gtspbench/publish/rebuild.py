@@ -1,6 +1,8 @@
-"""Every committed artifact regenerated from ``results/runs.csv.gz`` alone: the study tables
-(``results/tables/<study>/``), ``results/CLAIMS.md``, the README's generated sections, the
-figures (PNG, with a JSON sidecar of the data each plots) and ``results/README.md``, which
+"""Every committed artifact regenerated from ``results/runs.csv.gz`` alone: one loop over the
+committed studies and the reports each names (:mod:`gtspbench.publish.reports`: the study tables
+under ``results/tables/<study>/``, ``results/CLAIMS.md``, the figures as PNG with a JSON sidecar
+of the data each plots, the time-to-quality folder, the learning curve), then the generated
+sections of the README and docs pages those artifacts fill, and ``results/README.md``, which
 lists each artifact with the study and command that wrote it, the runs behind it, and the
 newest of those runs (its date and the code commit it recorded).
 
@@ -19,54 +21,26 @@ the working tree's commit, so the check passes until the runs or the code change
 
 from __future__ import annotations
 
-import importlib.metadata
-import json
+import posixpath
 import re
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from pathlib import Path
 
 import pandas as pd
 
-from gtspbench.analysis.references import references, with_gaps
 from gtspbench.errors import FormatError
-from gtspbench.paper.layout import table_files
 from gtspbench.paths import REPO_ROOT, results_dir
-from gtspbench.publish import figures, manifest, numeric_diff
+from gtspbench.publish import manifest, numeric_diff
+from gtspbench.publish.artifacts import Artifact, Built, Inputs
 from gtspbench.publish.export import read_export
-from gtspbench.publish.studies import COMMITTED, load_study
-
-README_SECTIONS = {
-    "table1": "results/tables/bench/table1_scale.md",  # marker -> generated file
-    "gtsplib": "results/tables/gtsplib/summary.md",
-    "time-to-quality": f"{manifest.TIME_TO_QUALITY_DIR}/readme.md",
-}
-TIME_TO_QUALITY_STUDY = "time-to-quality"
-CLAIMS_STUDY = "bench"
-ROUTES_STUDY = "bench"
-ANYTIME_STUDY = "anytime"
-ARTIFACT_GROUP = "gtspbench.artifacts"
+from gtspbench.publish.reports import build_study
+from gtspbench.publish.studies import committed_studies
+from gtspbench.store import decoded_mapping
 
 
-@dataclass
-class Artifact:
-    path: str  # relative to the repository root
-    text: str
-    study: str
-    command: str
-    runs: pd.DataFrame | None = None  # the runs behind it (None: none, e.g. generator figures)
-    figure: figures.Figure | None = None  # a figure's sidecar: the PNG is drawn from this
-
-    @property
-    def png(self) -> str:
-        """A figure's PNG: the sidecar's path with the suffix .png."""
-        return str(Path(self.path).with_suffix(".png"))
-
-
-@dataclass
-class Rebuild:
-    artifacts: list[Artifact] = field(default_factory=list)
-    skipped: list[str] = field(default_factory=list)  # what could not be built here, and why
-    kept: list[str] = field(default_factory=list)  # folders not built here: left as committed
+def _literal(text: str) -> Callable[[re.Match[str]], str]:
+    """A ``re.sub`` replacement that inserts ``text`` as it is (its backslashes are no escapes)."""
+    return lambda _: text
 
 
 def read_runs(path: Path | None = None) -> pd.DataFrame:
@@ -80,36 +54,16 @@ def read_runs(path: Path | None = None) -> pd.DataFrame:
     return runs
 
 
-def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
-    """Every artifact's content (and, for figures, its drawing) from ``runs``; paths are
-    relative to ``root`` (whose README.md gets the generated sections)."""
-    out = Rebuild()
-    refs = references(runs)
-    gapped = with_gaps(runs, refs)
-    chosen = {}
-    for name in COMMITTED:
-        study = load_study(name)
-        sel = study.select(gapped)  # as studies.study_runs, with the references computed once
-        chosen[name] = sel
-        for fname, text in table_files(sel, refs, study.tables).items():
-            out.artifacts.append(
-                Artifact(f"results/tables/{name}/{fname}", text, name, f"gtspbench report --config {name}", sel)
-            )
-    out.artifacts += _claims(runs, chosen[CLAIMS_STUDY], out)
-    out.artifacts += _time_to_quality(runs, out)
-    out.artifacts += _plugin_artifacts(out, root)
-    out.artifacts += _readme(out, root)
-    figs = (
-        [(f, "generators") for f in figures.family_figures()]
-        + [(f, ROUTES_STUDY) for f in figures.route_maps(chosen[ROUTES_STUDY])]
-        + [(f, ROUTES_STUDY) for f in figures.performance_profile(chosen[ROUTES_STUDY])]
-        + [(f, ANYTIME_STUDY) for f in figures.gap_vs_time(chosen[ANYTIME_STUDY])]
-    )
-    for fig, study in figs:
-        behind = None if study == "generators" else chosen[study]
-        out.artifacts.append(
-            Artifact(f"results/figures/{fig.name}.json", fig.sidecar(), study, "gtspbench figures", behind, fig)
-        )
+def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Built:
+    """Every artifact's content (and, for figures, its drawing) from ``runs``: each report of
+    each committed study (:func:`gtspbench.publish.studies.committed_studies`), then the pages
+    their sections fill and results/README.md; paths are relative to ``root`` (whose README.md
+    and docs pages get the generated sections)."""
+    inputs = Inputs(runs, root)
+    out = Built()
+    for study in committed_studies():
+        out.add(build_study(inputs, study))
+    out.artifacts += _pages(out, root)
     out.artifacts.append(
         Artifact(
             "results/README.md",
@@ -122,7 +76,7 @@ def build(runs: pd.DataFrame, root: Path = REPO_ROOT) -> Rebuild:
     return out
 
 
-def with_manifest(built: Rebuild, root: Path, runs_path: Path, paper: Path | None = None) -> Rebuild:
+def with_manifest(built: Built, root: Path, runs_path: Path, paper: Path | None = None) -> Built:
     """``built`` plus results/rebuild-manifest.json (the quick check's record)."""
     from gtspbench.paper.cells import PAPER_SOURCE
 
@@ -137,114 +91,48 @@ def with_manifest(built: Rebuild, root: Path, runs_path: Path, paper: Path | Non
     return built
 
 
-def _claims(runs: pd.DataFrame, chosen: pd.DataFrame, out: Rebuild) -> list[Artifact]:
-    from gtspbench.paper.cells import PAPER_SOURCE
-    from gtspbench.paper.claims import claims_text
-
-    if not PAPER_SOURCE.exists():
-        out.skipped.append(f"results/CLAIMS.md: the paper's source {PAPER_SOURCE} is not here")
-        return []
-    return [
-        Artifact(
-            "results/CLAIMS.md",
-            claims_text(runs, chosen),
-            CLAIMS_STUDY,
-            f"gtspbench claims --config {CLAIMS_STUDY}",
-            chosen,
-        )
-    ]
-
-
-def _time_to_quality(runs: pd.DataFrame, out: Rebuild) -> list[Artifact]:
-    """results/time-to-quality/: its tables, answer and figures (its own report module).  The
-    study's instance list includes GTSPLIB files chosen by their headers: without the files
-    the folder cannot be rebuilt, and is left as committed."""
-    from gtspbench.paths import gtsplib_dir
-    from gtspbench.publish.studies import config_path
-    from gtspbench.publish.time_to_quality import report, study_runs
-    from gtspbench.run.config import build_config, load_yaml
-
-    if not gtsplib_dir().is_dir():
-        out.skipped.append(
-            f"{manifest.TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
-            f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)"
-        )
-        out.kept.append(manifest.TIME_TO_QUALITY_DIR)
-        return []
-    sweep = build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep
-    behind = study_runs(runs, sweep)
-    texts, figs = report(runs, sweep)
-    command = f"gtspbench time-to-quality --config {TIME_TO_QUALITY_STUDY}"
-    arts = [
-        Artifact(f"{manifest.TIME_TO_QUALITY_DIR}/{name}", text, TIME_TO_QUALITY_STUDY, command, behind)
-        for name, text in texts.items()
-    ]
-    arts += [
-        Artifact(
-            f"{manifest.TIME_TO_QUALITY_DIR}/{fig.name}.json",
-            fig.sidecar(),
-            TIME_TO_QUALITY_STUDY,
-            command,
-            behind,
-            fig,
-        )
-        for fig in figs
-    ]
+def _pages(out: Built, root: Path) -> list[Artifact]:
+    """Each page of ``manifest.PAGES`` that holds generated sections, each section replaced by
+    the text of the artifact that fills it (a study's ``sections``: :attr:`Artifact.section`)."""
+    made = {a.section: a for a in out.artifacts if a.section is not None}
+    arts = []
+    for page in manifest.pages(root):
+        rel = page.relative_to(root).as_posix()
+        text = page.read_text()
+        markers = [m for m in made if f"<!-- {m}:start -->" in text]
+        if not markers:
+            continue
+        runs, studies = [], []
+        for marker in markers:
+            source = made[marker]
+            start, end = f"<!-- {marker}:start -->", f"<!-- {marker}:end -->"
+            section = f"{start}\n{_relative_links(source.text, rel)}\n{end}"
+            text = re.sub(re.escape(start) + ".*?" + re.escape(end), _literal(section), text, flags=re.S)
+            runs.append(source.runs)
+            studies.append(source.study)
+        behind = pd.concat(runs).drop_duplicates("id") if runs else None
+        study = ", ".join(dict.fromkeys(studies)) or "-"
+        arts.append(Artifact(rel, text, study, "gtspbench rebuild (generated sections)", behind))
     return arts
 
 
-def _plugin_artifacts(out: Rebuild, root: Path) -> list[Artifact]:
-    """Artifacts that installed packages build (entry point group :data:`ARTIFACT_GROUP`: a
-    name X and a function ``(root) -> (artifacts, notes)`` writing under results/X/, such as
-    mmfl's learning curve), so the core never imports a solver.  A builder that cannot be
-    loaded here (its extra is not installed) leaves its folder as committed."""
-    arts: list[Artifact] = []
-    for entry in sorted(importlib.metadata.entry_points(group=ARTIFACT_GROUP), key=lambda e: e.name):
-        folder = f"results/{entry.name}"
-        try:
-            builder = entry.load()
-        except ImportError as exc:
-            out.skipped.append(f"{folder}/: built by {entry.value}, which needs {exc.name} here")
-            out.kept.append(folder)
-            continue
-        built, notes = builder(root)
-        arts += built
-        out.skipped += notes
-    return arts
+_LINK = re.compile(r"(\]\()([^)#:\s]+)(\))")  # a Markdown link's target that is a path, not a URL
 
 
-def _readme(out: Rebuild, root: Path) -> list[Artifact]:
-    """README.md with each generated section replaced by its source artifact's text."""
-    readme = root / "README.md"
-    text = readme.read_text()
-    made = {a.path: a for a in out.artifacts}
-    runs, studies = [], []
-    for marker, source in README_SECTIONS.items():
-        start, end = f"<!-- {marker}:start -->", f"<!-- {marker}:end -->"
-        if source not in made or start not in text:
-            continue
-        section = f"{start}\n{made[source].text}\n{end}"
-        text = re.sub(re.escape(start) + ".*?" + re.escape(end), lambda _, s=section: s, text, flags=re.S)
-        runs.append(made[source].runs)
-        studies.append(made[source].study)
-    behind = pd.concat(runs).drop_duplicates("id") if runs else None
-    return [
-        Artifact(
-            "README.md",
-            text,
-            ", ".join(dict.fromkeys(studies)) or "-",
-            "gtspbench rebuild (generated sections)",
-            behind,
-        )
-    ]
+def _relative_links(text: str, page: str) -> str:
+    """A generated text's links (relative to the repository root) made relative to ``page``,
+    so that a section spliced into docs/ still finds its figures."""
+    folder = posixpath.dirname(page)
+    if not folder:
+        return text
+    return _LINK.sub(lambda m: m.group(1) + posixpath.relpath(m.group(2), folder) + m.group(3), text)
 
 
 def _newest(runs: pd.DataFrame | None) -> tuple[int, str, str]:
     if runs is None or runs.empty:
         return 0, "-", "-"
     last = runs.sort_values(["created_at", "id"]).iloc[-1]
-    env = json.loads(last["environment"]) if isinstance(last["environment"], str) else {}
-    commit = (env.get("versions") or {}).get("gtspbench") or "not recorded"
+    commit = (decoded_mapping(last["environment"]).get("versions") or {}).get("gtspbench") or "not recorded"
     return len(runs), str(last["created_at"]), commit
 
 
@@ -290,7 +178,7 @@ def provenance(
     return "\n".join(lines) + "\n"
 
 
-def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
+def differences(built: Built, root: Path = REPO_ROOT) -> list[str]:
     """One line per committed file that differs from its rebuild (numbers within the tolerance
     of :mod:`gtspbench.publish.numeric_diff`; the line names the first differing line and the two
     values), is missing, or is in a generated folder without being generated, and per recorded
@@ -316,14 +204,14 @@ def differences(built: Rebuild, root: Path = REPO_ROOT) -> list[str]:
     return problems + manifest.recorded_problems(root) + manifest.stale_files(root, expected, built.kept)
 
 
-def manifest_is_stale(built: Rebuild, root: Path = REPO_ROOT) -> bool:
+def manifest_is_stale(built: Built, root: Path = REPO_ROOT) -> bool:
     """Whether the committed manifest no longer matches the inputs (the next check is slow)."""
     path = root / manifest.MANIFEST
     text = next((a.text for a in built.artifacts if a.path == manifest.MANIFEST), None)
     return text is not None and (not path.exists() or path.read_text() != text)
 
 
-def write(built: Rebuild, root: Path = REPO_ROOT, draw: bool = True) -> list[Path]:
+def write(built: Built, root: Path = REPO_ROOT, draw: bool = True) -> list[Path]:
     """Write every artifact that changed, draw each figure whose data changed or whose PNG is
     missing (none if ``draw`` is False), and remove the stale files of the generated folders;
     returns the files written."""

@@ -1,4 +1,4 @@
-"""Figures of the robot and scale-up families: three instances each, clusters coloured, with
+"""Figures of the robot families: three instances each, clusters coloured, with
 the racks (warehouse), walls (indoor) and headings (dubins) drawn from the generator's site.
 Kept apart from :mod:`gtspbench.publish.plots`, which draws the paper's families and the results."""
 
@@ -12,15 +12,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.patches import Rectangle
 
-from gtspbench.instances.datasets import load
-from gtspbench.instances.families import ROBOTICS, SCALE_UP, site
+from gtspbench.instances.families import site
 from gtspbench.instances.generators import Site
-from gtspbench.publish.plots import family_figure, titled
+from gtspbench.publish.plots import save_figure, titled
 
 
-def _draw_site(ax, s: Site) -> None:
+def _draw_site(ax: Axes, s: Site) -> None:
     cmap = plt.get_cmap("tab20")
     for x0, y0, x1, y1 in s.racks:
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="0.8", edgecolor="0.5", lw=0.5))
@@ -81,14 +81,4 @@ def robot_family_figure(
         _draw_site(ax, s)
         ax.set_title(_title(family, i, s), fontsize=8)
     titled(fig, family, 190)
-    path = path or out_dir / f"family-{family}.png"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
-
-
-def new_family_figures(out_dir: Path) -> list[Path]:
-    """results/figures/family-*.png of the robot and the scale-up families."""
-    scale = [family_figure(f, [load(f, i) for i in (0, 1, 2)], out_dir / f"family-{f}.png") for f in SCALE_UP]
-    return [robot_family_figure(f, out_dir) for f in ROBOTICS] + scale
+    return save_figure(fig, path or out_dir / f"family-{family}.png")

@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 import textwrap
 from pathlib import Path
+from typing import Any, cast
 
 import matplotlib
 
@@ -14,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from gtspbench.publish.plots import performance_profile, solver_colours
+from gtspbench.publish.plots import performance_profile, save_figure, solver_colours
 
 _MARKERS = "s^vDPX*<>"
 CONSTRUCTION_SHARE = 0.5  # a point is hollow when at least this share of its tours is construction
@@ -47,7 +48,7 @@ def _limits(values: list[float], log: bool) -> tuple[float, float]:
     return bottom, max(hi * 2.5, 2 * _LINTHRESH)  # symlog: x2.5 is a marker's height at 30%
 
 
-def gap_vs_time(data: dict, path: Path) -> Path:
+def gap_vs_time(data: dict[str, Any], path: Path) -> Path:
     """Mean gap (%) against time per instance (log x, symlog y) for one family: a line with a
     bootstrap band per anytime solver, a point with an interval per neural setting, the paper's
     MMFL as a star at its Obj relative to our reference; notes below for what the lines hide."""
@@ -65,7 +66,7 @@ def gap_vs_time(data: dict, path: Path) -> Path:
         g = g[g["tours"] == g["runs"]].sort_values("limit_s")
         if g.empty:
             continue
-        colour = colours[solver]
+        colour = colours[str(solver)]
         ax.plot(g["limit_s"], g["mean_gap"], "-", color=colour, lw=1.2, label=solver)
         band = g[g["gap_low"].notna()]
         ax.fill_between(band["limit_s"], band["gap_low"], band["gap_high"], color=colour, alpha=0.15, lw=0)
@@ -74,6 +75,7 @@ def gap_vs_time(data: dict, path: Path) -> Path:
         ax.plot(g["limit_s"][hollow], g["mean_gap"][hollow], "o", ms=4.5, mfc="white", color=colour)
         xs += list(g["limit_s"])
         ys += list(g["mean_gap"]) + list(band["gap_low"]) + list(band["gap_high"])
+    row: Any  # an itertuples row: a field per column, of that column's type
     for marker, row in zip(_MARKERS, pts.itertuples() if len(pts) else []):
         if pd.isna(row.mean_gap):
             continue
@@ -119,13 +121,10 @@ def gap_vs_time(data: dict, path: Path) -> Path:
     fig.tight_layout()
     # below the axes' labels; bbox_inches="tight" grows the PNG to hold it
     fig.text(0.01, -0.01, "\n".join(wrapped), fontsize=6.5, va="top", ha="left")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
-def profile(data: dict, path: Path, tau_max: float = 1.5) -> Path:
+def profile(data: dict[str, Any], path: Path, tau_max: float = 1.5) -> Path:
     """Dolan-More profiles of the anytime solvers, one panel per limit over its instances: a
     solver not run at a limit is left out of that panel; a run without a tour never counts."""
     runs = _frame(data["runs"])
@@ -133,7 +132,7 @@ def profile(data: dict, path: Path, tau_max: float = 1.5) -> Path:
     for limit, g in runs.groupby("time_limit"):
         # a row per instance run at this limit; a tried solver without a tour has an empty cost
         costs = g.groupby(["family", "instance", "solver"])["cost"].min().unstack("solver")
-        panels[_limit_label(float(limit))] = costs.reindex(columns=sorted(set(g["solver"])))
+        panels[_limit_label(cast(float, limit))] = costs.reindex(columns=sorted(set(g["solver"])))
     return performance_profile(panels, path, tau_max, unit="instances")
 
 

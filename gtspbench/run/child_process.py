@@ -50,7 +50,7 @@ def die_with_parent(parent_pid: int | None = None, oom_first: bool = False) -> N
         os._exit(1)
 
 
-def kill_group(process: subprocess.Popen) -> None:
+def kill_group(process: subprocess.Popen[bytes]) -> None:
     """SIGKILL ``process`` and everything in its process group; reap it."""
     with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(process.pid, signal.SIGKILL)
@@ -79,7 +79,7 @@ class _Output:
     """The program's stdout and stderr, read as they come; the last :data:`TAIL_BYTES` of each
     kept.  ``poll`` rather than ``select``: a worker's descriptors may pass FD_SETSIZE."""
 
-    def __init__(self, process: subprocess.Popen, pidfd: int | None) -> None:
+    def __init__(self, process: subprocess.Popen[bytes], pidfd: int | None) -> None:
         assert process.stdout is not None and process.stderr is not None
         self.out, self.err = process.stdout.fileno(), process.stderr.fileno()
         self.tails = {self.out: bytearray(), self.err: bytearray()}
@@ -117,7 +117,7 @@ def _pidfd(pid: int) -> int | None:
         return None
 
 
-def _has_exited(process: subprocess.Popen) -> bool:
+def _has_exited(process: subprocess.Popen[bytes]) -> bool:
     """Whether ``process`` exited, leaving it unreaped where the system allows: a zombie's
     pid cannot be reused, so killing its group afterwards cannot hit someone else's."""
     if hasattr(os, "waitid"):
@@ -128,7 +128,9 @@ def _has_exited(process: subprocess.Popen) -> bool:
     return process.poll() is not None
 
 
-def _read_until_exit(process: subprocess.Popen, output: _Output, pidfd: int | None, deadline: float | None) -> bool:
+def _read_until_exit(
+    process: subprocess.Popen[bytes], output: _Output, pidfd: int | None, deadline: float | None
+) -> bool:
     """Read the output until ``process`` exits (True) or ``deadline`` passes (False)."""
     while not _has_exited(process):
         left = None if deadline is None else deadline - time.monotonic()

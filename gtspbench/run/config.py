@@ -7,7 +7,10 @@ Keys: ``families`` (names, ``all``, ``gtsplib``), ``instances`` (``0-29``), ``gt
 ``time_per_cluster``, ``work_limit``; or a list of such), ``solver_budgets`` (solver name ->
 budget, overriding ``budget`` for that solver, e.g. the exact solver), ``order`` (``solver``,
 the default, ``limit`` or ``instance``: see :attr:`gtspbench.run.runner.Sweep.order`), ``workers``, ``store``,
-``tables`` (the report's tables, keys of :data:`gtspbench.paper.layout.TABLES`; the sweep ignores it).
+``tables`` (the report's tables, keys of :data:`gtspbench.paper.layout.TABLES`), ``reports`` and
+``sections`` (an embedded study's committed reports and the generated page sections they fill:
+:mod:`gtspbench.publish.studies`); the sweep ignores these three.  :func:`parse_config` checks
+every setting without loading an instance; :func:`build_config` then loads them.
 Unknown keys, duplicate keys and bad values are errors that name the file and line: every
 value is type-checked (a key is a name, a boolean is no number), each seed against each
 solver's own range, and a label names one row (never another solver's name, never another
@@ -20,7 +23,7 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Hashable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,13 +33,13 @@ import yaml
 
 from gtspbench import registry
 from gtspbench.errors import ConfigError, FormatError, GtspbenchError, UnavailableError, did_you_mean
+from gtspbench.instance import Instance
 from gtspbench.instances.collections import GTSPLIB, expand_families, load_collection
 from gtspbench.instances.families import ALL_FAMILIES
 from gtspbench.paths import default_store
-from gtspbench.run.runner import MAX_COUNT, ORDERS, BudgetSpec, SolverSpec, Sweep
+from gtspbench.run.limits import MAX_COUNT, MAX_WORKERS
+from gtspbench.run.runner import ORDERS, BudgetSpec, SolverSpec, Sweep
 from gtspbench.run.solver_labels import parse_spec
-
-MAX_WORKERS = 1024
 
 CONFIG_KEYS = {
     "families",
@@ -50,6 +53,8 @@ CONFIG_KEYS = {
     "workers",
     "store",
     "tables",
+    "reports",
+    "sections",
 }
 BUDGET_KEYS = {"time_limit", "time_per_cluster", "work_limit"}
 GTSPLIB_KEYS = {"max_vertices", "min_vertices", "symmetric", "instances"}
@@ -58,8 +63,8 @@ GTSPLIB_KEYS = {"max_vertices", "min_vertices", "symmetric", "instances"}
 class _UniqueKeyLoader(yaml.SafeLoader):
     """A YAML loader that refuses duplicate mapping keys (PyYAML keeps the last silently)."""
 
-    def construct_mapping(self, node, deep=False):
-        seen = {}
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Hashable, Any]:
+        seen: dict[Hashable, int] = {}
         for key_node, _ in node.value:
             if not isinstance(key_node, yaml.ScalarNode):  # `? [1, 2]`: a list as a key
                 kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
@@ -106,6 +111,26 @@ class RunConfig:
         ]
 
 
+@dataclass(frozen=True)
+class ParsedConfig:
+    """A config's settings, checked; its instances named (families and selections), not loaded."""
+
+    families: tuple[str, ...]
+    instances: str | None  # the selection of each generated family (None: all)
+    gtsplib: dict[str, Any]  # the GTSPLIB filter, its ``instances`` selection included
+    solvers: tuple[SolverSpec, ...]
+    unavailable: tuple[tuple[SolverSpec, str], ...]  # as RunConfig.unavailable
+    seeds: tuple[int, ...]
+    budgets: tuple[BudgetSpec, ...]
+    order: str
+    workers: int
+    store: Path
+
+    def sweep(self, instances: list[Instance]) -> Sweep:
+        """The sweep of these settings over ``instances`` (an empty list: its rows only)."""
+        return Sweep(instances, list(self.solvers), list(self.seeds), list(self.budgets), self.order)
+
+
 def usable_cores() -> int:
     """The cores this process may run on (its affinity mask, else the machine's count)."""
     try:
@@ -145,7 +170,7 @@ def _check_expansion(text: str, path: Path) -> None:
     root = yaml.compose(text, Loader=yaml.SafeLoader)
     sizes: dict[int, int] = {}
 
-    def size(node) -> int:
+    def size(node: yaml.Node) -> int:
         key = id(node)
         if key not in sizes:
             sizes[key] = 0  # a recursive alias counts once (SafeLoader builds it as a cycle)
@@ -281,7 +306,7 @@ def _budget(value: Any) -> BudgetSpec:
         values = {k: (_whole(v) if k == "work_limit" else float(v)) for k, v in value.items()}
     except (TypeError, ValueError, OverflowError):
         raise ConfigError(f"budget values must be numbers, got {value}") from None
-    return BudgetSpec(**values)
+    return BudgetSpec(**values)  # type: ignore[arg-type]  # work_limit's value is the int
 
 
 def _whole(value: Any) -> int:
@@ -349,18 +374,11 @@ def _items(value: Any, key: str) -> list[tuple[str, Any]]:
     return [(key, value)]
 
 
-def build_config(data: dict[str, Any]) -> RunConfig:
-    """A RunConfig from a settings mapping (from YAML or CLI flags)."""
-    path = data.get("__path__", "command line")
-    lines = data.get("__lines__", {})
-
-    def where(key: str) -> str:
-        for k in (key, key.split("[")[0].split(".")[0]):
-            if k in lines:
-                return f"{path}:{lines[k]}"
-        return str(path)
-
-    try:
+def parse_config(data: dict[str, Any]) -> ParsedConfig:
+    """Every setting of a mapping (from YAML or CLI flags) checked, without loading an instance:
+    what a report needs to select a study's runs (:mod:`gtspbench.publish.studies`)."""
+    where = _locator(data)
+    with _naming(data):
         families: list[tuple[str, str]] = []  # (family, where it was named)
         for loc, item in _items(data.get("families", ["all"]), "families"):
             with _at(where(loc)):
@@ -380,19 +398,6 @@ def build_config(data: dict[str, Any]) -> RunConfig:
             _expect(data.get("instances"), (str, int, type(None)), "instances must be a selection such as 0-9,12")
         with _at(where("gtsplib")):  # checked even when the family is not selected
             filt = _gtsplib_filter(data.get("gtsplib"))
-        instances = []
-        for fam, _ in families:
-            if fam == GTSPLIB:
-                with _at(where("gtsplib")):
-                    sel = filt.pop("instances", None)
-                    instances += load_collection(GTSPLIB, None if sel is None else str(sel), **filt)
-            else:
-                with _at(where("instances")):
-                    sel = data.get("instances")
-                    instances += load_collection(fam, None if sel is None else str(sel))
-        with _at(where("families")):
-            if not instances:
-                raise ConfigError("no instances selected (check families, instances and the gtsplib filters)")
         seeds = []
         for loc, item in _items(data.get("seeds", [0]), "seeds"):
             with _at(where(loc)):
@@ -453,12 +458,72 @@ def build_config(data: dict[str, Any]) -> RunConfig:
                 raise ConfigError(f"order must be one of {', '.join(ORDERS)}, got {order!r}")
         with _at(where("store")):
             _expect(data.get("store"), (str, Path, type(None)), "store must be a file path")
+    selection = data.get("instances")
+    return ParsedConfig(
+        tuple(f for f, _ in families),
+        None if selection is None else str(selection),
+        filt,
+        tuple(solvers),
+        tuple(skipped),
+        tuple(seeds),
+        tuple(budgets or [BudgetSpec()]),
+        order,
+        workers,
+        Path(data.get("store") or default_store()),
+    )
+
+
+def resolve_instances(data: dict[str, Any], parsed: ParsedConfig) -> list[Instance]:
+    """The instances a parsed config selects, loaded (GTSPLIB files are read here)."""
+    where = _locator(data)
+    with _naming(data):
+        instances = []
+        for fam in parsed.families:
+            if fam == GTSPLIB:
+                with _at(where("gtsplib")):
+                    filt = dict(parsed.gtsplib)
+                    sel = filt.pop("instances", None)
+                    instances += load_collection(GTSPLIB, None if sel is None else str(sel), **filt)
+            else:
+                with _at(where("instances")):
+                    instances += load_collection(fam, parsed.instances)
+        with _at(where("families")):
+            if not instances:
+                raise ConfigError("no instances selected (check families, instances and the gtsplib filters)")
+    return instances
+
+
+def build_config(data: dict[str, Any]) -> RunConfig:
+    """A RunConfig from a settings mapping (from YAML or CLI flags): parsed, then its
+    instances loaded."""
+    parsed = parse_config(data)
+    return RunConfig(parsed.sweep(resolve_instances(data, parsed)), parsed.workers, parsed.store, parsed.unavailable)
+
+
+@contextmanager
+def _naming(data: dict[str, Any]) -> Iterator[None]:
+    """Errors raised inside name the config's file, unless they already name a place."""
+    path = data.get("__path__", "command line")
+    try:
+        yield
     except _Located:
         raise
     except GtspbenchError as exc:
         raise ConfigError(str(exc) if str(path) in str(exc) else f"{path}: {exc}") from None
-    store = Path(data.get("store") or default_store())
-    return RunConfig(Sweep(instances, solvers, seeds, budgets or [BudgetSpec()], order), workers, store, tuple(skipped))
+
+
+def _locator(data: dict[str, Any]) -> Callable[[str], str]:
+    """``file:line`` of a key of ``data`` (the file alone where the key has no line)."""
+    path = data.get("__path__", "command line")
+    lines = data.get("__lines__", {})
+
+    def where(key: str) -> str:
+        for k in (key, key.split("[")[0].split(".")[0]):
+            if k in lines:
+                return f"{path}:{lines[k]}"
+        return str(path)
+
+    return where
 
 
 _FILTER_FLAGS = {"max_vertices": "--max-vertices", "min_vertices": "--min-vertices", "symmetric": "--symmetric-only"}

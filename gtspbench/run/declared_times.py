@@ -7,9 +7,9 @@ not comparable with the harness's own measurements.
 
 from __future__ import annotations
 
-import json
-
 import pandas as pd
+
+from gtspbench.store import decoded_mapping
 
 TIMING_KEY = "timing"
 PER_INSTANCE = "declared per instance, not measured"
@@ -28,6 +28,6 @@ def declared(runs: pd.DataFrame) -> pd.Series:
 def timing_of(environment: object) -> str:
     """How a run's times were obtained: one of the declared kinds, or ``measured``."""
     try:
-        return str(json.loads(environment)[TIMING_KEY])  # type: ignore[arg-type]
-    except (TypeError, ValueError, KeyError):
+        return str(decoded_mapping(environment)[TIMING_KEY])
+    except KeyError:
         return "measured"

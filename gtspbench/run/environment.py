@@ -10,14 +10,17 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
-import json
 import os
 import platform
 import subprocess
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gtspbench.paths import REPO_ROOT
+from gtspbench.store import decoded_mapping
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 PACKAGES = ("numpy", "torch", "ortools", "elkai", "numba", "highspy", "pyvrp")
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
@@ -87,12 +90,12 @@ def _describe(env: dict[str, Any]) -> str:
     )
 
 
-def environment_notes(runs) -> list[str]:
+def environment_notes(runs: pd.DataFrame) -> list[str]:
     """Table notes: the software and thread settings of the runs in ``runs`` (a DataFrame)."""
     if "environment" not in runs.columns:
         return ["Software: not recorded (store written before gtspbench recorded it)."]
     recorded = runs["environment"].dropna()
-    described = sorted({_describe(json.loads(e)) for e in recorded if e and e != "{}"})
+    described = sorted({_describe(decoded_mapping(e)) for e in recorded if e and e != "{}"})
     notes = []
     if len(described) == 1:
         notes.append(f"Software: {described[0]}.")

@@ -21,8 +21,10 @@ import os
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from gtspbench import registry
 from gtspbench.errors import GtspbenchError
@@ -51,12 +53,12 @@ class Verdict:
         return self.difference is None
 
 
-def probe_tasks(config: str | Path = PROBE_CONFIG) -> dict[str, list[dict]]:
+def probe_tasks(config: str | Path = PROBE_CONFIG) -> dict[str, list[dict[str, Any]]]:
     """solver name -> its probe solves: (instance file, options, seed, work limit)."""
     path = Path(config)
     cfg = build_config(load_yaml(path if path.exists() else embedded_config(str(config))))
     sweep = cfg.sweep
-    tasks: dict[str, list[dict]] = {}
+    tasks: dict[str, list[dict[str, Any]]] = {}
     for spec, inst, seed, bspec in sweep.tasks():
         if not spec.solver_class().capabilities.deterministic:
             continue
@@ -75,7 +77,7 @@ def probe_tasks(config: str | Path = PROBE_CONFIG) -> dict[str, list[dict]]:
     return tasks
 
 
-def run_probe(tree: Path, tasks: list[dict]) -> list[dict]:
+def run_probe(tree: Path, tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The results of ``tasks`` solved by the code of ``tree``, in a fresh interpreter."""
     with tempfile.TemporaryDirectory(prefix="gtspbench-probe-") as folder:
         task_file, out_file = Path(folder) / "tasks.json", Path(folder) / "out.json"
@@ -97,12 +99,15 @@ def run_probe(tree: Path, tasks: list[dict]) -> list[dict]:
         return json.loads(out_file.read_text())
 
 
-def _digest(results: list[dict]) -> str:
+def _digest(results: list[dict[str, Any]]) -> str:
     return hashlib.sha256(json.dumps(results, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def prove(
-    rev: str, solvers: list[str] | None = None, config: str | Path = PROBE_CONFIG, progress=lambda _: None
+    rev: str,
+    solvers: list[str] | None = None,
+    config: str | Path = PROBE_CONFIG,
+    progress: Callable[[str], None] = lambda _: None,
 ) -> list[Verdict]:
     """Probe every solver whose code hash differs between ``rev`` and the working tree."""
     try:

@@ -23,6 +23,7 @@ import contextlib
 import dataclasses
 import faulthandler
 import fcntl
+import functools
 import gc
 import os
 import pickle
@@ -40,7 +41,8 @@ import uuid
 from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
-from typing import Any
+from types import TracebackType
+from typing import TYPE_CHECKING, Any
 
 import cloudpickle
 
@@ -52,6 +54,9 @@ from gtspbench.run.environment import THREAD_VARIABLES, environment_info
 from gtspbench.run.machine import machine_info, run_queue_wait
 from gtspbench.run.scratch import remove_orphaned_scratch, remove_scratch_of
 from gtspbench.solver_api import Budget, Solution, Solver, Status
+
+if TYPE_CHECKING:
+    from distributed import Client, LocalCluster
 
 _HEADER = struct.Struct(">Q")
 _MAX_WAIT_S = 1e8  # select() overflows near 9.2e9 s; no limit is meant to be longer
@@ -110,7 +115,7 @@ class Task:
     key: int
     solver: type[Solver]
     options: tuple[tuple[str, Any], ...]
-    instance: Instance | None
+    instance: Instance
     seed: int
     budget: Budget
 
@@ -218,7 +223,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
         limit = memory_limit_mb << 20
         resource.setrlimit(resource.RLIMIT_DATA, (limit, limit))
     _write(write_fd, _frame(("hello", machine_info(), environment_info())))
-    solvers: dict[tuple, Solver] = {}
+    solvers: dict[tuple[str, str, str, str], Solver] = {}
     while True:
         try:
             task: Task = _read(read_fd)
@@ -241,7 +246,7 @@ def worker_main(read_fd: int, write_fd: int, memory_limit_mb: int | None, parent
             if key not in solvers:
                 solver = task.solver(**dict(task.options))
                 told = _frame(("compiling", getattr(task.solver, "name", task.solver.__name__)))
-                with jit_notice.watching(lambda told=told: _write(write_fd, told)):
+                with jit_notice.watching(functools.partial(_write, write_fd, told)):
                     solver.warm_up()  # untimed: JIT compilation, model loading
                 solvers[key] = solver
                 gc.collect()
@@ -324,7 +329,7 @@ class WorkerProcess:
     def __init__(self, isolation: Isolation, label: str = "local"):
         self.isolation = isolation
         self.label = label
-        self.proc: subprocess.Popen | None = None
+        self.proc: subprocess.Popen[bytes] | None = None
         self.machine: dict[str, str] = {}
         self.environment: dict[str, Any] = {}
         self.closed = False
@@ -343,7 +348,9 @@ class WorkerProcess:
         self.spawn()
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         if exc_type is not None:  # interrupted, or the input was refused: nothing to finish
             self.kill()
         self.close()
@@ -554,6 +561,7 @@ class WorkerProcess:
             if msg is None or msg is _GONE:
                 wall = time.monotonic() - started
                 if msg is None:  # overran: ask where it is stuck, then kill it
+                    assert self.proc is not None  # spawned by _send, never unset
                     self.proc.send_signal(signal.SIGUSR1)
                     time.sleep(0.2)
                 cpu, returncode, tail = self._stop(kill=msg is None)
@@ -655,7 +663,7 @@ class DaskBackend:
         self.workers = max(1, workers)
         self.isolation = isolation or Isolation()
 
-    def _client(self):
+    def _client(self) -> tuple[Client, LocalCluster | None]:
         import logging
 
         from distributed import Client, LocalCluster

@@ -30,6 +30,7 @@ which is what makes the tables mark them.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -50,15 +51,15 @@ from gtspbench.instances.families import ALL_FAMILIES
 from gtspbench.instances.gtsplib import read_gtsplib
 from gtspbench.run.declared_times import BATCH_SPREAD, NOT_GIVEN, PER_INSTANCE, TIMING_KEY
 from gtspbench.run.environment import software_versions
-from gtspbench.solver_api import Solution, SolverOutput, Status, checked_solution
+from gtspbench.run.limits import MAX_SECONDS
+from gtspbench.solver_api import Solution, SolverKind, SolverOutput, Status, checked_solution
 from gtspbench.store import RunRecord, Store
 
-EXTERNAL = "external"  # the solver name of every such run (no registry solver has it)
+EXTERNAL = SolverKind.EXTERNAL.value  # the solver name of every such run (no registry solver has it), and its kind
 VERSION = "1"  # of this file format and scoring
 BUDGET = "external"  # the budget label: the harness set no limit
 MACHINE = {"host": EXTERNAL, "cpu": "not recorded: tours made elsewhere"}
 MAX_FILE_BYTES = 256 << 20
-MAX_SECONDS = 1e6  # = gtspbench.run.runner.MAX_SECONDS: a longer time is a typo
 MAX_LABEL_CHARS = 100
 TOUR_KEYS = {"instance", "tour", "seed"}
 TIME_KEYS = {"instance", "seconds", "seed"}
@@ -96,7 +97,7 @@ class Evaluation:
     instances: int  # of the family's, how many have a tour in the file
     family_size: int
     new: int
-    by_status: Counter
+    by_status: Counter[str]
     timing: str
     first_failure: str = ""
 
@@ -177,10 +178,10 @@ class FamilyInstances:
         self.family = family
         self._loaders: dict[str, Callable[[], Instance]]
         if family == GTSPLIB:
-            self._loaders = {p.stem: (lambda p=p: read_gtsplib(p)) for p in gtsplib_files()}
+            self._loaders = {p.stem: functools.partial(read_gtsplib, p) for p in gtsplib_files()}
         else:
             self._loaders = {
-                f"{family}-{i:03d}": (lambda i=i: datasets.load(family, i))
+                f"{family}-{i:03d}": functools.partial(datasets.load, family, i)
                 for i in range(datasets.INSTANCES_PER_FAMILY)
             }
         self._loaded: dict[str, Instance] = {}
@@ -387,6 +388,7 @@ def record_submission(sub: Submission, store: Store) -> Evaluation:
             worker="",
             instance_hash=instance_hash(inst),
             files_hash=str(sub.options["tours_sha256"])[:12],
+            solver_kind=EXTERNAL,
         )
         result.new += store.add(record)
     return result

@@ -90,7 +90,7 @@ def kill_adopted(before: set[int], limit_s: float = 5.0) -> set[int]:
     """SIGKILL every child of this process not in ``before``, and all their descendants, and
     reap the children (their orphans come to us in turn: repeat until none is left, for at
     most ``limit_s`` seconds); the pids killed."""
-    me, killed = os.getpid(), set()
+    me, killed = os.getpid(), set[int]()
     deadline = time.monotonic() + limit_s
     while time.monotonic() < deadline:
         parents = _parents()

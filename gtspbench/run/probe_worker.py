@@ -12,10 +12,13 @@ solver's status, tour and cost, with the time left out (a probe compares tours, 
 import importlib
 import json
 import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 
-def _reader():
-    for module in ("gtspbench.instances.gtsplib", "gtspbench.instances.gtsplib"):
+def _reader() -> Callable[[str | Path], Any]:
+    for module in ("gtspbench.instances.gtsplib", "gtspbench.gtsplib"):  # this layout, the one before
         try:
             return importlib.import_module(module).read_gtsplib
         except ImportError:
@@ -30,8 +33,8 @@ def main(tree: str, tasks_path: str, out_path: str) -> int:
     read = _reader()
     with open(tasks_path) as fh:
         tasks = json.load(fh)
-    solvers: dict = {}
-    instances: dict = {}
+    solvers: dict[tuple[str, str], Any] = {}
+    instances: dict[str, Any] = {}
     results = []
     for task in tasks:
         key = (task["solver"], json.dumps(task["options"], sort_keys=True))

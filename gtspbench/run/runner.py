@@ -24,6 +24,7 @@ from gtspbench.instance import Instance
 from gtspbench.run import jit_notice, stopping
 from gtspbench.run.environment import code_version
 from gtspbench.run.execution import Isolation, Outcome, Task, make_backend
+from gtspbench.run.limits import MAX_COUNT, MAX_SECONDS
 from gtspbench.solver_api import Budget, Solver
 from gtspbench.store import RunRecord, Store
 
@@ -81,10 +82,6 @@ class SolverSpec:
 
     def config_hash(self) -> str:
         return self.identity().config_hash
-
-
-MAX_SECONDS = 1e6  # about 11.6 days: any longer limit is a typo (and overflows timers)
-MAX_COUNT = 2**63 - 1  # SQLite's INTEGER: a work limit or a seed must fit in a row
 
 
 @dataclass(frozen=True)
@@ -219,6 +216,7 @@ def _record(
         worker=outcome.worker,
         instance_hash=inst_hash,
         files_hash=identity.files,
+        solver_kind=cls.kind.value,
     )
 
 
@@ -290,7 +288,8 @@ def run_sweep(
         spec.build()  # fail fast on unknown or unavailable solvers and bad options
     plan = plan_sweep(sweep, store)
     summary = SweepSummary(skipped=len(plan.stored))
-    todo, tasks = [], []
+    todo: list[tuple[SolverSpec, Instance, int, BudgetSpec, Budget]] = []
+    tasks: list[Task] = []
     for spec, inst, seed, bspec in plan.missing:
         budget = bspec.resolve(inst)
         tasks.append(Task(len(todo), spec.solver_class(), spec.options, inst, seed, budget))

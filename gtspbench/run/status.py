@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import statistics
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 from gtspbench.run.runner import Sweep, plan_sweep
 from gtspbench.store import Store
@@ -47,7 +48,7 @@ class StudyStatus:
     solvers: list[SolverStatus] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)  # solvers not available here
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @property
@@ -57,7 +58,7 @@ class StudyStatus:
 
 def study_status(name: str, sweep: Sweep, store: Store) -> StudyStatus:
     plan = plan_sweep(sweep, store)
-    heads = {key[:5] for key in store}
+    heads = {key[:5] for key in store.keys(dirty=True)}  # every stored head, a dirty tree's too
     times = store.wall_times()
     rows: dict[str, SolverStatus] = {}
     for spec, *_ in plan.stored:

@@ -15,6 +15,7 @@ import signal
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _requested: list[int] = []  # the signals received since handled() began
@@ -29,12 +30,12 @@ class Stopped(KeyboardInterrupt):
         self.exit_status = 128 + signum
 
 
-def _raise(signum: int, frame) -> None:
+def _raise(signum: int, frame: FrameType | None) -> None:
     _requested.append(signum)
     raise Stopped(signum)
 
 
-def _record(signum: int, frame) -> None:
+def _record(signum: int, frame: FrameType | None) -> None:
     _requested.append(signum)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -53,35 +54,63 @@ FBUF, CH_COST, EDGES, SCRATCH = range(4)
 BATCH_SECONDS = 0.02  # wall time of one numba call: bounds the overshoot of a time limit
 
 
+# The kernels' arguments, grouped by role in tuples of arrays (numba passes a NamedTuple as a
+# plain struct of its arrays: no object, no reference counting in the allocation-free kernels).
+class Progress(NamedTuple):
+    """Where the search is (``ist``, ``fst``: indices STAGE.. and TEMP..), its parameters
+    (``ip``, ``fp``: Q_COLD.., P_NUM_ITER..) and its tours (rows CURRENT..)."""
+
+    ist: np.ndarray
+    fst: np.ndarray
+    ip: np.ndarray
+    fp: np.ndarray
+    tours: np.ndarray
+
+
+class Operators(NamedTuple):
+    """The operator table (:func:`solvers.alns.weights.operator_table`) and, per phase, each
+    operator's weight, score and use count."""
+
+    kinds: np.ndarray
+    values: np.ndarray
+    offsets: np.ndarray
+    weights: np.ndarray
+    scores: np.ndarray
+    counts: np.ndarray
+
+
+class Problem(NamedTuple):
+    """The instance as the kernels read it: costs, the clusters (``verts`` is the search's own
+    copy: members get shuffled) and the vertex-to-cluster distances."""
+
+    costs: np.ndarray
+    cluster_of: np.ndarray
+    ptr: np.ndarray
+    verts: np.ndarray
+    from_set: np.ndarray
+    to_set: np.ndarray
+    near_set: np.ndarray
+
+
+class Work(NamedTuple):
+    """Scratch rows of the iteration (``iwork``: REMOVED.., ``fwork``: FBUF..) and of the local
+    optimisation (:func:`solvers.alns.localopt.work_arrays`)."""
+
+    iwork: np.ndarray
+    fwork: np.ndarray
+    opt_iwork: np.ndarray
+    opt_fwork: np.ndarray
+
+
 @allocation_free
-def remove_insert(
-    rng,
-    ist,
-    fst,
-    ip,
-    fp,
-    tours,
-    kinds,
-    values,
-    offsets,
-    weights,
-    scores,
-    counts,
-    costs,
-    cluster_of,
-    ptr,
-    verts,
-    from_set,
-    to_set,
-    near_set,
-    iwork,
-    fwork,
-    opt_iwork,
-    opt_fwork,
-) -> float:
+def remove_insert(rng: np.random.Generator, progress: Progress, ops: Operators, problem: Problem, work: Work) -> float:
     """One GLNS iteration's trial: rotate the current tour at random, remove 2..max_removals
     vertices, re-insert their clusters, maybe re-optimise; score the three operators used.
-    Returns the trial's cost (the trial is ``tours[TRIAL]``)."""
+    Returns the trial's cost (the trial is ``progress.tours[TRIAL]``)."""
+    ist, fst, ip, fp, tours = progress
+    kinds, values, offsets, weights, scores, counts = ops
+    costs, cluster_of, ptr, verts, from_set, to_set, near_set = problem
+    iwork, fwork, opt_iwork, opt_fwork = work
     m = tours.shape[1]
     cur, trial = tours[CURRENT], tours[TRIAL]
     shift = below(rng, m)
@@ -181,34 +210,14 @@ def copy_tour(src: np.ndarray, dst: np.ndarray, m: int) -> None:
 
 @allocation_free
 def trial_iterations(
-    rng,
-    budget,
-    ist,
-    fst,
-    ip,
-    fp,
-    tours,
-    kinds,
-    values,
-    offsets,
-    weights,
-    scores,
-    counts,
-    costs,
-    cluster_of,
-    ptr,
-    verts,
-    from_set,
-    to_set,
-    near_set,
-    iwork,
-    fwork,
-    opt_iwork,
-    opt_fwork,
+    rng: np.random.Generator, budget: int, progress: Progress, ops: Operators, problem: Problem, work: Work
 ) -> int:
     """Iterations of the trial in progress until it ends (no improvement for too long: the
     stage becomes NEW_WARM, before the budget is checked) or ``budget`` have run; returns
     the number run."""
+    ist, fst, ip, fp, tours = progress
+    costs, cluster_of, ptr, verts, from_set, to_set, _ = problem
+    opt_iwork, opt_fwork = work.opt_iwork, work.opt_fwork
     m = tours.shape[1]
     fast, slow = ip[Q_FAST] == 1, ip[Q_SLOW] == 1
     cur, best, trial = tours[CURRENT], tours[BEST_T], tours[TRIAL]
@@ -225,31 +234,7 @@ def trial_iterations(
             return done
         if ist[ITER] > fp[P_NUM_ITER] / 2.0 and ist[PHASE] == EARLY:
             ist[PHASE] = MID
-        cost = remove_insert(
-            rng,
-            ist,
-            fst,
-            ip,
-            fp,
-            tours,
-            kinds,
-            values,
-            offsets,
-            weights,
-            scores,
-            counts,
-            costs,
-            cluster_of,
-            ptr,
-            verts,
-            from_set,
-            to_set,
-            near_set,
-            iwork,
-            fwork,
-            opt_iwork,
-            opt_fwork,
-        )
+        cost = remove_insert(rng, progress, ops, problem, work)
         if accept(rng, cost, fst[CUR], fst[TEMP], fp[P_ACCEPT]):
             if slow:
                 cost = opt_cycle(
@@ -303,36 +288,16 @@ def trial_iterations(
 
 @njit(cache=True)
 def advance(
-    rng,
-    max_iters,
-    ist,
-    fst,
-    ip,
-    fp,
-    tours,
-    kinds,
-    values,
-    offsets,
-    weights,
-    scores,
-    counts,
-    costs,
-    cluster_of,
-    ptr,
-    verts,
-    from_set,
-    to_set,
-    near_set,
-    iwork,
-    fwork,
-    opt_iwork,
-    opt_fwork,
+    rng: np.random.Generator, max_iters: int, progress: Progress, ops: Operators, problem: Problem, work: Work
 ) -> int:
     """Run the search for at most ``max_iters`` iterations; returns the number run.  Stage
     changes (new trials) are free and happen before the budget is checked, so the first call
     always builds an initial tour.  ``ist[STAGE] == DONE`` once every cold trial has ended.
     It builds the initial tours, which allocate; the iterations run allocation-free
     (:func:`trial_iterations`)."""
+    ist, fst, ip, fp, tours = progress
+    weights, scores, counts = ops.weights, ops.scores, ops.counts
+    costs, ptr, verts, from_set, to_set = problem.costs, problem.ptr, problem.verts, problem.from_set, problem.to_set
     m = tours.shape[1]
     cur, best, lowest = tours[CURRENT], tours[BEST_T], tours[LOWEST_T]
     done = 0
@@ -375,32 +340,7 @@ def advance(
                 ist[PHASE] = LATE
             ist[STAGE] = IN_TRIAL
             continue
-        done += trial_iterations(
-            rng,
-            max_iters - done,
-            ist,
-            fst,
-            ip,
-            fp,
-            tours,
-            kinds,
-            values,
-            offsets,
-            weights,
-            scores,
-            counts,
-            costs,
-            cluster_of,
-            ptr,
-            verts,
-            from_set,
-            to_set,
-            near_set,
-            iwork,
-            fwork,
-            opt_iwork,
-            opt_fwork,
-        )
+        done += trial_iterations(rng, max_iters - done, progress, ops, problem, work)
         if ist[STAGE] == IN_TRIAL:  # the budget ran out
             break
     return done
@@ -424,24 +364,24 @@ class SearchState:
         m, n = instance.m, instance.n
         self.params = params
         ptr, verts = instance.cluster_csr
-        self.ptr = ptr.astype(np.int64)
-        self.verts = verts.astype(np.int64)  # a private copy: cluster members get shuffled
-        self.costs = compact_costs(instance.costs)  # int32 when integral (exact)
-        self.cluster_of = instance.cluster_of.astype(np.int64)
-        self.from_set, self.to_set, self.near_set = (
-            bound.astype(self.costs.dtype)  # minima of costs: the same type, still exact
-            for bound in set_vertex_distances(self.costs, self.cluster_of, m)
+        costs = compact_costs(instance.costs)  # int32 when integral (exact)
+        cluster_of = instance.cluster_of.astype(np.int64)
+        from_set, to_set, near_set = (
+            bound.astype(costs.dtype)  # minima of costs: the same type, still exact
+            for bound in set_vertex_distances(costs, cluster_of, m)
         )
-        self.kinds, self.values, self.offsets = operator_table(params.use_cheapest)
-        n_ops = self.kinds.shape[0]
-        self.weights = np.ones((3, n_ops))
-        self.scores = np.zeros((3, n_ops))
-        self.counts = np.zeros((3, n_ops), dtype=np.int64)
-        self.ist = np.zeros(8, dtype=np.int64)
-        self.ist[STAGE], self.ist[COLD], self.ist[LATEST] = NEW_COLD, 1, 1
-        self.fst = np.zeros(5)
-        self.fst[LOWEST] = np.inf
-        self.ip = np.array(
+        verts = verts.astype(np.int64)  # a private copy: cluster members get shuffled
+        self.problem = Problem(costs, cluster_of, ptr.astype(np.int64), verts, from_set, to_set, near_set)
+        kinds, values, offsets = operator_table(params.use_cheapest)
+        n_ops = kinds.shape[0]
+        self.operators = Operators(
+            kinds, values, offsets, np.ones((3, n_ops)), np.zeros((3, n_ops)), np.zeros((3, n_ops), dtype=np.int64)
+        )
+        ist = np.zeros(8, dtype=np.int64)
+        ist[STAGE], ist[COLD], ist[LATEST] = NEW_COLD, 1, 1
+        fst = np.zeros(5)
+        fst[LOWEST] = np.inf
+        ip = np.array(
             [
                 params.cold_trials,
                 params.warm_trials,
@@ -453,7 +393,7 @@ class SearchState:
             ],
             dtype=np.int64,
         )
-        self.fp = np.array(
+        fp = np.array(
             [
                 params.num_iterations,
                 params.latest_improvement,
@@ -464,55 +404,37 @@ class SearchState:
                 params.epsilon,
             ]
         )
-        self.tours = np.zeros((4, m), dtype=np.int64)
-        self.iwork = np.zeros((4, m), dtype=np.int64)
-        self.fwork = np.zeros((4, m))
-        self.opt_iwork, self.opt_fwork = work_arrays(n)
+        self.progress = Progress(ist, fst, ip, fp, np.zeros((4, m), dtype=np.int64))
+        self.work = Work(np.zeros((4, m), dtype=np.int64), np.zeros((4, m)), *work_arrays(n))
         self.rng = make_rng(seed)
 
     def advance(self, max_iters: int) -> int:
         """Run at most ``max_iters`` more iterations; returns how many ran."""
-        return advance(
-            self.rng,
-            max_iters,
-            self.ist,
-            self.fst,
-            self.ip,
-            self.fp,
-            self.tours,
-            self.kinds,
-            self.values,
-            self.offsets,
-            self.weights,
-            self.scores,
-            self.counts,
-            self.costs,
-            self.cluster_of,
-            self.ptr,
-            self.verts,
-            self.from_set,
-            self.to_set,
-            self.near_set,
-            self.iwork,
-            self.fwork,
-            self.opt_iwork,
-            self.opt_fwork,
-        )
+        return advance(self.rng, max_iters, self.progress, self.operators, self.problem, self.work)
 
     @property
     def converged(self) -> bool:
-        return bool(self.ist[STAGE] == DONE)
+        return bool(self.progress.ist[STAGE] == DONE)
 
     @property
     def iterations(self) -> int:
-        return int(self.ist[TOTAL])
+        return int(self.progress.ist[TOTAL])
+
+    @property
+    def cost(self) -> float:
+        """The cost of the best tour over all trials so far."""
+        fst = self.progress.fst
+        return float(min(fst[BEST], fst[LOWEST]))
+
+    def best_tour(self) -> np.ndarray:
+        """The best tour over all trials so far (a view of the state's row)."""
+        fst = self.progress.fst
+        return self.progress.tours[BEST_T if fst[BEST] < fst[LOWEST] else LOWEST_T]
 
     def result(self, stopped_by: str) -> SearchResult:
         """The best tour over all trials so far."""
-        use_best = self.fst[BEST] < self.fst[LOWEST]
-        tour = self.tours[BEST_T if use_best else LOWEST_T].copy()
-        cost = float(min(self.fst[BEST], self.fst[LOWEST]))
-        return SearchResult(tour, cost, self.iterations, int(min(self.ist[COLD], self.params.cold_trials)), stopped_by)
+        cold = int(min(self.progress.ist[COLD], self.params.cold_trials))
+        return SearchResult(self.best_tour().copy(), self.cost, self.iterations, cold, stopped_by)
 
 
 def run_search(
@@ -538,10 +460,10 @@ def run_search(
         done = state.advance(n)
         now = time.perf_counter()
         if incumbent is not None:
-            cost = float(min(state.fst[BEST], state.fst[LOWEST]))
+            cost = state.cost
             if cost < best:
                 best = cost
-                incumbent.offer(instance_tour(state), cost, at=now)
+                incumbent.offer(state.best_tour(), cost, at=now)
         if state.converged:
             return state.result("converged")
         if work_limit is not None and state.iterations >= work_limit:
@@ -550,8 +472,3 @@ def run_search(
             return state.result("time_limit")
         per_iter = max((now - t0) / max(done, 1), 1e-7)
         batch = int(min(max(min(BATCH_SECONDS, (deadline - now) / 2) / per_iter, 1), 4 * batch))
-
-
-def instance_tour(state: SearchState) -> np.ndarray:
-    """The best tour of ``state`` so far."""
-    return state.tours[BEST_T if state.fst[BEST] < state.fst[LOWEST] else LOWEST_T]

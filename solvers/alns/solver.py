@@ -12,11 +12,9 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import Any
 
-import numpy as np
-
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status, warm_up_instance
 from solvers.alns.modes import Parameters, parameters
 from solvers.alns.search import run_search
 from solvers.anytime import Incumbent
@@ -29,7 +27,9 @@ class ALNSSolver(Solver):
     version = "1"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     # ``mode`` and any field of Parameters by name, typed as the field
-    option_types = {f.name: {"str": str, "int": int, "float": float, "bool": bool}[f.type] for f in fields(Parameters)}
+    option_types = {
+        f.name: {"str": str, "int": int, "float": float, "bool": bool}[str(f.type)] for f in fields(Parameters)
+    }
     # iteration counts and trials of at least one (0 divided by zero or left every tour
     # unbuilt), probabilities and fractions in [0, 1] (the acceptance share above 0: it divides)
     option_ranges = {
@@ -58,11 +58,8 @@ class ALNSSolver(Solver):
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) the kernels for float and for integral costs
         (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
-        from gtspbench.instances.families import generate
-
-        inst = generate("n20-m4", 0)
-        self._solve(inst, Budget(work_limit=200), 0)
-        self._solve(Instance("warm-up-int", inst.cluster_of, np.rint(100 * inst.costs)), Budget(work_limit=200), 0)
+        for integral in (False, True):
+            self._solve(warm_up_instance(integral=integral), Budget(work_limit=200), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         options = dict(self.options)

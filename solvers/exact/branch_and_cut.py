@@ -413,14 +413,14 @@ class BranchAndCut:
             if self.fixed[idx] and self.fixed_value[idx] != value:
                 return False
         if self.branched:
-            idx = np.array([i for i, _ in self.branched], dtype=np.int64)
-            lower = np.where(self.fixed[idx], self.fixed_value[idx], 0.0)
-            upper = np.where(self.fixed[idx], self.fixed_value[idx], 1.0)
-            self.model.set_bounds(idx, lower, upper)
+            cols = np.array([i for i, _ in self.branched], dtype=np.int64)
+            lower = np.where(self.fixed[cols], self.fixed_value[cols], 0.0)
+            upper = np.where(self.fixed[cols], self.fixed_value[cols], 1.0)
+            self.model.set_bounds(cols, lower, upper)
         if fixings:
-            idx = np.array([i for i, _ in fixings], dtype=np.int64)
-            value = np.array([v for _, v in fixings])
-            self.model.set_bounds(idx, value, value)
+            cols = np.array([i for i, _ in fixings], dtype=np.int64)
+            values = np.array([v for _, v in fixings])
+            self.model.set_bounds(cols, values, values)
         self.branched = fixings
         return True
 

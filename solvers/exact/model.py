@@ -49,7 +49,7 @@ _BANNER_SHOWN = False
 # ``threads`` sizes HiGHS's task scheduler, which is global to the process and made by the first
 # run() of any Highs object, so the option alone is not enough (see :func:`_one_thread`);
 # ``parallel`` off keeps the LP solver serial whatever the scheduler has.
-ONE_CORE_OPTIONS = {"output_flag": False, "threads": 1, "parallel": "off"}
+ONE_CORE_OPTIONS: dict[str, bool | int | str] = {"output_flag": False, "threads": 1, "parallel": "off"}
 
 
 def _one_thread() -> None:

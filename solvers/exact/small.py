@@ -14,7 +14,7 @@ import numpy as np
 from gtspbench.instance import Instance
 
 
-def enumerate_small(instance: Instance) -> tuple[np.ndarray, float]:
+def enumerate_small(instance: Instance) -> tuple[np.ndarray | None, float]:
     """Optimal tour and cost of an instance with m <= 3 clusters."""
     c, groups = instance.costs, instance.clusters
     if instance.m == 1:

@@ -35,16 +35,18 @@ import sys
 import time
 from contextlib import AbstractContextManager
 from dataclasses import asdict, fields
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverOutput, Status
+from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverKind, SolverOutput, Status, warm_up_instance
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
 from solvers.exact.clock import OutOfTime
 from solvers.exact.directed import DirectedBranchAndCut
 from solvers.exact.small import enumerate_small
 from solvers.exact.upper_bound import initial_tour
+
+if TYPE_CHECKING:
+    from threadpoolctl import ThreadpoolController
 
 # seconds per vertex pair of the edge tables, the first LP and its pricing, to split a time
 # limit between the start tour and the bound before either ran: 0.15-0.25 s was measured on
@@ -57,7 +59,7 @@ RESERVE = 0.02
 # threadpoolctl's controller and the number of modules loaded when it was made: making one
 # scans the loaded libraries (0.75 ms), so it is made again only after more imports, which
 # may have loaded another BLAS (scipy brings its own OpenBLAS)
-_BLAS: tuple[object, int] | None = None
+_BLAS: tuple[ThreadpoolController, int] | None = None
 
 
 def one_blas_thread() -> AbstractContextManager:
@@ -99,6 +101,7 @@ class ExactSolver(Solver):
     name = "exact"
     version = "2"  # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits
     capabilities = Capabilities(asymmetric=True, deterministic=True)
+    kind = SolverKind.EXACT
     option_types = {
         "initial_tour": (list, str, type(None)),
         "store": (str, type(None)),
@@ -110,15 +113,9 @@ class ExactSolver(Solver):
     def warm_up(self) -> None:
         """Compile and load the kernels of both paths: a timed solve runs its own start-tour
         and separation kernels, whose first call from Python costs 10-20 ms each."""
-        from gtspbench.instances.families import generate
-
-        symmetric = generate("n20-m4", 0)
-        c = symmetric.costs.copy()
-        c[np.triu_indices_from(c, 1)] *= 1.5  # the same vertices, asymmetric costs
-        asymmetric = Instance(name="warm-up", cluster_of=symmetric.cluster_of, costs=c)
-        for inst in (symmetric, asymmetric):
+        for asymmetric in (False, True):
             for budget in (Budget(), Budget(time_limit=60.0)):
-                ExactSolver()._solve(inst, budget, 0)
+                ExactSolver()._solve(warm_up_instance(asymmetric=asymmetric), budget, 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         with one_blas_thread():

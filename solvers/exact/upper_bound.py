@@ -348,7 +348,9 @@ def _timed_heuristic(
         tour = clock.run("nearest", float(n * m), _nearest_neighbour, int(candidates[0]), costs, cluster_of, m)
         best.offer(tour, instance.tour_cost(tour))
         # cluster optimisation: as fast per lookup as the row scans, at most (no rate yet)
-        fallback = MARGIN * clock.rate("nearest") * optimise_work
+        nearest_rate = clock.rate("nearest")
+        assert nearest_rate is not None  # just measured: this clock has a deadline
+        fallback = MARGIN * nearest_rate * optimise_work
         tour, cost = clock.run(
             "optimise", optimise_work, cluster_optimise, cluster_of[tour], costs, ptr, verts, fallback=fallback
         )
@@ -359,6 +361,7 @@ def _timed_heuristic(
                 if i > 0:
                     break
                 grown = best.tour
+                assert grown is not None  # the nearest-neighbour tour was offered
             tour = _timed_descent(grown, instance, clock, best)
             left, chunk = kicks_per_cluster * m, 0
             while left > 0:
@@ -439,7 +442,7 @@ def initial_tour(
     found = stored_tour(instance, store_path)
     if found is not None:
         options.append((*found, "store"))
-    tour, cost = heuristic_tour(instance, starts, deadline=deadline)
-    if tour is not None:
-        options.append((tour, cost, "heuristic"))
+    heuristic, cost = heuristic_tour(instance, starts, deadline=deadline)
+    if heuristic is not None:
+        options.append((heuristic, cost, "heuristic"))
     return min(options, key=lambda o: o[1], default=(None, np.inf, "none"))

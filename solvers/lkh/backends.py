@@ -36,9 +36,7 @@ from solvers.lkh.lkh_text import parameter_text, read_tour_section
 ENV_EXECUTABLE = "LKH_EXECUTABLE"
 
 
-class LKHBackend(Protocol):
-    name: str
-
+class LKHRunner(Protocol):
     def run(
         self, params: Mapping[str, object], problem: str, dimension: int, wall_limit: float | None
     ) -> list[int] | None:
@@ -48,7 +46,11 @@ class LKHBackend(Protocol):
         limit) and returns None; the in-process one cannot, and relies on TIME_LIMIT.
         """
 
-    def isolated(self) -> AbstractContextManager[LKHBackend]:
+
+class LKHBackend(LKHRunner, Protocol):
+    name: str
+
+    def isolated(self) -> AbstractContextManager[LKHRunner]:
         """A backend for a run of calls that may use INITIAL_TOUR_FILE and be killed."""
 
 
@@ -125,7 +127,7 @@ class ElkaiZygote:
         # it asks for its death signal itself: a preexec_fn would force a full fork of this
         # process (about 20 ms with torch loaded, holding the GIL) instead of vfork
         self.proc = subprocess.Popen(
-            [sys.executable, elkai_child.__file__, str(os.getpid())], stdin=theirs, start_new_session=True
+            [sys.executable, elkai_child.__file__, str(os.getpid())], stdin=theirs.fileno(), start_new_session=True
         )
         theirs.close()
         self.ready = False  # it has imported elkai (its first message)
@@ -219,6 +221,7 @@ class ElkaiProcess:
             if not self.zygote.wait_ready(deadline):  # still importing elkai: nothing sent
                 return None
             self.start()
+        assert self.conn is not None  # start() connects it
         try:
             self.conn.sendall(pickle.dumps((text, problem, dimension, _timed(params))))
             self.requested = True
@@ -328,9 +331,8 @@ class ExecutableBackend:
             (d / "problem.tsp").write_text(problem)
             all_params = {"PROBLEM_FILE": d / "problem.tsp", **params, "TOUR_FILE": d / "best.tour"}
             (d / "run.par").write_text(parameter_text(all_params))
-            proc = run_child([self.executable, str(d / "run.par")], wall_limit, cwd=d)
-            if proc.timed_out:
-                proc = None
+            done = run_child([self.executable, str(d / "run.par")], wall_limit, cwd=d)
+            proc = None if done.timed_out else done
             if proc is not None and proc.returncode != 0:
                 tail = (proc.stdout + proc.stderr).strip().splitlines()[-3:]
                 raise RuntimeError(f"{self.executable} exited with {proc.returncode}: " + " | ".join(tail))

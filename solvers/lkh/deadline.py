@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from gtspbench.run.scratch import scratch_dir
-from solvers.lkh.backends import LKHBackend
+from solvers.lkh.backends import LKHBackend, LKHRunner
 from solvers.lkh.lkh_text import read_tour_section, tour_text
 
 OUTPUT_TOUR_PATTERN = "best.$.tour"  # LKH replaces $ with the tour's cost
@@ -66,7 +66,7 @@ class IsolatedCalls:
     child_cpu_s: float = field(default=0.0, kw_only=True)
 
     @contextmanager
-    def isolated(self) -> Iterator[LKHBackend]:
+    def isolated(self) -> Iterator[LKHRunner]:
         """The backend's isolated form; the child is killed on the way out."""
         lkh, before = None, 0.0
         try:

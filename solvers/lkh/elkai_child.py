@@ -76,7 +76,7 @@ def serve(solve_problem, requests, replies) -> None:
         except EOFError:
             return
         try:
-            reply = ("tour", solve(solve_problem, params, problem, dimension, timed))
+            reply: tuple[str, object] = ("tour", solve(solve_problem, params, problem, dimension, timed))
         except TypeError as exc:
             reply = ("error", f"LKH: {exc}")
         pickle.dump((*reply, own_cpu_seconds()), replies)

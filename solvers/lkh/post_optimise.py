@@ -19,7 +19,7 @@ import numpy as np
 
 from gtspbench.instance import Instance
 from solvers.kernels import cluster_optimise
-from solvers.lkh.backends import LKHBackend
+from solvers.lkh.backends import LKHRunner
 from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.scaling import choose_scaling
 
@@ -43,7 +43,7 @@ class PostOptimiser:
     """Runs the alternation for one instance with one backend and LKH settings."""
 
     instance: Instance
-    backend: LKHBackend
+    backend: LKHRunner
     max_trials: int
     precision: int
     seed: int

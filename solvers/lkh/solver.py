@@ -153,10 +153,10 @@ class PrestartedElkai:
     @contextmanager
     def isolated(self) -> Iterator[ElkaiProcess]:
         with self.lock:
-            child = self.spares.pop(0) if self.spares else None
-        self.used_spare = child is not None and child.alive()
-        if not self.used_spare:  # none ready (or it died): forked on its first call
-            child = ElkaiProcess(self.backend.zygote())
+            spare = self.spares.pop(0) if self.spares else None
+        self.used_spare = spare is not None and spare.alive()
+        # none ready (or it died): forked on its first call
+        child = spare if spare is not None and self.used_spare else ElkaiProcess(self.backend.zygote())
         try:
             yield child
         finally:
@@ -205,7 +205,7 @@ class LKHSolver(Solver):
     def warm_up(self) -> None:
         from gtspbench.instances.families import generate
 
-        self._solve(generate("n20-m4", 0), Budget(work_limit=10), 0)
+        super().warm_up()  # compiles the kernels
         self._solve(generate("n20-m4", 0), Budget(time_limit=0.2), 0)  # starts the spare child
         time.sleep(0.3)  # let the spares import elkai
         # set _SETUP_RATE and _FIRST_TOUR_RATE
@@ -231,7 +231,7 @@ class LKHSolver(Solver):
         try:
             out = self._search(instance, budget, seed, best, drivers)
         except Exception as exc:
-            exc.child_cpu_s = sum(d.child_cpu_s for d in drivers)  # counted by Solver.solve
+            exc.child_cpu_s = sum(d.child_cpu_s for d in drivers)  # type: ignore[attr-defined]  # Solver.solve reads it
             raise
         finally:
             if budget.time_limit is not None and isinstance(self.timed_backend, PrestartedElkai):
@@ -256,7 +256,9 @@ class LKHSolver(Solver):
             insertion = self._first_tour(instance, best)
             text = SETUP_FACTOR * _SETUP_RATE.predict(instance.n**2)
             # the finish (killing LKH, reading its files) must fit too, or LKH is only killed
-            room = best.left() - text - FINISH_FLOOR_S
+            left = best.left()
+            assert left is not None  # timed
+            room = left - text - FINISH_FLOOR_S
             chosen = choose_setup(instance.n, room, _FIRST_TOUR_RATE.predict(1.0), self.user_params)
             if chosen is None:  # GLKH's post-optimisation of the insertion tour is all
                 trials = int(sized_parameters(self.params, instance.n)["MAX_TRIALS"])
@@ -298,6 +300,7 @@ class LKHSolver(Solver):
         else:
             metadata["lkh_setup"] = chosen.name
             left = best.left()
+            assert left is not None  # timed
             driver = DeadlineRun(
                 self.timed_backend,
                 params,

@@ -17,10 +17,8 @@ implementation's (see :mod:`solvers.memetic.local_search`).
 
 from __future__ import annotations
 
-import numpy as np
-
 from gtspbench.instance import Instance
-from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput
+from gtspbench.solver_api import Budget, Capabilities, Solver, SolverOutput, warm_up_instance
 from solvers.anytime import Incumbent
 from solvers.memetic.search import memetic_search
 
@@ -37,19 +35,9 @@ class MemeticSolver(Solver):
     def warm_up(self) -> None:
         """Compile (or load from numba's cache) every kernel, symmetric and asymmetric, for
         float and for integral costs (int32: :func:`solvers.kernels.matrix.compact_costs`)."""
-        from gtspbench.instances.families import generate
-
-        inst = generate("n20-m4", 0)
-        asym = Instance(
-            "warm-up-asym",
-            inst.cluster_of,
-            inst.costs + inst.costs.max() * (inst.cluster_of[:, None] < inst.cluster_of[None, :]),
-        )
-        for case in (inst, asym):
-            self._solve(case, Budget(work_limit=2), 0)
-            self._solve(
-                Instance(f"{case.name}-int", case.cluster_of, np.rint(100 * case.costs)), Budget(work_limit=2), 0
-            )
+        for asymmetric in (False, True):
+            for integral in (False, True):
+                self._solve(warm_up_instance(integral, asymmetric), Budget(work_limit=2), 0)
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         clock = Incumbent(budget)

@@ -230,7 +230,7 @@ def _evolve(
         for breed, count in batches:
             done, per_child[1] = 0, 0  # a new kind of child: its first batch is one child
             while done < count:
-                k = min(BATCH, count - done, max(1, 2 * per_child[1]))
+                k = min(BATCH, count - done, max(1, 2 * int(per_child[1])))
                 left = clock.left()
                 if left is not None and per_child[0] > 0:
                     k = min(k, int(left / (SAFETY * per_child[0])))

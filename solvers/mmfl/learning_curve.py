@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gtspbench.publish.artifacts import Artifact
 from gtspbench.publish.figures import Figure
 from gtspbench.publish.manifest import MMFL_CHECKPOINTS, MMFL_DIR
-from gtspbench.publish.rebuild import Artifact
 from solvers.mmfl.checkpoints import COMMITTED_DIR, read_card, training_budget
 from solvers.mmfl.validation import RESULTS, mean_optimum, optima_path, parse_size, validation_instances
 
@@ -272,7 +272,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.command == "certify":
         t = time.perf_counter()
-        rc = certify(*args.size, args.time_limit)
+        n, m = args.size
+        rc = certify(n, m, args.time_limit)
         print(f"{time.perf_counter() - t:.0f} s")
         return rc
     return write_curve()

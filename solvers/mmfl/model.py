@@ -101,9 +101,9 @@ class GraphEncoder(nn.Module):
 
     def forward(self, coords: torch.Tensor, labels: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         h = self.xy(coords) + self.label(labels.unsqueeze(-1).to(coords.dtype))
-        mask = _unless_full(mask)
+        padding = _unless_full(mask)
         for layer in self.layers:
-            h = layer(h, mask)
+            h = layer(h, padding)
         return h
 
 

@@ -39,12 +39,15 @@ from gtspbench.solver_api import (
     Range,
     Solution,
     Solver,
+    SolverKind,
     SolverOutput,
     Status,
     _cpu_seconds,
     checked_solution,
+    warm_up_instance,
 )
 from solvers.mmfl.checkpoints import COMMITTED_DIR, committed_models, load_weights, read_card
+from solvers.mmfl.model import MMFLModel
 from solvers.mmfl.problem import instances_batch
 from solvers.mmfl.rollout import construct
 
@@ -55,6 +58,7 @@ class _PolicySolver(Solver):
     capabilities = Capabilities(
         asymmetric=False, needs_coordinates=True, needs_depot=False, deterministic=True, time_limited=False
     )
+    kind = SolverKind.NEURAL
     option_types = {
         "device": str,
         "checkpoints": str,
@@ -81,7 +85,7 @@ class _PolicySolver(Solver):
             raise ConfigError(f"{self.name}: mode must be 'greedy' or 'sample', got {options['mode']!r}")
         if options.get("augment", 8) not in (1, 8):
             raise ConfigError(f"{self.name}: augment must be 1 or 8, got {options['augment']!r}")
-        self._models: dict[tuple[int, int], torch.nn.Module] = {}
+        self._models: dict[tuple[int, int], MMFLModel] = {}
         self._cards: dict[tuple[int, int], dict] = {}
 
     # --- set-up ----------------------------------------------------------------------------
@@ -104,9 +108,7 @@ class _PolicySolver(Solver):
             if size not in self._models:
                 self._models[size] = load_weights(path, self.device)
                 self._cards[size] = read_card(path.with_suffix(".json"))
-        from gtspbench.instances.families import generate
-
-        self._solve_batch([generate("n20-m4", 0)], Budget(), 0)  # first-call set-up, untimed
+        self._solve_batch([warm_up_instance()], Budget(), 0)  # first-call set-up, untimed
 
     def _model_for(self, instance: Instance) -> tuple[int, int]:
         if not self._models:

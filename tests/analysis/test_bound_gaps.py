@@ -5,7 +5,7 @@ from identities import current_hash
 
 from gtspbench.analysis.bound_gaps import bound_note, bound_table, certified_true_gap
 from gtspbench.analysis.references import references, with_gaps
-from gtspbench.publish.studies import write_report
+from gtspbench.publish.reports import write_report
 from gtspbench.store import RunRecord, Store
 
 

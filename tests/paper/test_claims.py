@@ -6,6 +6,9 @@ import pandas as pd
 import pytest
 from identities import current_hash
 
+from gtspbench import registry
+from gtspbench.analysis.references import references
+from gtspbench.analysis.selection import current_runs
 from gtspbench.analysis.statistics import Interval
 from gtspbench.errors import FormatError
 from gtspbench.instances.families import FAMILIES
@@ -15,6 +18,10 @@ from gtspbench.paper.cells import (
     ablation_text_claims,
     gap_inconsistencies,
     paper_ablation,
+    paper_tables,
+    paper_test_instances,
+    paper_title,
+    paper_training_budget,
     paper_training_instances,
     pomo_against_ablation,
 )
@@ -32,15 +39,17 @@ from gtspbench.paper.claims import (
     NOT_PRINTED,
     REASONS,
     Measured,
+    claims_text,
     compare,
     difference_se,
     judge_cells,
     model_cards,
+    nothing_to_judge,
     reason,
     verdict,
     widened,
-    write_claims,
 )
+from gtspbench.solver_api import SolverKind
 from gtspbench.store import RunRecord, Store
 
 needs_paper = pytest.mark.skipif(not PAPER_SOURCE.exists(), reason="the paper's source is in ../shared")
@@ -312,7 +321,7 @@ def fixture_store(tmp_path):
             optima = rng.normal(2.5, 0.3, 6)
             for i, opt in enumerate(optima):
                 for solver, factor in SOLVER_FACTORS.items():
-                    neural = solver in claims.NEURAL
+                    neural = registry.kind_of(solver) is SolverKind.NEURAL
                     store.add(
                         RunRecord(
                             family=fam,
@@ -344,9 +353,9 @@ def fixture_store(tmp_path):
 
 @needs_paper
 def test_claims_from_a_fixture_store_are_complete_and_byte_stable(fixture_store, tmp_path):
-    first = write_claims(fixture_store.runs(), tmp_path / "a.md").read_bytes()
-    assert write_claims(fixture_store.runs(), tmp_path / "b.md").read_bytes() == first
-    text = first.decode()
+    runs = fixture_store.runs()
+    text = claims_text(runs, current_runs(runs))
+    assert claims_text(fixture_store.runs(), current_runs(fixture_store.runs())) == text  # byte-stable
     rows = [
         line.split(" | ")
         for line in text.splitlines()
@@ -359,7 +368,7 @@ def test_claims_from_a_fixture_store_are_complete_and_byte_stable(fixture_store,
             "inconclusive: our interval is ±"
         )
         assert (why in REASONS) == (verdict_ == DIFFERS)
-    assert "All distinct cells (13 ablation MMFL cells repeat Tables 1-3 and are counted there only): 104 cells" in text
+    assert "| **all distinct cells** (13 ablation MMFL cells repeat Tables 1-3) | 104 |" in text
     assert "Holm over the 30 comparisons of Table 1 (scale)" in text
     assert "Holm over the 26 comparisons of Ablation table; its 13 MMFL cells repeat" in text
     ablation_mmfl = [row for row in rows if row[1] == "MMFL (mmfl)"]
@@ -367,3 +376,133 @@ def test_claims_from_a_fixture_store_are_complete_and_byte_stable(fixture_store,
     assert "Gap 22.45 printed" in text
     assert "of 20,000,000" in text and "trained at n20-m4" in text
     assert "no GPU run is stored" in text
+
+
+def _sections(text: str) -> dict[str, str]:
+    """CLAIMS.md's ``## `` sections by heading."""
+    return {part.split("\n", 1)[0]: part for part in text.split("\n## ")[1:]}
+
+
+def _cell_tally(section: str) -> dict[str, int]:
+    """Verdict kinds and reasons counted from a table section's per-cell rows."""
+    rows = [line.split(" | ") for line in section.splitlines() if line.startswith("| ") and line.count(" | ") == 13]
+    verdicts = [row[-2] for row in rows[1:]]  # the first row is the header
+    reasons = [row[-1].rstrip(" |") for row in rows[1:]]
+    kinds = {
+        DIFFERS: sum(v == DIFFERS for v in verdicts),
+        f"equivalent within ±{100 * EQUIVALENCE_MARGIN:g}%": sum(v.startswith("equivalent") for v in verdicts),
+        INCONCLUSIVE: sum(v.startswith("inconclusive") for v in verdicts),
+        NOT_MEASURED: sum(v == NOT_MEASURED for v in verdicts),
+    }
+    return {"cells": len(verdicts), **kinds, **{f"{DIFFERS}: {why}": reasons.count(why) for why in REASONS}}
+
+
+def _summary_rows(section: str) -> dict[str, dict[str, int]]:
+    """The verdict summary table: row title -> column -> count."""
+    lines = [line.strip("| ").split(" | ") for line in section.splitlines() if line.startswith("| ")]
+    header = lines[0]  # its first column has no title
+    return {row[0]: dict(zip(header, map(int, row[1:]))) for row in lines[1:]}
+
+
+@needs_paper
+def test_the_head_counts_the_cells_below_and_states_the_caveats_with_their_numbers(fixture_store):
+    runs = fixture_store.runs()
+    chosen = current_runs(runs)
+    chosen = chosen[chosen["solver"] != "mmfl-nofusion"]  # its cells have no runs
+    text = claims_text(runs, chosen)
+    sections = _sections(text)
+    assert list(sections)[:3] == ["Verdicts", "Three caveats", "Contents"]  # the head before the tables
+    summary = _summary_rows(sections["Verdicts"])
+    for _, title in claims.TABLES:
+        assert summary[title] == _cell_tally(sections[title]), title
+    assert summary[claims.TABLES[-1][1]][NOT_MEASURED] == 13  # the ablation's w/o Multimodal Fusion column
+    distinct = next(row for title, row in summary.items() if title.startswith("**all distinct cells**"))
+    assert distinct["cells"] == 104
+    ablation = sections["Ablation table"].splitlines()
+    repeated = _cell_tally("\n".join([ablation[2], *(line for line in ablation if "| MMFL (mmfl) |" in line)]))
+    assert repeated["cells"] == 13
+    for column in distinct:  # the tables' counts, less the ablation's MMFL cells that repeat Tables 1-3
+        assert distinct[column] == sum(summary[t][column] for _, t in claims.TABLES) - repeated[column], column
+    for heading in list(sections)[3:]:
+        assert f"- [{heading}](#{claims._anchor(heading)})" in sections["Contents"]
+
+    caveats = sections["Three caveats"]
+    total = model_cards()["mmfl-n20-m4"]["total_instances"]  # the fixture's MMFL model
+    epochs, per_epoch = paper_training_budget()
+    assert f"Our MMFL checkpoint was trained on {total:,} instances, every warm-start level counted" in caveats
+    assert f"the paper's {epochs * per_epoch:,} ({epochs} epochs x {per_epoch:,} instances)" in caveats
+    assert f"{100 * total / (epochs * per_epoch):.2g}% of its budget" in caveats
+    below = [
+        row.split(" | ")[0][2:]
+        for title in ("Table 1 (scale)", "Table 2 (grouping)", "Table 3 (group size)", "Ablation table")
+        for row in sections[title].splitlines()
+        if row.rstrip(" |").endswith(BELOW_OPTIMUM)
+    ]
+    assert below, "the fixture's optimum lies above some paper values"
+    families = list(dict.fromkeys(below))
+    assert f"on {len(families)} of them ({', '.join(families)}) the paper's value lies below" in caveats
+    assert f"{paper_test_instances()} test instances per family are not published: ours (6 per family" in caveats
+    mmfl = paper_tables().query("solver == 'mmfl' and family in ('n20-m4', 'n200-m40')").set_index("family")["time"]
+    assert f"its MMFL's is {mmfl['n20-m4']:.2f} s at n20-m4 and {mmfl['n200-m40']:.2f} s at n200-m40" in caveats
+    assert "one instance at a time on TestCPU" in caveats
+    assert "our MMFL: 100 ms per instance" in caveats  # 0.1 CPU s per run of the fixture
+    assert f"The paper: *{paper_title()}*." in text
+    assert "Tours made elsewhere" not in text  # none in the fixture
+
+
+def test_the_title_is_read_from_the_paper_source(tmp_path):
+    source = tmp_path / "paper.tex"
+    source.write_text("\\documentclass{article}\n\\title{Learning to Route\n   Robots}\n\\begin{document}\n")
+    assert paper_title(source) == "Learning to Route Robots"
+    source.write_text("\\documentclass{article}\n")
+    with pytest.raises(FormatError, match=r"paper\.tex"):
+        paper_title(source)
+
+
+def _store_of_one_run(path, family: str) -> None:
+    with Store(path) as store:
+        store.add(
+            RunRecord(
+                family=family,
+                instance=f"{family}-000",
+                n=21,
+                m=5,
+                solver="lkh",
+                solver_name="lkh",
+                solver_version="1",
+                options={},
+                seed=0,
+                budget="t=1s",
+                time_limit=1.0,
+                work_limit=None,
+                config_hash=current_hash("lkh", "lkh"),
+                tour=[0, 1, 2],
+                cost=1.0,
+                lower_bound=None,
+                status="ok",
+                message="",
+                wall_s=0.1,
+                cpu_s=0.1,
+                metadata={},
+                machine={"cpu": "TestCPU", "host": "h"},
+            )
+        )
+
+
+@needs_paper
+def test_claims_without_a_run_of_any_paper_cell_is_one_line(tmp_path, capsys):
+    """Once a KeyError: a store with no run on the paper's families (here a robot family's)."""
+    from gtspbench.cli import main
+
+    store = tmp_path / "s.sqlite"
+    _store_of_one_run(store, "warehouse")
+    out = tmp_path / "CLAIMS.md"
+    assert main(["claims", "--store", str(store), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "none of the paper's 117 cells has runs" in err and "n20-m4" in err
+    assert not out.exists()
+    with Store(store) as s:  # the rebuild still writes the file: every cell says it has no runs
+        assert "none of the paper's" in nothing_to_judge(s.runs(), current_runs(s.runs()))
+        assert "| no runs |" in claims_text(s.runs(), current_runs(s.runs()))
+    with Store(store) as s:
+        assert claims.optimal_means(references(s.runs().iloc[:0])).empty  # no family: no row, no KeyError

@@ -117,6 +117,8 @@ def _honest_row(tmp_path) -> tuple[dict, object]:
         ({"instance": "n20-m4-999"}, "unknown instance"),
         ({"instance_hash": "0123456789abcdef"}, "instance hash"),
         ({"status": "failed"}, "a tour with status failed"),
+        ({"solver_kind": "heuristic"}, "unknown solver kind 'heuristic'"),
+        ({"solver_name": "insertion", "solver_kind": "neural"}, r"solver kind 'neural' is not insertion's \(anytime\)"),
     ],
 )
 def test_a_forged_row_is_refused_with_its_line(tmp_path, forgery, problem):
@@ -143,3 +145,49 @@ def test_an_export_with_sql_in_its_header_is_refused(tmp_path):
     frame.to_csv(tmp_path / "sql.csv.gz", index=False)
     with pytest.raises(FormatError, match=":1: columns that are not the store's"):
         read_export(tmp_path / "sql.csv.gz")
+
+
+def test_the_export_round_trip_keeps_each_runs_kind(tmp_path):
+    from gtspbench.publish.export import read_export
+    from gtspbench.store import ROW_COLUMNS
+
+    row, _ = _honest_row(tmp_path)
+    assert row["solver_kind"] is None  # solver "s" is no registered solver: its kind is unknown
+    rows = [{**row, "solver_name": "insertion"}, {**row, "id": 2, "seed": 1, "solver_name": "exact"}]
+    with Store(tmp_path / "a.sqlite") as store:
+        store.import_runs(pd.DataFrame(rows))
+        write_export(store.runs(), tmp_path / "runs.csv.gz")
+    with gzip.open(tmp_path / "runs.csv.gz", "rt") as fh:
+        assert fh.readline().strip().split(",") == ["id", *ROW_COLUMNS]  # the header is the record's fields
+    runs = read_export(tmp_path / "runs.csv.gz")
+    assert list(runs["solver_kind"]) == ["anytime", "exact"]
+    with Store(tmp_path / "b.sqlite") as again:
+        assert again.import_runs(runs) == 2
+        assert list(again.runs()["solver_kind"]) == ["anytime", "exact"]
+
+
+def test_an_export_made_before_the_kind_column_imports_with_kinds_filled(tmp_path, capsys):
+    from helpers import cli_status
+
+    row, _ = _honest_row(tmp_path)
+    rows = [{**row, "solver_name": "exact"}, {**row, "id": 2, "seed": 1}]
+    old = pd.DataFrame(rows).drop(columns=["solver_kind"])
+    old.to_csv(tmp_path / "old.csv.gz", index=False)
+    assert cli_status(["import", str(tmp_path / "old.csv.gz"), "--store", str(tmp_path / "s.sqlite")]) == 0
+    with Store(tmp_path / "s.sqlite", readonly=True) as store:
+        kinds = store.runs()["solver_kind"].tolist()
+    assert kinds == ["exact", None]  # "s" is installed nowhere: NULL, not a guess
+
+
+def test_a_forged_kind_is_one_line_naming_the_file_and_line(tmp_path, capsys):
+    from helpers import one_line_exit_2
+
+    row, _ = _honest_row(tmp_path)
+    forged = pd.DataFrame([row, {**row, "id": 2, "seed": 1, "solver_name": "exact", "solver_kind": "neural"}])
+    forged.to_csv(tmp_path / "forged.csv.gz", index=False)
+    store = tmp_path / "s.sqlite"
+    one_line_exit_2(
+        capsys, ["import", str(tmp_path / "forged.csv.gz"), "--store", str(store)], "forged.csv.gz:3: ", "exact's"
+    )
+    with Store(store, readonly=True) as s:
+        assert s.runs().empty  # nothing of the file was stored

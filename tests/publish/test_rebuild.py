@@ -163,6 +163,21 @@ def test_a_study_counts_only_its_own_seeds(runs):
     assert load_study("glns-compare").seeds == {1, 2, 3}
 
 
+def test_a_partial_rerun_keeps_a_study_row_whole_and_marks_it_stale(runs):
+    """Issue 30: current runs on one instance must not hide the stale runs of the others."""
+    _, exported = runs
+    study = load_study("bench")
+    stale = exported.assign(config_hash="0ld", id=exported["id"] + 10_000)  # every instance
+    rerun = exported[exported["instance"] == "n20-m4-000"]  # the current code redid one
+    files = table_files(*study_runs(pd.concat([stale, rerun], ignore_index=True), study), study.tables)
+    assert "| insertion † | n20-m4 | tpc=0.05s | 2 | 1 |" in files["summary.md"]
+    assert "| insertion † | n50-m10 | tpc=0.05s | 1 | 1 |" in files["summary.md"]
+    assert "insertion: 2 of its 3 runs under tpc=0.05s on n20-m4, n50-m10" in files["summary.md"]
+    assert "| insertion † | " in files["table1_scale.md"] and "(1/2)" not in files["table1_scale.md"]
+    current = table_files(*study_runs(exported, study), study.tables)["summary.md"]
+    assert "†" not in current and "| insertion | n20-m4 | tpc=0.05s | 2 | 0 |" in current
+
+
 def _perturbed(text: str, scale: float) -> str:
     """Every number with 12 or more significant digits (the CSVs' full precision) times
     ``scale``, printed as repr: the last digits another CPU's summation order changes."""
@@ -332,16 +347,42 @@ def test_a_recorded_output_that_changes_without_its_inputs_fails_the_check(tmp_p
     ]
 
 
-def test_an_artifact_plugin_that_cannot_load_here_leaves_its_folder_as_committed(monkeypatch, tmp_path):
+def test_an_artifact_plugin_that_cannot_load_here_leaves_its_folder_as_committed(runs, monkeypatch, tmp_path):
     import importlib.metadata
+    from dataclasses import replace
 
-    broken = importlib.metadata.EntryPoint("example", "no_such_package.artifacts:build", rebuild.ARTIFACT_GROUP)
+    from gtspbench.publish import reports
+    from gtspbench.publish.artifacts import Inputs
+
+    _, exported = runs
+    broken = importlib.metadata.EntryPoint("example", "no_such_package.artifacts:build", reports.ARTIFACT_GROUP)
     monkeypatch.setattr(
-        importlib.metadata, "entry_points", lambda group: [broken] if group == rebuild.ARTIFACT_GROUP else []
+        importlib.metadata, "entry_points", lambda group: [broken] if group == reports.ARTIFACT_GROUP else []
     )
-    out = rebuild.Rebuild()
-    assert rebuild._plugin_artifacts(out, tmp_path) == []
-    assert out.kept == ["results/example"]
-    assert out.skipped == [
+    built = reports.build_study(Inputs(exported, tmp_path), replace(load_study("mmfl"), reports=("example",)))
+    assert built.artifacts == []
+    assert built.kept == ["results/example"]
+    assert built.skipped == [
         "results/example/: built by no_such_package.artifacts:build, which needs no_such_package here"
     ]
+
+
+def test_a_study_names_its_reports_and_an_unknown_one_is_refused_at_its_line(runs, tmp_path):
+    from gtspbench.errors import FormatError
+    from gtspbench.publish import reports
+    from gtspbench.publish.artifacts import Inputs
+    from gtspbench.publish.studies import committed_studies
+    from gtspbench.run.config import load_yaml
+
+    committed = {study.name: study.reports for study in committed_studies()}
+    assert "time-to-quality" in committed and "bench-quick" not in committed
+    assert "claims" in committed["bench"] and committed["gtsplib"] == ("tables",)
+    config = tmp_path / "mine.yaml"
+    config.write_text("families: [n20-m4]\ninstances: 0-1\nsolvers: [insertion]\nreports: [tables, nope]\n")
+    study = load_study(str(config))
+    assert not study.committed  # not an embedded config: its reports are nobody's committed files
+    _, exported = runs
+    with pytest.raises(FormatError, match=r"mine.yaml:4: unknown report 'nope'; known: .*tables"):
+        reports.build_study(Inputs(exported, tmp_path), study)
+    with pytest.raises(FormatError, match=r"mine.yaml:4: unknown report 'nope'"):  # as `run` checks it
+        reports.check_reports(load_yaml(config))

@@ -3,15 +3,8 @@
 import pytest
 from identities import current_hash
 
-from gtspbench.publish.time_to_quality import (
-    best_at_limit,
-    curve,
-    points,
-    primal_integral,
-    study_runs,
-    time_to_target,
-    write_report,
-)
+from gtspbench.analysis.time_to_quality import best_at_limit, curve, points, primal_integral, time_to_target
+from gtspbench.publish.time_to_quality import study_runs, write_report
 from gtspbench.run.runner import BudgetSpec, SolverSpec, Sweep
 from gtspbench.store import RunRecord, Store
 
@@ -143,7 +136,8 @@ def test_progress_says_how_much_is_stored_and_which_limits_are_complete(store, s
 def test_the_answer_sets_the_papers_mmfl_beside_our_references(store, sweep):
     import pandas as pd
 
-    from gtspbench.publish.time_to_quality import answer, reference_means
+    from gtspbench.analysis.time_to_quality import reference_means
+    from gtspbench.paper.mmfl_sentences import answer
 
     runs = study_runs(store.runs(), sweep)
     paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0], "paper_s": [0.004]})
@@ -168,7 +162,8 @@ def test_the_papers_reference_is_on_the_instances_of_the_gaps(store, sweep):
     paper's Obj is set beside: the gaps are over the sweep's instances only."""
     import pandas as pd
 
-    from gtspbench.publish.time_to_quality import paper_points, reference_means
+    from gtspbench.analysis.time_to_quality import reference_means
+    from gtspbench.paper.mmfl_sentences import paper_points
 
     store.add(record("exact", "n20-m4-007", 4 * REF, 60.0, status="optimal", wall=3.0))
     runs = study_runs(store.runs(), sweep)
@@ -185,7 +180,7 @@ def test_the_answer_states_normalised_times_and_intervals(store, sweep):
 
     import pandas as pd
 
-    from gtspbench.publish.time_to_quality import answer
+    from gtspbench.paper.mmfl_sentences import answer
 
     slow = store.runs()
     slow["machine"] = slow["machine"].map(lambda t: json.dumps({**json.loads(t), "speed_score": "0.5"}))
@@ -207,7 +202,8 @@ def test_the_answer_states_normalised_times_and_intervals(store, sweep):
 def test_best_at_limit_cells_carry_an_interval_and_mark_construction_tours(store, sweep):
     import json
 
-    from gtspbench.publish.time_to_quality import CONSTRUCTION_MARK, best_table_markdown
+    from gtspbench.analysis.time_to_quality import CONSTRUCTION_MARK
+    from gtspbench.publish.time_to_quality import best_table_markdown
 
     stored = store.runs()
 
@@ -284,3 +280,33 @@ def test_the_sidecars_and_tables_are_byte_stable(store, sweep):
     assert texts_a["curve.csv"] == texts_b["curve.csv"]
     assert texts_a["best_at_limit.csv"] == texts_b["best_at_limit.csv"]
     assert [f.sidecar() for f in figs_a] == [f.sidecar() for f in figs_b]
+
+
+def test_tours_made_elsewhere_are_rows_of_their_own_marked_declared(store, sweep):
+    """An evaluated row on the sweep's instances gets its own table and section, its times
+    marked declared; it competes at no limit and enters no measured table."""
+    import io
+
+    import pandas as pd
+    from external_rows import LABEL, declared_run
+
+    from gtspbench.publish.time_to_quality import report
+
+    texts, _ = report(store.runs(), sweep)
+    assert "external.csv" not in texts and "Tours made elsewhere" not in texts["ANSWER.md"]
+    for inst in INSTANCES:
+        store.add(declared_run("n20-m4", inst, 1.05 * REF, 0.004))
+    store.add(declared_run("n20-m4", "n20-m4-009", REF, 0.004))  # not the sweep's instance
+    texts, _ = report(store.runs(), sweep)
+    (row,) = pd.read_csv(io.StringIO(texts["external.csv"])).itertuples()
+    assert (row.solver, row.runs, row.tours) == (LABEL, 2, 2)
+    assert row.mean_gap == pytest.approx(5.0) and row.declared_s_median == pytest.approx(0.004)
+    assert row.timing == "declared per instance, not measured"
+    answer_md = texts["ANSWER.md"]
+    assert "## Tours made elsewhere (declared times)" in answer_md
+    assert (
+        f"| n20-m4 | {LABEL} | 2/2 | 5.00 [5.00, 5.00] | 0.004 (declared) | declared per instance, not measured |"
+        in answer_md
+    )
+    for name in ("best_at_limit.csv", "time_to_target.csv", "curve.csv", "points.csv", "machines.csv"):
+        assert LABEL not in texts[name] and "external" not in texts[name], name

@@ -10,15 +10,17 @@ import subprocess
 import sys
 import time
 import uuid
+from dataclasses import fields
 from pathlib import Path
 
+import pytest
 from fault_solvers import DURABILITY_RUNS
 from helpers import TESTS_DIR, marked_processes
 
 from gtspbench.instances.collections import load_collection
-from gtspbench.publish.studies import write_report
+from gtspbench.publish.reports import write_report
 from gtspbench.run.runner import SolverSpec, Sweep, run_sweep
-from gtspbench.store import KEY_COLUMNS, Store
+from gtspbench.store import KEY_COLUMNS, ROW_COLUMNS, SCHEMA, SCHEMA_VERSION, RunRecord, Store
 
 TESTS = TESTS_DIR
 SWEEP = (
@@ -139,6 +141,57 @@ def test_a_schema_1_store_is_rebuilt_with_the_instance_hash_in_its_key(tmp_path)
         assert len(KEY_COLUMNS) == 7
     sql = sqlite3.connect(path).execute("SELECT sql FROM sqlite_master WHERE name = 'runs'").fetchone()[0]
     assert "instance_hash)" in sql
+
+
+def _schema_2_store(path: Path, solver_names: list[str]) -> None:
+    """A store as gtspbench wrote it before each row recorded its solver's kind."""
+    conn = sqlite3.connect(path)
+    conn.executescript(SCHEMA.replace("    solver_kind TEXT,\n", ""))
+    for i, name in enumerate(solver_names):
+        conn.execute(
+            "INSERT INTO runs (family, instance, solver, solver_name, solver_version, options, seed, budget, "
+            "config_hash, status, created_at) VALUES ('n20-m4', 'n20-m4-000', ?, ?, '1', '{}', 0, 'default', "
+            "'h', 'failed', ?)",
+            (name, name, f"2026-01-0{i + 1}"),
+        )
+    conn.execute("PRAGMA user_version = 2")
+    conn.commit()
+    conn.close()
+
+
+SCHEMA_2_KINDS = {"exact": "exact", "insertion": "anytime", "command": "external", "external": "external", "gone": None}
+
+
+def test_a_schema_2_store_opens_with_each_rows_kind_filled_from_its_solver_class(tmp_path):
+    path = tmp_path / "v2.sqlite"
+    _schema_2_store(path, list(SCHEMA_2_KINDS))
+    with Store(path, readonly=True) as store:  # read only: filled as it is read, the file untouched
+        assert dict(zip(store.runs()["solver_name"], store.runs()["solver_kind"])) == SCHEMA_2_KINDS
+    assert "solver_kind" not in {r[1] for r in sqlite3.connect(path).execute("PRAGMA table_info(runs)")}
+    with Store(path):  # opened for writing: migrated in place
+        pass
+    conn = sqlite3.connect(path)
+    stored = dict(conn.execute("SELECT solver_name, solver_kind FROM runs"))
+    assert conn.execute("PRAGMA user_version").fetchone() == (SCHEMA_VERSION,) == (3,)
+    conn.close()
+    assert stored == SCHEMA_2_KINDS  # "gone" is installed nowhere: NULL, filled if it ever is
+
+
+def test_the_runs_table_is_the_run_records_fields_new_or_migrated(tmp_path):
+    _schema_2_store(tmp_path / "v2.sqlite", ["exact"])
+    for path in (tmp_path / "new.sqlite", tmp_path / "v2.sqlite"):
+        with Store(path):
+            pass
+        columns = [r[1] for r in sqlite3.connect(path).execute("PRAGMA table_info(runs)")]
+        assert columns == ["id", *ROW_COLUMNS] == ["id", *(f.name for f in fields(RunRecord))]
+
+
+def test_a_neural_solvers_rows_are_neural(tmp_path):
+    pytest.importorskip("torch")
+    path = tmp_path / "v2.sqlite"
+    _schema_2_store(path, ["mmfl", "pomo"])
+    with Store(path) as store:
+        assert store.runs()["solver_kind"].tolist() == ["neural", "neural"]
 
 
 def test_an_older_store_gains_the_new_columns_and_keeps_its_rows(tmp_path):

@@ -12,8 +12,8 @@ import statistics
 
 import pytest
 
+from gtspbench.analysis.time_to_quality import limit_bound as bound
 from gtspbench.instances.families import generate
-from gtspbench.publish.time_to_quality import limit_bound as bound
 from gtspbench.registry import get
 from gtspbench.run.machine import run_queue_wait
 from gtspbench.solver_api import Budget, Status

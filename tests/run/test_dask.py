@@ -7,7 +7,7 @@ import logging
 import pandas as pd
 import pytest
 
-from gtspbench.analysis.reports import machine_notes
+from gtspbench.analysis.tables import machine_notes
 from gtspbench.cli import main
 from gtspbench.instances.collections import load_collection
 from gtspbench.run.runner import SolverSpec, Sweep, run_sweep

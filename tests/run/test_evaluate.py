@@ -113,7 +113,7 @@ def test_report_shows_the_tours_beside_measured_solvers_marked_declared(tmp_path
     assert "nn-elsewhere ‡" in rows and any(r.startswith("insertion") and "‡" not in r for r in rows)
     assert "‡ Declared: tours made elsewhere" in table and "declared per instance" in table
     summary = (tmp_path / "t" / "summary.md").read_text()
-    assert "| nn-elsewhere ‡ | n20-m4 | external | 5 | 5 | 0 |" in summary
+    assert "| nn-elsewhere ‡ | n20-m4 | external | 5 | 0 | 5 | 0 |" in summary
 
 
 def test_a_batch_total_is_spread_evenly_and_a_changed_file_gives_new_rows(tmp_path, capsys):
@@ -137,7 +137,7 @@ def test_a_batch_total_is_spread_evenly_and_a_changed_file_gives_new_rows(tmp_pa
     row = next(line for line in table.splitlines() if line.startswith("| nn-elsewhere"))
     assert row.split(" | ")[3] == "-"  # Time: none given, none shown (the latest file's 3 runs)
     summary = (tmp_path / "t" / "summary.md").read_text()
-    assert "| nn-elsewhere ‡ | n20-m4 | external | 3 | 3 | 0 |" in summary  # the latest file's runs only
+    assert "| nn-elsewhere ‡ | n20-m4 | external | 3 | 0 | 3 | 0 |" in summary  # the latest file's runs only
 
 
 TOUR = '{"instance": "n20-m4-000", "tour": [1, 7, 13, 18, 8]}'

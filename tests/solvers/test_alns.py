@@ -2,10 +2,11 @@
 force on small instances, and a seed plus a work limit fix the run."""
 
 import itertools
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers import TESTS_DIR
+from helpers import TESTS_DIR, random_instance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -38,24 +39,16 @@ from solvers.alns.weights import INSERTION_POWERS, NOISES, REMOVAL_POWERS
 from solvers.kernels import best_cluster_insertion, cluster_optimise, insert_at, removal_delta
 
 
-def random_instance(seed: int, n: int, m: int, symmetric: bool, integral: bool = True) -> Instance:
-    rng = np.random.default_rng(seed)
-    costs = rng.integers(1, 100, (n, n)).astype(float) if integral else rng.random((n, n))
-    if symmetric:
-        costs = np.triu(costs, 1) + np.triu(costs, 1).T
-    labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
-    return Instance("rand", labels, costs)
-
-
 def random_tour(inst: Instance, rng: np.random.Generator, k: int | None = None) -> np.ndarray:
     """A random order of k (default all) random clusters, a random vertex of each."""
     clusters = rng.permutation(inst.m)[: inst.m if k is None else k]
     return np.array([rng.choice(inst.clusters[c]) for c in clusters], dtype=np.int64)
 
 
-def problem(inst: Instance) -> SearchState:
-    """The arrays the kernels take, as the search builds them."""
-    return SearchState(inst, parameters("default", inst.m), 0)
+def problem(inst: Instance) -> SimpleNamespace:
+    """The arrays the kernels take, as the search builds them (its problem and work arrays)."""
+    state = SearchState(inst, parameters("default", inst.m), 0)
+    return SimpleNamespace(**state.problem._asdict(), **state.work._asdict())
 
 
 def is_cyclic_subsequence(part: np.ndarray, whole: np.ndarray) -> bool:
@@ -522,7 +515,7 @@ for n in (10, 400):
     before = rtsys.get_allocation_stats().alloc
     state.advance(n)
     counts.append(rtsys.get_allocation_stats().alloc - before)
-print(counts[0], counts[1], int(state.ist[COLD]))
+print(counts[0], counts[1], int(state.progress.ist[COLD]))
 """
 
 
@@ -576,7 +569,7 @@ def test_integral_costs_are_searched_as_int32_on_the_float64_path(symmetric, mon
     for _ in range(2):
         state = SearchState(inst, params, 2)
         state.advance(1500)
-        runs.append((state.costs.dtype, state.near_set.dtype, state.result("work_limit")))
+        runs.append((state.problem.costs.dtype, state.problem.near_set.dtype, state.result("work_limit")))
         monkeypatch.setattr(search, "compact_costs", lambda c: np.ascontiguousarray(c, dtype=np.float64))
     (dtype, near_dtype, a), (ref_dtype, _, b) = runs
     assert dtype == near_dtype == np.int32 and ref_dtype == np.float64

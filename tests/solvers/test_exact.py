@@ -6,7 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
-from helpers import REPO_ROOT
+from helpers import REPO_ROOT, random_costs, random_labels
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from identities import current_hash
@@ -33,12 +33,14 @@ def brute_force(inst: Instance) -> float:
     return float(best)
 
 
-def random_instance(seed: int, n: int, m: int, kind: str = "euclidean") -> Instance:
+def random_instance_of_kind(seed: int, n: int, m: int, kind: str = "euclidean") -> Instance:
+    """Clusters by :func:`helpers.random_labels` (drawn first), then costs of ``kind``: Euclidean
+    between points in [0, 100]^2, those rounded ("integral"), or a symmetric matrix that is not
+    metric ("matrix")."""
     rng = np.random.default_rng(seed)
-    labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
-    if kind == "matrix":  # symmetric, not metric
-        c = rng.random((n, n)) * 10
-        costs = np.triu(c, 1) + np.triu(c, 1).T
+    labels = random_labels(rng, n, m)
+    if kind == "matrix":
+        costs = 10 * random_costs(rng, n, symmetric=True, integral=False)
     else:
         pts = rng.random((n, 2)) * 100
         costs = np.linalg.norm(pts[:, None] - pts[None], axis=2)
@@ -74,7 +76,7 @@ def _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides):
     kind=st.sampled_from(["euclidean", "integral", "matrix"]),
 )
 def test_finds_brute_force_optimum(seed, n, m, kind):
-    inst = random_instance(seed, n, min(m, n), kind)
+    inst = random_instance_of_kind(seed, n, min(m, n), kind)
     sol = solve(inst)
     opt = brute_force(inst)
     assert sol.status is Status.OPTIMAL
@@ -86,7 +88,7 @@ def test_finds_brute_force_optimum(seed, n, m, kind):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10**6), n=st.integers(6, 11), m=st.integers(4, 6), work=st.sampled_from([0, 1, 2]))
 def test_bound_never_exceeds_optimum_and_status_is_honest(seed, n, m, work):
-    inst = random_instance(seed, n, min(m, n), "matrix")
+    inst = random_instance_of_kind(seed, n, min(m, n), "matrix")
     sol = solve(inst, work_limit=work)
     opt = brute_force(inst)
     assert sol.lower_bound <= opt + 1e-9
@@ -163,7 +165,7 @@ def test_pricing_formula_matches_highs_reduced_costs(family, index):
 @pytest.mark.parametrize("m", [1, 2, 3])
 def test_three_clusters_or_fewer_by_enumeration(m):
     for seed in range(5):
-        inst = random_instance(seed, 7, m, "matrix")
+        inst = random_instance_of_kind(seed, 7, m, "matrix")
         sol = solve(inst)
         assert sol.status is Status.OPTIMAL
         assert sol.metadata["method"] == "enumeration"
@@ -181,7 +183,7 @@ def test_two_clusters_use_the_edge_twice():
 
 
 def test_integral_costs_give_an_integral_bound():
-    inst = random_instance(3, 11, 5, "integral")
+    inst = random_instance_of_kind(3, 11, 5, "integral")
     sol = solve(inst, work_limit=0)
     assert sol.lower_bound == int(sol.lower_bound)
 

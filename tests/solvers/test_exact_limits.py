@@ -1,5 +1,5 @@
 """exact keeps its time limit like the anytime solvers: a timed solve ends by t + max(1 ms, 5% t)
-(:func:`gtspbench.publish.time_to_quality.limit_bound`), its set-up (start tour, edge tables, model)
+(:func:`gtspbench.analysis.time_to_quality.limit_bound`), its set-up (start tour, edge tables, model)
 included, with status ``timeout`` and its best tour so far when the limit ends it; HiGHS prints
 nothing to stdout.
 
@@ -15,8 +15,8 @@ import statistics
 
 import pytest
 
+from gtspbench.analysis.time_to_quality import limit_bound
 from gtspbench.instances.gtsplib import read_gtsplib
-from gtspbench.publish.time_to_quality import limit_bound
 from gtspbench.run.machine import run_queue_wait
 from gtspbench.solver_api import Budget, Status
 from solvers.exact.solver import ExactSolver

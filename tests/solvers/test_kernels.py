@@ -3,6 +3,7 @@
 import itertools
 
 import numpy as np
+from helpers import random_instance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -14,15 +15,6 @@ from solvers.kernels import (
     move_opt,
     tour_length,
 )
-
-
-def random_instance(seed: int, n: int, m: int, symmetric: bool) -> Instance:
-    rng = np.random.default_rng(seed)
-    costs = rng.integers(1, 100, (n, n)).astype(float)
-    if symmetric:
-        costs = np.triu(costs, 1) + np.triu(costs, 1).T
-    labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
-    return Instance("rand", labels, costs)
 
 
 def brute_best_vertices(inst: Instance, order: np.ndarray) -> float:

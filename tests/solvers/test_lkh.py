@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+from helpers import random_instance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -25,15 +26,6 @@ from solvers.lkh.lkh_text import problem_text
 from solvers.lkh.parameters import apply_work_limit, preset_parameters, sized_parameters
 from solvers.lkh.scaling import INT_MAX, big_m, choose_scaling
 from solvers.lkh.transform import BrokenTransformedTour, NoonBean
-
-
-def random_instance(seed: int, n: int, m: int, symmetric: bool, integral: bool = False) -> Instance:
-    rng = np.random.default_rng(seed)
-    costs = rng.integers(1, 100, (n, n)).astype(float) if integral else rng.random((n, n))
-    if symmetric:
-        costs = np.triu(costs, 1) + np.triu(costs, 1).T
-    labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
-    return Instance("rand", labels, costs)
 
 
 def brute_force_optimum(inst: Instance) -> float:
@@ -75,7 +67,7 @@ def rotations_equal(a, b) -> bool:
     integral=st.booleans(),
 )
 def test_structured_atsp_tour_maps_back_to_its_gtsp_tour_and_cost(seed, n, m, symmetric, integral):
-    inst = random_instance(seed, n, min(m, n), symmetric, integral)
+    inst = random_instance(seed, n, min(m, n), symmetric, integral=integral)
     nb = NoonBean.build(inst, precision=10)
     rng = np.random.default_rng(seed)
     tour = np.array([rng.choice(inst.clusters[c]) for c in rng.permutation(inst.m)])
@@ -110,7 +102,7 @@ def test_a_hand_built_atsp_tour_maps_back():
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(3, 9), m=st.integers(2, 5))
 def test_every_unstructured_atsp_tour_costs_more_than_every_structured_one(seed, n, m):
-    inst = random_instance(seed, n, min(m, n), symmetric=False)
+    inst = random_instance(seed, n, min(m, n), symmetric=False, integral=False)
     nb = NoonBean.build(inst, precision=10)
     bound = (inst.m + 1) * nb.scaling.bound
     rng = np.random.default_rng(seed)
@@ -171,7 +163,7 @@ def test_registry_finds_it():
 @pytest.mark.parametrize("symmetric", [True, False])
 @pytest.mark.parametrize("seed", range(4))
 def test_small_instances_reach_the_brute_force_optimum(seed, symmetric):
-    inst = random_instance(seed, n=14, m=6, symmetric=symmetric)
+    inst = random_instance(seed, n=14, m=6, symmetric=symmetric, integral=False)
     sol = LKHSolver().solve(inst, Budget(work_limit=50), seed)
     assert sol.status is Status.OK, sol.message
     assert sol.cost == pytest.approx(brute_force_optimum(inst), rel=1e-9)
@@ -180,7 +172,7 @@ def test_small_instances_reach_the_brute_force_optimum(seed, symmetric):
 
 @pytest.mark.parametrize("m", [1, 2])
 def test_one_or_two_clusters_are_solved_exactly(m):
-    inst = random_instance(3, n=5, m=m, symmetric=False)
+    inst = random_instance(3, n=5, m=m, symmetric=False, integral=False)
     sol = LKHSolver().solve(inst, Budget(work_limit=5), 0)
     assert sol.status is Status.OK
     assert sol.cost == pytest.approx(brute_force_optimum(inst))
@@ -204,10 +196,10 @@ def test_larger_asymmetric_gtsplib_instance_gives_a_valid_tour(gtsplib_path):
 
 
 def test_same_seed_gives_the_same_tour_and_other_seeds_may_differ():
-    inst = random_instance(11, n=40, m=12, symmetric=False)
+    inst = random_instance(11, n=40, m=12, symmetric=False, integral=False)
     solver = LKHSolver(preset="fast")
     a = solver.solve(inst, Budget(work_limit=20), 5)
-    other = solver.solve(random_instance(12, n=30, m=9, symmetric=True), Budget(work_limit=20), 5)
+    other = solver.solve(random_instance(12, n=30, m=9, symmetric=True, integral=False), Budget(work_limit=20), 5)
     b = solver.solve(inst, Budget(work_limit=20), 5)
     assert other.status is Status.OK
     assert a.tour == b.tour and a.cost == b.cost
@@ -215,21 +207,21 @@ def test_same_seed_gives_the_same_tour_and_other_seeds_may_differ():
 
 
 def test_a_run_with_no_tour_by_its_deadline_is_a_timeout_without_one():
-    inst = random_instance(2, n=30, m=8, symmetric=True)
+    inst = random_instance(2, n=30, m=8, symmetric=True, integral=False)
     sol = LKHSolver().solve(inst, Budget(time_limit=1e-9), 0)
     assert sol.status is Status.TIMEOUT and sol.tour is None
     assert "no tour" in sol.message
 
 
 def test_a_timed_run_that_has_time_enough_does_all_its_trials():
-    inst = random_instance(3, n=30, m=8, symmetric=True)
+    inst = random_instance(3, n=30, m=8, symmetric=True, integral=False)
     sol = LKHSolver(preset="fast").solve(inst, Budget(time_limit=600), 0)
     assert sol.status is Status.OK
     assert not sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] >= 1
 
 
 def test_a_timed_run_uses_lkhs_own_ascent_unless_the_user_sets_one():
-    inst = random_instance(3, n=12, m=4, symmetric=True)
+    inst = random_instance(3, n=12, m=4, symmetric=True, integral=False)
     timed = LKHSolver().solve(inst, Budget(time_limit=60), 0).metadata["lkh_params"]
     untimed = LKHSolver().solve(inst, Budget(work_limit=5), 0).metadata["lkh_params"]
     assert "INITIAL_PERIOD" not in timed and "ASCENT_CANDIDATES" not in timed
@@ -349,7 +341,7 @@ def test_lkh_from_the_structured_insertion_tour_keeps_the_clusters_together():
 
 
 def test_a_timed_run_records_its_set_up():
-    inst = random_instance(5, n=40, m=10, symmetric=False)
+    inst = random_instance(5, n=40, m=10, symmetric=False, integral=False)
     sol = LKHSolver().solve(inst, Budget(time_limit=60), 0)
     assert sol.status is Status.OK and sol.metadata["lkh_setup"] == "ascent"
     assert "SUBGRADIENT" not in sol.metadata["lkh_params"]
@@ -360,7 +352,7 @@ def test_with_no_set_up_in_time_the_insertion_tour_is_post_optimised(monkeypatch
     import solvers.lkh.solver as lkh_solver
 
     monkeypatch.setattr(lkh_solver, "choose_setup", lambda *args: None)
-    inst = random_instance(6, n=60, m=15, symmetric=True)
+    inst = random_instance(6, n=60, m=15, symmetric=True, integral=False)
     insertion = LKHSolver()._first_tour(inst, Incumbent(Budget(time_limit=60)))
     sol = LKHSolver().solve(inst, Budget(time_limit=60), 0)
     assert sol.status is Status.OK and sol.metadata["kopt_calls"] >= 1
@@ -376,7 +368,7 @@ def test_post_optimisation_starts_no_step_that_would_end_late():
     # from the smallest cluster's one vertex, 1*100 + 100*100 + 100*1 steps
     sizes = np.array([1, 100, 100])
     assert cluster_optimisation_seconds(np.array([0, 1, 2]), sizes) == pytest.approx(10_200 * COPT_SECONDS_PER_STEP)
-    inst = random_instance(7, n=30, m=8, symmetric=False)
+    inst = random_instance(7, n=30, m=8, symmetric=False, integral=False)
     tour = np.array([inst.clusters[c][-1] for c in range(inst.m)])
     post = PostOptimiser(inst, ElkaiBackend(), 10, 10, 1, lambda: 0.0)
     assert list(post.run(tour)) == list(tour) and post.stats["kopt_calls"] == 0
@@ -404,7 +396,7 @@ def test_trials_scale_with_the_instance_unless_given():
 def test_presets_and_raw_parameters():
     s = LKHSolver(preset="best", params={"max_candidates": 7}, kicks=2)
     assert s.params["MAX_CANDIDATES"] == 7 and s.params["KICKS"] == 2 and s.params["RUNS"] == 5
-    inst = random_instance(4, n=12, m=4, symmetric=True)
+    inst = random_instance(4, n=12, m=4, symmetric=True, integral=False)
     sol = LKHSolver(params={"MOVE_TYPE": 3}).solve(inst, Budget(work_limit=8), 0)
     assert sol.status is Status.OK and sol.metadata["lkh_params"]["MOVE_TYPE"] == 3
     assert sol.metadata["lkh_params"]["MAX_TRIALS"] == 8
@@ -471,7 +463,7 @@ def fake_lkh(tmp_path):
 
 
 def test_executable_backend_speaks_lkh_files_and_matches_elkai(fake_lkh):
-    inst = random_instance(8, n=25, m=7, symmetric=False)
+    inst = random_instance(8, n=25, m=7, symmetric=False, integral=False)
     via_files = LKHSolver(backend="executable", executable=fake_lkh).solve(inst, Budget(work_limit=20), 3)
     in_process = LKHSolver().solve(inst, Budget(work_limit=20), 3)
     assert via_files.status is Status.OK, via_files.message
@@ -480,7 +472,7 @@ def test_executable_backend_speaks_lkh_files_and_matches_elkai(fake_lkh):
 
 
 def test_a_timed_run_through_the_executable_writes_its_improvements(fake_lkh):
-    inst = random_instance(9, n=25, m=7, symmetric=True)
+    inst = random_instance(9, n=25, m=7, symmetric=True, integral=False)
     sol = LKHSolver(backend="executable", executable=fake_lkh, preset="fast").solve(inst, Budget(time_limit=600), 1)
     assert sol.status is Status.OK, sol.message
     assert not sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] >= 1
@@ -506,7 +498,7 @@ def test_a_run_killed_at_its_deadline_keeps_the_best_tour_it_wrote(tmp_path):
     path = tmp_path / "LKH"
     path.write_text(HANGING_LKH.format(python=sys.executable))
     path.chmod(path.stat().st_mode | stat.S_IEXEC)
-    inst = random_instance(4, n=12, m=4, symmetric=True)
+    inst = random_instance(4, n=12, m=4, symmetric=True, integral=False)
     sol = LKHSolver(backend="executable", executable=str(path)).solve(inst, Budget(time_limit=3), 0)
     assert sol.status is Status.OK, sol.message
     assert sol.metadata["stopped_at_deadline"] and sol.metadata["improvements_written"] == 2
@@ -517,7 +509,7 @@ def test_a_failing_executable_is_a_failed_run(tmp_path):
     path = tmp_path / "LKH"
     path.write_text("#!/bin/sh\necho '*** Unknown keyword: X' >&2\nexit 3\n")
     path.chmod(path.stat().st_mode | stat.S_IEXEC)
-    inst = random_instance(1, n=10, m=4, symmetric=True)
+    inst = random_instance(1, n=10, m=4, symmetric=True, integral=False)
     sol = LKHSolver(backend="executable", executable=str(path)).solve(inst, Budget(work_limit=5), 0)
     assert sol.status is Status.FAILED and sol.tour is None
     assert "exited with 3" in sol.message and "Unknown keyword" in sol.message
@@ -532,7 +524,7 @@ def test_executable_backend_needs_an_executable(monkeypatch):
 
 @pytest.mark.skipif(find_executable() is None, reason="no LKH executable (set $LKH_EXECUTABLE)")
 def test_a_real_lkh_executable_solves_to_the_brute_force_optimum():
-    inst = random_instance(5, n=14, m=6, symmetric=False)
+    inst = random_instance(5, n=14, m=6, symmetric=False, integral=False)
     sol = LKHSolver(backend="executable").solve(inst, Budget(work_limit=50), 0)
     assert sol.status is Status.OK, sol.message
     assert sol.cost == pytest.approx(brute_force_optimum(inst), rel=1e-9)

@@ -3,6 +3,7 @@ on instances small enough for an exact dynamic programme."""
 
 import numpy as np
 import pytest
+from helpers import random_instance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numba import njit
@@ -28,15 +29,6 @@ from solvers.memetic.local_search import (
 from solvers.memetic.mutation import reinsert_segment
 from solvers.memetic.population import add_unique, random_tour
 from solvers.memetic.search import seed_numba
-
-
-def random_instance(seed: int, n: int, m: int, symmetric: bool) -> Instance:
-    rng = np.random.default_rng(seed)
-    costs = rng.integers(1, 100, (n, n)).astype(float)
-    if symmetric:
-        costs = np.triu(costs, 1) + np.triu(costs, 1).T
-    labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
-    return Instance(f"rand{seed}", labels, costs)
 
 
 @njit(cache=True)
@@ -360,7 +352,7 @@ def test_keeps_the_bound_at_50_ms_on_1000_vertices(name, shared_gtsplib):
     counts (as tests/test_time_limits.py)."""
     import statistics
 
-    from gtspbench.publish.time_to_quality import limit_bound
+    from gtspbench.analysis.time_to_quality import limit_bound
     from gtspbench.run.machine import run_queue_wait
 
     inst = read_gtsplib(shared_gtsplib / f"{name}.gtsp")

@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+from helpers import random_costs, random_labels
 
 from gtspbench.errors import ConfigError
 from gtspbench.instance import Instance
@@ -18,21 +19,16 @@ from solvers.ortools_routing import MAX_SCALED_ARC, ORToolsSolver
 WORK = Budget(work_limit=300)
 
 
-def random_instance(seed: int, n: int, m: int, *, symmetric: bool, depot: bool, euclidean: bool = False) -> Instance:
-    """Integer or Euclidean costs; with ``depot`` vertex 0 is cluster 0 alone.  Without one the
-    clusters have at least two vertices, so the route starts are a real choice."""
+def routing_instance(seed: int, n: int, m: int, *, symmetric: bool, depot: bool, euclidean: bool = False) -> Instance:
+    """Integer costs (:func:`helpers.random_costs`) or Euclidean ones; with ``depot`` vertex 0 is
+    cluster 0 alone.  Without one the clusters have at least two vertices, so the route starts
+    are a real choice."""
     rng = np.random.default_rng(seed)
     if euclidean:
         costs = cost_matrix(rng.random((n, 2)), "EXACT_2D")
     else:
-        costs = rng.integers(1, 100, (n, n)).astype(float)
-        if symmetric:
-            costs = np.triu(costs, 1) + np.triu(costs, 1).T
-    if depot:
-        rest = np.concatenate([np.arange(1, m), rng.integers(1, m, n - m)])
-        labels = np.concatenate([[0], rng.permutation(rest)])
-    else:
-        labels = rng.permutation(np.concatenate([np.arange(m), np.arange(m), rng.integers(0, m, n - 2 * m)]))
+        costs = random_costs(rng, n, symmetric=symmetric, integral=True)
+    labels = random_labels(rng, n, m, depot=depot, at_least=1 if depot else 2)
     return Instance(f"rand-{seed}", labels, costs, depot=0 if depot else None)
 
 
@@ -63,7 +59,7 @@ def best_path_closed(inst: Instance) -> tuple[float, float]:
 @pytest.mark.parametrize("depot", [True, False])
 @pytest.mark.parametrize("seed", range(4))
 def test_finds_the_brute_force_optimum(seed, depot, symmetric):
-    inst = random_instance(seed, 11, 5, symmetric=symmetric, depot=depot)
+    inst = routing_instance(seed, 11, 5, symmetric=symmetric, depot=depot)
     sol = ORToolsSolver().solve(inst, WORK)
     assert sol.status is Status.OK, sol.message
     assert sol.cost == pytest.approx(brute_force_optimum(inst))
@@ -86,7 +82,7 @@ def test_no_depot_optimises_the_closed_tour_not_a_path():
     zero-cost dummy depot would return), the solver still finds the best tour."""
     checked = 0
     for seed in range(40):
-        inst = random_instance(seed, 8, 4, symmetric=True, depot=False, euclidean=True)
+        inst = routing_instance(seed, 8, 4, symmetric=True, depot=False, euclidean=True)
         optimum = brute_force_optimum(inst)
         if best_path_closed(inst)[1] <= optimum + 1e-6:
             continue
@@ -101,7 +97,7 @@ def test_optimal_tour_may_need_any_start_vertex():
     the search must choose among the vehicles, not keep the first one."""
     starts_used = set()
     for seed in range(12):
-        inst = random_instance(seed, 9, 4, symmetric=False, depot=False)
+        inst = routing_instance(seed, 9, 4, symmetric=False, depot=False)
         sol = ORToolsSolver().solve(inst, WORK)
         assert sol.cost == pytest.approx(brute_force_optimum(inst))
         small = inst.clusters[int(np.argmin(inst.cluster_sizes))]
@@ -110,7 +106,7 @@ def test_optimal_tour_may_need_any_start_vertex():
 
 
 def test_singleton_cluster_without_depot_is_the_route_start():
-    inst = random_instance(3, 10, 4, symmetric=True, depot=True)
+    inst = routing_instance(3, 10, 4, symmetric=True, depot=True)
     inst = Instance("no-depot-singleton", inst.cluster_of, inst.costs)
     sol = ORToolsSolver().solve(inst, WORK)
     assert sol.metadata["vehicles"] == 1
@@ -118,7 +114,7 @@ def test_singleton_cluster_without_depot_is_the_route_start():
 
 
 def test_same_work_limit_gives_the_same_tour():
-    inst = random_instance(7, 40, 8, symmetric=True, depot=False, euclidean=True)
+    inst = routing_instance(7, 40, 8, symmetric=True, depot=False, euclidean=True)
     solver = ORToolsSolver()
     first = solver.solve(inst, Budget(work_limit=200), seed=0)
     second = solver.solve(inst, Budget(work_limit=200), seed=1)
@@ -127,7 +123,7 @@ def test_same_work_limit_gives_the_same_tour():
 
 
 def test_options_are_recorded_and_checked():
-    inst = random_instance(1, 10, 4, symmetric=True, depot=True)
+    inst = routing_instance(1, 10, 4, symmetric=True, depot=True)
     sol = ORToolsSolver(
         use_extended_swap_active="false", metaheuristic="tabu_search", first_solution_strategy="savings"
     ).solve(inst, Budget(work_limit=50))
@@ -142,7 +138,7 @@ def test_options_are_recorded_and_checked():
 
 
 def test_default_time_limit_applies_when_the_budget_has_none():
-    inst = random_instance(2, 10, 4, symmetric=True, depot=True)
+    inst = routing_instance(2, 10, 4, symmetric=True, depot=True)
     sol = ORToolsSolver(default_time_limit=0.05).solve(inst, Budget())
     assert sol.status is Status.OK
     assert 0 < sol.metadata["time_limit_s"] <= 0.05

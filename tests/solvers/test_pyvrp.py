@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+from helpers import random_instance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -24,20 +25,6 @@ def brute_force_optimum(inst: Instance) -> float:
         order = np.array((0,) + rest, dtype=np.int64)
         best = min(best, cluster_optimise(order, inst.costs, ptr, verts)[1])
     return best
-
-
-def random_instance(seed: int, n: int, m: int, symmetric: bool, depot: bool, integral: bool = False) -> Instance:
-    """n vertices in m clusters (with a depot: vertex 0 alone in cluster 0)."""
-    rng = np.random.default_rng(seed)
-    costs = rng.integers(1, 100, (n, n)).astype(float) if integral else rng.random((n, n))
-    if symmetric:
-        costs = np.triu(costs, 1) + np.triu(costs, 1).T
-    if depot:
-        rest = 1 + rng.permutation(np.concatenate([np.arange(m - 1), rng.integers(0, m - 1, n - m)]))
-        labels = np.concatenate([[0], rest])
-    else:
-        labels = rng.permutation(np.concatenate([np.arange(m), rng.integers(0, m, n - m)]))
-    return Instance("rand", labels, costs, depot=0 if depot else None)
 
 
 def no_depot_instance(seed: int, symmetric: bool) -> Instance:
@@ -107,7 +94,7 @@ def test_asymmetric_costs_are_used_in_their_direction():
     integral=st.booleans(),
 )
 def test_small_random_instances_reach_the_brute_force_optimum(seed, n, m, symmetric, depot, integral):
-    inst = random_instance(seed, n, min(m, n), symmetric, depot, integral)
+    inst = random_instance(seed, n, min(m, n), symmetric, depot=depot, integral=integral)
     sol = solve_ok(inst, work=200, seed=seed)
     assert sol.cost == pytest.approx(brute_force_optimum(inst), rel=1e-9)
 
@@ -130,7 +117,7 @@ def test_a_work_limit_is_iterations():
 def test_the_neighbourhood_grows_with_the_cluster_size_and_can_be_set():
     inst = generate("n200-m40", 0)  # 201 vertices, 41 clusters: 30 * 201 / 41 = 147.07
     assert solve_ok(inst, work=5).metadata["num_neighbours"] == 148
-    near_tsp = random_instance(0, 10, 8, symmetric=True, depot=False)  # 30 * 10 / 8 < 50
+    near_tsp = random_instance(0, 10, 8, symmetric=True, depot=False, integral=False)  # 30 * 10 / 8 < 50
     assert solve_ok(near_tsp, work=5).metadata["num_neighbours"] == 50  # PyVRP's default
     sol = PyVRPSolver(num_neighbours=20).solve(inst, Budget(work_limit=5), 0)
     assert sol.metadata["num_neighbours"] == 20

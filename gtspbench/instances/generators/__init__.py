@@ -6,6 +6,7 @@ around walls, or with a heading (Dubins).  Each module builds a :class:`Site` fr
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,7 @@ class Site:
     racks: list[tuple[float, float, float, float]] = field(default_factory=list)
     walls: list[tuple[float, float, float, float]] = field(default_factory=list)
     headings: np.ndarray | None = None
-    meta: dict = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
 
 
 def millimetres(costs_m: np.ndarray) -> np.ndarray:

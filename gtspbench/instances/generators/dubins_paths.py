@@ -30,7 +30,9 @@ def _acos(c: np.ndarray) -> np.ndarray:
     return np.arccos(np.where(np.abs(c) - 1 < 1e-12, np.clip(c, -1.0, 1.0), c))
 
 
-def _segments(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray, word: str):
+def _segments(
+    alpha: np.ndarray, beta: np.ndarray, d: np.ndarray, word: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, p, q) of ``word`` in units of rho (NaN where the word does not exist)."""
     sa, sb, ca, cb = np.sin(alpha), np.sin(beta), np.cos(alpha), np.cos(beta)
     cab = np.cos(alpha - beta)

@@ -82,7 +82,7 @@ def _walls(rng: np.random.Generator, xs: np.ndarray, ys: np.ndarray) -> list[tup
             ends = cuts + [span[1]]
             for s, e in zip(starts, ends):
                 walls.append((c - h, s, c + h, e) if kind == "v" else (s, c - h, e, c + h))
-    return [tuple(float(v) for v in w) for w in walls]
+    return [(float(x0), float(y0), float(x1), float(y1)) for x0, y0, x1, y1 in walls]
 
 
 def _room_box(room: int, xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
@@ -92,7 +92,9 @@ def _room_box(room: int, xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, 
     return xs[c] + m, ys[r] + m, xs[c + 1] - m, ys[r + 1] - m
 
 
-def _points_in_disc(rng: np.random.Generator, centre: np.ndarray, box, count: int) -> np.ndarray:
+def _points_in_disc(
+    rng: np.random.Generator, centre: np.ndarray, box: tuple[float, float, float, float], count: int
+) -> np.ndarray:
     """``count`` uniform points of the disc around ``centre`` that lie in ``box`` (rejection)."""
     out: list[np.ndarray] = []
     while len(out) < count:

@@ -64,7 +64,9 @@ def walking_distances(points: np.ndarray, on_cross: np.ndarray) -> np.ndarray:
     inter = np.array([(x, y) for x in xs for y in ys])
     nodes, node_of = np.unique(np.concatenate([inter, points]), axis=0, return_inverse=True)
     node_of = node_of.reshape(-1)[len(inter) :]
-    rows, cols, w = [], [], []
+    rows: list[int] = []
+    cols: list[int] = []
+    w: list[float] = []
 
     def chain(members: np.ndarray, along: int) -> None:
         order = members[np.argsort(nodes[members, along], kind="stable")]

@@ -12,6 +12,8 @@ did not run all of it is shown on the part it ran, marked, and never called the 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -47,7 +49,7 @@ def budget_text(label: str, seconds: float | None, work_limit: float | None) -> 
     return label
 
 
-def family_order(families) -> list[str]:
+def family_order(families: Iterable[str]) -> list[str]:
     """The generated families in the project's order, then GTSPLIB, then anything else."""
     known = [f for f in (*ALL_FAMILIES, GTSPLIB) if f in set(families)]
     return known + sorted(set(families) - set(known))
@@ -63,14 +65,14 @@ def comparable_instances(runs: pd.DataFrame) -> list[str]:
     sets = [frozenset(g["instance"]) for _, g in runs.groupby("solver")]
     candidates = sorted(set(sets), key=sorted)
 
-    def score(c: frozenset) -> tuple[int, int, int]:
+    def score(c: frozenset[str]) -> tuple[int, int, int]:
         count = sum(c <= other for other in sets)
         return len(c) * count, count, len(c)
 
     return sorted(max(candidates, key=score))
 
 
-def solver_row(runs: pd.DataFrame, instances: int) -> dict:
+def solver_row(runs: pd.DataFrame, instances: int) -> dict[str, Any]:
     """One solver's line of a cell: mean gap (per-instance means over seeds) and its interval,
     mean tour length, instances with a valid tour, mean wall seconds per run."""
     per_instance = with_tour(runs).groupby("instance")[["gap", "cost"]].mean()
@@ -88,7 +90,7 @@ def solver_row(runs: pd.DataFrame, instances: int) -> dict:
     }
 
 
-def cell(runs: pd.DataFrame) -> dict:
+def cell(runs: pd.DataFrame) -> dict[str, Any]:
     """One (family, budget): its solvers on :func:`comparable_instances`, sorted by mean gap
     (``partial``: ran only part of them), and the best: the lowest mean gap among the solvers
     with a tour on every one of them (several when tied)."""
@@ -121,7 +123,7 @@ def cell(runs: pd.DataFrame) -> dict:
     }
 
 
-def paper_points(paper: pd.DataFrame | None, test_instances: int | None) -> dict[str, dict]:
+def paper_points(paper: pd.DataFrame | None, test_instances: int | None) -> dict[str, dict[str, Any]]:
     """Family -> the paper's MMFL cell: Obj, its printed Gap (to its own table's best mean),
     Time per instance (its Time is per dataset of ``test_instances``)."""
     if paper is None or paper.empty or not test_instances:
@@ -137,7 +139,7 @@ def paper_points(paper: pd.DataFrame | None, test_instances: int | None) -> dict
     }
 
 
-def family_entry(runs: pd.DataFrame, family: str, paper: dict[str, dict]) -> dict:
+def family_entry(runs: pd.DataFrame, family: str, paper: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """A family's budgets (timed ones by seconds, untimed and work-limited last) and points."""
     fam = runs[runs["family"] == family]
     cells = [cell(g) for _, g in fam.groupby("budget")]
@@ -165,7 +167,9 @@ def family_entry(runs: pd.DataFrame, family: str, paper: dict[str, dict]) -> dic
     }
 
 
-def answers(current: pd.DataFrame, paper: pd.DataFrame | None = None, test_instances: int | None = None) -> dict:
+def answers(
+    current: pd.DataFrame, paper: pd.DataFrame | None = None, test_instances: int | None = None
+) -> dict[str, Any]:
     """The home page's data from the current runs with gaps (:func:`gtspbench.analysis.selection.current_runs`
     of :func:`gtspbench.analysis.references.with_gaps`), and the paper's table cells (or None)."""
     points = paper_points(paper, test_instances)

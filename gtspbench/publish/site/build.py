@@ -14,34 +14,35 @@ from dataclasses import dataclass
 from html import escape
 from importlib import resources
 from pathlib import Path
+from typing import Any, cast
 
 import pandas as pd
 
-from gtspbench.analysis.references import references, with_gaps
-from gtspbench.analysis.reports import STALE_MARK
 from gtspbench.analysis.selection import current_runs
 from gtspbench.analysis.statistics import CONFIDENCE
+from gtspbench.analysis.tables import STALE_MARK
 from gtspbench.errors import ConfigError, GtspbenchError
 from gtspbench.instance import Instance
 from gtspbench.paper.cells import PAPER_SOURCE, paper_tables, paper_test_instances
 from gtspbench.paths import REPO_ROOT
 from gtspbench.publish import manifest
-from gtspbench.publish.rebuild import ANYTIME_STUDY, CLAIMS_STUDY, ROUTES_STUDY, TIME_TO_QUALITY_STUDY
+from gtspbench.publish.artifacts import Inputs
 from gtspbench.publish.site import answers, markup, provenance, tables, tours
-from gtspbench.publish.studies import COMMITTED, load_study
+from gtspbench.publish.studies import Study, committed_studies
 
 MARKER = ".gtspbench-site"  # a folder holding it is a site: a rebuild may empty it
 PLOTLY = "plotly.min.js"
-# study -> committed figures (globs under the repository root) shown on its page
+# report -> its committed figures (globs under the repository root), shown on the page of the
+# study that names it
 FIGURES = {
-    ROUTES_STUDY: (
-        "results/figures/performance-profile.png",
-        "results/figures/routes-*.png",
-        "results/figures/family-*.png",
-    ),
-    ANYTIME_STUDY: ("results/figures/gap-vs-time.png",),
+    "performance-profile": ("results/figures/performance-profile.png",),
+    "route-maps": ("results/figures/routes-*.png",),
+    "family-figures": ("results/figures/family-*.png",),
+    "gap-vs-time": ("results/figures/gap-vs-time.png",),
+    "gap-vs-n": ("results/figures/gap-vs-n.png",),
+    "gap-distributions": ("results/figures/gap-distributions.png",),
     "mmfl": (f"{manifest.MMFL_DIR}/learning_curve.png",),
-    TIME_TO_QUALITY_STUDY: (
+    "time-to-quality": (
         f"{manifest.TIME_TO_QUALITY_DIR}/gap_vs_time_*.png",
         f"{manifest.TIME_TO_QUALITY_DIR}/profile.png",
     ),
@@ -65,7 +66,7 @@ def _safe(name: str) -> str:
 # ---- the answer --------------------------------------------------------------------------------
 
 
-def home_page(data: dict) -> str:
+def home_page(data: dict[str, Any]) -> str:
     body = f"""
 <p class="lead">Which solver should I use? Pick an instance family (or give your instance's size: the
 nearest family by vertex count is chosen) and a time budget; the table lists every solver measured
@@ -124,10 +125,11 @@ def _figures_html(rels: list[str], depth: int) -> str:
     return f'<h2 id="figures">Figures</h2><div class="figures">{items}</div>'
 
 
-def study_page(name: str, study_tables: list[tables.StudyTable], figure_rels: list[str]) -> str:
+def study_page(study: Study, study_tables: list[tables.StudyTable], figure_rels: list[str]) -> str:
+    name = study.name
     command = (
         f"gtspbench time-to-quality --config {name}"
-        if name == TIME_TO_QUALITY_STUDY
+        if "time-to-quality" in study.reports
         else f"gtspbench report --config {name}"
     )
     parts = [
@@ -156,7 +158,7 @@ def studies_index(names: list[str], counts: dict[str, int]) -> str:
 # ---- claims ------------------------------------------------------------------------------------
 
 
-def claims_page(cells: pd.DataFrame | None) -> str:
+def claims_page(cells: pd.DataFrame | None, study: str) -> str:
     if cells is None:
         return markup.page(
             "The paper's claims",
@@ -180,7 +182,7 @@ def claims_page(cells: pd.DataFrame | None) -> str:
     ]
     body = (
         '<p class="lead">Every cell of the paper\'s Tables 1-3 and its ablation table beside our '
-        f"measurement on the same family (study <code>{CLAIMS_STUDY}</code>), with the verdict decided by "
+        f"measurement on the same family (study <code>{escape(study)}</code>), with the verdict decided by "
         "rule and, where they differ, its one reason: the same cells as results/CLAIMS.md, which "
         "states the rule (gtspbench.paper.claims).</p>"
         "<h2>Verdicts per table</h2>"
@@ -250,7 +252,7 @@ def _facts(rows: list[tuple[str, str]]) -> str:
     return '<dl class="facts">' + "".join(f"<dt>{escape(k)}</dt><dd>{escape(v)}</dd>" for k, v in rows) + "</dl>"
 
 
-def instances_index(rows: list[dict]) -> str:
+def instances_index(rows: list[dict[str, Any]]) -> str:
     frame = pd.DataFrame(rows, columns=["family", "instance", "n", "m", "reference", "certified", "tours"])
     links = markup.table(
         frame, "instance-list", links={"instance": [f"{r['family']}/{r['instance']}.html" for r in rows]}
@@ -286,25 +288,29 @@ def provenance_page(runs: pd.DataFrame, runs_path: Path | None, root: Path) -> s
 # ---- the whole site ----------------------------------------------------------------------------
 
 
-def _study_figures(name: str, root: Path) -> dict[str, Path]:
-    found = sorted({p for pattern in FIGURES.get(name, ()) for p in root.glob(pattern) if p.is_file()})
-    return {f"figures/{name}/{p.name}": p for p in found}
+def _study_figures(study: Study, root: Path) -> dict[str, Path]:
+    patterns = [pattern for report in study.reports for pattern in FIGURES.get(report, ())]
+    found = sorted({p for pattern in patterns for p in root.glob(pattern) if p.is_file()})
+    return {f"figures/{study.name}/{p.name}": p for p in found}
 
 
-def _study_pages(
-    runs: pd.DataFrame, gapped: pd.DataFrame, refs: pd.DataFrame, root: Path, studies: tuple[str, ...]
-) -> Site:
-    """A page per study (the committed ones, then time-to-quality), the studies' index, and
-    the claims (judged on the claims study's runs)."""
+def _study_pages(inputs: Inputs, root: Path, studies: list[Study]) -> Site:
+    """A page per study (the committed ones), the studies' index, and the claims (judged on
+    the runs of the study that names them)."""
     site = Site({}, {})
-    made = {name: tables.study_tables(load_study(name), gapped, refs) for name in studies}
-    made[TIME_TO_QUALITY_STUDY] = tables.time_to_quality_tables(runs)
-    for name, study_tables in made.items():
-        found = _study_figures(name, root)
+    made = {}
+    for study in studies:
+        made[study.name] = [
+            *(tables.study_tables(inputs, study) if "tables" in study.reports else []),
+            *(tables.time_to_quality_tables(inputs, study) if "time-to-quality" in study.reports else []),
+        ]
+        found = _study_figures(study, root)
         site.figures.update(found)
-        site.pages[f"studies/{name}.html"] = study_page(name, study_tables, sorted(found))
+        site.pages[f"studies/{study.name}.html"] = study_page(study, made[study.name], sorted(found))
     site.pages["studies/index.html"] = studies_index(list(made), {n: len(t) for n, t in made.items()})
-    site.pages["claims.html"] = claims_page(tables.claim_cells(runs, load_study(CLAIMS_STUDY).select(gapped)))
+    claims_study = next(study for study in studies if "claims" in study.reports)
+    cells = tables.claim_cells(inputs.runs, inputs.chosen(claims_study))
+    site.pages["claims.html"] = claims_page(cells, claims_study.name)
     return site
 
 
@@ -315,7 +321,7 @@ def _instance_pages(current: pd.DataFrame, refs: pd.DataFrame) -> dict[str, str]
     for key in sorted(loaded):
         family, name = key
         mine = current[(current["family"] == family) & (current["instance"] == name)]
-        ref = refs.loc[key]
+        ref = cast(pd.Series, refs.loc[key])  # a row: (family, instance) is the whole index
         pages[f"instances/{_safe(family)}/{_safe(name)}.html"] = instance_page(key, loaded[key], mine, ref)
         rows.append(
             {
@@ -333,19 +339,20 @@ def _instance_pages(current: pd.DataFrame, refs: pd.DataFrame) -> dict[str, str]
 
 
 def build_pages(
-    runs: pd.DataFrame, runs_path: Path | None = None, root: Path = REPO_ROOT, studies: tuple[str, ...] = COMMITTED
+    runs: pd.DataFrame, runs_path: Path | None = None, root: Path = REPO_ROOT, studies: list[Study] | None = None
 ) -> Site:
-    """Every page of the site from ``runs`` (checked runs: :func:`gtspbench.publish.rebuild.read_runs`)."""
+    """Every page of the site from ``runs`` (checked runs: :func:`gtspbench.publish.rebuild.read_runs`);
+    a page per study of ``studies`` (default: the committed ones)."""
     if runs.empty:
         raise ConfigError("no runs: a site needs stored runs")
-    refs = references(runs)
-    gapped = with_gaps(runs, refs)
-    current = current_runs(gapped)
+    inputs = Inputs(runs, root)
+    refs = inputs.references
+    current = current_runs(inputs.gapped)
     have_paper = PAPER_SOURCE.exists()
     data = answers.answers(
         current, paper_tables() if have_paper else None, paper_test_instances() if have_paper else None
     )
-    site = _study_pages(runs, gapped, refs, root, studies)
+    site = _study_pages(inputs, root, committed_studies() if studies is None else studies)
     site.pages["index.html"] = home_page(data)
     site.pages.update(_instance_pages(current, refs))
     site.pages["provenance.html"] = provenance_page(runs, runs_path, root)
@@ -391,7 +398,7 @@ def _write(site: Site, out: Path, plotly: Path) -> int:
     files.update({rel: text.encode("utf-8") for rel, text in site.pages.items()})
     files.update(
         {
-            f"assets/{name}": resources.files("gtspbench.publish.site").joinpath("static", name).read_bytes()
+            f"assets/{name}": resources.files("gtspbench.publish.site").joinpath(f"static/{name}").read_bytes()
             for name in ("site.js", "site.css")
         }
     )

@@ -71,7 +71,7 @@ def _plain(value: object) -> object:
     if value is None or (not isinstance(value, str) and pd.isna(value)):
         return float("nan")
     if hasattr(value, "item"):
-        return value.item()  # type: ignore[union-attr]
+        return value.item()
     return value
 
 

@@ -8,10 +8,12 @@ import hashlib
 import importlib.metadata
 import json
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
 from gtspbench.run.environment import PACKAGES, THREAD_VARIABLES, code_version, software_versions
+from gtspbench.store import decoded, decoded_mapping
 
 SITE_PACKAGES = ("pandas", "scipy", "plotly")  # what formats and draws the site's numbers
 
@@ -63,8 +65,10 @@ def environments(runs: pd.DataFrame) -> pd.DataFrame:
 
     def row(text: object) -> dict[str, str]:
         try:
-            env = json.loads(text)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
+            env = decoded(text)
+        except ValueError:
+            env = None
+        if not isinstance(env, dict):
             return {"gtspbench": "not recorded"}
         versions, threads = env.get("versions") or {}, env.get("threads") or {}
         out = {k: str(versions.get(k) or "-") for k in ("gtspbench", "python", *PACKAGES)}
@@ -81,9 +85,10 @@ def machines(runs: pd.DataFrame) -> pd.DataFrame:
 
     def field(text: object, key: str) -> str:
         try:
-            return str(json.loads(text).get(key, "?"))  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            return "not recorded"
+            value = decoded(text)
+        except ValueError:
+            value = None
+        return str(value.get(key, "?")) if isinstance(value, dict) else "not recorded"
 
     frame = pd.DataFrame(
         {k: runs["machine"].map(lambda t, k=k: field(t, k)) for k in ("cpu", "cores", "host", "platform")}
@@ -95,10 +100,12 @@ def machines(runs: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index().sort_values(["cpu", "host", "platform"], kind="stable")
 
 
+def _versions(environment: object) -> dict[str, Any]:
+    return decoded_mapping(environment).get("versions") or {}
+
+
 def run_summary(runs: pd.DataFrame) -> list[tuple[str, str]]:
-    commits = (
-        runs["environment"].dropna().map(lambda e: str((json.loads(e).get("versions") or {}).get("gtspbench", "?")))
-    )
+    commits = runs["environment"].dropna().map(lambda e: str(_versions(e).get("gtspbench", "?")))
     return [
         ("runs", str(len(runs))),
         ("families", str(runs["family"].nunique())),

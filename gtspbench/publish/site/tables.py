@@ -1,18 +1,21 @@
 """The studies' tables and the claims as data frames for the site, computed by the same code
-that writes the committed tables (:func:`gtspbench.paper.layout.table_files`) and CLAIMS.md
-(:mod:`gtspbench.paper.claims`), so the site never shows a number those files do not."""
+that writes the committed tables and the time-to-quality folder (their reports,
+:mod:`gtspbench.publish.reports`) and CLAIMS.md (:mod:`gtspbench.paper.claims`), so the site
+never shows a number those files do not."""
 
 from __future__ import annotations
 
 import io
 from dataclasses import dataclass
+from pathlib import Path
 
 import pandas as pd
 
 from gtspbench.analysis.references import references, with_gaps
 from gtspbench.paper import claims
 from gtspbench.paper.cells import PAPER_SOURCE, paper_ablation, paper_tables, paper_test_instances
-from gtspbench.paper.layout import table_files
+from gtspbench.publish.artifacts import Inputs
+from gtspbench.publish.reports import build_study
 from gtspbench.publish.studies import Study
 
 # judge_cells' columns the claims page shows (those it has), with their titles
@@ -49,42 +52,45 @@ def _caption_and_notes(markdown: str) -> tuple[str, list[str]]:
     return caption, [ln[2:] for ln in lines if ln.startswith("- ")]
 
 
-def study_tables(study: Study, gapped: pd.DataFrame, refs: pd.DataFrame) -> list[StudyTable]:
+def _frame(csv_text: str) -> pd.DataFrame:
+    return pd.read_csv(io.StringIO(csv_text), keep_default_na=False, na_values=[""])
+
+
+def _texts(inputs: Inputs, study: Study, report: str) -> dict[str, str]:
+    """The files a report of the study writes (file name -> text), built as `gtspbench
+    rebuild` builds them; none where it cannot be built here."""
+    return {Path(a.path).name: a.text for a in build_study(inputs, study, [report]).artifacts}
+
+
+def study_tables(inputs: Inputs, study: Study) -> list[StudyTable]:
     """Every table the study writes, as the CSV it writes (read back) with the Markdown's
     caption and notes."""
-    files = table_files(study.select(gapped), refs, study.tables)
+    files = _texts(inputs, study, "tables")
     out = []
     for name in [f for f in files if f.endswith(".csv")]:  # the layout's order (paper_layout.TABLES)
         stem = name[:-4]
         caption, notes = _caption_and_notes(files.get(f"{stem}.md", ""))
-        frame = pd.read_csv(io.StringIO(files[name]), keep_default_na=False, na_values=[""])
-        out.append(StudyTable(stem, caption or stem, frame, notes))
+        out.append(StudyTable(stem, caption or stem, _frame(files[name]), notes))
     return out
 
 
-TIME_TO_QUALITY_TABLES = ("best_at_limit", "time_to_target", "primal_integral", "points", "curve", "machines")
+TIME_TO_QUALITY_TABLES = (
+    "best_at_limit",
+    "time_to_target",
+    "primal_integral",
+    "points",
+    "curve",
+    "machines",
+    "external",  # only where tours made elsewhere are on the study's instances
+)
 
 
-def time_to_quality_tables(runs: pd.DataFrame) -> list[StudyTable]:
+def time_to_quality_tables(inputs: Inputs, study: Study) -> list[StudyTable]:
     """The time-to-quality study's tables as `gtspbench rebuild` writes them to
-    results/time-to-quality/ (:func:`gtspbench.publish.time_to_quality.report`); none without the
-    GTSPLIB files its study selects by their headers."""
-    from gtspbench.paths import gtsplib_dir
-    from gtspbench.publish.rebuild import TIME_TO_QUALITY_STUDY
-    from gtspbench.publish.studies import config_path
-    from gtspbench.publish.time_to_quality import report
-    from gtspbench.run.config import build_config, load_yaml
-
-    if not gtsplib_dir().is_dir():
-        return []
-    texts, _ = report(runs, build_config(load_yaml(config_path(TIME_TO_QUALITY_STUDY))).sweep)
+    results/time-to-quality/; none without the GTSPLIB files its study selects by their headers."""
+    texts = _texts(inputs, study, "time-to-quality")
     return [
-        StudyTable(
-            name,
-            f"{name}.csv",
-            pd.read_csv(io.StringIO(texts[f"{name}.csv"]), keep_default_na=False, na_values=[""]),
-            [],
-        )
+        StudyTable(name, f"{name}.csv", _frame(texts[f"{name}.csv"]), [])
         for name in TIME_TO_QUALITY_TABLES
         if f"{name}.csv" in texts
     ]

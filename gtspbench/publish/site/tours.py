@@ -9,7 +9,6 @@ by cluster) over every vertex drawn faint, so a reader sees which vertex each cl
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from html import escape
@@ -22,6 +21,7 @@ from gtspbench.errors import GtspbenchError
 from gtspbench.instance import Instance
 from gtspbench.instances.collections import GTSPLIB
 from gtspbench.publish.export import _Instances
+from gtspbench.store import decoded
 
 FAMILY_INDICES = 3  # instances 000-002 of every generated family
 GTSPLIB_MAX_VERTICES = 200
@@ -73,7 +73,7 @@ def best_tours(runs: pd.DataFrame, instance: Instance) -> list[DrawnTour]:
     ok = with_tour(runs)
     for solver, grp in ok.groupby("solver"):
         r = grp.sort_values(["cost", "id"]).iloc[0]
-        tour = instance.validate(json.loads(r["tour"]))
+        tour = instance.validate(decoded(r["tour"]))
         cost = instance.tour_cost(tour)
         if not math.isclose(cost, float(r["cost"]), rel_tol=COST_RTOL, abs_tol=1e-12):
             raise GtspbenchError(
@@ -114,6 +114,7 @@ def _hue(cluster: int) -> int:
 def tour_svg(instance: Instance, tour: list[int], label: str) -> str:
     """The tour over the instance: every vertex faint, the tour's edges, one marker per
     cluster (``circle.visit``; the depot's is larger)."""
+    assert instance.coords is not None  # load_instances keeps only instances with coordinates
     xy, width, height = _scaled(instance.coords)
     faint = "".join(f"M{x:.1f} {y:.1f}h0" for x, y in xy)
     path = " ".join(f"{xy[v, 0]:.1f},{xy[v, 1]:.1f}" for v in tour)

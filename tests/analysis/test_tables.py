@@ -8,9 +8,9 @@ import pytest
 from identities import current_hash
 
 from gtspbench.analysis.references import ReferenceConflictError, references, with_gaps
-from gtspbench.analysis.reports import GAP_PAPER, family_table
 from gtspbench.analysis.selection import current_runs
-from gtspbench.publish.studies import write_report
+from gtspbench.analysis.tables import GAP_PAPER, family_table
+from gtspbench.publish.reports import write_report
 from gtspbench.store import RunRecord, Store
 
 
@@ -88,7 +88,9 @@ def test_summary_rows_columns_and_values(store):
         "Time",
         "t/inst",
         "solved",
+        "stale",
     ]
+    assert table[("n20-m4", "stale")].tolist() == [0, 0, 0]  # unselected runs: none stale
     fast = table.loc["fast"]
     assert fast[("n20-m4", "Obj_lo")] <= fast[("n20-m4", "Obj")] <= fast[("n20-m4", "Obj_hi")]
     assert fast[("n20-m4", "Obj_lo")] < fast[("n20-m4", "Obj_hi")]  # two different costs
@@ -130,14 +132,18 @@ def test_a_new_configuration_on_one_family_keeps_the_rows_of_the_others(store):
     assert set(fast[fast["family"] == "n20-m4"]["cost"]) == {11.0, 20.0}
 
 
-def test_tables_use_only_the_latest_configuration_of_a_solver(store):
+def test_a_solver_not_buildable_here_shows_only_its_latest_configuration(store):
+    """The solver "fast" cannot be built here (its identity is unknown, as an external
+    program's or a tours file's): its configuration stored last replaces the older one on the
+    family, whose runs of other instances are not shown beside it (a new file replaces the old)."""
     newer = record("fast", "n20-m4-000", 30.0, 0.5)
-    newer.config_hash = "new"  # the same label and budget, changed code: it replaces the old rows
+    newer.config_hash = "new"  # the same label and budget, changed code: it replaces the old runs
     store.add(newer)
     latest = current_runs(store.runs())
     fast = latest[latest["solver"] == "fast"]
     assert list(fast["config_hash"]) == ["new"] and list(fast["cost"]) == [30.0]
-    assert len(latest[latest["solver"] == "exact"]) == 2
+    assert not fast["stale"].any()
+    assert len(latest[latest["solver"] == "exact"]) == 2 and not latest[latest["solver"] == "exact"]["stale"].any()
     # references keep every stored tour: the old configuration's 11.0 is not forgotten
     assert references(store.runs()).loc[("n20-m4", "n20-m4-000"), "ref"] == 10.0
 

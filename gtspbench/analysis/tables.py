@@ -10,7 +10,7 @@ many instances have a valid tour.
 
 from __future__ import annotations
 
-import json
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -20,6 +20,7 @@ from gtspbench.analysis.statistics import mean_interval
 from gtspbench.instances.best_known import GTSPLIB_BEST_KNOWN
 from gtspbench.run.declared_times import declared, timing_of
 from gtspbench.run.environment import environment_notes
+from gtspbench.store import decoded_mapping
 
 GAP_REFERENCE = "reference"
 GAP_PAPER = "paper"
@@ -30,9 +31,10 @@ GAP_NOTES = {
     GAP_PAPER: "Gap (paper's definition): 100 (Obj - Best) / Best with Best the best mean Obj "
     "in the same column of this table; not comparable across tables.",
 }
-FAMILY_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time", "t/inst", "solved")
+FAMILY_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time", "t/inst", "solved", "stale")
 VARIANT_METRICS = ("Obj", "Obj_lo", "Obj_hi", "Gap", "Gap_lo", "Gap_hi", "Time")
-# Obj_lo/_hi, Gap_lo/_hi: the seeded 95% bootstrap interval of each mean over the instances
+# Obj_lo/_hi, Gap_lo/_hi: the seeded 95% bootstrap interval of each mean over the instances;
+# stale: how many of the cell's runs are not of the current identity (the row's STALE_MARK)
 
 
 STALE_MARK = " †"
@@ -41,16 +43,21 @@ DECLARED_MARK = " ‡"  # times declared with tours made elsewhere (or none give
 
 def row_labels(runs: pd.DataFrame) -> pd.Series:
     """A solver's label, with its budget appended when it ran under several budgets, and
-    :data:`STALE_MARK` when any of its runs here is not of the current identity, and
+    :data:`STALE_MARK` when any of its runs here is not of the current identity (all of them,
+    or some: a partial rerun), and
     :data:`DECLARED_MARK` when any of its times was declared rather than measured."""
     budgets = runs.groupby("solver")["budget"].nunique()
     multi = runs["solver"].map(budgets) > 1
     labels = runs["solver"].where(~multi, runs["solver"] + " [" + runs["budget"] + "]")
-    if "stale" in runs:
-        stale_rows = set(labels[runs["stale"].astype(bool)])
-        labels = labels.where(~labels.isin(stale_rows), labels + STALE_MARK)
+    stale_rows = set(labels[stale_flags(runs)])
+    labels = labels.where(~labels.isin(stale_rows), labels + STALE_MARK)
     declared_rows = set(labels[declared(runs)])
     return labels.where(~labels.isin(declared_rows), labels + DECLARED_MARK)
+
+
+def stale_flags(runs: pd.DataFrame) -> pd.Series:
+    """Per run, whether it is stale (none, where the runs were not selected)."""
+    return runs["stale"].astype(bool) if "stale" in runs else pd.Series(False, index=runs.index)
 
 
 def declared_notes(runs: pd.DataFrame) -> list[str]:
@@ -71,18 +78,21 @@ def declared_notes(runs: pd.DataFrame) -> list[str]:
 
 
 def stale_notes(runs: pd.DataFrame) -> list[str]:
-    """What the stale mark stands for in this table: per marked row, its stale families and the
-    commits their code came from."""
-    if "stale" not in runs or not runs["stale"].any():
+    """What the stale mark stands for in this table: per marked solver, how many of its runs
+    are stale (a row that mixes current and stale runs says so), under which budgets, on which
+    families, and the commits their code came from."""
+    old = runs[stale_flags(runs)]
+    if old.empty:
         return []
-    old = runs[runs["stale"].astype(bool)]
+    per_solver = runs.groupby("solver").size()
     parts = []
     for solver, grp in old.groupby("solver", sort=False):
         commits = sorted({_commit(e) for e in grp["environment"]})
         budgets = sorted(grp["budget"].unique())
         families = sorted(grp["family"].unique())
+        share = f"all {len(grp)}" if len(grp) == per_solver[solver] else f"{len(grp)} of its {per_solver[solver]}"
         parts.append(
-            f"{solver}: {len(grp)} runs under {_listed(budgets, 'budgets')} on "
+            f"{solver}: {share} runs under {_listed(budgets, 'budgets')} on "
             f"{_listed(families, 'families')}, from commit {_listed(commits, 'commits')}"
         )
     return [
@@ -97,8 +107,8 @@ def _listed(items: list[str], what: str, most: int = 4) -> str:
 
 def _commit(environment: object) -> str:
     try:
-        return str(json.loads(environment)["versions"]["gtspbench"])[:12]  # type: ignore[arg-type]
-    except (TypeError, ValueError, KeyError):
+        return str(decoded_mapping(environment)["versions"]["gtspbench"])[:12]
+    except (TypeError, KeyError):
         return "unknown"
 
 
@@ -108,7 +118,7 @@ def row_order(runs: pd.DataFrame) -> list[str]:
 
 
 def family_table(runs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_REFERENCE) -> pd.DataFrame:
-    """Rows: solvers; columns (family, metric) with metric in Obj, Gap, Time, t/inst, solved."""
+    """Rows: solvers; columns (family, metric) with metric in Obj, Gap, Time, t/inst, solved, stale."""
     runs = runs[runs["family"].isin(families)].copy()
     if runs.empty:
         return pd.DataFrame()
@@ -129,7 +139,8 @@ def family_table(runs: pd.DataFrame, families: tuple[str, ...], gap: str = GAP_R
             "Gap_hi": gap_ci.high,
             "Time": grp["cpu_s"].sum(min_count=1) / seeds,  # no times given: none shown
             "t/inst": grp["cpu_s"].mean(),
-            "solved": f"{ok['instance'].nunique()}/{total[fam]}",
+            "solved": f"{ok['instance'].nunique()}/{total[str(fam)]}",
+            "stale": int(stale_flags(grp).sum()),
         }
     cols = pd.MultiIndex.from_product([[f for f in families if f in total.index], FAMILY_METRICS])
     table = pd.DataFrame(index=row_order(runs), columns=cols, dtype=object)
@@ -176,11 +187,12 @@ def variants_table(runs: pd.DataFrame, solvers: tuple[str, ...], families: tuple
     for (fam, solver), grp in by_instance.groupby(level=["family", "solver"]):
         for metric, column in (("Obj", "cost"), ("Gap", "gap")):
             ci = mean_interval(grp[column])
-            stats.loc[(fam, solver), [f"{metric}_lo", f"{metric}_hi"]] = [ci.low, ci.high]
+            stats.loc[(str(fam), str(solver)), [f"{metric}_lo", f"{metric}_hi"]] = [ci.low, ci.high]
     present = [s for s in solvers if s in set(sub["solver"])]
     cols = pd.MultiIndex.from_product([present, VARIANT_METRICS])
     table = pd.DataFrame(index=[f for f in families if f in set(sub["family"])], columns=cols, dtype=float)
-    for (fam, solver), row in stats.iterrows():
+    for key, row in stats.iterrows():
+        fam, solver = cast(tuple[str, str], key)  # the index: (family, solver)
         for metric in VARIANT_METRICS:
             table.loc[fam, (solver, metric)] = row.get(metric, np.nan)
     return table
@@ -209,6 +221,7 @@ def instance_table(runs: pd.DataFrame, refs: pd.DataFrame, family: str = "gtspli
         base[f"{label}|time"] = mine.groupby("instance")["cpu_s"].mean()
         base[f"{label}|hits"] = hits(mine["cost"], mine["ref"]).groupby(mine["instance"]).sum()
         base[f"{label}|runs"] = mine.groupby("instance").size()
+        base[f"{label}|stale"] = stale_flags(mine).groupby(mine["instance"]).sum()
     return base.sort_values(["n", "m"])
 
 
@@ -217,7 +230,7 @@ def summary_table(runs: pd.DataFrame) -> pd.DataFrame:
     to the reference, geometric mean of cost / reference (scale-free, for GTSPLIB), hits (runs
     within HIT_RTOL of it), certified references, and where the
     published best known exists (GTSPLIB) the mean gap to it and hits of it; mean wall and CPU
-    seconds per run."""
+    seconds per run; and how many of its runs are stale (its label's :data:`STALE_MARK`)."""
     if runs.empty:
         return pd.DataFrame()
     runs = runs.assign(row=row_labels(runs))
@@ -234,6 +247,7 @@ def summary_table(runs: pd.DataFrame) -> pd.DataFrame:
                 "family": fam,
                 "budget": g["budget"].iloc[0],
                 "runs": len(g),
+                "stale": int(stale_flags(g).sum()),
                 "instances": g["instance"].nunique(),
                 "seeds": g["seed"].nunique(),
                 "no_tour": int(g["cost"].isna().sum()),
@@ -270,8 +284,8 @@ def budget_notes(runs: pd.DataFrame) -> list[str]:
 
 def machine_notes(runs: pd.DataFrame) -> list[str]:
     machines = {m for m in runs["machine"].dropna()}
-    cpus = sorted({json.loads(m).get("cpu", "?") for m in machines})
-    hosts = sorted({json.loads(m).get("host", "?") for m in machines})
+    cpus = sorted({decoded_mapping(m).get("cpu", "?") for m in machines})
+    hosts = sorted({decoded_mapping(m).get("host", "?") for m in machines})
     note = f"Hardware: {', '.join(cpus)} ({len(hosts)} host{'s' if len(hosts) != 1 else ''})."
     if len(cpus) > 1:
         note += " This table mixes machines: times are not comparable across rows."
