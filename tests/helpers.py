@@ -5,17 +5,26 @@ the seeded random instances of the solver tests."""
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from gtspbench.cli import main
 from gtspbench.instance import Instance
 
 TESTS_DIR = Path(__file__).resolve().parent  # tests/: the shared modules and data
 REPO_ROOT = TESTS_DIR.parent
+
+
+def needs(*modules: str) -> pytest.MarkDecorator:
+    """Skip a test without the optional libraries it needs (a solver whose class cannot be
+    imported has no kind, no options and no runs here)."""
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    return pytest.mark.skipif(bool(missing), reason=f"needs {', '.join(missing)}")
 
 
 def cli_status(argv: list[str]) -> int:

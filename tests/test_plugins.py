@@ -5,6 +5,7 @@ import textwrap
 import time
 
 import pytest
+from helpers import needs
 
 from gtspbench import registry
 from gtspbench.errors import ConfigError
@@ -142,6 +143,7 @@ def test_available_skips_a_solver_whose_extra_is_missing_with_a_notice(capsys, m
     assert "solver 'needs-a-library' is missing torch: pip install 'gtspbench[mmfl]'; left out" in notice
 
 
+@needs("highspy")
 def test_each_row_stores_its_solvers_kind_from_the_class_not_its_name(tmp_path):
     assert registry.kind_of("exact") is SolverKind.EXACT
     assert registry.kind_of("command") is SolverKind.EXTERNAL

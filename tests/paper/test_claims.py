@@ -6,7 +6,6 @@ import pandas as pd
 import pytest
 from identities import current_hash
 
-from gtspbench import registry
 from gtspbench.analysis.references import references
 from gtspbench.analysis.selection import current_runs
 from gtspbench.analysis.statistics import Interval
@@ -49,7 +48,6 @@ from gtspbench.paper.claims import (
     verdict,
     widened,
 )
-from gtspbench.solver_api import SolverKind
 from gtspbench.store import RunRecord, Store
 
 needs_paper = pytest.mark.skipif(not PAPER_SOURCE.exists(), reason="the paper's source is in ../shared")
@@ -300,6 +298,8 @@ def test_the_ablation_mmfl_gap_is_not_printed():
     assert len(mmfl) == 13 and mmfl["gap"].isna().all()
 
 
+# the fixture's neural rows, stated (not asked of the registry: a core-only install lacks torch)
+FIXTURE_NEURAL = {"pomo", "mmfl", "mmfl-nofusion"}
 SOLVER_FACTORS = {
     "exact": 1.0,
     "lkh": 1.0,
@@ -321,7 +321,7 @@ def fixture_store(tmp_path):
             optima = rng.normal(2.5, 0.3, 6)
             for i, opt in enumerate(optima):
                 for solver, factor in SOLVER_FACTORS.items():
-                    neural = registry.kind_of(solver) is SolverKind.NEURAL
+                    neural = solver in FIXTURE_NEURAL
                     store.add(
                         RunRecord(
                             family=fam,
@@ -331,6 +331,7 @@ def fixture_store(tmp_path):
                             solver=solver,
                             solver_name=solver,
                             solver_version="1",
+                            solver_kind="neural" if neural else "exact" if solver == "exact" else "anytime",
                             options={},
                             seed=0,
                             budget="default" if neural else "t=1s",
@@ -498,8 +499,9 @@ def test_claims_without_a_run_of_any_paper_cell_is_one_line(tmp_path, capsys):
     _store_of_one_run(store, "warehouse")
     out = tmp_path / "CLAIMS.md"
     assert main(["claims", "--store", str(store), "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "none of the paper's 117 cells has runs" in err and "n20-m4" in err
+    # a missing extra adds a notice line per solver left out; the error itself is one line
+    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("gtspbench: notice:")]
+    assert len(err) == 1 and "none of the paper's 117 cells has runs" in err[0] and "n20-m4" in err[0]
     assert not out.exists()
     with Store(store) as s:  # the rebuild still writes the file: every cell says it has no runs
         assert "none of the paper's" in nothing_to_judge(s.runs(), current_runs(s.runs()))

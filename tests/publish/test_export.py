@@ -6,6 +6,7 @@ import json
 
 import pandas as pd
 import pytest
+from helpers import needs
 
 from gtspbench.errors import GtspbenchError
 from gtspbench.publish.export import write_export
@@ -147,6 +148,7 @@ def test_an_export_with_sql_in_its_header_is_refused(tmp_path):
         read_export(tmp_path / "sql.csv.gz")
 
 
+@needs("highspy")
 def test_the_export_round_trip_keeps_each_runs_kind(tmp_path):
     from gtspbench.publish.export import read_export
     from gtspbench.store import ROW_COLUMNS
@@ -166,6 +168,7 @@ def test_the_export_round_trip_keeps_each_runs_kind(tmp_path):
         assert list(again.runs()["solver_kind"]) == ["anytime", "exact"]
 
 
+@needs("highspy")
 def test_an_export_made_before_the_kind_column_imports_with_kinds_filled(tmp_path, capsys):
     from helpers import cli_status
 
@@ -179,6 +182,7 @@ def test_an_export_made_before_the_kind_column_imports_with_kinds_filled(tmp_pat
     assert kinds == ["exact", None]  # "s" is installed nowhere: NULL, not a guess
 
 
+@needs("highspy")
 def test_a_forged_kind_is_one_line_naming_the_file_and_line(tmp_path, capsys):
     from helpers import one_line_exit_2
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 from fault_solvers import DURABILITY_RUNS
-from helpers import TESTS_DIR, marked_processes
+from helpers import TESTS_DIR, marked_processes, needs
 
 from gtspbench.instances.collections import load_collection
 from gtspbench.publish.reports import write_report
@@ -162,6 +162,7 @@ def _schema_2_store(path: Path, solver_names: list[str]) -> None:
 SCHEMA_2_KINDS = {"exact": "exact", "insertion": "anytime", "command": "external", "external": "external", "gone": None}
 
 
+@needs("highspy")
 def test_a_schema_2_store_opens_with_each_rows_kind_filled_from_its_solver_class(tmp_path):
     path = tmp_path / "v2.sqlite"
     _schema_2_store(path, list(SCHEMA_2_KINDS))
