@@ -5,6 +5,7 @@ INITIAL_PERIOD = 1000, PRECISION = 10, one run) except MAX_CANDIDATES, which is 
 30: at 100 trials on ten of the hardest symmetric GTSPLIB instances (2 seeds each), 5
 candidates reached the best stored cost in 6 of 20 runs, 10 in 16 and 30 in 20 at 3.3 times
 the CPU time; at 2n trials, 10 candidates reached it in 141 of 144 runs (48 instances).
+Under a time limit from 500 vertices it is 20 (:data:`TIMED_LARGE_N`).
 MAX_TRIALS is given per vertex of the GTSP (``trials_per_vertex``; 2 is LKH's own default,
 the dimension of the 2n-node problem it solves), with a floor (``min_trials``), so one
 preset fits every size: trials are cheap on small instances, and 12brazil58 needed more
@@ -262,9 +263,24 @@ def sized_parameters(params: Mapping[str, Any], n: int) -> dict[str, Any]:
     return out
 
 
-def timed_parameters(params: Mapping[str, Any], user: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters for a time-limited run: LKH's own ascent unless ``user`` set one."""
-    return {k: v for k, v in params.items() if k not in GLKH_ASCENT or k in user}
+# Under a time limit from this many vertices, MAX_CANDIDATES is TIMED_LARGE_CANDIDATES (unless
+# the user set it): there the candidate set is alpha-nearness without the ascent, and 10 of
+# them left LKH far from GLKH.  At 1 s per 20 clusters (one seed, 2-core machine, one worker
+# beside another), mean gap of MAX_CANDIDATES = 5/10/15/20/30/40 on the five GTSPLIB files of
+# 1,000-1,084 vertices to their best known: 3.40/1.71/0.96/0.73/0.71/1.20%; on instances 0-4,
+# to the stored references, n1000-m200 16.4% (10) against 9.0% (20), n500-m100 7.5% against
+# 6.1%, but n200-m40 0.02% against 0.47%, so below 500 vertices it stays 10.
+TIMED_LARGE_N = 500
+TIMED_LARGE_CANDIDATES = 20
+
+
+def timed_parameters(params: Mapping[str, Any], user: Mapping[str, Any], n: int) -> dict[str, Any]:
+    """The parameters for a time-limited run on ``n`` vertices: LKH's own ascent unless
+    ``user`` set one, and more candidates from :data:`TIMED_LARGE_N` vertices."""
+    out = {k: v for k, v in params.items() if k not in GLKH_ASCENT or k in user}
+    if n >= TIMED_LARGE_N and "MAX_CANDIDATES" not in user:
+        out["MAX_CANDIDATES"] = TIMED_LARGE_CANDIDATES
+    return out
 
 
 def apply_work_limit(params: dict[str, Any], work_limit: int | None) -> dict[str, Any]:

@@ -180,8 +180,9 @@ class LKHSolver(Solver):
 
     name = "lkh"
     # 2: cpu_s counts the LKH child (it was the worker's alone); 3: timed runs choose a
-    # cheaper candidate set, started from the insertion tour, where the ascent does not fit
-    version = "3"
+    # cheaper candidate set, started from the insertion tour, where the ascent does not fit;
+    # 4: timed runs on 500 vertices or more take 20 candidates (parameters.TIMED_LARGE_N)
+    version = "4"
     capabilities = Capabilities(asymmetric=True, needs_coordinates=False, needs_depot=False, deterministic=True)
 
     option_types = None  # its own options and any LKH parameter, checked below
@@ -284,7 +285,7 @@ class LKHSolver(Solver):
         nb = NoonBean.build(instance, int(self.params["PRECISION"]))
         sized = sized_parameters(self.params, instance.n)
         if chosen is not None:
-            sized = {**timed_parameters(sized, self.user_params), **chosen.params}
+            sized = {**timed_parameters(sized, self.user_params, instance.n), **chosen.params}
         params = {
             **apply_work_limit(sized, budget.work_limit),
             "PRECISION": nb.scaling.precision,

@@ -230,6 +230,17 @@ def test_a_timed_run_uses_lkhs_own_ascent_unless_the_user_sets_one():
     assert user.metadata["lkh_params"]["INITIAL_PERIOD"] == 77
 
 
+def test_timed_runs_on_large_instances_take_more_candidates_unless_the_user_sets_them():
+    from solvers.lkh.parameters import PRESETS, TIMED_LARGE_CANDIDATES, TIMED_LARGE_N, timed_parameters
+
+    preset = PRESETS["default"]
+    assert timed_parameters(preset, {}, TIMED_LARGE_N - 1)["MAX_CANDIDATES"] == preset["MAX_CANDIDATES"] == 10
+    assert timed_parameters(preset, {}, TIMED_LARGE_N)["MAX_CANDIDATES"] == TIMED_LARGE_CANDIDATES
+    mine = {**preset, "MAX_CANDIDATES": 7}
+    assert timed_parameters(mine, {"MAX_CANDIDATES": 7}, 1000)["MAX_CANDIDATES"] == 7
+    assert PRESETS["default"]["MAX_CANDIDATES"] == 10  # untimed runs keep GLKH's set-up with 10
+
+
 def test_the_best_complete_tour_file_is_the_answer(tmp_path):
     from solvers.lkh.deadline import best_written_tour
     from solvers.lkh.lkh_text import tour_text
