@@ -487,6 +487,7 @@ def _cmd_claims(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
     from gtspbench.publish.artifacts import Inputs
     from gtspbench.publish.committed_outputs import checked_default, scratch_dir
+    from gtspbench.publish.manifest import time_to_quality_dir
     from gtspbench.publish.studies import load_study
 
     study = load_study(args.config)
@@ -580,6 +581,7 @@ def _cmd_time_to_quality(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
     from gtspbench.publish.artifacts import Inputs, write_into
     from gtspbench.publish.committed_outputs import checked_default, scratch_dir
+    from gtspbench.publish.manifest import time_to_quality_dir
     from gtspbench.publish.studies import load_study
 
     study = load_study(args.config)
@@ -588,7 +590,7 @@ def _cmd_time_to_quality(args: argparse.Namespace) -> int:
     if args.out:
         out = Path(args.out)
     elif study.committed and "time-to-quality" in study.reports:
-        out = checked_default(results_dir() / "time-to-quality", store, runs)
+        out = checked_default(results_dir() / Path(time_to_quality_dir(study.name)).relative_to("results"), store, runs)
     else:
         out = scratch_dir() / "time-to-quality" / study.name
     for f in write_into(_built(study, ["time-to-quality"], Inputs(runs)), out):

@@ -27,8 +27,17 @@ from pathlib import Path
 
 MANIFEST = "results/rebuild-manifest.json"
 TIME_TO_QUALITY_DIR = "results/time-to-quality"
+TIME_TO_QUALITY_STUDY = "time-to-quality"
 MMFL_DIR = "results/mmfl"
 MMFL_CHECKPOINTS = "solvers/mmfl/checkpoints"
+
+
+def time_to_quality_dir(study: str) -> str:
+    """Where a time-to-quality study's report is committed: the main study's folder, and a
+    folder named after the study inside it for every other (one generated folder for all)."""
+    return TIME_TO_QUALITY_DIR if study == TIME_TO_QUALITY_STUDY else f"{TIME_TO_QUALITY_DIR}/{study}"
+
+
 GENERATED_DIRS = ("results/tables", "results/figures", TIME_TO_QUALITY_DIR, MMFL_DIR)
 # recorded output (a glob under the root) -> (its command, "{size}" from the name; its inputs)
 RECORDED = {

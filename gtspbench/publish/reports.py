@@ -23,7 +23,7 @@ from gtspbench.errors import FormatError
 from gtspbench.paper.layout import table_files
 from gtspbench.publish import figures
 from gtspbench.publish.artifacts import Artifact, Built, Inputs, write_into
-from gtspbench.publish.manifest import TIME_TO_QUALITY_DIR
+from gtspbench.publish.manifest import time_to_quality_dir
 from gtspbench.publish.studies import Study
 
 ARTIFACT_GROUP = "gtspbench.artifacts"
@@ -85,7 +85,8 @@ def _gap_vs_time(inputs: Inputs, study: Study) -> Built:
 
 
 def _time_to_quality(inputs: Inputs, study: Study) -> Built:
-    """results/time-to-quality/: its tables, answer and figures (its own report module).  Its
+    """results/time-to-quality/ (another study's: a folder of its own in it): its tables,
+    answer and figures (its own report module).  Its
     sweep is resolved here: a study that selects GTSPLIB files by their headers cannot be
     built without the files, and its folder is left as committed."""
     from gtspbench.instances.collections import GTSPLIB
@@ -93,21 +94,22 @@ def _time_to_quality(inputs: Inputs, study: Study) -> Built:
     from gtspbench.publish.time_to_quality import report, study_runs
     from gtspbench.run.config import build_config, load_yaml
 
+    folder = time_to_quality_dir(study.name)
     if GTSPLIB in (study.families or ()) and not gtsplib_dir().is_dir():
         return Built(
             skipped=[
-                f"{TIME_TO_QUALITY_DIR}/: its study selects GTSPLIB files, and "
+                f"{folder}/: its study selects GTSPLIB files, and "
                 f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)"
             ],
-            kept=[TIME_TO_QUALITY_DIR],
+            kept=[folder],
         )
     sweep = build_config(load_yaml(study.path)).sweep
     behind = study_runs(inputs.runs, sweep)
-    texts, figs = report(inputs.runs, sweep)
+    texts, figs = report(inputs.runs, sweep, folder)
     command = f"gtspbench time-to-quality --config {study.name}"
-    built = Built([Artifact(f"{TIME_TO_QUALITY_DIR}/{n}", t, study.name, command, behind) for n, t in texts.items()])
+    built = Built([Artifact(f"{folder}/{n}", t, study.name, command, behind) for n, t in texts.items()])
     built.artifacts += [
-        Artifact(f"{TIME_TO_QUALITY_DIR}/{f.name}.json", f.sidecar(), study.name, command, behind, f) for f in figs
+        Artifact(f"{folder}/{f.name}.json", f.sidecar(), study.name, command, behind, f) for f in figs
     ]
     return built
 

@@ -70,12 +70,17 @@ from gtspbench.analysis.time_to_quality import (
 )
 from gtspbench.paper.mmfl_sentences import NORMALISATION, answer, paper_mmfl, paper_points
 from gtspbench.publish import figures
+from gtspbench.publish.manifest import TIME_TO_QUALITY_DIR
 from gtspbench.run.declared_times import declared, timing_of
 from gtspbench.solver_api import SolverKind
 from gtspbench.store import decoded_mapping as _meta
 
 if TYPE_CHECKING:
     from gtspbench.run.runner import Sweep
+
+
+README_LIMITS = (0.005, 0.02, 0.05, 0.1, 1.0, 10.0)  # the README's best-at-limit columns, those run
+FIGURE_FAMILY = "n100-m20"  # the README's figure, when the study has the family (else its first)
 
 
 def study_runs(runs: pd.DataFrame, sweep: Sweep) -> pd.DataFrame:
@@ -295,9 +300,12 @@ def ratio_table_markdown(cur: pd.DataFrame, net: bool = False) -> str:
     return "\n".join(lines)
 
 
-def report(all_runs: pd.DataFrame, sweep: Sweep) -> tuple[dict[str, str], list[figures.Figure]]:
+def report(
+    all_runs: pd.DataFrame, sweep: Sweep, folder: str = TIME_TO_QUALITY_DIR
+) -> tuple[dict[str, str], list[figures.Figure]]:
     """Every table (file name -> text), the generated answer, and the figures, from the
-    stored runs ``all_runs``; :mod:`gtspbench.publish.rebuild` writes and checks them."""
+    stored runs ``all_runs``; :mod:`gtspbench.publish.rebuild` writes and checks them
+    (``folder``: where they are committed, which the README section's figure links to)."""
     runs = study_runs(all_runs, sweep)
     if runs.empty:
         return {}, []
@@ -381,8 +389,10 @@ def report(all_runs: pd.DataFrame, sweep: Sweep) -> tuple[dict[str, str], list[f
         "",
     ]
     texts["ANSWER.md"] = "\n".join(text)
+    families = sorted(cur["family"].unique())
+    shown = FIGURE_FAMILY if FIGURE_FAMILY in families else families[0]
     readme = [
-        "![gap against time, n100-m20](results/time-to-quality/gap_vs_time_n100-m20.png)",
+        f"![gap against time, {shown}]({folder}/gap_vs_time_{shown}.png)",
         "",
         *answer(cur, pts, paper, refs),
         "",
@@ -393,7 +403,7 @@ def report(all_runs: pd.DataFrame, sweep: Sweep) -> tuple[dict[str, str], list[f
         "",
         CONSTRUCTION_NOTE,
         "",
-        best_table_markdown(best, [0.005, 0.02, 0.1, 1.0, 10.0]),
+        best_table_markdown(best, [t for t in README_LIMITS if t in set(best["limit_s"])]),
         "",
     ]
     texts["readme.md"] = "\n".join(readme)  # the README's time-to-quality section

@@ -32,8 +32,8 @@ from gtspbench.publish.studies import Study, committed_studies
 
 MARKER = ".gtspbench-site"  # a folder holding it is a site: a rebuild may empty it
 PLOTLY = "plotly.min.js"
-# report -> its committed figures (globs under the repository root), shown on the page of the
-# study that names it
+# report -> its committed figures (globs under the repository root; {time_to_quality}: the
+# study's time-to-quality folder), shown on the page of the study that names it
 FIGURES = {
     "performance-profile": ("results/figures/performance-profile.png",),
     "route-maps": ("results/figures/routes-*.png",),
@@ -42,10 +42,7 @@ FIGURES = {
     "gap-vs-n": ("results/figures/gap-vs-n.png",),
     "gap-distributions": ("results/figures/gap-distributions.png",),
     "mmfl": (f"{manifest.MMFL_DIR}/learning_curve.png",),
-    "time-to-quality": (
-        f"{manifest.TIME_TO_QUALITY_DIR}/gap_vs_time_*.png",
-        f"{manifest.TIME_TO_QUALITY_DIR}/profile.png",
-    ),
+    "time-to-quality": ("{time_to_quality}/gap_vs_time_*.png", "{time_to_quality}/profile.png"),
 }
 _SAFE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
@@ -289,7 +286,8 @@ def provenance_page(runs: pd.DataFrame, runs_path: Path | None, root: Path) -> s
 
 
 def _study_figures(study: Study, root: Path) -> dict[str, Path]:
-    patterns = [pattern for report in study.reports for pattern in FIGURES.get(report, ())]
+    folder = manifest.time_to_quality_dir(study.name)  # the study's own time-to-quality folder
+    patterns = [p.format(time_to_quality=folder) for report in study.reports for p in FIGURES.get(report, ())]
     found = sorted({p for pattern in patterns for p in root.glob(pattern) if p.is_file()})
     return {f"figures/{study.name}/{p.name}": p for p in found}
 
