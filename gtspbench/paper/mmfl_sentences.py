@@ -82,7 +82,8 @@ def _best_classical(cur: pd.DataFrame, fam: str, seconds: float) -> pd.Series | 
 
 
 def _ms(seconds: float) -> str:
-    return f"{seconds * 1000:.3g} ms"
+    """A time as people write it: ``4.2 ms``, ``66 ms``, ``1.67 s``."""
+    return f"{seconds:.3g} s" if seconds >= 1 else f"{seconds * 1000:.3g} ms"
 
 
 def _gap_text(row: pd.Series) -> str:
@@ -113,7 +114,9 @@ def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, refs: pd.D
         ours = pts[(pts["family"] == fam) & (pts["solver"] == MMFL_POINT)]
         pap = paper[paper["family"] == fam]
         parts = []
-        if len(ours):
+        if len(ours) and not ours.iloc[0]["tours"]:  # refused every instance (dubins: asymmetric)
+            parts.append(f"our MMFL ({MMFL_POINT}) has no tour: each of its {int(ours.iloc[0]['runs'])} runs ended without one")
+        elif len(ours):
             row = ours.iloc[0]
             t, wall = float(row["net_s_median"]), float(row["wall_s_median"])
             norm = "" if pd.isna(row["net_ref_s_median"]) else f", {_ms(row['net_ref_s_median'])} normalised"

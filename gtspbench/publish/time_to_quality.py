@@ -79,7 +79,7 @@ if TYPE_CHECKING:
     from gtspbench.run.runner import Sweep
 
 
-README_LIMITS = (0.005, 0.02, 0.05, 0.1, 1.0, 10.0)  # the README's best-at-limit columns, those run
+README_LIMITS = (0.005, 0.02, 0.05, 0.1, 1.0, 10.0)  # the README's best-at-limit columns (those run)
 FIGURE_FAMILY = "n100-m20"  # the README's figure, when the study has the family (else its first)
 
 
@@ -403,7 +403,7 @@ def report(
         "",
         CONSTRUCTION_NOTE,
         "",
-        best_table_markdown(best, [t for t in README_LIMITS if t in set(best["limit_s"])]),
+        best_table_markdown(best, list(README_LIMITS)),
         "",
     ]
     texts["readme.md"] = "\n".join(readme)  # the README's time-to-quality section

@@ -96,24 +96,25 @@ def _duration(seconds: float) -> str:
 
 
 def plan_lines(studies: list[StudyStatus]) -> list[str]:
-    """The plan as a table a person reads."""
+    """The plan as a table a person reads (the study column as wide as its longest name)."""
+    w = max([16, *(len(study.study) for study in studies)])
     lines = [
-        f"{'study':16s} {'solver':28s} {'planned':>7s} {'current':>7s} {'stale':>6s} "
+        f"{'study':{w}s} {'solver':28s} {'planned':>7s} {'current':>7s} {'stale':>6s} "
         f"{'missing':>7s}  time to run (one worker)"
     ]
     for study in studies:
         for s in study.solvers:
             unknown = f" + {s.unknown_time} of unknown time" if s.unknown_time else ""
             lines.append(
-                f"{study.study:16s} {s.solver[:28]:28s} {s.planned:7d} {s.current:7d} "
+                f"{study.study:{w}s} {s.solver[:28]:28s} {s.planned:7d} {s.current:7d} "
                 f"{s.stale:6d} {s.missing:7d}  {_duration(s.estimate_s)}{unknown}"
             )
         total = sum(s.estimate_s for s in study.solvers)
         lines.append(
-            f"{study.study:16s} {'(all)':28s} {sum(s.planned for s in study.solvers):7d} "
+            f"{study.study:{w}s} {'(all)':28s} {sum(s.planned for s in study.solvers):7d} "
             f"{sum(s.current for s in study.solvers):7d} "
             f"{sum(s.stale for s in study.solvers):6d} "
             f"{sum(s.missing for s in study.solvers):7d}  {_duration(total)}"
         )
-        lines.extend(f"{study.study:16s} {line}" for line in study.skipped)
+        lines.extend(f"{study.study:{w}s} {line}" for line in study.skipped)
     return lines

@@ -192,8 +192,8 @@ def write_curve(out_dir: Path = RESULTS, directory: Path = COMMITTED_DIR) -> int
     return 0
 
 
-def rebuild_artifacts(root: Path) -> tuple[list[Artifact], list[str]]:
-    """``gtspbench rebuild``'s hook (entry point ``gtspbench.artifacts``: mmfl): the curve's
+def artifacts(root: Path) -> tuple[list[Artifact], list[str]]:
+    """``gtspbench rebuild``'s part of it (:mod:`solvers.mmfl.artifacts`): the curve's
     files under results/mmfl/ as :func:`write_curve` writes them, from the logs and cards under
     ``root``; with a note instead when no log has a certified validation set."""
     curve = build_curve(root / MMFL_CHECKPOINTS, root / MMFL_DIR)

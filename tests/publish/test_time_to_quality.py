@@ -310,3 +310,53 @@ def test_tours_made_elsewhere_are_rows_of_their_own_marked_declared(store, sweep
     )
     for name in ("best_at_limit.csv", "time_to_target.csv", "curve.csv", "points.csv", "machines.csv"):
         assert LABEL not in texts[name] and "external" not in texts[name], name
+
+
+def test_the_readme_section_links_its_own_folder_and_shows_only_limits_run(store, sweep):
+    from gtspbench.publish.time_to_quality import report
+
+    texts, _ = report(store.runs(), sweep, "results/time-to-quality/other")
+    readme = texts["readme.md"]
+    # no n100-m20 in this study: its first family's figure, in the folder it is committed to
+    assert "](results/time-to-quality/other/gap_vs_time_n20-m4.png)" in readme
+    header = next(line for line in readme.splitlines() if line.startswith("| family |"))
+    assert "100 ms" in header and "1 s" in header and "5 ms" not in header and "10 s" not in header
+
+
+def test_every_time_to_quality_study_has_a_folder_of_its_own():
+    from gtspbench.publish.manifest import TIME_TO_QUALITY_DIR, time_to_quality_dir
+    from gtspbench.publish.studies import committed_studies
+
+    studies = [s.name for s in committed_studies() if "time-to-quality" in s.reports]
+    folders = [time_to_quality_dir(name) for name in studies]
+    assert "time-to-quality-robots" in studies and len(set(folders)) == len(folders)
+    assert time_to_quality_dir("time-to-quality") == TIME_TO_QUALITY_DIR
+    assert all(f.startswith(TIME_TO_QUALITY_DIR) for f in folders)  # one generated folder holds them
+
+
+def test_a_neural_setting_that_toured_nothing_is_said_so_and_times_read_as_people_write_them(tmp_path):
+    import pandas as pd
+
+    from gtspbench.analysis.time_to_quality import reference_means
+    from gtspbench.instances.families import generate
+    from gtspbench.paper.mmfl_sentences import answer
+
+    with Store(tmp_path / "refused.sqlite") as s:
+        for inst in INSTANCES:
+            s.add(record("exact", inst, REF, 60.0, status="optimal", wall=3.0))
+            s.add(record("alns", inst, 1.01 * REF, 2.0, [[1.5, 1.01 * REF]]))
+            s.add(record("mmfl:greedy-x8", inst, None, None, status="unsupported", wall=0.0))
+        runs = s.runs()
+    sweep = Sweep(
+        [generate("n20-m4", i) for i in range(2)],
+        [SolverSpec("alns"), SolverSpec("mmfl", label="mmfl:greedy-x8")],
+        budgets=[BudgetSpec(time_limit=2.0)],
+    )
+    ours = study_runs(runs, sweep)
+    empty = pd.DataFrame(columns=["family", "paper_obj", "paper_gap", "paper_s"])
+    (line,) = answer(curve(ours), points(ours), empty, reference_means(ours))
+    assert "our MMFL (mmfl:greedy-x8) has no tour: each of its 2 runs ended without one" in line
+    assert "nan" not in line
+    paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0], "paper_s": [2.5]})
+    (line,) = answer(curve(ours), points(ours), paper, reference_means(ours))
+    assert "at its 2.5 s per instance the best classical solver, alns at a 2 s limit" in line

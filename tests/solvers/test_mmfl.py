@@ -535,3 +535,34 @@ def test_learning_curve_gaps_and_trend(tmp_path):
     # without all 256 optima proven there is no reference: no rows
     optima_path(20, 4, opt).write_text("index,cost,status,cpu_s\n0,2.0,feasible,0\n")
     assert curve_rows(ck, opt) == []
+
+
+def test_latency_and_throughput_are_recorded_and_rendered(tmp_path):
+    """One call per instance and padded batches give the same tours (so the same mean cost);
+    the rendered table has a column per batch and says which figure is a throughput."""
+    import pandas as pd
+
+    from solvers.mmfl import latency
+
+    out = tmp_path / "results" / "mmfl" / "latency_throughput.csv"
+    argv = ["--settings", "greedy-x1", "--families", "n20-m4", "--batches", "1,3", "--instances", "3", "--out", str(out)]
+    assert latency.main(argv) == 0
+    frame = pd.read_csv(out)
+    assert list(frame["batch"]) == [1, 3] and set(frame["instances"]) == {3}
+    assert frame["mean_cost"].iloc[0] == pytest.approx(frame["mean_cost"].iloc[1], rel=1e-12)
+    assert (frame["per_instance_ms"] > 0).all() and set(frame["device"]) == {"cpu"}
+    built, notes = latency.artifacts(tmp_path)
+    assert notes == [] and [a.path for a in built] == [latency.MARKDOWN]
+    text = built[0].text
+    assert "| greedy-x1 | n20-m4 |" in text and "batch 3" in text and "throughput" in text
+    assert latency.artifacts(tmp_path / "elsewhere") == ([], [f"{latency.MARKDOWN}: {latency.CSV} is not recorded (`{latency.COMMAND}`)"])
+
+
+def test_latency_refuses_unknown_settings_and_families(capsys):
+    from solvers.mmfl import latency
+
+    for argv in (["--settings", "greedy-x3"], ["--families", "n21-m4"], ["--batches", "1,x"], ["--batches", "0"]):
+        with pytest.raises(SystemExit) as exc:
+            latency.main(argv)
+        assert exc.value.code == 2
+    assert "greedy-x3" in capsys.readouterr().err
