@@ -6,7 +6,7 @@
 # paper's families), ortools from 100 ms (its model build), and MMFL's cheap decode settings
 # (it refuses asymmetric costs, so no dubins point).  No exact entry: the bench study's exact
 # runs on the same instances give the time to proof and the references.  Runs go limit by
-# limit (`order: limit`), one worker: about 20 min on the 2-core build machine.
+# limit (`order: limit`), one worker: 15 min 39 s on the 2-core build machine (AMD EPYC).
 families: [warehouse, indoor, dubins, n500-m100]
 instances: 0-9
 seeds: [0]
