@@ -11,7 +11,7 @@ library is imported here: the quick path must stay quick.
 
 Recorded outputs (:data:`RECORDED`): files of results/mmfl/ that their own command writes from
 inputs other than the runs (the exact solver's certified optima of the validation sets, the
-FLOP count of the training cost), too slow to recompute in a check.  The manifest keeps each
+FLOP count of the training cost, MMFL's latency against throughput on the machine that ran it), too slow to recompute in a check.  The manifest keeps each
 one's digest and the digest of the code that writes it; the full check fails when a file
 changed while that code did not (:func:`recorded_problems`).
 """
@@ -27,8 +27,17 @@ from pathlib import Path
 
 MANIFEST = "results/rebuild-manifest.json"
 TIME_TO_QUALITY_DIR = "results/time-to-quality"
+TIME_TO_QUALITY_STUDY = "time-to-quality"
 MMFL_DIR = "results/mmfl"
 MMFL_CHECKPOINTS = "solvers/mmfl/checkpoints"
+
+
+def time_to_quality_dir(study: str) -> str:
+    """Where a time-to-quality study's report is committed: the main study's folder, and a
+    folder named after the study inside it for every other (one generated folder for all)."""
+    return TIME_TO_QUALITY_DIR if study == TIME_TO_QUALITY_STUDY else f"{TIME_TO_QUALITY_DIR}/{study}"
+
+
 GENERATED_DIRS = ("results/tables", "results/figures", TIME_TO_QUALITY_DIR, MMFL_DIR)
 # recorded output (a glob under the root) -> (its command, "{size}" from the name; its inputs)
 RECORDED = {
@@ -38,6 +47,10 @@ RECORDED = {
     ),
     f"{MMFL_DIR}/training_cost.csv": (
         f"python -m solvers.mmfl.cost > {MMFL_DIR}/training_cost.csv",
+        ("solvers/mmfl/*.py",),
+    ),
+    f"{MMFL_DIR}/latency_throughput.csv": (
+        f"python -m solvers.mmfl.latency --out {MMFL_DIR}/latency_throughput.csv",
         ("solvers/mmfl/*.py",),
     ),
 }
