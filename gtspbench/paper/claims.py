@@ -797,7 +797,7 @@ def _latency_caveat(cells: pd.DataFrame, runs: pd.DataFrame, n_paper: int) -> st
         f"on {_hardware(runs)}, summed over the set ({stored}{our_mmfl}), so the "
         "Time columns set a throughput beside a latency on other machines; they are not "
         "calibration-normalised here (the time-to-quality report, `results/time-to-quality/`, "
-        "states normalised times; our MMFL one instance at a time against padded batches of 10-60 "
+        "states normalised times; our MMFL one instance at a time against padded batches of 5-30 "
         "on this CPU: `results/mmfl/latency_throughput.md`)."
     )
 

@@ -41,7 +41,7 @@ SETTINGS = {
     "sample16-x8": {"mode": "sample", "samples": 16, "augment": 8},
 }
 FAMILIES = ("n20-m4", "n100-m20", "n200-m40")
-BATCHES = (1, 10, PAPER_BATCH, 60)  # 1: one `solve` per instance, as the sweep calls it
+BATCHES = (1, 5, 10, PAPER_BATCH)  # 1: one `solve` per instance, as the sweep calls it
 COLUMNS = [
     "setting",
     "family",
@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--settings", default=",".join(SETTINGS), help="decode settings (default: %(default)s)")
     ap.add_argument("--families", default=",".join(FAMILIES), help="families (default: %(default)s)")
     ap.add_argument("--batches", default=",".join(map(str, BATCHES)), help="batch sizes (default: %(default)s)")
-    ap.add_argument("--instances", type=int, default=60, help="instances per family (default: %(default)s)")
+    ap.add_argument("--instances", type=int, default=PAPER_BATCH, help="instances per family (default: %(default)s)")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (the sweep's: %(default)s)")
     ap.add_argument("--out", type=Path, default=Path("results/scratch/mmfl_latency_throughput.csv"))
     args = ap.parse_args(argv)
