@@ -58,7 +58,9 @@ COLUMNS = [
 ]
 
 
-def measure(settings: Sequence[str], families: Sequence[str], batches: Sequence[int], instances: int, threads: int) -> pd.DataFrame:
+def measure(
+    settings: Sequence[str], families: Sequence[str], batches: Sequence[int], instances: int, threads: int
+) -> pd.DataFrame:
     """One row per setting, family and batch size: the wall time over ``instances`` instances
     (batch 1: one ``solve`` each; else ``solve_many`` in padded batches of that size)."""
     import torch
@@ -107,7 +109,9 @@ def markdown(frame: pd.DataFrame) -> str:
         "and as the sweep times it (a latency); a larger batch is one padded pass over that many "
         f"instances, its time shared among them (a throughput).  The paper's Time is per test "
         f"dataset of {PAPER_BATCH} instances on an RTX 4080 Laptop GPU, so its Time / {PAPER_BATCH} "
-        "(about 4 ms) is a throughput, not a latency.",
+        "(about 4 ms) is a throughput, not a latency.  Greedy settings give the same tours at every "
+        "batch size (the mean cost column); sampled ones draw their samples per batch, so their "
+        "tours differ a little.",
         "",
     ]
     machines = frame[["device", "torch_threads", "cpu", "speed_score"]].drop_duplicates()
@@ -124,7 +128,9 @@ def markdown(frame: pd.DataFrame) -> str:
     lines.append("|---" * (len(batches) + 2) + "|")
     for (setting, family), g in frame.groupby(["setting", "family"], sort=False):
         cell = dict(zip(g["batch"], g["per_instance_ms"]))
-        lines.append(f"| {setting} | {family} | " + " | ".join(f"{cell[b]:.1f}" if b in cell else "" for b in batches) + " |")
+        lines.append(
+            f"| {setting} | {family} | " + " | ".join(f"{cell[b]:.1f}" if b in cell else "" for b in batches) + " |"
+        )
     lines.append("")
     for (setting, family), g in frame.groupby(["setting", "family"], sort=False):
         one = g[g["batch"] == 1]["per_instance_ms"]
@@ -135,8 +141,8 @@ def markdown(frame: pd.DataFrame) -> str:
         lines.append(
             f"- {setting}, {family}: {one.iloc[0]:.1f} ms one instance at a time; "
             f"{paper.iloc[0]:.1f} ms per instance in the paper's batch of {PAPER_BATCH} "
-            f"({one.iloc[0] / paper.iloc[0]:.1f}x less); best {best['per_instance_ms']:.1f} ms "
-            f"at batch {int(best['batch'])}."
+            f"({paper.iloc[0] / one.iloc[0]:.2f} times the one-at-a-time time); the least, "
+            f"{best['per_instance_ms']:.1f} ms, at batch {int(best['batch'])}."
         )
     return "\n".join(lines) + "\n"
 
