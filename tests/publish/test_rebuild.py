@@ -297,14 +297,20 @@ def test_the_mmfl_learning_curve_is_rebuilt_as_its_command_writes_it(runs, tmp_p
     (root / "README.md").write_text(README)
     built = rebuild.build(exported, root)
     made = {a.path: a for a in built.artifacts if a.path.startswith(manifest.MMFL_DIR)}
-    assert set(made) == {f"{manifest.MMFL_DIR}/learning_curve.csv", f"{manifest.MMFL_DIR}/learning_curve_trend.csv"}
+    # the recorded latency/throughput timing is copied with results/mmfl/ and rendered beside
+    assert set(made) == {
+        f"{manifest.MMFL_DIR}/learning_curve.csv",
+        f"{manifest.MMFL_DIR}/learning_curve_trend.csv",
+        f"{manifest.MMFL_DIR}/latency_throughput.md",
+    }
     out = tmp_path / "command"
     out.mkdir()
     for optima in (root / manifest.MMFL_DIR).glob("validation-optima-*.csv"):
         (out / optima.name).write_bytes(optima.read_bytes())
     assert write_curve(out, root / manifest.MMFL_CHECKPOINTS) == 0
     for path, a in made.items():
-        assert (out / path.rsplit("/", 1)[1]).read_text() == a.text
+        if "learning_curve" in path:  # what the curve's own command writes
+            assert (out / path.rsplit("/", 1)[1]).read_text() == a.text
     assert made[f"{manifest.MMFL_DIR}/learning_curve.csv"].png == f"{manifest.MMFL_DIR}/learning_curve.png"
 
     rebuild.write(built, root, draw=False)
