@@ -487,7 +487,6 @@ def _cmd_claims(args: argparse.Namespace) -> int:
     from gtspbench.paths import results_dir
     from gtspbench.publish.artifacts import Inputs
     from gtspbench.publish.committed_outputs import checked_default, scratch_dir
-    from gtspbench.publish.manifest import time_to_quality_dir
     from gtspbench.publish.studies import load_study
 
     study = load_study(args.config)

@@ -115,7 +115,9 @@ def answer(cur: pd.DataFrame, pts: pd.DataFrame, paper: pd.DataFrame, refs: pd.D
         pap = paper[paper["family"] == fam]
         parts = []
         if len(ours) and not ours.iloc[0]["tours"]:  # refused every instance (dubins: asymmetric)
-            parts.append(f"our MMFL ({MMFL_POINT}) has no tour: each of its {int(ours.iloc[0]['runs'])} runs ended without one")
+            parts.append(
+                f"our MMFL ({MMFL_POINT}) has no tour: each of its {int(ours.iloc[0]['runs'])} runs ended without one"
+            )
         elif len(ours):
             row = ours.iloc[0]
             t, wall = float(row["net_s_median"]), float(row["wall_s_median"])

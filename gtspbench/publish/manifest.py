@@ -11,7 +11,8 @@ library is imported here: the quick path must stay quick.
 
 Recorded outputs (:data:`RECORDED`): files of results/mmfl/ that their own command writes from
 inputs other than the runs (the exact solver's certified optima of the validation sets, the
-FLOP count of the training cost, MMFL's latency against throughput on the machine that ran it), too slow to recompute in a check.  The manifest keeps each
+FLOP count of the training cost, MMFL's latency against throughput on the machine that ran
+it), too slow to recompute in a check.  The manifest keeps each
 one's digest and the digest of the code that writes it; the full check fails when a file
 changed while that code did not (:func:`recorded_problems`).
 """

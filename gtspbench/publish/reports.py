@@ -98,8 +98,7 @@ def _time_to_quality(inputs: Inputs, study: Study) -> Built:
     if GTSPLIB in (study.families or ()) and not gtsplib_dir().is_dir():
         return Built(
             skipped=[
-                f"{folder}/: its study selects GTSPLIB files, and "
-                f"{gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)"
+                f"{folder}/: its study selects GTSPLIB files, and {gtsplib_dir()} is not here (set GTSPBENCH_GTSPLIB)"
             ],
             kept=[folder],
         )
@@ -108,9 +107,7 @@ def _time_to_quality(inputs: Inputs, study: Study) -> Built:
     texts, figs = report(inputs.runs, sweep, folder)
     command = f"gtspbench time-to-quality --config {study.name}"
     built = Built([Artifact(f"{folder}/{n}", t, study.name, command, behind) for n, t in texts.items()])
-    built.artifacts += [
-        Artifact(f"{folder}/{f.name}.json", f.sidecar(), study.name, command, behind, f) for f in figs
-    ]
+    built.artifacts += [Artifact(f"{folder}/{f.name}.json", f.sidecar(), study.name, command, behind, f) for f in figs]
     return built
 
 

@@ -27,9 +27,9 @@ import pandas as pd
 from gtspbench.instances.families import ALL_FAMILIES, generate
 from gtspbench.publish.artifacts import Artifact
 from gtspbench.publish.manifest import MMFL_DIR
-from gtspbench.registry import solver_class
 from gtspbench.run.machine import machine_info
 from gtspbench.solver_api import Budget
+from solvers.mmfl.solver import MMFLSolver
 
 CSV = f"{MMFL_DIR}/latency_throughput.csv"
 MARKDOWN = f"{MMFL_DIR}/latency_throughput.md"
@@ -71,7 +71,7 @@ def measure(
         for family in families:
             insts = [generate(family, i) for i in range(instances)]
             for batch in batches:
-                solver = solver_class("mmfl")(batch_size=batch, threads=threads, **SETTINGS[setting])
+                solver = MMFLSolver(batch_size=batch, threads=threads, **SETTINGS[setting])
                 solver.warm_up()
                 start = time.perf_counter()
                 if batch == 1:
@@ -135,7 +135,7 @@ def markdown(frame: pd.DataFrame) -> str:
     for (setting, family), g in frame.groupby(["setting", "family"], sort=False):
         one = g[g["batch"] == 1]["per_instance_ms"]
         paper = g[g["batch"] == PAPER_BATCH]["per_instance_ms"]
-        best = g.loc[g["per_instance_ms"].idxmin()]
+        best = g.sort_values(["per_instance_ms", "batch"]).iloc[0]
         if one.empty or paper.empty:
             continue
         lines.append(

@@ -545,7 +545,18 @@ def test_latency_and_throughput_are_recorded_and_rendered(tmp_path):
     from solvers.mmfl import latency
 
     out = tmp_path / "results" / "mmfl" / "latency_throughput.csv"
-    argv = ["--settings", "greedy-x1", "--families", "n20-m4", "--batches", "1,3", "--instances", "3", "--out", str(out)]
+    argv = [
+        "--settings",
+        "greedy-x1",
+        "--families",
+        "n20-m4",
+        "--batches",
+        "1,3",
+        "--instances",
+        "3",
+        "--out",
+        str(out),
+    ]
     assert latency.main(argv) == 0
     frame = pd.read_csv(out)
     assert list(frame["batch"]) == [1, 3] and set(frame["instances"]) == {3}
@@ -555,7 +566,10 @@ def test_latency_and_throughput_are_recorded_and_rendered(tmp_path):
     assert notes == [] and [a.path for a in built] == [latency.MARKDOWN]
     text = built[0].text
     assert "| greedy-x1 | n20-m4 |" in text and "batch 3" in text and "throughput" in text
-    assert latency.artifacts(tmp_path / "elsewhere") == ([], [f"{latency.MARKDOWN}: {latency.CSV} is not recorded (`{latency.COMMAND}`)"])
+    assert latency.artifacts(tmp_path / "elsewhere") == (
+        [],
+        [f"{latency.MARKDOWN}: {latency.CSV} is not recorded (`{latency.COMMAND}`)"],
+    )
 
 
 def test_latency_refuses_unknown_settings_and_families(capsys):
