@@ -68,11 +68,13 @@ def measure(
     machine = machine_info()  # the CPU and its single-thread calibration, as each run records
     rows = []
     for setting in settings:
+        solvers = {b: MMFLSolver(batch_size=b, threads=threads, **SETTINGS[setting]) for b in batches}
+        for solver in solvers.values():
+            solver.warm_up()  # once per setting and batch size, not per family
         for family in families:
             insts = [generate(family, i) for i in range(instances)]
             for batch in batches:
-                solver = MMFLSolver(batch_size=batch, threads=threads, **SETTINGS[setting])
-                solver.warm_up()
+                solver = solvers[batch]
                 start = time.perf_counter()
                 if batch == 1:
                     sols = [solver.solve(inst, Budget(), 0) for inst in insts]
