@@ -79,9 +79,16 @@ def load_collection(name: str, selection: str | None = None, **gtsplib_filters: 
         if selection and re.search(r"[A-Za-z]", selection):
             wanted = [s.strip() for s in selection.split(",")]
             by_name = {p.stem: p for p in files}
-            missing = [w for w in wanted if w not in by_name]
-            if missing:
-                raise ConfigError(f"unknown GTSPLIB instance {missing[0]!r}")
+            if any(w not in by_name for w in wanted):
+                # A name the filters leave out narrows the list (``--config glns --min-vertices
+                # 1000`` runs the study's large files); a name no file has is a typo.
+                known = {p.stem for p in gtsplib_files(root=gtsplib_filters.get("root"))}
+                unknown = [w for w in wanted if w not in known]
+                if unknown:
+                    raise ConfigError(f"unknown GTSPLIB instance {unknown[0]!r}")
+                wanted = [w for w in wanted if w in by_name]
+                if not wanted:
+                    raise ConfigError("no GTSPLIB instance of the selection passes the vertex and symmetry filters")
             files = [by_name[w] for w in wanted]
         else:
             files = [files[i] for i in parse_selection(selection, len(files))]

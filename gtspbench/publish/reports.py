@@ -19,7 +19,7 @@ from typing import Any
 import pandas as pd
 
 from gtspbench.analysis.tables import GAP_REFERENCE
-from gtspbench.errors import FormatError
+from gtspbench.errors import ConfigError, FormatError
 from gtspbench.paper.layout import table_files
 from gtspbench.publish import figures
 from gtspbench.publish.artifacts import Artifact, Built, Inputs, write_into
@@ -135,6 +135,11 @@ def _plugin(entry: importlib.metadata.EntryPoint) -> Report:
             builder = entry.load()
         except ImportError as exc:
             return Built(skipped=[f"{folder}/: built by {entry.value}, which needs {exc.name} here"], kept=[folder])
+        except AttributeError:  # the package is here but its entry point names nothing it defines
+            raise ConfigError(
+                f"report {entry.name!r}: the entry point {entry.value} (group {ARTIFACT_GROUP}) names no "
+                "function its module defines"
+            ) from None
         arts, notes = builder(inputs.root)
         return Built(list(arts), list(notes))
 

@@ -52,7 +52,7 @@ from gtspbench.analysis.references import has_tour, references, with_gaps
 from gtspbench.analysis.run_metadata import construction_only, own_stop
 from gtspbench.analysis.selection import current_runs, sweep_pairs
 from gtspbench.analysis.statistics import CONFIDENCE
-from gtspbench.analysis.tables import stale_notes
+from gtspbench.analysis.tables import stale_flags, stale_notes
 from gtspbench.analysis.time_to_quality import (
     ANYTIME,
     CONSTRUCTION_MARK,
@@ -163,19 +163,26 @@ EXTERNAL_NOTE = (
 
 
 def progress(runs: pd.DataFrame, sweep: Sweep) -> str:
-    """How much of ``sweep`` is stored, and up to which limit every solver's runs are."""
+    """How much of ``sweep`` is stored under the current identity, and up to which limit every
+    solver's runs are: a stale run counts as still to run, because a rerun replaces it."""
     planned = {
         (spec.label, bspec.label, inst.family, inst.name): bspec.time_limit for spec, inst, _, bspec in sweep.tasks()
     }
-    stored = set(zip(runs["solver"], runs["budget"], runs["family"], runs["instance"]))
-    missing = [limit for key, limit in planned.items() if key not in stored]
+    key_columns = ["solver", "budget", "family", "instance"]
+    current = set(runs.loc[~stale_flags(runs), key_columns].itertuples(index=False, name=None))
+    stored = set(runs[key_columns].itertuples(index=False, name=None))
+    missing = [limit for key, limit in planned.items() if key not in current]
+    stale = sum(1 for key in planned if key in stored and key not in current)
     done = len(planned) - len(missing)
     timed_missing = [limit for limit in missing if limit is not None]
     limits = sorted({limit for limit in planned.values() if limit is not None})
     complete = [t for t in limits if not timed_missing or t < min(timed_missing)]
-    upto = f"every timed run up to {_limit_text(complete[-1])} is stored" if complete else "no limit is complete yet"
-    return f"Study progress: {done} of {len(planned)} runs stored; {upto}" + (
-        "." if not missing else "; rerunning the study's `gtspbench run` resumes it, limit by limit."
+    upto = f"every timed run up to {_limit_text(complete[-1])} is current" if complete else "no limit is complete yet"
+    return (
+        f"Study progress: {done} of {len(planned)} runs stored and current"
+        + (f" ({stale} stale)" if stale else "")
+        + f"; {upto}"
+        + ("." if not missing else "; rerunning the study's `gtspbench run` resumes it, limit by limit.")
     )
 
 

@@ -373,6 +373,24 @@ def test_an_artifact_plugin_that_cannot_load_here_leaves_its_folder_as_committed
     ]
 
 
+def test_an_artifact_plugin_naming_a_missing_function_is_one_clear_error(runs, monkeypatch, tmp_path):
+    """Its package imports, so this is no missing extra to skip: the entry point is wrong."""
+    import importlib.metadata
+    from dataclasses import replace
+
+    from gtspbench.errors import ConfigError
+    from gtspbench.publish import reports
+    from gtspbench.publish.artifacts import Inputs
+
+    _, exported = runs
+    wrong = importlib.metadata.EntryPoint("example", "json:no_such_function", reports.ARTIFACT_GROUP)
+    monkeypatch.setattr(
+        importlib.metadata, "entry_points", lambda group: [wrong] if group == reports.ARTIFACT_GROUP else []
+    )
+    with pytest.raises(ConfigError, match=r"report 'example': the entry point json:no_such_function .* names no"):
+        reports.build_study(Inputs(exported, tmp_path), replace(load_study("mmfl"), reports=("example",)))
+
+
 def test_a_study_names_its_reports_and_an_unknown_one_is_refused_at_its_line(runs, tmp_path):
     from gtspbench.errors import FormatError
     from gtspbench.publish import reports

@@ -124,11 +124,23 @@ def test_progress_says_how_much_is_stored_and_which_limits_are_complete(store, s
     runs = study_runs(store.runs(), sweep)
     # 2 instances x (alns, memetic at 0.1 s and 1 s + mmfl once) = 10 planned, all stored
     assert progress(runs, sweep).startswith(
-        "Study progress: 10 of 10 runs stored; every timed run up to 1 s is stored."
+        "Study progress: 10 of 10 runs stored and current; every timed run up to 1 s is current."
     )
     partial = runs[~((runs["solver"] == "memetic") & (runs["time_limit"] == 1.0))]
     assert progress(partial, sweep) == (
-        "Study progress: 8 of 10 runs stored; every timed run up to 100 ms is stored; "
+        "Study progress: 8 of 10 runs stored and current; every timed run up to 100 ms is current; "
+        "rerunning the study's `gtspbench run` resumes it, limit by limit."
+    )
+
+
+def test_progress_counts_a_stale_run_as_still_to_run(store, sweep):
+    """A stale run is stored but not the current code's: the line must not call the study done."""
+    from gtspbench.publish.time_to_quality import progress
+
+    runs = study_runs(store.runs(), sweep).copy()
+    runs["stale"] = (runs["solver"] == "memetic") & (runs["time_limit"] == 1.0)
+    assert progress(runs, sweep) == (
+        "Study progress: 8 of 10 runs stored and current (2 stale); every timed run up to 100 ms is current; "
         "rerunning the study's `gtspbench run` resumes it, limit by limit."
     )
 

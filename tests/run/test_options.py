@@ -9,6 +9,7 @@ from helpers import cli_status, one_line_exit_2
 
 from gtspbench import registry
 from gtspbench.errors import ConfigError
+from gtspbench.instances.collections import GTSPLIB, load_collection
 from gtspbench.run import config
 from gtspbench.run.config import apply_overrides, build_config
 from gtspbench.run.runner import BudgetSpec
@@ -331,6 +332,18 @@ def test_instances_apply_to_a_configs_gtsplib_files(tmp_path, capsys, monkeypatc
     )
     rows = [line.split() for line in out.splitlines() if line.startswith("glns-compare")]
     assert [(r[1], r[2]) for r in rows] == [("insertion", "1"), ("(all)", "1")], out
+
+
+def test_a_vertex_filter_narrows_a_configs_named_gtsplib_files(gtsplib_path):
+    """``--config glns --min-vertices 1000`` runs the study's large files: a name the
+    filters leave out is dropped, a name no file has is still refused."""
+    named = "3burma14,11berlin52,20kroA100"
+    kept = load_collection(GTSPLIB, named, min_vertices=52, root=gtsplib_path)
+    assert [i.name for i in kept] == ["11berlin52", "20kroA100"]
+    with pytest.raises(ConfigError, match="unknown GTSPLIB instance '99nowhere'"):
+        load_collection(GTSPLIB, named + ",99nowhere", min_vertices=52, root=gtsplib_path)
+    with pytest.raises(ConfigError, match="no GTSPLIB instance of the selection passes"):
+        load_collection(GTSPLIB, "3burma14", min_vertices=52, root=gtsplib_path)
 
 
 @pytest.mark.parametrize(
