@@ -30,10 +30,11 @@ bench: $(STAMP)
 	$(BIN)/gtspbench rebuild
 
 ## your own numbers: the default sweep remeasured on this machine into results/mine/ (a store and
-## tables of its own, ignored by git), never touching the committed runs
+## tables of its own, ignored by git), never touching the committed runs; beside_committed.md sets
+## them beside the committed ones, with both machines' calibration
 bench-mine: $(STAMP)
 	$(BIN)/gtspbench run --config bench --store results/mine/gtspbench.sqlite
-	$(BIN)/gtspbench report --config bench --store results/mine/gtspbench.sqlite --out results/mine/tables
+	$(BIN)/gtspbench report --config bench --store results/mine/gtspbench.sqlite --out results/mine/tables --beside-committed
 
 ## a small version of the sweep (3 families x 3 instances x 8 solvers; about 1.5 minutes, plus numba's
 ## compilation of the kernels after a change under solvers/, README: Set-up): its plan,

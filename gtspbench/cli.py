@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
 from gtspbench import registry
-from gtspbench.errors import GtspbenchError
+from gtspbench.errors import ConfigError, GtspbenchError
 from gtspbench.run import stopping
 from gtspbench.run.file_paths import input_file, output_file, output_folder
 from gtspbench.run.limits import MAX_COUNT, MAX_SECONDS, MAX_WORKERS
@@ -261,6 +261,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="reference",
         help="gap to the best stored cost per instance, or the paper's gap to the best mean",
     )
+    rep.add_argument(
+        "--beside-committed",
+        action="store_true",
+        help="with --config: also write beside_committed.md and .csv, this store's runs beside the "
+        "committed export's (both gaps, both times, both machines' calibration; `make bench-mine`)",
+    )
 
     claims = sub.add_parser("claims", help="write results/CLAIMS.md: the paper's cells beside ours")
     claims.add_argument("--store", help="SQLite store (default results/gtspbench.sqlite)")
@@ -460,6 +466,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from gtspbench.publish.committed_outputs import checked_default, scratch_dir
     from gtspbench.publish.studies import Study, load_study
 
+    if args.beside_committed and not args.config:
+        raise ConfigError("--beside-committed needs --config: the study whose committed runs to compare with")
     study = load_study(args.config) if args.config else None
     store = _existing_store(args.store)
     runs = _stored_runs(store)
@@ -479,7 +487,25 @@ def _cmd_report(args: argparse.Namespace) -> int:
         )
     for f in write_into(_built(study or Study.every_row(), ["tables"], Inputs(runs, gap=args.gap)), out):
         print(f)
+    if args.beside_committed:
+        for f in _write_beside_committed(runs, study, store, out):
+            print(f)
     return 0
+
+
+def _write_beside_committed(runs: pd.DataFrame, study: Study | None, store: Path, out: Path) -> list[Path]:
+    from gtspbench.publish import beside_committed
+    from gtspbench.publish.committed_outputs import committed_export
+    from gtspbench.publish.rebuild import read_runs
+
+    assert study is not None  # _cmd_report refused --beside-committed without --config
+    committed = read_runs(input_file(committed_export()))
+    table = beside_committed.beside_committed(runs, committed, study)
+    lines = beside_committed.machine_lines(runs, committed)
+    written = [out / "beside_committed.csv", out / "beside_committed.md"]
+    table.to_csv(written[0], index=False)
+    written[1].write_text(beside_committed.markdown(table, lines, study.name, str(store)))
+    return written
 
 
 def _cmd_claims(args: argparse.Namespace) -> int:
