@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from gtspbench.analysis.statistics import mean_interval
+from gtspbench.analysis.tables import stale_flags
 from gtspbench.run.declared_times import declared
 from gtspbench.solver_api import SolverKind, Status
 from gtspbench.store import decoded_mapping as _meta
@@ -53,7 +54,8 @@ def run_kinds(runs: pd.DataFrame) -> pd.Series:
 
 
 def curve(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per family, solver and limit: mean gap over the runs with a tour, tours, wall / limit."""
+    """Per family, solver and limit: mean gap over the runs with a tour, tours, wall / limit,
+    and how many of the runs are stale (the figures mark them)."""
     timed = runs[(runs["kind"] == ANYTIME) & runs["time_limit"].notna()].copy()
     timed["ratio"] = timed["wall_s"] / timed["time_limit"]
     # the same, less the time the worker was runnable but off a core (machine load)
@@ -74,6 +76,7 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
                 # the limit in seconds of the reference machine (gtspbench.run.machine)
                 "limit_ref_s": limit * g["speed_score"].median(),
                 "runs": len(g),
+                "stale": int(stale_flags(g).sum()),
                 "tours": len(ok),
                 "mean_gap": ci.mean,
                 "gap_low": ci.low,
@@ -100,6 +103,7 @@ def curve(runs: pd.DataFrame) -> pd.DataFrame:
             "limit_s",
             "limit_ref_s",
             "runs",
+            "stale",
             "tours",
             "mean_gap",
             "gap_low",
@@ -122,6 +126,7 @@ POINT_COLUMNS = [
     "family",
     "solver",
     "runs",
+    "stale",
     "tours",
     "wall_s_median",
     "net_s_median",
@@ -152,6 +157,7 @@ def points(runs: pd.DataFrame, kind: str = NEURAL) -> pd.DataFrame:
                 "family": fam,
                 "solver": solver,
                 "runs": len(g),
+                "stale": int(stale_flags(g).sum()),
                 "tours": len(ok),
                 "wall_s_median": g["wall_s"].median(),
                 # less the time the worker waited for a core: the setting's own time

@@ -456,13 +456,17 @@ def _figures(runs: pd.DataFrame, cur: pd.DataFrame, pts: pd.DataFrame, paper_pts
             "curve": c.to_csv(index=False, float_format="%.6g"),
             "points": pts[pts["family"] == fam].sort_values("solver").to_csv(index=False, float_format="%.6g"),
             "paper": paper_pts[paper_pts["family"] == fam].to_csv(index=False, float_format="%.6g"),
-            "notes": figure_notes(c),
+            "notes": figure_notes(c) + stale_notes(runs[runs["family"] == fam]),
         }
         figs.append(figures.Figure(f"gap_vs_time_{fam}", data, functools.partial(plots.gap_vs_time, data), len(c)))
     timed = runs[(runs["kind"] == ANYTIME) & runs["time_limit"].notna()]
     timed = timed.assign(cost=timed["cost"].where(timed["has_tour"]))  # no tour: an empty cost
-    cols = ["family", "instance", "solver", "time_limit", "cost", "construction"]
-    profile_data = {"runs": timed.sort_values(cols[:4])[cols].to_csv(index=False, float_format="%.9g")}
+    timed = timed.assign(stale=stale_flags(timed).astype(int))  # the profiles mark stale rows
+    cols = ["family", "instance", "solver", "time_limit", "cost", "construction", "stale"]
+    profile_data = {
+        "runs": timed.sort_values(cols[:4])[cols].to_csv(index=False, float_format="%.9g"),
+        "notes": stale_notes(timed),
+    }
     figs.append(figures.Figure("profile", profile_data, functools.partial(plots.profile, profile_data), len(timed)))
     return figs
 

@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import pandas as pd
 
+from gtspbench.analysis.tables import STALE_MARK
 from gtspbench.publish.plots import performance_profile, save_figure, solver_colours
 
 _MARKERS = "s^vDPX*<>"
@@ -63,11 +64,12 @@ def gap_vs_time(data: dict[str, Any], path: Path) -> Path:
     xs, ys = [], []
     colours = solver_colours(cur["solver"]) if len(cur) else {}
     for solver, g in cur.groupby("solver") if len(cur) else []:
+        mark = STALE_MARK if _stale(g) else ""  # the notes say what it stands for
         g = g[g["tours"] == g["runs"]].sort_values("limit_s")
         if g.empty:
             continue
         colour = colours[str(solver)]
-        ax.plot(g["limit_s"], g["mean_gap"], "-", color=colour, lw=1.2, label=solver)
+        ax.plot(g["limit_s"], g["mean_gap"], "-", color=colour, lw=1.2, label=f"{solver}{mark}")
         band = g[g["gap_low"].notna()]
         ax.fill_between(band["limit_s"], band["gap_low"], band["gap_high"], color=colour, alpha=0.15, lw=0)
         hollow = g["construction_tours"] >= CONSTRUCTION_SHARE * g["tours"]
@@ -89,7 +91,7 @@ def gap_vs_time(data: dict[str, Any], path: Path) -> Path:
             color="black",
             capsize=2,
             lw=0.8,
-            label=f"{row.solver} ({row.device}, net of core waits)",
+            label=f"{row.solver}{STALE_MARK if getattr(row, 'stale', 0) else ''} ({row.device}, net of core waits)",
         )
         xs.append(row.net_s_median)
         ys += [row.mean_gap] + ([] if err is None else [row.gap_low, row.gap_high])
@@ -132,8 +134,16 @@ def profile(data: dict[str, Any], path: Path, tau_max: float = 1.5) -> Path:
     for limit, g in runs.groupby("time_limit"):
         # a row per instance run at this limit; a tried solver without a tour has an empty cost
         costs = g.groupby(["family", "instance", "solver"])["cost"].min().unstack("solver")
-        panels[_limit_label(cast(float, limit))] = costs.reindex(columns=sorted(set(g["solver"])))
+        costs = costs.reindex(columns=sorted(set(g["solver"])))
+        stale = set(g.loc[g["stale"].astype(bool), "solver"]) if "stale" in g else set()
+        costs.columns = [f"{s}{STALE_MARK}" if s in stale else s for s in costs.columns]
+        panels[_limit_label(cast(float, limit))] = costs
     return performance_profile(panels, path, tau_max, unit="instances")
+
+
+def _stale(rows: pd.DataFrame) -> bool:
+    """Whether any run behind these sidecar rows is stale (a sidecar without the column: none)."""
+    return "stale" in rows and bool(rows["stale"].fillna(0).astype(int).sum())
 
 
 def _limit_label(seconds: float) -> str:

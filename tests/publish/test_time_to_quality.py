@@ -372,3 +372,30 @@ def test_a_neural_setting_that_toured_nothing_is_said_so_and_times_read_as_peopl
     paper = pd.DataFrame({"family": ["n20-m4"], "paper_obj": [11.0], "paper_gap": [0.0], "paper_s": [2.5]})
     (line,) = answer(curve(ours), points(ours), paper, reference_means(ours))
     assert "at its 2.5 s per instance the best classical solver, alns at a 2 s limit" in line
+
+
+def test_the_figures_mark_a_solver_whose_runs_are_stale_and_say_what_the_mark_stands_for(store, sweep, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    from gtspbench.analysis.tables import STALE_MARK
+    from gtspbench.publish import plots, time_to_quality_plots
+    from gtspbench.publish.time_to_quality import _figures
+
+    runs = study_runs(store.runs(), sweep).copy()
+    runs["stale"] = runs["solver"] == "memetic"
+    cur = curve(runs)
+    assert cur.set_index("solver")["stale"].groupby(level=0).sum().to_dict() == {"alns": 0, "memetic": 4}
+    legends = []
+
+    def keep_legend(fig, path):
+        boxes = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+        legends.extend(t.get_text() for box in boxes for t in box.get_texts())
+        plt.close(fig)
+        return path
+
+    monkeypatch.setattr(time_to_quality_plots, "save_figure", keep_legend)
+    monkeypatch.setattr(plots, "save_figure", keep_legend)  # the profiles'
+    for fig in _figures(runs, cur, points(runs), runs.iloc[0:0].assign(paper_s=[], obj_vs_ref_pct=[])):
+        fig.draw(fig.name)
+        assert any("Stale:" in note and "memetic" in note for note in fig.data["notes"]), fig.name
+    assert f"memetic{STALE_MARK}" in legends and "alns" in legends and f"alns{STALE_MARK}" not in legends
