@@ -495,17 +495,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _write_beside_committed(runs: pd.DataFrame, study: Study | None, store: Path, out: Path) -> list[Path]:
     from gtspbench.publish import beside_committed
+    from gtspbench.publish.artifacts import write_into
     from gtspbench.publish.committed_outputs import committed_export
     from gtspbench.publish.rebuild import read_runs
 
     assert study is not None  # _cmd_report refused --beside-committed without --config
     committed = read_runs(input_file(committed_export()))
-    table = beside_committed.beside_committed(runs, committed, study)
-    lines = beside_committed.machine_lines(runs, committed)
-    written = [out / "beside_committed.csv", out / "beside_committed.md"]
-    table.to_csv(written[0], index=False)
-    written[1].write_text(beside_committed.markdown(table, lines, study.name, str(store)))
-    return written
+    return write_into(beside_committed.built(runs, committed, study, str(store)), out)
 
 
 def _cmd_claims(args: argparse.Namespace) -> int:

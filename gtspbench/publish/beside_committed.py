@@ -19,6 +19,7 @@ from gtspbench.analysis.references import references, with_gaps
 from gtspbench.analysis.render import columns_markdown
 from gtspbench.analysis.tables import summary_table
 from gtspbench.analysis.time_to_quality import machines, run_kinds
+from gtspbench.publish.artifacts import Artifact, Built
 from gtspbench.publish.studies import Study
 
 KEYS = ["solver", "family", "budget"]
@@ -88,4 +89,17 @@ def markdown(table: pd.DataFrame, lines: list[str], study: str, store: str) -> s
             "Times are mean seconds per run; wall_ratio is yours over the committed.",
             *(line.removeprefix("- ") for line in lines),
         ],
+    )
+
+
+def built(mine: pd.DataFrame, committed: pd.DataFrame, study: Study, store: str) -> Built:
+    """beside_committed.csv and .md, as artifacts for :func:`~gtspbench.publish.artifacts.write_into`."""
+    table = beside_committed(mine, committed, study)
+    page = markdown(table, machine_lines(mine, committed), study.name, store)
+    command = f"gtspbench report --config {study.name} --store {store} --beside-committed"
+    return Built(
+        [
+            Artifact("beside_committed.csv", table.to_csv(index=False), study.name, command),
+            Artifact("beside_committed.md", page, study.name, command),
+        ]
     )

@@ -135,7 +135,7 @@ def profile(data: dict[str, Any], path: Path, tau_max: float = 1.5) -> Path:
         # a row per instance run at this limit; a tried solver without a tour has an empty cost
         costs = g.groupby(["family", "instance", "solver"])["cost"].min().unstack("solver")
         costs = costs.reindex(columns=sorted(set(g["solver"])))
-        stale = set(g.loc[g["stale"].astype(bool), "solver"]) if "stale" in g else set()
+        stale = {solver for solver, rows in g.groupby("solver") if _stale(rows)}
         costs.columns = [f"{s}{STALE_MARK}" if s in stale else s for s in costs.columns]
         panels[_limit_label(cast(float, limit))] = costs
     return performance_profile(panels, path, tau_max, unit="instances")
