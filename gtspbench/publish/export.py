@@ -42,7 +42,7 @@ from gtspbench.paths import gtsplib_dir
 from gtspbench.run.file_paths import input_file, output_file
 from gtspbench.run.limits import MAX_COUNT
 from gtspbench.solver_api import Status
-from gtspbench.store import ROW_COLUMNS, SOLVER_KINDS, RunRecord, decoded, with_kinds
+from gtspbench.store import KEY_COLUMNS, ROW_COLUMNS, SOLVER_KINDS, RunRecord, decoded, with_kinds
 
 # columns read as text whatever they hold ("NA" is an instance name, not a missing value)
 TEXT_COLUMNS = tuple(f.name for f in fields(RunRecord) if f.metadata["sql"].startswith("TEXT"))
@@ -261,7 +261,22 @@ def _runs(frame: pd.DataFrame) -> set[tuple[str, ...]]:
     return set(frame[list(RUN_COLUMNS)].astype(str).itertuples(index=False, name=None))
 
 
+def canonical_order(runs: pd.DataFrame) -> pd.DataFrame:
+    """The runs oldest first, ties by their key, with ids renumbered 1..N.
+
+    A store's ids record its history (workers finishing out of order, replaced rows), which
+    an import does not repeat: a fresh clone's ``import`` then ``export`` wrote the committed
+    export's rows in another order and left ``git status`` dirty.  In this order an import
+    (which inserts oldest first, ties by id) gives ids that export back to the same bytes."""
+    keys = [c for c in ("created_at", *KEY_COLUMNS) if c in runs]
+    order = runs[keys].astype(str).where(runs[keys].notna(), "")
+    ranked = runs.loc[order.sort_values(keys, kind="stable").index].reset_index(drop=True)
+    return ranked.assign(id=range(1, len(ranked) + 1))
+
+
 def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
+    """Write ``runs`` to ``out`` in :func:`canonical_order`, atomically, refusing to drop runs
+    the previous export holds unless ``force``."""
     output_file(out)  # a folder, a file for a folder, a read-only place: one line, first
     if out.exists() and not force:
         try:
@@ -285,7 +300,7 @@ def write_export(runs: pd.DataFrame, out: Path, force: bool = False) -> None:
         with os.fdopen(fd, "wb") as fh:
             # mtime 0: the same runs give the same bytes, so git sees only real changes
             columns = [c for c in ("id", *ROW_COLUMNS) if c in runs]  # the store's order, whatever the frame's
-            runs[columns].to_csv(fh, index=False, compression={"method": "gzip", "mtime": 0})
+            canonical_order(runs)[columns].to_csv(fh, index=False, compression={"method": "gzip", "mtime": 0})
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(temp, out)

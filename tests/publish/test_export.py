@@ -195,3 +195,26 @@ def test_a_forged_kind_is_one_line_naming_the_file_and_line(tmp_path, capsys):
     )
     with Store(store, readonly=True) as s:
         assert s.runs().empty  # nothing of the file was stored
+
+
+def test_an_export_does_not_depend_on_the_order_the_store_took_its_runs_in(tmp_path):
+    """A fresh clone imports the committed export and exports it again: the bytes must be the
+    committed ones, however the store that wrote them had numbered its rows (workers finish
+    out of order; replaced rows leave gaps)."""
+    from gtspbench.publish.export import read_export
+
+    late, early = record("a"), record("b")
+    late.created_at, early.created_at = "2026-01-02T00:00:00+00:00", "2026-01-01T00:00:00+00:00"
+    tie = record("c")
+    tie.created_at = late.created_at
+    with Store(tmp_path / "history.sqlite") as store:
+        for rec in (record("gone"), tie, late, early):  # inserted out of time order, one id skipped
+            store.add(rec)
+        store._conn.execute("DELETE FROM runs WHERE instance = 'gone'")
+        write_export(store.runs(), tmp_path / "committed.csv.gz")
+    committed = read_export(tmp_path / "committed.csv.gz", validate=False)
+    assert list(committed["instance"]) == ["b", "a", "c"] and list(committed["id"]) == [1, 2, 3]
+    with Store(tmp_path / "clone.sqlite") as clone:
+        clone.import_runs(committed)
+        write_export(clone.runs(), tmp_path / "again.csv.gz")
+    assert (tmp_path / "again.csv.gz").read_bytes() == (tmp_path / "committed.csv.gz").read_bytes()
