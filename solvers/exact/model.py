@@ -329,6 +329,14 @@ class GtspModel:
         self.h.setOptionValue("time_limit", self.h.getRunTime() + max(time_limit, 1e-3))
         self.h.run()
         status = self.h.getModelStatus()
+        if status == highspy.HighsModelStatus.kUnknown:
+            # HiGHS carries solver state from one run to the next, and after some histories
+            # (warehouse-003 after the warm-up's solves) the dual simplex ends "unknown"; the
+            # same LP from a cleared solver is optimal.  Once: a second failure is a failure.
+            self.h.clearSolver()
+            self.h.setOptionValue("time_limit", self.h.getRunTime() + max(time_limit, 1e-3))
+            self.h.run()
+            status = self.h.getModelStatus()
         self.infeasible = status == highspy.HighsModelStatus.kInfeasible
         self.timed_out = status == highspy.HighsModelStatus.kTimeLimit
         self.last_status = status

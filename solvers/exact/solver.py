@@ -101,8 +101,9 @@ class ExactSolver(Solver):
 
     name = "exact"
     # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits; 3: a gap closed
-    # by the rounded bound of integral costs reads as closed (the bound was rounded twice)
-    version = "3"
+    # by the rounded bound of integral costs reads as closed (the bound was rounded twice);
+    # 4: an LP that HiGHS ends "unknown" is solved again from a cleared solver
+    version = "4"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT
     option_types = {

@@ -185,6 +185,17 @@ def test_two_clusters_use_the_edge_twice():
     assert sol.cost == 2.0 and sol.status is Status.OPTIMAL
 
 
+def test_an_lp_highs_leaves_unknown_is_solved_again_from_a_cleared_solver():
+    """After the warm-up's solves, one LP of warehouse-003's cut loop ended ``kUnknown`` and
+    the run failed (bench, exact 3); from a cleared solver the same LP is optimal."""
+    solver = ExactSolver(store=None)
+    solver.warm_up()
+    inst = generate("warehouse", 3)
+    sol = solver.solve(inst, Budget())
+    assert sol.status is Status.OPTIMAL, sol.message
+    assert sol.cost == sol.lower_bound
+
+
 def test_integral_costs_give_an_integral_bound():
     inst = random_instance_of_kind(3, 11, 5, "integral")
     sol = solve(inst, work_limit=0)
