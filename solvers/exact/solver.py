@@ -38,11 +38,14 @@ from contextlib import AbstractContextManager
 from dataclasses import asdict, fields
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from gtspbench.instance import Instance
 from gtspbench.solver_api import Budget, Capabilities, Range, Solver, SolverKind, SolverOutput, Status, warm_up_instance
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
 from solvers.exact.clock import OutOfTime
 from solvers.exact.directed import DirectedBranchAndCut
+from solvers.exact.maxflow import SCALE, PairScan
 from solvers.exact.small import enumerate_small
 from solvers.exact.upper_bound import initial_tour
 
@@ -91,6 +94,20 @@ TUNING_RANGES = {
 TUNING_TYPES = {f.name: float if f.type == "float" else int for f in fields(Settings) if f.name in TUNING_RANGES}
 
 
+def _warm_up_separation() -> None:
+    """One pair scan, undirected and directed, on four vertices in two clusters joined by
+    half-edges: every max-flow kernel of the separation runs once."""
+    eu, ev = np.array([0, 1, 0, 1], dtype=np.int64), np.array([2, 3, 3, 2], dtype=np.int64)
+    ecap = np.full(4, SCALE // 2, dtype=np.int64)
+    ycap = np.full(4, SCALE, dtype=np.int64)
+    cptr, cverts = np.array([0, 2, 4], dtype=np.int64), np.arange(4, dtype=np.int64)
+    for directed in (False, True):
+        scan = PairScan(4, eu, ev, ecap, ycap, cptr, cverts, 2 * SCALE, directed)
+        while not scan.done:
+            scan.step(10)
+        scan.result()
+
+
 class ExactSolver(Solver):
     """Options: ``initial_tour`` (a tour to start from), ``store`` (the path of a SQLite store
     whose best tour of the instance is a candidate start: an explicit warm start, off by
@@ -102,7 +119,8 @@ class ExactSolver(Solver):
     name = "exact"
     # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits; 3: a gap closed
     # by the rounded bound of integral costs reads as closed (the bound was rounded twice);
-    # 4: an LP that HiGHS ends "unknown" is solved again from a cleared solver
+    # 4: an LP that HiGHS ends "unknown" is solved again from a cleared solver; the warm-up
+    # compiles the separation kernels (their first compilation fell inside a timed solve)
     version = "4"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT
@@ -116,10 +134,15 @@ class ExactSolver(Solver):
 
     def warm_up(self) -> None:
         """Compile and load the kernels of both paths: a timed solve runs its own start-tour
-        and separation kernels, whose first call from Python costs 10-20 ms each."""
+        and separation kernels, whose first call from Python costs 10-20 ms each, and whose
+        compilation, with a cold numba cache, about 3 s.  The warm-up instance's root LP is a
+        tour at once, so its solves never separate: the max-flow kernels are called here on a
+        small network of their own (the bench rerun of exact 3 paid their compilation inside
+        the first timed solve of each worker: n20-m4-000 and -001 took 3.1-3.3 s, not 0.01 s)."""
         for asymmetric in (False, True):
             for budget in (Budget(), Budget(time_limit=60.0)):
                 ExactSolver()._solve(warm_up_instance(asymmetric=asymmetric), budget, 0)
+        _warm_up_separation()
 
     def _solve(self, instance: Instance, budget: Budget, seed: int) -> SolverOutput:
         with one_blas_thread():

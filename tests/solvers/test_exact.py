@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -194,6 +196,19 @@ def test_an_lp_highs_leaves_unknown_is_solved_again_from_a_cleared_solver():
     sol = solver.solve(inst, Budget())
     assert sol.status is Status.OPTIMAL, sol.message
     assert sol.cost == sol.lower_bound
+
+
+def test_the_warm_up_compiles_the_separation_kernels():
+    """In a fresh process: the warm-up instance's root LP is a tour at once, so its solves
+    never separate; with a cold numba cache the first timed solve of each worker once paid
+    the max-flow kernels' compilation (3 s on n20-m4)."""
+    code = (
+        "from solvers.exact import ExactSolver; from solvers.exact import maxflow as mf; "
+        "ExactSolver().warm_up(); "
+        "print(all(f.signatures for f in (mf._prepare_pairs, mf._scan_pairs)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO_ROOT, timeout=600)
+    assert out.stdout.strip() == "True", out.stderr[-2000:]
 
 
 def test_integral_costs_give_an_integral_bound():
