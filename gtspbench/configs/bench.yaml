@@ -9,7 +9,7 @@ budget: {time_per_cluster: 0.05}
 workers: 1
 solver_budgets:
   exact: {time_limit: 60}
-# `exact` starts from its own heuristic (no warm start from the store: its option `store`).
+# `exact` starts from its own heuristic (never from a store's tour).
 tables: [table1_scale, table2_grouping, table3_group_size, table4_ablation, table5_robotics, table6_scale_up,
          summary, paired, certificates]
 # the committed reports (`gtspbench rebuild`), and the README/docs sections they fill

@@ -109,10 +109,8 @@ def _warm_up_separation() -> None:
 
 
 class ExactSolver(Solver):
-    """Options: ``initial_tour`` (a tour to start from), ``store`` (the path of a SQLite store
-    whose best tour of the instance is a candidate start: an explicit warm start, off by
-    default, because then the result and time depend on what that store holds, which is not
-    part of the run's identity), ``heuristic_starts`` (4), and any field of
+    """Options: ``initial_tour`` (a tour to start from: a warm start, say a store's best tour,
+    is the caller's to read), ``heuristic_starts`` (4), and any field of
     :class:`~solvers.exact.branch_and_cut.Settings` (``gap_tolerance``, ``min_violation``,
     ...) except the limits, which come from the budget."""
 
@@ -120,13 +118,13 @@ class ExactSolver(Solver):
     # 2: one core (one BLAS thread, HiGHS scheduler reset), keeps time limits; 3: a gap closed
     # by the rounded bound of integral costs reads as closed (the bound was rounded twice);
     # 4: an LP that HiGHS ends "unknown" is solved again from a cleared solver; the warm-up
-    # compiles the separation kernels (their first compilation fell inside a timed solve)
+    # compiles the separation kernels (their first compilation fell inside a timed solve); no
+    # ``store`` option (a warm start from a store put the store's code on the solve path)
     version = "4"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT
     option_types = {
         "initial_tour": (list, str, type(None)),
-        "store": (str, type(None)),
         "heuristic_starts": int,
         **TUNING_TYPES,
     }
@@ -163,7 +161,7 @@ class ExactSolver(Solver):
         if t is not None:
             ls_deadline = start + 0.2 * t if bound_in_time else deadline
         tour, cost, source = initial_tour(
-            instance, opts.get("initial_tour"), opts.get("store"), int(opts.get("heuristic_starts", 4)), ls_deadline
+            instance, opts.get("initial_tour"), int(opts.get("heuristic_starts", 4)), ls_deadline
         )
         if tour is None:
             return SolverOutput(

@@ -1,16 +1,16 @@
-"""The first incumbent: a given tour, the best stored tour, or a quick local search.
+"""The first incumbent: a given tour, or a quick local search.
 
 A good upper bound matters for the exact solver twice: reduced-cost fixing removes every
 edge whose reduced cost exceeds UB - LB, and the tree prunes with it from its first node.
 The local search is an iterated local search (double-bridge kicks; 2-opt and or-opt on the
 vertex sequence, cluster re-insertion, and the exact re-choice of vertices for the cluster
-order); it is always run, and the best of it, the stored tour and a given tour is kept.
+order); it is always run, and the better of it and a given tour is kept.  A warm start from
+a store is the caller's to read (``initial_tour``): a solver that read one would have a result
+that depends on what the store holds, and the store's code on its solve path.
 """
 
 from __future__ import annotations
 
-import os
-import sqlite3
 import time
 
 import numpy as np
@@ -18,7 +18,6 @@ from numba import njit
 
 from gtspbench.errors import InvalidTourError
 from gtspbench.instance import Instance
-from gtspbench.store import Store, StoreError
 from solvers.exact.clock import MARGIN, Clock, OutOfTime
 from solvers.kernels import (
     best_cluster_insertion,
@@ -411,37 +410,15 @@ def heuristic_tour(
     return best_tour, float(best_cost)
 
 
-def stored_tour(instance: Instance, store_path: str | None) -> tuple[np.ndarray, float] | None:
-    """The best tour of this instance in the shared store, if the store exists, can be read
-    and holds a tour valid for this instance."""
-    if store_path is None or not os.path.exists(store_path):
-        return None
-    try:
-        with Store(store_path, readonly=True) as store:
-            found = store.best_tour(instance.name)
-    except (sqlite3.Error, ValueError, StoreError):  # being written by others, older, foreign
-        return None
-    if found is None:
-        return None
-    try:
-        tour = instance.validate(found[0])
-    except InvalidTourError:
-        return None
-    return tour, instance.tour_cost(tour)
-
-
 def initial_tour(
-    instance: Instance, given=None, store_path: str | None = None, starts: int = 4, deadline: float | None = None
+    instance: Instance, given=None, starts: int = 4, deadline: float | None = None
 ) -> tuple[np.ndarray | None, float, str]:
-    """The best of the given tour, the stored tour and the heuristic: (tour, cost, source);
-    (None, inf, "none") if there is none (the heuristic found none by the deadline)."""
+    """The better of the given tour and the heuristic's: (tour, cost, source); (None, inf,
+    "none") if there is none (the heuristic found none by the deadline)."""
     options = []
     if given is not None:
         tour = instance.validate(given)
         options.append((tour, instance.tour_cost(tour), "given"))
-    found = stored_tour(instance, store_path)
-    if found is not None:
-        options.append((*found, "store"))
     heuristic, cost = heuristic_tour(instance, starts, deadline=deadline)
     if heuristic is not None:
         options.append((heuristic, cost, "heuristic"))

@@ -50,7 +50,7 @@ def certify(n: int, m: int, time_limit: float) -> int:
     rows = {}
     if path.exists():
         rows = {int(r["index"]): r for r in csv.DictReader(path.open()) if r["status"] == "optimal"}
-    solver = get("exact", store=None)
+    solver = get("exact")
     solver.warm_up()
     for inst in validation_instances(n, m):
         i = inst.source["index"]

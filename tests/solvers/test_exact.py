@@ -55,7 +55,7 @@ def random_instance_of_kind(seed: int, n: int, m: int, kind: str = "euclidean") 
 
 
 def solve(inst: Instance, work_limit: int | None = None, **options):
-    return ExactSolver(store=None, **options).solve(inst, Budget(work_limit=work_limit))
+    return ExactSolver(**options).solve(inst, Budget(work_limit=work_limit))
 
 
 def _assert_least_cuts(lhs, k, m, threshold, pa, pb, val, sides):
@@ -190,7 +190,7 @@ def test_two_clusters_use_the_edge_twice():
 def test_an_lp_highs_leaves_unknown_is_solved_again_from_a_cleared_solver():
     """After the warm-up's solves, one LP of warehouse-003's cut loop ended ``kUnknown`` and
     the run failed (bench, exact 3); from a cleared solver the same LP is optimal."""
-    solver = ExactSolver(store=None)
+    solver = ExactSolver()
     solver.warm_up()
     inst = generate("warehouse", 3)
     sol = solver.solve(inst, Budget())
@@ -363,33 +363,24 @@ def test_family_instances_and_determinism():
         assert a.metadata["nodes"] == b.metadata["nodes"]
 
 
-def test_initial_tour_is_used_and_store_tour_is_read(tmp_path):
+def test_a_given_initial_tour_is_the_start():
     inst = generate("n50-m10", 2)
     opt = solve(inst)
     given = solve(inst, initial_tour=opt.tour, heuristic_starts=1)
     assert given.metadata["start_cost"] == pytest.approx(opt.cost)
-    path = tmp_path / "store.sqlite"
-    with Store(path) as store:
-        store.add(_record(inst, "exact", opt))
-    stored = ExactSolver(store=str(path), heuristic_starts=1).solve(inst, Budget())
-    assert stored.metadata["start_cost"] == pytest.approx(opt.cost)
-    assert stored.cost == pytest.approx(opt.cost)
+    assert given.metadata["start_source"] in ("given", "heuristic")  # a tie may go either way
+    assert solve(inst, heuristic_starts=1).metadata["start_source"] == "heuristic"
 
 
-def test_no_warm_start_from_the_default_store_unless_asked(tmp_path, monkeypatch):
-    """The default store holds the optimum (which the store start would win ties with): the
-    default solver still starts from its own heuristic, so its run does not depend on it."""
-    monkeypatch.setenv("GTSPBENCH_RESULTS", str(tmp_path))
-    inst = generate("n50-m10", 2)
-    opt = solve(inst)
-    from gtspbench.paths import default_store
+def test_no_store_is_read_on_the_solve_path():
+    """A warm start from a store is the caller's: the store's code is not on exact's solve path
+    (an edit of it retires no exact row), and the option is refused."""
+    from gtspbench.errors import ConfigError
+    from gtspbench.fingerprint import SourceTree, solve_path
 
-    with Store(default_store()) as store:
-        store.add(_record(inst, "exact", opt))
-    plain = ExactSolver(heuristic_starts=1).solve(inst, Budget())
-    assert plain.metadata["start_source"] == "heuristic"
-    warm = ExactSolver(store=str(default_store()), heuristic_starts=1).solve(inst, Budget())
-    assert warm.metadata["start_source"] == "store"
+    assert not any(m.startswith("gtspbench.store") for m in solve_path(SourceTree.current(), "solvers.exact"))
+    with pytest.raises(ConfigError, match="store"):
+        ExactSolver(store="results/gtspbench.sqlite")
 
 
 def _record(inst: Instance, solver: str, sol) -> RunRecord:
@@ -505,7 +496,7 @@ def test_a_timed_solve_holds_blas_at_one_thread(monkeypatch):
         return real(self, *args, **kwargs)
 
     monkeypatch.setattr(model.GtspModel, "reduced_costs", reduced_costs)
-    sol = ExactSolver(store=None).solve(generate("n50-m10", 7), Budget(time_limit=30.0))
+    sol = ExactSolver().solve(generate("n50-m10", 7), Budget(time_limit=30.0))
     assert sol.status is Status.OPTIMAL
     assert seen and all(threads <= {1} for threads in seen), seen
 
@@ -515,7 +506,7 @@ def test_deadline_path_gives_the_same_optimum():
     optima as the untimed one."""
     for family, index in (("n20-m4", 3), ("n50-m10", 7), ("n50-m10", 2)):
         inst = generate(family, index)
-        untimed, timed = solve(inst), ExactSolver(store=None).solve(inst, Budget(time_limit=60.0))
+        untimed, timed = solve(inst), ExactSolver().solve(inst, Budget(time_limit=60.0))
         assert untimed.status is timed.status is Status.OPTIMAL
         assert timed.cost == pytest.approx(untimed.cost, rel=1e-12)
 
@@ -527,7 +518,7 @@ def test_asymmetric_solve_keeps_its_time_limit():
     from gtspbench.run.machine import run_queue_wait
 
     inst = read_gtsplib(REPO_ROOT / "datasets" / "dubins" / "dubins-000.gtsp")
-    solver = ExactSolver(store=None)
+    solver = ExactSolver()
     solver.warm_up()
     waited = run_queue_wait()
     sol = solver.solve(inst, Budget(time_limit=3.0))

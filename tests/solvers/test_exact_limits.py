@@ -26,7 +26,7 @@ REPEATS = 3
 
 @pytest.fixture(scope="module")
 def solver():
-    built = ExactSolver(store=None)
+    built = ExactSolver()
     built.warm_up()
     return built
 
