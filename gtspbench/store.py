@@ -501,13 +501,14 @@ class Store:
             self._conn.execute("ROLLBACK")
             raise
 
-    def wall_times(self) -> dict[tuple[str, str, str], list[float]]:
-        """(solver label, family, budget) -> the wall times of its stored runs (estimates)."""
-        out: dict[tuple[str, str, str], list[float]] = {}
-        for solver, family, budget, wall in self._conn.execute(
-            "SELECT solver, family, budget, wall_s FROM runs WHERE wall_s IS NOT NULL"
+    def wall_times(self) -> dict[tuple[str, str, str], list[tuple[str, int, float]]]:
+        """(solver label, family, budget) -> (instance, vertices, wall seconds) of each stored
+        run (for estimates)."""
+        out: dict[tuple[str, str, str], list[tuple[str, int, float]]] = {}
+        for solver, family, budget, instance, n, wall in self._conn.execute(
+            "SELECT solver, family, budget, instance, n, wall_s FROM runs WHERE wall_s IS NOT NULL"
         ):
-            out.setdefault((solver, family, budget), []).append(float(wall))
+            out.setdefault((solver, family, budget), []).append((str(instance), int(n), float(wall)))
         return out
 
     def keys(self, dirty: bool = True) -> set[RunKey]:

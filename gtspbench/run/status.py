@@ -4,8 +4,7 @@
 Per study and solver label: the runs the study plans, those stored under the current identity
 (:func:`gtspbench.run.runner.plan_sweep`), those stored only under an older identity (*stale*:
 old code, an older version, or an edited instance), and those never stored, with the time
-the stale and missing ones need: the median wall time of the stored runs of the same solver,
-family and budget (at most the time limit), else the time limit.
+the stale and missing ones need (:func:`estimate_seconds`).
 """
 
 from __future__ import annotations
@@ -44,6 +43,21 @@ class StudyStatus:
         return sum(s.stale + s.missing for s in self.solvers)
 
 
+def estimate_seconds(instance: str, n: int, limit: float | None, stored: list[tuple[str, int, float]]) -> float | None:
+    """The time a run will take, at most its limit: the median of the stored runs of the same
+    solver, budget and instance (a stale run's own time); else the median of the family's,
+    each scaled by (n / its n)^2 (LKH's trials and the local searches grow about so: lkh under
+    its own rule took 21 s at 400 vertices and 70 s at 783); else the limit; None without
+    either."""
+    cap = math.inf if limit is None else limit
+    own = [wall for name, _, wall in stored if name == instance]
+    if own:
+        return min(statistics.median(own), cap)
+    if stored:
+        return min(statistics.median(wall * (n / max(size, 1)) ** 2 for _, size, wall in stored), cap)
+    return limit
+
+
 def study_status(name: str, sweep: Sweep, store: Store) -> StudyStatus:
     plan = plan_sweep(sweep, store)
     heads = {key[:5] for key in store.keys(dirty=True)}  # every stored head, a dirty tree's too
@@ -60,14 +74,13 @@ def study_status(name: str, sweep: Sweep, store: Store) -> StudyStatus:
             row.stale += 1
         else:
             row.missing += 1
-        limit = bspec.resolve(inst).time_limit
-        known = times.get((spec.label, inst.family, bspec.label))
-        if known:  # stored runs of the same kind: their median, at most the limit
-            row.estimate_s += min(statistics.median(known), limit or math.inf)
-        elif limit is not None:
-            row.estimate_s += limit
-        else:
+        seconds = estimate_seconds(
+            inst.name, inst.n, bspec.resolve(inst).time_limit, times.get((spec.label, inst.family, bspec.label), [])
+        )
+        if seconds is None:
             row.unknown_time += 1
+        else:
+            row.estimate_s += seconds
     order = [spec.label for spec in sweep.solvers]
     return StudyStatus(
         name, sorted(rows.values(), key=lambda r: order.index(r.solver) if r.solver in order else len(order))
