@@ -20,8 +20,11 @@ whenever its optimum had subtours (HiGHS has no lazy-constraint callback): on th
 instances it was up to 6 times slower, the time going to HiGHS presolve, root separation and
 strong branching on a model that knows none of the cuts it still needs.
 
-Every LP point gives the Lagrangian bound z + sum of the negative reduced costs of the edges
-that are not columns (each x_e <= 1), so a bound is valid before pricing has finished.
+Every LP point gives a Lagrangian bound from its row duals alone: with pi clipped to the sign
+each row's sense allows and d = c - A^T pi computed here for every variable (columns or not),
+sum_r pi_r b_r(sign) + sum_j min(d_j l_j, d_j u_j) bounds every (x, y) within the node's bounds,
+whatever HiGHS's primal and dual tolerances, so a certificate never rests on the LP's own
+objective; and it is valid before pricing has finished.
 Bounds are clamped to the incumbent's cost: reduced-cost fixing removes only tours that cannot
 beat it, so a bound of the restricted problem is valid for min(restricted optimum, incumbent).
 With integral costs the bound is rounded up (less a relative 1e-6 for LP round-off), so
@@ -62,6 +65,15 @@ class Settings:
     strong_iterations: int = 30  # dual simplex iterations per probe
     max_nodes: int | None = None  # branch-and-bound nodes after the root (the work limit)
     deadline: float | None = None  # time.perf_counter() value
+
+
+@dataclass(frozen=True)
+class Lagrangian:
+    """An LP point's duals as a bound: the rows' term and every variable's reduced cost (full
+    index space), from which :meth:`BranchAndCut.bound_of` takes the node's bound."""
+
+    row_term: float
+    reduced_costs: np.ndarray
 
 
 @dataclass
@@ -166,7 +178,7 @@ class BranchAndCut:
         self.fixed_value = np.zeros(self.n_edges + n)
         self.eliminated = np.zeros(self.n_edges, dtype=bool)  # edges proven out, never columns
         self.branched: tuple[tuple[int, float], ...] = ()  # bounds of the current node
-        self.root: tuple | None = None  # root (point, bound, cands, rc)
+        self.root: tuple | None = None  # root (point, bound, cands, rc, every reduced cost)
         self.stats = Stats()
         self.clock.check(self._expect_pass(1.0))
         self._activate(np.union1d(start, self._tour_edges(self.tour)))
@@ -255,14 +267,25 @@ class BranchAndCut:
                 self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, *self.root)
 
     # --- bounds from an LP point -----------------------------------------------------------
-    def _priced(self, point: LpPoint) -> tuple[np.ndarray, np.ndarray, float]:
-        """(candidate edges, their reduced costs, Lagrangian bound) for the edges that are not
-        columns and not eliminated."""
+    def _priced(self, point: LpPoint) -> tuple[np.ndarray, np.ndarray, Lagrangian]:
+        """(candidate edges, their reduced costs, the point's Lagrangian) for the edges that
+        are not columns and not eliminated."""
+        pi = self.model.feasible_duals(point.row_duals)
+        d = np.concatenate([self.model.reduced_costs(pi, self.clock), self.model.vertex_reduced_costs(pi)])
         candidates = np.flatnonzero(~self.model.active & ~self.eliminated)
-        if candidates.size == 0:
-            return candidates, np.zeros(0), point.objective
-        rc = self.model.reduced_costs(point.row_duals, self.clock)[candidates]
-        return candidates, rc, point.objective + float(np.minimum(rc, 0.0).sum())
+        return candidates, d[candidates], Lagrangian(self.model.row_term(pi), d)
+
+    def bound_of(self, lagrangian: Lagrangian) -> float:
+        """The Lagrangian bound within the current node's bounds: eliminated edges at 0,
+        global fixings and the node's branching decisions at their values."""
+        lower = np.zeros(self.n_edges + self.instance.n)
+        upper = np.ones(self.n_edges + self.instance.n)
+        upper[: self.n_edges][self.eliminated] = 0.0
+        lower[self.fixed] = upper[self.fixed] = self.fixed_value[self.fixed]
+        for idx, value in self.branched:
+            lower[idx] = upper[idx] = value
+        d = lagrangian.reduced_costs
+        return lagrangian.row_term + float(np.where(d >= 0.0, d * lower, d * upper).sum())
 
     def _fixing_limit(self) -> float:
         """A variable whose fixing would push the bound above this cannot be in a better tour."""
@@ -270,12 +293,15 @@ class BranchAndCut:
             return self.ub - 1.0 + 1e-6 * max(1.0, abs(self.ub))
         return self.ub + 1e-7 * max(1.0, abs(self.ub))
 
-    def reduced_cost_fixing(self, point: LpPoint, bound: float, candidates: np.ndarray, rc: np.ndarray) -> None:
-        """Fix columns and eliminate non-column edges whose reduced cost at the root proves
-        that they cannot be in a tour cheaper than the incumbent."""
+    def reduced_cost_fixing(
+        self, point: LpPoint, bound: float, candidates: np.ndarray, rc: np.ndarray, d: np.ndarray
+    ) -> None:
+        """Fix columns and eliminate non-column edges whose reduced cost ``d`` at the root (of
+        the duals that gave the Lagrangian ``bound``) proves that they cannot be in a tour
+        cheaper than the incumbent."""
         limit = self._fixing_limit()
-        d, v = point.reduced_costs, point.values
-        free = ~self.fixed & ~np.isnan(d)
+        v = point.values
+        free = ~self.fixed & np.concatenate([self.model.active, np.ones(self.instance.n, dtype=bool)])
         to_zero = free & (v < INTEGRALITY_EPS) & (bound + d > limit)
         to_one = free & (v > 1 - INTEGRALITY_EPS) & (bound - d > limit)
         out = candidates[bound + np.maximum(rc, 0.0) > limit]
@@ -360,7 +386,8 @@ class BranchAndCut:
             # vertex sets (timed as "gemm" in GtspModel.reduced_costs)
             self.clock.check(self.clock.expect("price", self.n_edges, self._expect_pass(4.0)))
             began, gemm = time.perf_counter(), self.clock.spent.get("gemm", 0.0)
-            candidates, rc, bound = self._priced(new_point)
+            candidates, rc, lagrangian = self._priced(new_point)
+            bound = self.bound_of(lagrangian)
             if self.clock.limited:
                 self.clock.record(
                     "price", self.n_edges, time.perf_counter() - began - (self.clock.spent.get("gemm", 0.0) - gemm)
@@ -370,15 +397,25 @@ class BranchAndCut:
             self._last_point, self._last_bound = point, node_bound
             if at_root:
                 self._raise_bound(bound)
-                self.root = (point, bound, candidates, rc)
+                self.root = (point, bound, candidates, rc, lagrangian.reduced_costs)
             if self.prunable(node_bound):
                 break
             if at_root:
-                self._timed("fix", self.n_edges, 2.0, self.reduced_cost_fixing, point, bound, candidates, rc)
-            # edges eliminated since pricing no longer weaken the bound
+                self._timed(
+                    "fix",
+                    self.n_edges,
+                    2.0,
+                    self.reduced_cost_fixing,
+                    point,
+                    bound,
+                    candidates,
+                    rc,
+                    lagrangian.reduced_costs,
+                )
+            # edges eliminated and columns fixed since pricing no longer weaken the bound
             keep = ~self.eliminated[candidates]
             candidates, rc = candidates[keep], rc[keep]
-            bound = point.objective + float(np.minimum(rc, 0.0).sum())
+            bound = self.bound_of(lagrangian)
             node_bound = max(node_bound, bound)
             self._last_bound = node_bound
             if at_root:

@@ -115,6 +115,7 @@ class GtspModel:
     ):
         self.n = cluster_of.shape[0]
         self.m = int(cluster_of.max()) + 1
+        self.cluster_of = cluster_of
         self.eu, self.ev = eu, ev
         self.n_edges = eu.shape[0]
         self.edge_cost = costs[eu, ev] if edge_cost is None else edge_cost
@@ -310,6 +311,44 @@ class GtspModel:
             rc -= linear[self.eu] + linear[self.ev]
             rc += 2.0 * self._pair_sums(sets_x, mu, clock)
         return rc
+
+    # --- the Lagrangian bound ------------------------------------------------------------------
+    def feasible_duals(self, row_duals: np.ndarray) -> np.ndarray:
+        """The row duals with the sign each row's sense allows (a >= row's at least 0, a <= row's
+        at most 0; degree and cluster rows are equalities): HiGHS's may be off by its
+        tolerance, and a dual of the wrong sign would take an infinite row bound."""
+        pi = np.array(row_duals, dtype=np.float64, copy=True)
+        if self.cuts:
+            lower, upper = self._cut_bounds()
+            cut = pi[self.first_cut_row :]
+            cut[(cut > 0) & np.isinf(lower)] = 0.0
+            cut[(cut < 0) & np.isinf(upper)] = 0.0
+        return pi
+
+    def _cut_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([c.lower for c in self.cuts], dtype=np.float64), np.array(
+            [c.upper for c in self.cuts], dtype=np.float64
+        )
+
+    def vertex_reduced_costs(self, pi: np.ndarray) -> np.ndarray:
+        """d_y = 0 - (column of y)^T pi: -2 in its degree row, 1 in its cluster row, and its
+        entry in each cut row."""
+        d = 2.0 * pi[: self.n] - pi[self.n + self.cluster_of]
+        for i, c in enumerate(self.cuts):
+            ys = c.index >= self.n_edges
+            if ys.any():
+                np.subtract.at(d, c.index[ys] - self.n_edges, pi[self.first_cut_row + i] * c.value[ys])
+        return d
+
+    def row_term(self, pi: np.ndarray) -> float:
+        """Sum over the rows of pi_r times the row bound its sign picks (lower for pi_r > 0)."""
+        total = float(pi[self.n : self.n + self.m].sum())  # cluster rows: = 1; degree rows: = 0
+        if self.cuts:
+            lower, upper = self._cut_bounds()
+            cut = pi[self.first_cut_row :]
+            pos, neg = cut > 0, cut < 0
+            total += float(cut[pos] @ lower[pos] + cut[neg] @ upper[neg])
+        return total
 
     def _pair_sums(self, sets: np.ndarray, weights: np.ndarray, clock: Clock) -> np.ndarray:
         """sum_k weights_k [u in S_k] [v in S_k] for every edge (u, v)."""

@@ -119,7 +119,8 @@ class ExactSolver(Solver):
     # by the rounded bound of integral costs reads as closed (the bound was rounded twice);
     # 4: an LP that HiGHS ends "unknown" is solved again from a cleared solver; the warm-up
     # compiles the separation kernels (their first compilation fell inside a timed solve); no
-    # ``store`` option (a warm start from a store put the store's code on the solve path)
+    # ``store`` option (a warm start from a store put the store's code on the solve path); the
+    # symmetric bound is the Lagrangian of the row duals alone (branch_and_cut.Lagrangian)
     version = "4"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT

@@ -16,7 +16,6 @@ import time
 import numpy as np
 from numba import njit
 
-from gtspbench.errors import InvalidTourError
 from gtspbench.instance import Instance
 from solvers.exact.clock import MARGIN, Clock, OutOfTime
 from solvers.kernels import (

@@ -167,6 +167,47 @@ def test_pricing_formula_matches_highs_reduced_costs(family, index):
     assert np.allclose(priced, point.reduced_costs[cols], atol=1e-9)
 
 
+@pytest.mark.parametrize("family,index", [("n100-m20", 5), ("small", 3)])
+def test_the_vertex_reduced_costs_match_highs_and_the_bound_meets_the_lp(family, index):
+    """The y reduced costs computed from the rows equal HiGHS's; at the LP's duals the
+    Lagrangian bound equals its objective plus the negative reduced costs of the edges that
+    are not columns."""
+    from solvers.exact.branch_and_cut import BranchAndCut, Settings
+    from solvers.exact.upper_bound import heuristic_tour
+
+    inst = generate(family, index)
+    bc = BranchAndCut(inst, heuristic_tour(inst, starts=1)[0], Settings(max_nodes=0))
+    bc.run()
+    point = bc.model.solve_lp(60.0)
+    pi = bc.model.feasible_duals(point.row_duals)
+    assert np.allclose(bc.model.vertex_reduced_costs(pi), point.reduced_costs[bc.n_edges :], atol=1e-9)
+    candidates, rc, lagrangian = bc._priced(point)
+    expected = point.objective + float(np.minimum(rc, 0.0).sum())
+    assert bc.bound_of(lagrangian) == pytest.approx(expected, rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(8, 11), m=st.integers(4, 5))
+def test_the_lagrangian_bound_of_any_duals_is_below_the_optimum(seed, n, m):
+    """The bound holds for every dual vector, not only HiGHS's optimal one: duals perturbed at
+    random (signs clipped by the rows' senses) never bound above brute force."""
+    from solvers.exact.branch_and_cut import BranchAndCut, Settings
+    from solvers.exact.upper_bound import heuristic_tour
+
+    inst = random_instance_of_kind(seed, n, m)
+    optimum = brute_force(inst)
+    bc = BranchAndCut(inst, heuristic_tour(inst, starts=1)[0], Settings(max_nodes=0))
+    bc.run()
+    point = bc.model.solve_lp(60.0)
+    rng = np.random.default_rng(seed)
+    for scale in (0.0, 0.01, 0.3, 3.0):
+        duals = point.row_duals + scale * rng.standard_normal(point.row_duals.shape)
+        point.row_duals[:] = duals
+        _, _, lagrangian = bc._priced(point)
+        bound = bc.bound_of(lagrangian)
+        assert math.isfinite(bound) and bound <= optimum + 1e-9 * max(1.0, optimum)
+
+
 @pytest.mark.parametrize("m", [1, 2, 3])
 def test_three_clusters_or_fewer_by_enumeration(m):
     for seed in range(5):
