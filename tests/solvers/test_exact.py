@@ -264,7 +264,7 @@ def test_a_rounded_bound_within_the_tolerance_closes_the_gap():
     (it was rounded a second time and read as open: 10C1k.0 ended ``feasible``)."""
     base = random_instance_of_kind(3, 11, 5, "integral")
     inst = Instance(name="large-integral", cluster_of=base.cluster_of, costs=base.costs * 10**6)
-    tour, _, _ = initial_tour(inst, None, None, 1, None)
+    tour, _, _ = initial_tour(inst, None, 1, None)
     bc = BranchAndCut(inst, tour, Settings(max_nodes=0))
     tolerance = bc.settings.gap_tolerance * bc.ub
     assert tolerance > 2
