@@ -10,9 +10,10 @@ At every node of a best-first tree:
 2. The node is pruned when its bound reaches the incumbent; otherwise it branches on a y_v
    chosen by strong branching, or, with y integral, on an x_e
    (:meth:`BranchAndCut.branching_split`).
-3. At the root, reduced-cost fixing against the incumbent: columns are fixed and edges that
+3. Reduced-cost fixing against the incumbent.  At the root, columns are fixed and edges that
    are not columns are eliminated for good (repeated with the root duals when the incumbent
-   improves).
+   improves).  At every other node, the columns its last duals prove out are fixed for its
+   subtree only (:meth:`BranchAndCut.local_fixings`): they join its children's decisions.
 
 Cuts found at any node are GSECs, valid for every tour, so they stay in the LP (rows that stay
 slack are purged).  A first version handed the root LP to the HiGHS MIP solver and re-solved
@@ -90,19 +91,41 @@ class Stats:
     max_depth: int = 0
     subtour_points: int = 0
     fixed_columns: int = 0
+    locally_fixed: int = 0  # column fixings made for a subtree (summed over nodes)
     eliminated_edges: int = 0
     root_bound: float | None = None
     root_seconds: float | None = None
     incumbent_updates: int = 0
 
 
+@dataclass(frozen=True)
+class Fixings:
+    """Variables a node fixes (full index space, no repeats) and their values: its branching
+    decisions and the reduced-cost fixings of its ancestors, inherited by its subtree."""
+
+    index: np.ndarray
+    value: np.ndarray
+    branchings: int = 0  # decisions made by branching (the node's depth)
+
+    @staticmethod
+    def none() -> Fixings:
+        return Fixings(np.zeros(0, dtype=np.int64), np.zeros(0))
+
+    def plus(self, index: np.ndarray, value: np.ndarray, branchings: int = 0) -> Fixings:
+        return Fixings(
+            np.concatenate([self.index, index]).astype(np.int64),
+            np.concatenate([self.value, value]),
+            self.branchings + branchings,
+        )
+
+
 @dataclass(order=True)
 class Node:
-    """An open node: its parent's bound and the branching decisions that define it."""
+    """An open node: its parent's bound and the fixings that define it."""
 
     bound: float
     order: tuple[int, int]  # (-depth, creation number)
-    fixings: tuple[tuple[int, float], ...] = field(compare=False)  # (full index, value)
+    fixings: Fixings = field(compare=False)
 
 
 def edge_tables(
@@ -177,7 +200,7 @@ class BranchAndCut:
         self.fixed = np.zeros(self.n_edges + n, dtype=bool)  # globally, full index space
         self.fixed_value = np.zeros(self.n_edges + n)
         self.eliminated = np.zeros(self.n_edges, dtype=bool)  # edges proven out, never columns
-        self.branched: tuple[tuple[int, float], ...] = ()  # bounds of the current node
+        self.branched = Fixings.none()  # bounds of the current node
         self.root: tuple | None = None  # root (point, bound, cands, rc, every reduced cost)
         self.stats = Stats()
         self.clock.check(self._expect_pass(1.0))
@@ -277,13 +300,12 @@ class BranchAndCut:
 
     def bound_of(self, lagrangian: Lagrangian) -> float:
         """The Lagrangian bound within the current node's bounds: eliminated edges at 0,
-        global fixings and the node's branching decisions at their values."""
+        global fixings and the node's fixings at their values."""
         lower = np.zeros(self.n_edges + self.instance.n)
         upper = np.ones(self.n_edges + self.instance.n)
         upper[: self.n_edges][self.eliminated] = 0.0
         lower[self.fixed] = upper[self.fixed] = self.fixed_value[self.fixed]
-        for idx, value in self.branched:
-            lower[idx] = upper[idx] = value
+        lower[self.branched.index] = upper[self.branched.index] = self.branched.value
         d = lagrangian.reduced_costs
         return lagrangian.row_term + float(np.where(d >= 0.0, d * lower, d * upper).sum())
 
@@ -319,6 +341,20 @@ class BranchAndCut:
         self._refresh_alive()
         self.stats.fixed_columns = int(self.fixed.sum())
         self.stats.eliminated_edges = int(self.eliminated.sum())
+
+    def local_fixings(self, lagrangian: Lagrangian) -> tuple[np.ndarray, np.ndarray]:
+        """(index, value) of the free columns that no tour of the current node's subtree
+        cheaper than the incumbent can move from their bound, by the Lagrangian of the node's
+        last duals: a column at 0 with reduced cost d > 0 raises the bound by d if set to 1,
+        one at 1 with d < 0 raises it by -d if set to 0.  Edges that are not columns are
+        left free: a descendant may price them in."""
+        bound, limit = self.bound_of(lagrangian), self._fixing_limit()
+        d = lagrangian.reduced_costs
+        free = np.concatenate([self.model.active, np.ones(self.instance.n, dtype=bool)]) & ~self.fixed
+        free[self.branched.index] = False
+        to_zero = np.flatnonzero(free & (d > 0.0) & (bound + d > limit))
+        to_one = np.flatnonzero(free & (d < 0.0) & (bound - d > limit))
+        return np.concatenate([to_zero, to_one]), np.concatenate([np.zeros(to_zero.size), np.ones(to_one.size)])
 
     # --- cut loop --------------------------------------------------------------------------
     def integer_cuts(self, values: np.ndarray) -> list[Cut]:
@@ -366,6 +402,7 @@ class BranchAndCut:
     def _cut_rounds(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         point, node_bound, best, stalled, rounds = None, -math.inf, -math.inf, 0, 0
         self._last_point, self._last_bound = None, -math.inf
+        self.last_lagrangian: Lagrangian | None = None
         while True:
             self.clock.check()
             new_point = self.model.solve_lp(self.time_left())
@@ -395,6 +432,7 @@ class BranchAndCut:
             point = new_point
             node_bound = max(node_bound, bound)
             self._last_point, self._last_bound = point, node_bound
+            self.last_lagrangian = lagrangian
             if at_root:
                 self._raise_bound(bound)
                 self.root = (point, bound, candidates, rc, lagrangian.reduced_costs)
@@ -450,26 +488,23 @@ class BranchAndCut:
         return point, node_bound, True
 
     # --- the tree --------------------------------------------------------------------------
-    def _enter(self, fixings: tuple[tuple[int, float], ...]) -> bool:
-        """Set the LP bounds of a node; False if its decisions contradict global fixings."""
-        for idx, value in fixings:
-            if self.fixed[idx] and self.fixed_value[idx] != value:
-                return False
-        if self.branched:
-            cols = np.array([i for i, _ in self.branched], dtype=np.int64)
+    def _enter(self, fixings: Fixings) -> bool:
+        """Set the LP bounds of a node; False if its fixings contradict global fixings."""
+        if np.any(self.fixed[fixings.index] & (self.fixed_value[fixings.index] != fixings.value)):
+            return False
+        cols = self.branched.index
+        if cols.size:
             lower = np.where(self.fixed[cols], self.fixed_value[cols], 0.0)
             upper = np.where(self.fixed[cols], self.fixed_value[cols], 1.0)
             self.model.set_bounds(cols, lower, upper)
-        if fixings:
-            cols = np.array([i for i, _ in fixings], dtype=np.int64)
-            values = np.array([v for _, v in fixings])
-            self.model.set_bounds(cols, values, values)
+        self.model.set_bounds(fixings.index, fixings.value, fixings.value)
         self.branched = fixings
         return True
 
     def branching_split(self, point: LpPoint, decided: set[int]):
         """The decisions of the two children (each a tuple of (full index, value)), or None
-        if the point is integral.  ``decided``: variables the node has fixed already.
+        if the point is integral.  ``decided``: variables the node has fixed already (a
+        fixed variable is integral at the point, so only the y candidates need the check).
 
         With fractional y: strong branching on the y_v closest to 1/2 (a few dual simplex
         iterations for y_v = 0 and y_v = 1 each, product score), because a node costs several
@@ -516,26 +551,32 @@ class BranchAndCut:
         pruned_floor = math.inf  # the least bound of a pruned node: the final bound's cap
         created = 0
 
-        def branch(point: LpPoint, bound: float, fixings) -> None:
+        def branch(point: LpPoint, bound: float, fixings: Fixings) -> None:
             nonlocal created, pruned_floor
             if self.prunable(bound):
                 pruned_floor = min(pruned_floor, bound)
                 return
+            if fixings.branchings and self.last_lagrangian is not None:  # the root fixed globally
+                index, value = self.local_fixings(self.last_lagrangian)
+                self.stats.locally_fixed += int(index.size)
+                fixings = fixings.plus(index, value)
             try:
-                split = self.branching_split(point, {i for i, _ in fixings})
+                split = self.branching_split(point, set(fixings.index.tolist()))
             except OutOfTime:  # strong branching cut short: the node stays open, its bound too
                 created += 1
-                heapq.heappush(heap, Node(bound, (-len(fixings), created), fixings))
+                heapq.heappush(heap, Node(bound, (-fixings.branchings, created), fixings))
                 raise
             if split is None:
                 raise RuntimeError("integral LP point that is neither pruned nor cut off")
-            depth = len(fixings) + 1
             for side in split:
                 created += 1
-                heapq.heappush(heap, Node(bound, (-depth, created), fixings + side))
+                index = np.array([i for i, _ in side], dtype=np.int64)
+                value = np.array([v for _, v in side])
+                child = fixings.plus(index, value, branchings=len(side))
+                heapq.heappush(heap, Node(bound, (-child.branchings, created), child))
 
         try:
-            branch(point, bound, ())
+            branch(point, bound, Fixings.none())
             while heap:
                 if self.time_left() <= 0:
                     self.out_of_time = True
@@ -549,7 +590,7 @@ class BranchAndCut:
                     continue
                 self._raise_bound(min(node.bound, heap[0].bound) if heap else node.bound)
                 self.stats.nodes += 1
-                self.stats.max_depth = max(self.stats.max_depth, len(node.fixings))
+                self.stats.max_depth = max(self.stats.max_depth, node.fixings.branchings)
                 if not self._enter(node.fixings):
                     continue  # contradicts reduced-cost fixing: no tour there beats the incumbent
                 point, bound, finished = self.cut_loop(at_root=False)
@@ -560,7 +601,7 @@ class BranchAndCut:
                     branch(point, max(bound, node.bound), node.fixings)
         except OutOfTime:
             self.out_of_time = True
-        self._enter(())
+        self._enter(Fixings.none())
         self.stats.open_nodes = len(heap)
         self.lb = min(
             self.ub, self._rounded(pruned_floor), min((self._rounded(n.bound) for n in heap), default=math.inf)

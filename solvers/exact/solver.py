@@ -201,6 +201,7 @@ class ExactSolver(Solver):
             "priced_edges": s.priced_edges,
             "subtour_points": s.subtour_points,
             "fixed_columns": s.fixed_columns,
+            "locally_fixed": s.locally_fixed,
             "eliminated_edges": s.eliminated_edges,
             "edges": bc.n_edges,
             "columns": bc.model.n_cols,

@@ -106,6 +106,16 @@ def test_bound_never_exceeds_optimum_and_status_is_honest(seed, n, m, work):
         assert sol.metadata["gap"] > 1e-6
 
 
+def test_fixings_by_a_nodes_duals_hold_in_its_subtree_only_and_keep_the_optimum():
+    """rand-matrix-35 (16 vertices, 7 clusters) branches over 4 nodes, and its nodes' duals fix
+    columns for their subtrees: the optimum is still brute force's."""
+    inst = random_instance_of_kind(35, 16, 7, "matrix")
+    sol = solve(inst)
+    assert sol.metadata["nodes"] >= 2 and sol.metadata["locally_fixed"] > 0
+    assert sol.status is Status.OPTIMAL
+    assert sol.cost == pytest.approx(brute_force(inst), rel=1e-9)
+
+
 @pytest.fixture(scope="module")
 def branched():
     """n50-m10-007: the root cut loop does not close it, two nodes do."""
