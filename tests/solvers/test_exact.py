@@ -191,7 +191,7 @@ def test_the_vertex_reduced_costs_match_highs_and_the_bound_meets_the_lp(family,
     point = bc.model.solve_lp(60.0)
     pi = bc.model.feasible_duals(point.row_duals)
     assert np.allclose(bc.model.vertex_reduced_costs(pi), point.reduced_costs[bc.n_edges :], atol=1e-9)
-    candidates, rc, lagrangian = bc._priced(point)
+    _, rc, lagrangian = bc._priced(point)
     expected = point.objective + float(np.minimum(rc, 0.0).sum())
     assert bc.bound_of(lagrangian) == pytest.approx(expected, rel=1e-9, abs=1e-9)
 
