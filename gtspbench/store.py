@@ -534,13 +534,3 @@ class Store:
         import pandas as pd  # imported here: a sweep that only writes starts faster
 
         return with_kinds(pd.read_sql_query(sql + " ORDER BY id", self._conn, params=args))
-
-    def best_tour(self, instance: str, family: str | None = None) -> tuple[list[int], float] | None:
-        """The cheapest stored tour of ``instance`` by any solver, or None."""
-        sql = "SELECT tour, cost FROM runs WHERE instance = ? AND tour IS NOT NULL"
-        args: list[str] = [instance]
-        if family is not None:
-            sql += " AND family = ?"
-            args.append(family)
-        row = self._conn.execute(sql + " ORDER BY cost LIMIT 1", args).fetchone()
-        return None if row is None else (decoded(row[0]), float(row[1]))
