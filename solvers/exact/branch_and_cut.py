@@ -2,11 +2,12 @@
 
 At every node of a best-first tree:
 
-1. Cut loop on the LP (HiGHS dual simplex, warm): add violated vertex-cluster inequalities and
-   pairwise max-flow GSECs (:mod:`.cuts`); price the edges that are not columns yet (the LP
-   starts on a sparse core: the k nearest of each vertex, plus the incumbent) and add those
-   with negative reduced cost; repeat until nothing is added or the bound stalls.  An integral
-   point with subtours gets its subtours cut; an integral tour updates the incumbent.
+1. Cut loop on the LP (HiGHS dual simplex, warm): add violated vertex-cluster inequalities,
+   pairwise max-flow GSECs and blossoms of the cluster graph (:mod:`.cuts`); price the edges
+   that are not columns yet (the LP starts on a sparse core: the k nearest of each vertex,
+   plus the incumbent) and add those with negative reduced cost; repeat until nothing is
+   added or the bound stalls.  An integral point with subtours gets its subtours cut; an
+   integral tour updates the incumbent.
 2. The node is pruned when its bound reaches the incumbent; otherwise it branches on a y_v
    chosen by strong branching, or, with y integral, on an x_e
    (:meth:`BranchAndCut.branching_split`).
@@ -64,6 +65,7 @@ class Settings:
     node_rounds: int = 3  # cut rounds at a node (not the root) before branching
     strong_candidates: int = 8  # y variables probed by strong branching
     strong_iterations: int = 30  # dual simplex iterations per probe
+    cluster_blossoms: int = 1  # 0: no blossom cuts of the cluster graph (:mod:`.cuts`)
     max_nodes: int | None = None  # branch-and-bound nodes after the root (the work limit)
     deadline: float | None = None  # time.perf_counter() value
 
@@ -83,6 +85,7 @@ class Stats:
 
     lp_solves: int = 0
     cuts: int = 0
+    blossoms: int = 0  # of the cuts
     priced_edges: int = 0
     purged_cuts: int = 0
     nodes: int = 0
@@ -379,9 +382,14 @@ class BranchAndCut:
             "vertex-cluster", self.n_edges, 2.0, self.sep.vertex_cluster, x, y, self.settings.min_violation
         )
         self.clock.check(self.clock.expect("support", self.n_edges, self._expect_pass(2.0)))
-        return cuts + self.sep.pairwise(
-            x, y, self.settings.min_violation, self.settings.max_cuts_per_round, clock=self.clock
-        )
+        cuts += self.sep.pairwise(x, y, self.settings.min_violation, self.settings.max_cuts_per_round, clock=self.clock)
+        if self.settings.cluster_blossoms:
+            blossoms = self._timed(
+                "blossoms", self.n_edges, 4.0, self.sep.cluster_blossoms, x, self.settings.min_violation
+            )
+            self.stats.blossoms += len(blossoms)
+            cuts += blossoms
+        return cuts
 
     def cut_loop(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         """LP rounds at the current node until no cut is violated (or the bound stalls) and no

@@ -1,6 +1,6 @@
 """Separation: which valid inequalities does an LP or MIP point (x, y) violate?
 
-Every cut is a generalized subtour elimination constraint (GSEC) for a vertex set S and a set
+Most cuts are generalized subtour elimination constraints (GSECs) for a vertex set S and a set
 A = (C_a \\ S) | (C_b & S) of two clusters a != b:
 
     x(delta(S)) + 2 y(A) >= 2                      ("crossing" form), or, using
@@ -9,6 +9,8 @@ A = (C_a \\ S) | (C_b & S) of two clusters a != b:
 Each cut is written in whichever form has fewer non-zeros over the current columns.  The GSEC
 of S = {v} | C_B with a = B, x(v : C_B) <= y_v (a visited vertex has one edge at most to
 another cluster), is checked directly because it is cheap and often the most violated one.
+
+The others are blossoms of the cluster graph (:mod:`.blossoms`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from solvers.exact.blossoms import Blossom, cluster_load, violated_blossoms
 from solvers.exact.clock import MARGIN, Clock
 from solvers.exact.maxflow import SCALE, PairScan
 
@@ -29,8 +32,10 @@ class Cut:
     """A row ``lower <= sum value * var <= upper`` in the full index space.
 
     ``vertex_set`` says which edges the row holds, so that edges added as columns later join
-    it with coefficient 1: those crossing the set (``crossing``) or those inside it.  ``key``
-    identifies the cut (to avoid adding it twice).
+    it with coefficient 1: those crossing the set (``crossing``) or those inside it, and, for
+    a row of the inside form, those inside any of the ``more_sets`` (a blossom's teeth, none of
+    whose edges lie inside another of its sets).  ``key`` identifies the cut (to avoid adding
+    it twice).
     """
 
     index: np.ndarray
@@ -40,6 +45,7 @@ class Cut:
     vertex_set: np.ndarray
     crossing: bool = False
     key: bytes = b""
+    more_sets: tuple[np.ndarray, ...] = ()
 
 
 @dataclass
@@ -253,6 +259,27 @@ class Separator:
         if clock.limited:
             clock.record("cut-rows", pa.shape[0], time.perf_counter() - began)
         return rows
+
+    def cluster_blossoms(self, x: np.ndarray, min_violation: float) -> list[Cut]:
+        """Rows of the blossoms of the cluster graph violated by more than ``min_violation``."""
+        support = np.flatnonzero((x > SUPPORT_EPS) & self.alive)
+        z = cluster_load(self.cluster_of, self.eu[support], self.ev[support], x[support])
+        return [self.blossom_row(b) for b in violated_blossoms(z, min_violation) if b.key not in self.in_model]
+
+    def blossom_row(self, blossom: Blossom) -> Cut:
+        """x(E(U_H)) + sum_t x(E(U_t)) <= rhs over the alive edges, the teeth as ``more_sets``
+        (each edge is inside one of the sets at most)."""
+        alive = self.alive_index
+        cu, cv = self.cluster_of[self.eu[alive]], self.cluster_of[self.ev[alive]]
+        handle = blossom.handle
+        inside = [alive[handle[cu] & handle[cv]]]
+        teeth = []
+        for a, b in blossom.teeth:
+            inside.append(alive[((cu == a) & (cv == b)) | ((cu == b) & (cv == a))])
+            teeth.append((self.cluster_of == a) | (self.cluster_of == b))
+        index = np.concatenate(inside)
+        in_u = handle[self.cluster_of]
+        return Cut(index, np.ones(index.size), -np.inf, blossom.rhs, in_u, False, blossom.key, tuple(teeth))
 
     def components(self, x: np.ndarray, y: np.ndarray) -> list[np.ndarray]:
         """Vertex sets of the connected components of an integral point's edges."""

@@ -2,7 +2,8 @@
 subtour loop.
 
 1. Root: LP rounds over every arc (:mod:`.directed_model`), each adding the violated
-   vertex-cluster rows and pairwise max-flow GSECs (:mod:`.directed_cuts`), until none is
+   vertex-cluster rows, pairwise max-flow GSECs and blossoms of the cluster graph
+   (:mod:`.directed_cuts`), until none is
    violated by ``min_violation`` or the bound stalls for ``stall_rounds`` rounds.  An integral
    LP point made of several cycles gets its subtours cut; one that is a tour ends the solve.
 2. MIP: the columns turn binary and HiGHS's branch-and-bound (mip_rel_gap 0, one thread)
@@ -57,6 +58,7 @@ class DirectedStats:
     mip_solves: int = 0
     nodes: int = 0
     cuts: int = 0
+    blossoms: int = 0  # of the cuts
     subtour_points: int = 0
     incumbent_updates: int = 0
     fixed_columns: int = 0
@@ -160,6 +162,10 @@ class DirectedBranchAndCut:
                 cuts += self.sep.pairwise(
                     x, y, self.settings.min_violation, self.settings.max_cuts_per_round, self.clock
                 )
+                if self.settings.cluster_blossoms:
+                    blossoms = self.sep.cluster_blossoms(x, self.settings.min_violation)
+                    self.stats.blossoms += len(blossoms)
+                    cuts += blossoms
             if not cuts:
                 return objective, values
             self._add(cuts)

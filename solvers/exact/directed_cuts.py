@@ -12,7 +12,8 @@ x(delta+(S)) = x(delta-(S)) = x(delta+(V \\ S)), also with V \\ S for S; each cu
 in whichever of the three forms has the fewest non-zeros.  The most violated S of a pair is a
 minimum cut of the support graph (:mod:`.maxflow`, directed).  Also checked directly: a
 visited vertex v has at most one arc to and from another cluster B together,
-x(v -> C_B) + x(C_B -> v) <= y_v (m >= 3), which forbids the 2-cycles through v.
+x(v -> C_B) + x(C_B -> v) <= y_v (m >= 3), which forbids the 2-cycles through v.  And the
+blossoms of the cluster graph (:mod:`.blossoms`), with z_ab the arcs both ways.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import time
 
 import numpy as np
 
+from solvers.exact.blossoms import cluster_load, violated_blossoms
 from solvers.exact.clock import Clock
 from solvers.exact.directed_model import ArcCut, ArcModel
 from solvers.exact.maxflow import SCALE, PairScan
@@ -146,6 +148,24 @@ class ArcSeparator:
         cuts = [self.gsec(in_s, in_a, key) for key, (_, in_s, in_a) in best]
         if clock.limited:
             clock.record("cut-rows", max(1, pa.shape[0]), time.perf_counter() - began)
+        return cuts
+
+    def cluster_blossoms(self, x: np.ndarray, min_violation: float) -> list[ArcCut]:
+        """Rows x(A(U_H)) + sum_t x(A(U_t)) <= rhs of the blossoms of the cluster graph violated
+        by more than ``min_violation``."""
+        support = np.flatnonzero(x > SUPPORT_EPS)
+        z = cluster_load(self.cluster_of, self.tail[support], self.head[support], x[support])
+        ct, ch = self.cluster_of[self.tail], self.cluster_of[self.head]
+        cuts = []
+        for blossom in violated_blossoms(z, min_violation):
+            if blossom.key in self.model.keys:
+                continue
+            handle = blossom.handle
+            inside = handle[ct] & handle[ch]
+            for a, b in blossom.teeth:
+                inside |= ((ct == a) & (ch == b)) | ((ct == b) & (ch == a))
+            arcs = np.flatnonzero(inside)
+            cuts.append(ArcCut(arcs, np.ones(arcs.size), -np.inf, blossom.rhs, blossom.key))
         return cuts
 
     def cycles(self, x: np.ndarray) -> list[np.ndarray]:

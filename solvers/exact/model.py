@@ -10,7 +10,7 @@ binary; smaller instances are enumerated instead (:mod:`.small`).
 Only some edges are HiGHS columns (a sparse core, then whatever pricing adds): all y columns
 come first, then edge columns in the order they were activated.  An edge that is not a
 column is priced from the duals: its reduced cost is c_e - pi_u - pi_v - the duals of the
-GSEC rows it would belong to, so every GSEC row keeps its vertex set.  Cut rows that stay slack
+cut rows it would belong to, so every cut row keeps its vertex sets.  Cut rows that stay slack
 for a while are deleted (the separator finds them again if they are ever violated).
 """
 
@@ -170,13 +170,17 @@ class GtspModel:
         return self.edge_col >= 0
 
     def _gsec_sets(self, crossing: bool) -> tuple[np.ndarray, np.ndarray]:
-        """(HiGHS rows, stacked vertex sets) of the GSEC rows of one form."""
+        """(HiGHS row of each set, stacked vertex sets) of the cut rows of one form: a row of
+        the inside form with ``more_sets`` (a blossom) has one entry per set."""
         if self._set_cache is None:
             cache = {}
             for form in (False, True):
-                idx = [i for i, c in enumerate(self.cuts) if c.crossing == form]
-                sets = np.array([self.cuts[i].vertex_set for i in idx]) if idx else np.zeros((0, self.n), dtype=bool)
-                cache[form] = (self.first_cut_row + np.array(idx, dtype=np.int64), sets)
+                rows = [
+                    (i, s) for i, c in enumerate(self.cuts) if c.crossing == form for s in (c.vertex_set, *c.more_sets)
+                ]
+                sets = np.array([s for _, s in rows]) if rows else np.zeros((0, self.n), dtype=bool)
+                index = np.array([i for i, _ in rows], dtype=np.int64)
+                cache[form] = (self.first_cut_row + index, sets)
             self._set_cache = cache
         return self._set_cache[crossing]
 

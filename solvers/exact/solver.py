@@ -90,6 +90,7 @@ TUNING_RANGES = {
     "node_rounds": Range(0, 1000),
     "strong_candidates": Range(1, 1000),
     "strong_iterations": Range(1, 100_000),
+    "cluster_blossoms": Range(0, 1),
 }
 TUNING_TYPES = {f.name: float if f.type == "float" else int for f in fields(Settings) if f.name in TUNING_RANGES}
 
@@ -120,8 +121,9 @@ class ExactSolver(Solver):
     # 4: an LP that HiGHS ends "unknown" is solved again from a cleared solver; the warm-up
     # compiles the separation kernels (their first compilation fell inside a timed solve); no
     # ``store`` option (a warm start from a store put the store's code on the solve path); the
-    # symmetric bound is the Lagrangian of the row duals alone (branch_and_cut.Lagrangian)
-    version = "4"
+    # symmetric bound is the Lagrangian of the row duals alone (branch_and_cut.Lagrangian);
+    # 5: blossoms of the cluster graph (blossoms.py) in both formulations
+    version = "5"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT
     option_types = {
@@ -197,6 +199,7 @@ class ExactSolver(Solver):
             "max_depth": s.max_depth,
             "lp_solves": s.lp_solves,
             "cuts": s.cuts,
+            "blossoms": s.blossoms,
             "purged_cuts": s.purged_cuts,
             "priced_edges": s.priced_edges,
             "subtour_points": s.subtour_points,

@@ -577,3 +577,81 @@ def test_asymmetric_solve_keeps_its_time_limit():
     assert sol.wall_s - (run_queue_wait() - waited) <= 4.5
     assert sol.lower_bound is not None and 0 < sol.lower_bound < sol.cost
     assert sol.cost == pytest.approx(inst.tour_cost(sol.tour), rel=1e-12)
+
+
+# two triangles of clusters at z = 1/2 joined by three pairs at z = 1: every GSEC holds, the
+# blossom of either triangle is violated by 1/2
+HALF_INTEGRAL = [(0, 1, 0.5), (1, 2, 0.5), (0, 2, 0.5), (3, 4, 0.5), (4, 5, 0.5), (3, 5, 0.5)]
+HALF_INTEGRAL += [(0, 3, 1.0), (1, 4, 1.0), (2, 5, 1.0)]
+
+
+def _every_tour(m: int):
+    """Every tour of 2-vertex clusters 0..m-1 (vertices 2c, 2c + 1), as its vertex sequence."""
+    for rest in itertools.permutations(range(1, m)):
+        for choice in itertools.product((0, 1), repeat=m):
+            yield [2 * c + choice[c] for c in (0, *rest)]
+
+
+@pytest.mark.parametrize("directed", [False, True])
+def test_a_cluster_blossom_cuts_a_half_integral_point_and_holds_for_every_tour(directed):
+    """The row found at the half-integral point must cut it and hold for every tour of the
+    instance (all cluster orders, vertex choices and, for arcs, both directions)."""
+    from solvers.exact.cuts import Separator
+    from solvers.exact.directed_cuts import ArcSeparator
+    from solvers.exact.directed_model import ArcModel
+    from solvers.exact.model import inter_cluster_edges
+
+    rng = np.random.default_rng(3)
+    cluster_of = np.repeat(np.arange(6), 2)
+    costs = random_costs(rng, 12, symmetric=not directed, integral=False)
+    if directed:
+        sep = ArcSeparator(ArcModel(Instance(name="h", cluster_of=cluster_of, costs=costs)), cluster_of, costs)
+        u, index_of = sep.tail, sep.model.arc_id
+    else:
+        eu, ev = inter_cluster_edges(cluster_of)
+        sep = Separator(cluster_of, costs, eu, ev)
+        sep.alive = np.ones(eu.size, dtype=bool)
+        u = eu
+        index_of = np.full((12, 12), -1)
+        index_of[eu, ev] = index_of[ev, eu] = np.arange(eu.size)
+    x = np.zeros(u.size)
+    for a, b, value in HALF_INTEGRAL:  # the first vertex of each cluster is the visited one
+        x[index_of[2 * a, 2 * b]] = value
+    cuts = sep.cluster_blossoms(x, 1e-3)
+    assert cuts
+    for cut in cuts:
+        assert x[cut.index].sum() == pytest.approx(cut.upper + 0.5)
+        for tour in _every_tour(6):
+            for order in (tour, tour[::-1]) if directed else (tour,):
+                on = np.zeros(u.size)
+                on[index_of[order, order[1:] + order[:1]]] = 1.0
+                assert on[cut.index].sum() <= cut.upper + 1e-12
+
+
+def test_blossom_rows_take_the_edges_priced_in_later(gtsplib_path):
+    """A blossom row holds a handle and teeth; an edge that becomes a column after the row was
+    added must join it exactly where the row's sets say, in HiGHS's matrix as in the pricing."""
+    from solvers.exact.blossoms import Blossom
+    from solvers.exact.upper_bound import heuristic_tour
+
+    inst = read_gtsplib(gtsplib_path / "11eil51.gtsp")
+    bc = BranchAndCut(inst, heuristic_tour(inst, starts=1)[0], Settings(max_nodes=0))
+    assert bc.model.active.sum() < bc.n_edges / 2  # the sparse core
+    handle = np.isin(np.arange(inst.m), [0, 1, 2])
+    row = bc.sep.blossom_row(Blossom(handle, [(0, 3), (1, 4), (2, 5)], 100.0))
+    bc.model.add([row])
+    bc._activate(np.arange(bc.n_edges))  # every edge a column now
+    matrix = bc.model.h.getLp().a_matrix_
+    starts, index, value = np.asarray(matrix.start_), np.asarray(matrix.index_), np.asarray(matrix.value_)
+    in_row = np.zeros(bc.n_edges)
+    for e in range(bc.n_edges):
+        entries = slice(starts[bc.model.edge_col[e]], starts[bc.model.edge_col[e] + 1])
+        in_row[e] = value[entries][index[entries] == bc.model.first_cut_row].sum()
+    cu, cv = inst.cluster_of[bc.eu], inst.cluster_of[bc.ev]
+    pair = np.minimum(cu, cv) * inst.m + np.maximum(cu, cv)
+    expected = (handle[cu] & handle[cv]) | np.isin(pair, [3, inst.m + 4, 2 * inst.m + 5])
+    assert expected.sum() > 0 and np.array_equal(in_row, expected.astype(float))
+    # the pricing's view of the same row: a dual of 1 on it alone lowers exactly those edges
+    duals = np.zeros(bc.model.n_rows)
+    duals[bc.model.first_cut_row] = 1.0
+    assert np.allclose(bc.model.edge_cost - bc.model.reduced_costs(duals), expected)
