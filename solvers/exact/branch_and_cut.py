@@ -66,6 +66,9 @@ class Settings:
     strong_candidates: int = 8  # y variables probed by strong branching
     strong_iterations: int = 30  # dual simplex iterations per probe
     cluster_blossoms: int = 1  # 0: no blossom cuts of the cluster graph (:mod:`.cuts`)
+    # blossoms below the root only where, at the root, they closed at least this share of the
+    # gap between the GSEC bound and the incumbent (:meth:`BranchAndCut.run`)
+    blossom_tree_gain: float = 0.01
     max_nodes: int | None = None  # branch-and-bound nodes after the root (the work limit)
     deadline: float | None = None  # time.perf_counter() value
 
@@ -86,6 +89,7 @@ class Stats:
     lp_solves: int = 0
     cuts: int = 0
     blossoms: int = 0  # of the cuts
+    blossom_root_gain: float | None = None  # share of the root gap the blossoms closed
     priced_edges: int = 0
     purged_cuts: int = 0
     nodes: int = 0
@@ -206,6 +210,8 @@ class BranchAndCut:
         self.branched = Fixings.none()  # bounds of the current node
         self.root: tuple | None = None  # root (point, bound, cands, rc, every reduced cost)
         self.stats = Stats()
+        self.blossom_base: float | None = None  # the root bound when the blossoms began
+        self.blossoms_in_tree = False
         self.clock.check(self._expect_pass(1.0))
         self._activate(np.union1d(start, self._tour_edges(self.tour)))
 
@@ -374,7 +380,7 @@ class BranchAndCut:
                 cuts.append(cut)
         return cuts + self.sep.pairwise(x, y, 0.5, clock=self.clock)
 
-    def _separate(self, values: np.ndarray) -> list[Cut]:
+    def _separate(self, values: np.ndarray, blossoms: bool) -> list[Cut]:
         x, y = values[: self.n_edges], values[self.n_edges :]
         if np.all(np.abs(values - np.round(values)) <= INTEGRALITY_EPS):
             return self.integer_cuts(np.round(values))
@@ -383,13 +389,25 @@ class BranchAndCut:
         )
         self.clock.check(self.clock.expect("support", self.n_edges, self._expect_pass(2.0)))
         cuts += self.sep.pairwise(x, y, self.settings.min_violation, self.settings.max_cuts_per_round, clock=self.clock)
-        if self.settings.cluster_blossoms:
-            blossoms = self._timed(
-                "blossoms", self.n_edges, 4.0, self.sep.cluster_blossoms, x, self.settings.min_violation
-            )
-            self.stats.blossoms += len(blossoms)
-            cuts += blossoms
-        return cuts
+        return cuts + self._blossoms(x) if blossoms else cuts
+
+    def _blossoms(self, x: np.ndarray) -> list[Cut]:
+        found = self._timed("blossoms", self.n_edges, 4.0, self.sep.cluster_blossoms, x, self.settings.min_violation)
+        self.stats.blossoms += len(found)
+        return found
+
+    def _blossoms_paid(self, root_bound: float) -> bool:
+        """Whether the tree separates blossoms: only where they raised the root bound.  On
+        warehouse (regions of shelves, random picks) the root blossoms closed none of the
+        gap, and below the root they cost 1.7 LPs a node instead of 1.1 without saving
+        nodes (warehouse-017 went from proven in 44 s to a timeout at 60 s); on 30ch150,
+        31pr152 and 45ts225 they closed 8-26% and cut their trees by 2-6 times."""
+        if self.blossom_base is None:
+            return False
+        gap = self.ub - self.blossom_base
+        gain = (root_bound - self.blossom_base) / gap if gap > 0 else 0.0
+        self.stats.blossom_root_gain = gain
+        return gain >= self.settings.blossom_tree_gain
 
     def cut_loop(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         """LP rounds at the current node until no cut is violated (or the bound stalls) and no
@@ -409,6 +427,8 @@ class BranchAndCut:
 
     def _cut_rounds(self, at_root: bool) -> tuple[LpPoint | None, float, bool]:
         point, node_bound, best, stalled, rounds = None, -math.inf, -math.inf, 0, 0
+        # the root adds blossoms once the GSECs are exhausted, so that their gain is measured
+        blossoms = bool(self.settings.cluster_blossoms) and not at_root and self.blossoms_in_tree
         self._last_point, self._last_bound = None, -math.inf
         self.last_lagrangian: Lagrangian | None = None
         while True:
@@ -478,10 +498,15 @@ class BranchAndCut:
             rounds += 1
             tired = stalled >= self.settings.stall_rounds or (not at_root and rounds > self.settings.node_rounds)
             stop_cutting = tired and not integral
-            cuts = [] if stop_cutting else self._separate(point.values)
+            cuts = [] if stop_cutting else self._separate(point.values, blossoms)
             negative = np.flatnonzero(rc < -PRICING_EPS)
             if not cuts and negative.size == 0:
-                break
+                if not (at_root and self.settings.cluster_blossoms and self.blossom_base is None) or integral:
+                    break
+                self.blossom_base, blossoms, stalled = node_bound, True, 0
+                cuts = self._blossoms(point.values[: self.n_edges])
+                if not cuts:
+                    break
             if cuts:
                 self.model.add(cuts)
                 self.stats.cuts += len(cuts)
@@ -555,6 +580,7 @@ class BranchAndCut:
         self.stats.root_seconds = time.perf_counter() - self.t0
         if point is None or self.closed() or not finished:
             return
+        self.blossoms_in_tree = self._blossoms_paid(bound)
         heap: list[Node] = []
         pruned_floor = math.inf  # the least bound of a pruned node: the final bound's cap
         created = 0

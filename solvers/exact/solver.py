@@ -91,6 +91,7 @@ TUNING_RANGES = {
     "strong_candidates": Range(1, 1000),
     "strong_iterations": Range(1, 100_000),
     "cluster_blossoms": Range(0, 1),
+    "blossom_tree_gain": Range(0.0, 1.0),
 }
 TUNING_TYPES = {f.name: float if f.type == "float" else int for f in fields(Settings) if f.name in TUNING_RANGES}
 
@@ -122,7 +123,8 @@ class ExactSolver(Solver):
     # compiles the separation kernels (their first compilation fell inside a timed solve); no
     # ``store`` option (a warm start from a store put the store's code on the solve path); the
     # symmetric bound is the Lagrangian of the row duals alone (branch_and_cut.Lagrangian);
-    # 5: blossoms of the cluster graph (blossoms.py) in both formulations
+    # 5: blossoms of the cluster graph (blossoms.py) in both formulations, in the symmetric
+    # tree only where they raised the root bound (BranchAndCut._blossoms_paid)
     version = "5"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT
@@ -200,6 +202,8 @@ class ExactSolver(Solver):
             "lp_solves": s.lp_solves,
             "cuts": s.cuts,
             "blossoms": s.blossoms,
+            "blossom_root_gain": s.blossom_root_gain,
+            "blossoms_in_tree": bc.blossoms_in_tree,
             "purged_cuts": s.purged_cuts,
             "priced_edges": s.priced_edges,
             "subtour_points": s.subtour_points,
