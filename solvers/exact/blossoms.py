@@ -16,12 +16,13 @@ headings at one place), the LP points of GSECs alone are half-integral among the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-SUPPORT_EPS = 1e-7
+from solvers.exact.maxflow import SUPPORT_EPS
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,7 @@ class Blossom:
     teeth: list[tuple[int, int]]
     rhs: float
 
-    @property
+    @cached_property
     def key(self) -> bytes:
         return b"bl" + np.packbits(self.handle).tobytes() + np.array(self.teeth, dtype=np.int32).tobytes()
 

@@ -401,11 +401,12 @@ class BranchAndCut:
         warehouse (regions of shelves, random picks) the root blossoms closed none of the
         gap, and below the root they cost 1.7 LPs a node instead of 1.1 without saving
         nodes (warehouse-017 went from proven in 44 s to a timeout at 60 s); on 30ch150,
-        31pr152 and 45ts225 they closed 8-26% and cut their trees by 2-6 times."""
-        if self.blossom_base is None:
+        31pr152 and 45ts225 they closed 8-26% of it, and 31pr152, open after 3,000 nodes
+        without them, was proven in 618."""
+        if self.blossom_base is None or root_bound == -math.inf:
             return False
-        gap = self.ub - self.blossom_base
-        gain = (root_bound - self.blossom_base) / gap if gap > 0 else 0.0
+        gap = self.ub - self.blossom_base  # an empty LP (root_bound inf) closed all of it
+        gain = (min(root_bound, self.ub) - self.blossom_base) / gap if gap > 0 else 0.0
         self.stats.blossom_root_gain = gain
         return gain >= self.settings.blossom_tree_gain
 
@@ -578,9 +579,9 @@ class BranchAndCut:
             self._raise_bound(bound)  # nothing beats the incumbent: the restricted LP is empty
         self.stats.root_bound = self.lb
         self.stats.root_seconds = time.perf_counter() - self.t0
+        self.blossoms_in_tree = self._blossoms_paid(bound)
         if point is None or self.closed() or not finished:
             return
-        self.blossoms_in_tree = self._blossoms_paid(bound)
         heap: list[Node] = []
         pruned_floor = math.inf  # the least bound of a pruned node: the final bound's cap
         created = 0

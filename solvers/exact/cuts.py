@@ -22,9 +22,7 @@ import numpy as np
 
 from solvers.exact.blossoms import Blossom, cluster_load, violated_blossoms
 from solvers.exact.clock import MARGIN, Clock
-from solvers.exact.maxflow import SCALE, PairScan
-
-SUPPORT_EPS = 1e-7
+from solvers.exact.maxflow import SCALE, SUPPORT_EPS, PairScan
 
 
 @dataclass

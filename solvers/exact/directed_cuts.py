@@ -25,9 +25,7 @@ import numpy as np
 from solvers.exact.blossoms import cluster_load, violated_blossoms
 from solvers.exact.clock import Clock
 from solvers.exact.directed_model import ArcCut, ArcModel
-from solvers.exact.maxflow import SCALE, PairScan
-
-SUPPORT_EPS = 1e-7
+from solvers.exact.maxflow import SCALE, SUPPORT_EPS, PairScan
 
 
 class ArcSeparator:

@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 SCALE = 1 << 20
+SUPPORT_EPS = 1e-7  # LP values at most this are 0: outside the support graph of every separation
 
 
 @njit(cache=True)

@@ -655,3 +655,27 @@ def test_blossom_rows_take_the_edges_priced_in_later(gtsplib_path):
     duals = np.zeros(bc.model.n_rows)
     duals[bc.model.first_cut_row] = 1.0
     assert np.allclose(bc.model.edge_cost - bc.model.reduced_costs(duals), expected)
+
+
+def test_the_tree_separates_blossoms_only_where_they_raised_the_root_bound():
+    """Two triangles of one-vertex clusters joined by a perfect matching (cost 0; triangle
+    edges 1, the rest 10): the GSEC bound is 3 (halves on the triangles, the matching at 1)
+    and every tour costs 4, so the blossoms close the whole root gap; on warehouse-005 they
+    close none and the tree goes without them."""
+    costs = np.full((6, 6), 10.0)
+    for a, b in [(0, 1), (1, 2), (0, 2), (3, 4), (4, 5), (3, 5)]:
+        costs[a, b] = costs[b, a] = 1.0
+    for a, b in [(0, 3), (1, 4), (2, 5)]:
+        costs[a, b] = costs[b, a] = 0.0
+    np.fill_diagonal(costs, 0.0)
+    inst = Instance(name="triangles", cluster_of=np.arange(6), costs=costs)
+    with_blossoms = ExactSolver().solve(inst, Budget(work_limit=0))
+    assert with_blossoms.status is Status.OPTIMAL and with_blossoms.cost == 4.0
+    assert with_blossoms.metadata["blossom_root_gain"] == pytest.approx(1.0)
+    without = ExactSolver(cluster_blossoms=0).solve(inst, Budget(work_limit=0))
+    assert without.lower_bound == pytest.approx(3.0) and without.status is not Status.OPTIMAL
+
+    warehouse = generate("warehouse", 5)
+    sol = ExactSolver().solve(warehouse, Budget(work_limit=0))
+    assert sol.metadata["blossom_root_gain"] == pytest.approx(0.0, abs=1e-9)
+    assert sol.metadata["blossoms_in_tree"] is False
