@@ -28,6 +28,7 @@ from gtspbench.instance import Instance
 from gtspbench.instances.collections import load_collection
 from solvers.exact.blossoms import cluster_load
 from solvers.exact.branch_and_cut import BranchAndCut, Settings
+from solvers.exact.maxflow import SUPPORT_EPS
 from solvers.exact.upper_bound import heuristic_tour
 
 
@@ -101,7 +102,7 @@ def main() -> None:
         point, bound, _ = bc.cut_loop(at_root=True)
         assert point is not None
         x, y = point.values[: bc.n_edges], point.values[bc.n_edges :]
-        support = np.flatnonzero(x > 1e-7)
+        support = np.flatnonzero(x > SUPPORT_EPS)
         z = cluster_load(inst.cluster_of, bc.eu[support], bc.ev[support], x[support])
         fractional = int(np.sum((y > 1e-6) & (y < 1 - 1e-6)))
         fixed = BranchAndCut(inst, tour, settings)
