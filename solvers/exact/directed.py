@@ -182,7 +182,7 @@ class DirectedBranchAndCut:
         else:
             limit = self.ub + 1e-7 * max(1.0, abs(self.ub))
         out = np.flatnonzero((values < INTEGRALITY_EPS) & (objective + self.model.reduced_costs() > limit))
-        self.model.set_bounds(out, np.zeros(out.size), np.zeros(out.size))
+        self.model.remove(out)
         self.stats.fixed_columns = int(out.size)
 
     def _mip_loop(self) -> None:

@@ -124,8 +124,10 @@ class ExactSolver(Solver):
     # ``store`` option (a warm start from a store put the store's code on the solve path); the
     # symmetric bound is the Lagrangian of the row duals alone (branch_and_cut.Lagrangian);
     # 5: blossoms of the cluster graph (blossoms.py) in both formulations, in the symmetric
-    # tree only where they raised the root bound (BranchAndCut._blossoms_paid)
-    version = "5"
+    # tree only where they raised the root bound (BranchAndCut._blossoms_paid); 6: the directed
+    # MIP without the columns reduced costs fix and without HiGHS presolve, which neither its
+    # time limit nor the interrupt callback could stop (directed_model.MIP_OPTIONS)
+    version = "6"
     capabilities = Capabilities(asymmetric=True, deterministic=True)
     kind = SolverKind.EXACT
     option_types = {
