@@ -579,6 +579,32 @@ def test_asymmetric_solve_keeps_its_time_limit():
     assert sol.cost == pytest.approx(inst.tour_cost(sol.tour), rel=1e-12)
 
 
+def test_removed_columns_keep_points_and_cuts_in_the_full_space():
+    """After :meth:`ArcModel.remove` the MIP still takes and returns full-space points, and a
+    cut's terms on removed columns are dropped (those columns are 0): with every arc off one
+    tour removed, that tour is the only point left."""
+    from solvers.exact.directed_model import ArcCut, ArcModel
+
+    rng = np.random.default_rng(5)
+    cluster_of = np.repeat(np.arange(4), 2)
+    inst = Instance(name="r", cluster_of=cluster_of, costs=random_costs(rng, 8, symmetric=False, integral=True))
+    model = ArcModel(inst)
+    tour = np.array([0, 3, 4, 7])
+    point = model.point_of(tour)
+    arcs_off = np.flatnonzero(point[: model.n_arcs] == 0)
+    model.remove(arcs_off)
+    assert model.h.getNumCol() == model.n_cols - arcs_off.size
+    on_tour = int(model.arc_id[0, 3])
+    nonzeros = model.h.getNumNz()
+    model.add([ArcCut(np.array([arcs_off[0], on_tour]), np.ones(2), 1.0, np.inf, b"test")])
+    assert model.h.getNumNz() == nonzeros + 1  # the removed arc's term dropped
+    model.make_integral()
+    result = model.solve_mip(None, None, point)
+    assert result.values is not None
+    np.testing.assert_array_equal(np.round(result.values), point)
+    assert result.objective == pytest.approx(inst.tour_cost(tour))
+
+
 # two triangles of clusters at z = 1/2 joined by three pairs at z = 1: every GSEC holds, the
 # blossom of either triangle is violated by 1/2
 HALF_INTEGRAL = [(0, 1, 0.5), (1, 2, 0.5), (0, 2, 0.5), (3, 4, 0.5), (4, 5, 0.5), (3, 5, 0.5)]
